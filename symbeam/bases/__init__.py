@@ -1,0 +1,59 @@
+"""Shape bases: one interface (:class:`ShapeBasis`), one module a basis.
+
+A user basis subclasses :class:`ShapeBasis` and is passed around as an instance;
+:func:`register_basis` makes it available by name too (CLI, cases, sweeps).
+"""
+
+from __future__ import annotations
+
+from ..errors import bad_value
+from .amm import AssumedModes
+from .base import ShapeBasis
+from .fem import HermiteFEM
+from .nspim import NSPIM
+
+BASES: dict[str, type[ShapeBasis]] = {}
+
+
+def register_basis(cls: type[ShapeBasis]) -> type[ShapeBasis]:
+    """Class decorator: make a basis available to :func:`make_basis` under ``cls.name``."""
+    BASES[cls.name] = cls
+    return cls
+
+
+for _cls in (NSPIM, HermiteFEM, AssumedModes):
+    register_basis(_cls)
+
+
+def make_basis(name: str, size, length: float, bc="cantilever") -> ShapeBasis:
+    """Build a registered basis by name.
+
+    Parameters
+    ----------
+    name : str
+        ``"nspim"`` (``size`` = nodes or node coordinates), ``"fem"`` (elements or node
+        coordinates), ``"amm"`` (modes), or a name given to :func:`register_basis`.
+    size : int or array_like
+    length : float
+    bc : str or pair
+    """
+    try:
+        cls = BASES[name]
+    except KeyError:
+        raise bad_value("basis", name, f"one of {sorted(BASES)}") from None
+    return cls(size, length=length, bc=bc)
+
+
+def size_from_dofs(name: str, dofs: int) -> int:
+    """The basis size that gives ``dofs`` raw transverse DOFs (22 -> 22 nodes, 10 elements, 22 modes)."""
+    if not (isinstance(dofs, int) and dofs >= 1):
+        raise bad_value("dofs", dofs, "an integer >= 1")
+    if name == "fem":
+        if dofs % 2 or dofs < 4:
+            raise bad_value("dofs", dofs, "an even number >= 4 for fem (2 DOFs a node)")
+        return dofs // 2 - 1
+    return dofs
+
+
+__all__ = ["ShapeBasis", "NSPIM", "HermiteFEM", "AssumedModes", "BASES", "register_basis",
+           "make_basis", "size_from_dofs"]

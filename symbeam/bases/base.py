@@ -1,0 +1,207 @@
+"""The interface every shape basis implements, and what all of them share."""
+
+from __future__ import annotations
+
+import abc
+from typing import ClassVar
+
+import numpy as np
+
+from ..bc import End, parse_bc
+from ..errors import bad_value
+
+
+class ShapeBasis(abc.ABC):
+    """Discretisation of the transverse field ``w2 = Phi2(x) B`` and axial field ``w1 = Phi1(x) A``.
+
+    A basis is immutable. It knows the beam length and the end conditions and
+    gives its shape functions *after* the boundary conditions are applied: every
+    column is a free generalised coordinate.
+
+    A new basis implements :meth:`transverse`, :meth:`axial`, :attr:`breakpoints`
+    and the two label lists; mass, stiffness, load vectors and quadrature come
+    from here. A basis whose bending energy is not ``1/2 int EI (w2'')^2`` (as
+    NS-PIM's smoothed curvature) overrides :meth:`bending_stiffness`.
+
+    Attributes
+    ----------
+    name : str
+        Registry name (``"nspim"``, ``"fem"``, ``"amm"``).
+    degree : int or None
+        Polynomial degree of the transverse functions on one cell between
+        :attr:`breakpoints`; ``None`` for non-polynomial functions. Used to choose
+        Gauss rules that integrate the energies exactly.
+    """
+
+    name: ClassVar[str]
+    degree: ClassVar[int | None]
+
+    def __init__(self, length: float, bc=("clamped", "free")):
+        if not (np.isfinite(length) and length > 0):
+            raise bad_value("length", length, "a finite number > 0")
+        self.length = float(length)
+        self.bc: tuple[End, End] = parse_bc(bc)
+
+    # --- what a basis implements -------------------------------------------------
+    @property
+    @abc.abstractmethod
+    def breakpoints(self) -> np.ndarray:
+        """Edges of the cells on which the shape functions are smooth."""
+
+    @abc.abstractmethod
+    def transverse(self, x, d: int = 0) -> np.ndarray:
+        """``d``-th x-derivative of the transverse functions at ``x``: shape ``(len(x), n_transverse)``."""
+
+    @abc.abstractmethod
+    def axial(self, x, d: int = 0) -> np.ndarray:
+        """``d``-th x-derivative of the axial functions at ``x``: shape ``(len(x), n_axial)``."""
+
+    @property
+    @abc.abstractmethod
+    def transverse_labels(self) -> list[str]:
+        """One label a transverse coordinate, e.g. ``"v[3]"``, ``"v'[3]"``, ``"mode 2"``."""
+
+    @property
+    @abc.abstractmethod
+    def axial_labels(self) -> list[str]:
+        """One label an axial coordinate."""
+
+    @property
+    @abc.abstractmethod
+    def raw_dofs(self) -> int:
+        """Transverse DOFs before boundary conditions (the paper's DOF count; modes for AMM)."""
+
+    # --- shared ---------------------------------------------------------------------
+    @property
+    def n_transverse(self) -> int:
+        return len(self.transverse_labels)
+
+    @property
+    def n_axial(self) -> int:
+        return len(self.axial_labels)
+
+    @property
+    def sample_points(self) -> np.ndarray:
+        """Where results are reported: the nodes, or 101 even points for a nodeless basis."""
+        return np.linspace(0.0, self.length, 101)
+
+    def describe(self) -> str:
+        """A one-line summary: basis, DOF counts, end conditions."""
+        return (f"{self.name}: {self.raw_dofs} raw DOFs, {self.n_transverse} transverse + "
+                f"{self.n_axial} axial coordinates, bc {self.bc[0].value}-{self.bc[1].value}")
+
+    def points_per_cell(self, degree: int) -> int:
+        """Gauss points per cell that integrate a polynomial of ``degree`` exactly."""
+        return degree // 2 + 1
+
+    def quadrature(self, degree: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Gauss rule on every cell, exact for piecewise polynomials of ``degree``.
+
+        Returns points, weights and the index of the cell of each point.
+        """
+        g, gw = np.polynomial.legendre.leggauss(self.points_per_cell(degree))
+        a, b = self.breakpoints[:-1, None], self.breakpoints[1:, None]
+        x = 0.5 * (a + b) + 0.5 * (b - a) * g
+        w = 0.5 * (b - a) * gw
+        cell = np.repeat(np.arange(len(a)), len(g))
+        return x.ravel(), w.ravel(), cell
+
+    def gram(self, field: str, d: int = 0) -> np.ndarray:
+        """``int Phi^(d)T Phi^(d) dx`` for ``field`` ``"transverse"`` or ``"axial"``."""
+        fun = {"transverse": self.transverse, "axial": self.axial}[field]
+        p = self.degree if self.degree is not None else 0
+        x, w, _ = self.quadrature(2 * p)
+        phi = fun(x, d)
+        return phi.T @ (w[:, None] * phi)
+
+    def bending_stiffness(self, EI: float = 1.0) -> np.ndarray:
+        """Stiffness of ``1/2 int EI (w2'')^2 dx``."""
+        return EI * self.gram("transverse", 2)
+
+    def axial_stiffness(self, ES: float = 1.0) -> np.ndarray:
+        """Stiffness of ``1/2 int ES (w1')^2 dx``."""
+        return ES * self.gram("axial", 1)
+
+    def transverse_mass(self, rhoS: float = 1.0) -> np.ndarray:
+        """Consistent mass ``int rho S Phi2^T Phi2 dx``."""
+        return rhoS * self.gram("transverse", 0)
+
+    def axial_mass(self, rhoS: float = 1.0) -> np.ndarray:
+        return rhoS * self.gram("axial", 0)
+
+    def uniform_load(self, q: float = 1.0) -> np.ndarray:
+        """Generalised force of a uniform transverse load ``q`` (N/m)."""
+        p = self.degree if self.degree is not None else 0
+        x, w, _ = self.quadrature(p)
+        return q * (w @ self.transverse(x))
+
+    def point_load(self, x0: float, force: float = 1.0) -> np.ndarray:
+        """Generalised force of a transverse point force at ``x0``."""
+        self._check_x(x0, "x0")
+        return force * self.transverse(np.array([x0]))[0]
+
+    def end_moment(self, moment: float = 1.0, at: str = "right") -> np.ndarray:
+        """Generalised force of a moment at an end: its work is ``M v'(end)``."""
+        xe = {"left": 0.0, "right": self.length}.get(at)
+        if xe is None:
+            raise bad_value("at", at, "'left' or 'right'")
+        return moment * self.transverse(np.array([xe]), 1)[0]
+
+    def _check_x(self, x, name: str = "x") -> np.ndarray:
+        x = np.atleast_1d(np.asarray(x, dtype=float))
+        if x.ndim != 1 or np.any(~np.isfinite(x)) or x.min() < -1e-12 * self.length \
+                or x.max() > self.length * (1 + 1e-12):
+            raise bad_value(name, x if x.size < 6 else f"array with range [{x.min()}, {x.max()}]",
+                            f"points in [0, L] = [0, {self.length}]")
+        return x
+
+    def __repr__(self) -> str:
+        return f"<{type(self).__name__} {self.describe()}>"
+
+
+# ------------------------------------------------------------------------------------
+# Piecewise-linear functions on a node set, shared by NS-PIM (both fields) and by the
+# axial bar elements of FEM.
+def check_nodes(nodes, length: float | None, minimum: int, name: str = "nodes") -> np.ndarray:
+    """Validate a node coordinate array (sorted, distinct, starting at 0)."""
+    nodes = np.asarray(nodes, dtype=float)
+    if nodes.ndim != 1 or nodes.size < minimum:
+        raise bad_value(name, nodes.size if nodes.ndim == 1 else nodes.shape,
+                        f"at least {minimum} nodes for these end conditions")
+    if not np.all(np.isfinite(nodes)):
+        raise bad_value(name, nodes, "finite coordinates")
+    if np.any(np.diff(nodes) <= 0):
+        raise bad_value(name, nodes, "strictly increasing coordinates (no duplicates, sorted)")
+    if abs(nodes[0]) > 1e-12 * max(1.0, abs(nodes[-1])):
+        raise bad_value(name, nodes, "a first node at x = 0")
+    if length is not None and abs(nodes[-1] - length) > 1e-9 * length:
+        raise bad_value(name, nodes, f"a last node at x = L = {length}")
+    return nodes
+
+
+def linear_hats(nodes: np.ndarray, x: np.ndarray, d: int) -> np.ndarray:
+    """Hat functions of ``nodes`` (``d = 0``) or their slopes (``d = 1``) at ``x``.
+
+    A point on an interior node belongs to the cell on its right; x = L to the last cell.
+    """
+    n = len(nodes)
+    cell = np.clip(np.searchsorted(nodes, x, side="right") - 1, 0, n - 2)
+    h = nodes[cell + 1] - nodes[cell]
+    out = np.zeros((len(x), n))
+    rows = np.arange(len(x))
+    if d == 0:
+        s = (x - nodes[cell]) / h
+        out[rows, cell] = 1.0 - s
+        out[rows, cell + 1] = s
+    elif d == 1:
+        out[rows, cell] = -1.0 / h
+        out[rows, cell + 1] = 1.0 / h
+    return out
+
+
+def free_columns(n: int, fixed_first: bool, fixed_last: bool) -> np.ndarray:
+    keep = np.ones(n, dtype=bool)
+    keep[0] = not fixed_first
+    keep[-1] = keep[-1] and not fixed_last
+    return np.flatnonzero(keep)
+

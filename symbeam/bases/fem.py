@@ -1,0 +1,100 @@
+"""Hermite cubic beam elements (bending) with linear bar elements (axial) (MODEL.md 2.2)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..errors import bad_value
+from .base import ShapeBasis, check_nodes, free_columns, linear_hats
+
+
+def _hermite(s: np.ndarray, h: np.ndarray, d: int) -> np.ndarray:
+    """Local Hermite functions (v_i, v'_i, v_j, v'_j) and their d-th x-derivatives."""
+    one = np.ones_like(s)
+    if d == 0:
+        cols = [1 - 3 * s**2 + 2 * s**3, h * (s - 2 * s**2 + s**3), 3 * s**2 - 2 * s**3, h * (s**3 - s**2)]
+    elif d == 1:
+        cols = [(-6 * s + 6 * s**2) / h, 1 - 4 * s + 3 * s**2, (6 * s - 6 * s**2) / h, 3 * s**2 - 2 * s]
+    elif d == 2:
+        cols = [(-6 + 12 * s) / h**2, (-4 + 6 * s) / h, (6 - 12 * s) / h**2, (6 * s - 2) / h]
+    elif d == 3:
+        cols = [12 / h**3 * one, 6 / h**2 * one, -12 / h**3 * one, 6 / h**2 * one]
+    else:
+        cols = [0 * one] * 4
+    return np.stack(cols, axis=1)
+
+
+class HermiteFEM(ShapeBasis):
+    """Cubic Hermite beam elements: DOFs ``(v_i, v'_i)`` per node; linear bar elements for ``w1``.
+
+    Parameters
+    ----------
+    elements : int or array_like
+        Number of equal elements, or the node coordinates ``0 = x_0 < ... < x_Ne = L``.
+    length : float
+        Beam length (needed when ``elements`` is a count).
+    bc : str or pair
+        End conditions. A fixed deflection removes ``v``, a fixed slope removes ``v'``.
+
+    Examples
+    --------
+    >>> b = HermiteFEM(10, length=1.0, bc="cantilever")
+    >>> b.raw_dofs, b.n_transverse, b.n_axial
+    (22, 20, 10)
+    """
+
+    name = "fem"
+    degree = 3
+
+    def __init__(self, elements, length: float | None = None, bc=("clamped", "free")):
+        if np.ndim(elements) == 0:
+            if not (isinstance(elements, (int, np.integer)) and elements >= 1):
+                raise bad_value("elements", elements, "an integer >= 1 or an array of node coordinates")
+            if length is None:
+                raise bad_value("length", length, "a number > 0 when elements is a count")
+            elements = np.linspace(0.0, length, int(elements) + 1)
+        nodes = np.asarray(elements, dtype=float)
+        super().__init__(nodes[-1] if length is None else length, bc)
+        self.nodes = check_nodes(nodes, self.length, 2, "elements")
+        self.nodes.setflags(write=False)
+        n = len(self.nodes)
+        left, right = self.bc
+        keep = np.ones(2 * n, dtype=bool)
+        keep[0], keep[1] = not left.fixes_deflection, not left.fixes_slope
+        keep[-2], keep[-1] = not right.fixes_deflection, not right.fixes_slope
+        self._free = np.flatnonzero(keep)
+        self._free_axial = free_columns(n, left.fixes_deflection, right.fixes_deflection)
+
+    @property
+    def breakpoints(self) -> np.ndarray:
+        return self.nodes
+
+    @property
+    def raw_dofs(self) -> int:
+        return 2 * len(self.nodes)
+
+    @property
+    def sample_points(self) -> np.ndarray:
+        return self.nodes
+
+    @property
+    def transverse_labels(self) -> list[str]:
+        return [("v[%d]" if k % 2 == 0 else "v'[%d]") % (k // 2) for k in self._free]
+
+    @property
+    def axial_labels(self) -> list[str]:
+        return [f"u[{i}]" for i in self._free_axial]
+
+    def transverse(self, x, d: int = 0) -> np.ndarray:
+        x = self._check_x(x)
+        nodes = self.nodes
+        e = np.clip(np.searchsorted(nodes, x, side="right") - 1, 0, len(nodes) - 2)
+        h = nodes[e + 1] - nodes[e]
+        local = _hermite((x - nodes[e]) / h, h, d)
+        out = np.zeros((len(x), 2 * len(nodes)))
+        rows = np.arange(len(x))[:, None]
+        out[rows, 2 * e[:, None] + np.arange(4)] = local
+        return out[:, self._free]
+
+    def axial(self, x, d: int = 0) -> np.ndarray:
+        return linear_hats(self.nodes, self._check_x(x), d)[:, self._free_axial]

@@ -1,0 +1,29 @@
+"""Errors raised by symbeam."""
+
+from __future__ import annotations
+
+
+class SymbeamError(Exception):
+    """Base class of symbeam's own errors."""
+
+
+class SimulationError(SymbeamError, RuntimeError):
+    """An integration failed.
+
+    Attributes
+    ----------
+    t_fail : float
+        Time (s) at which the integrator stopped.
+    partial : SimulationResult or None
+        The part of the trajectory computed before the failure.
+    """
+
+    def __init__(self, message: str, t_fail: float, partial=None):
+        super().__init__(message)
+        self.t_fail = t_fail
+        self.partial = partial
+
+
+def bad_value(name: str, value, allowed: str) -> ValueError:
+    """A ``ValueError`` naming the argument, its value and what is allowed."""
+    return ValueError(f"{name}={value!r} is not allowed: {allowed}")
