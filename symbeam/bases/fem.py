@@ -63,6 +63,9 @@ class HermiteFEM(ShapeBasis):
         keep[0], keep[1] = not left.fixes_deflection, not left.fixes_slope
         keep[-2], keep[-1] = not right.fixes_deflection, not right.fixes_slope
         self._free = np.flatnonzero(keep)
+        if self._free.size == 0:
+            raise bad_value("elements", n - 1, "at least 2 elements between two clamped ends "
+                            "(one element leaves no free DOF)")
         self._free_axial = free_columns(n, left.fixes_deflection, right.fixes_deflection)
 
     @property

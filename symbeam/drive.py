@@ -1,0 +1,144 @@
+"""How the hub moves: a prescribed angular velocity or an applied torque.
+
+A drive gives a CasADi expression of time ``t`` (an ``SX`` symbol). User profiles are
+callables of ``t`` written with CasADi operations (``casadi.sin``, ``casadi.if_else``,
+...) so that they can be differentiated, compiled and generated as C.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from typing import Callable
+
+import casadi as ca
+
+from .errors import bad_value
+
+
+def _checked(value: float, name: str, allowed: str = "a finite number > 0", minimum: float = 0.0,
+             strict: bool = True) -> float:
+    ok = isinstance(value, (int, float)) and math.isfinite(value) and (value > minimum if strict else value >= minimum)
+    if not ok:
+        raise bad_value(name, value, allowed)
+    return float(value)
+
+
+def _expression(fn: Callable, name: str) -> Callable[[ca.SX], ca.SX]:
+    if isinstance(fn, (int, float)):
+        value = float(fn)
+        return lambda t: ca.SX(value)
+    if not callable(fn):
+        raise bad_value(name, fn, "a number or a callable of t built from CasADi operations")
+
+    def expr(t):
+        try:
+            out = fn(t)
+        except Exception as err:  # numpy functions fail on CasADi symbols
+            raise bad_value(name, fn, "a callable that accepts a CasADi symbol t (use casadi.sin, "
+                            f"casadi.if_else, ... instead of numpy): calling it raised {err!r}") from None
+        out = ca.SX(out) if isinstance(out, (int, float)) else out
+        if not isinstance(out, (ca.SX, ca.MX)) or out.numel() != 1:
+            raise bad_value(name, fn, "a callable returning one scalar CasADi expression")
+        return out
+    return expr
+
+
+@dataclasses.dataclass(frozen=True)
+class PrescribedSpin:
+    """Hub angular velocity ``Omega(t)`` given; the hub torque is whatever it takes.
+
+    Parameters
+    ----------
+    omega : callable or float
+        ``omega(t)`` in rad/s, with ``t`` a CasADi symbol.
+    theta0 : float
+        Initial hub angle (rad).
+
+    Examples
+    --------
+    >>> import casadi as ca
+    >>> drive = PrescribedSpin(lambda t: 2.0 * ca.tanh(t))
+    """
+
+    omega: Callable | float
+    theta0: float = 0.0
+    kind = "prescribed"
+
+    def expression(self, t: ca.SX) -> ca.SX:
+        return _expression(self.omega, "omega")(t)
+
+    def describe(self) -> str:
+        return "prescribed hub angular velocity"
+
+
+@dataclasses.dataclass(frozen=True)
+class SpinUp:
+    """The paper's spin-up law, reaching ``omega0`` at ``ts`` and holding it::
+
+        Omega(t) = omega0/ts * (t - ts/(2 pi) sin(2 pi t/ts))   for t < ts,   omega0 after.
+    """
+
+    omega0: float = 4.0
+    ts: float = 15.0
+    theta0: float = 0.0
+    kind = "prescribed"
+
+    def __post_init__(self):
+        _checked(self.omega0, "omega0", "a finite number >= 0", strict=False)
+        _checked(self.ts, "ts")
+
+    def expression(self, t):
+        w0, ts = self.omega0, self.ts
+        return ca.if_else(t < ts, w0 / ts * (t - ts / (2 * math.pi) * ca.sin(2 * math.pi * t / ts)), w0)
+
+    def describe(self) -> str:
+        return f"spin-up to {self.omega0} rad/s in {self.ts} s"
+
+
+@dataclasses.dataclass(frozen=True)
+class AppliedTorque:
+    """Hub torque ``tau(t)`` (N m) given; the hub angle is free.
+
+    Parameters
+    ----------
+    torque : callable or float
+        ``torque(t)`` with ``t`` a CasADi symbol.
+    theta0, rate0 : float
+        Initial hub angle (rad) and rate (rad/s).
+    """
+
+    torque: Callable | float
+    theta0: float = 0.0
+    rate0: float = 0.0
+    kind = "torque"
+
+    def expression(self, t):
+        return _expression(self.torque, "torque")(t)
+
+    def describe(self) -> str:
+        return "applied hub torque"
+
+
+@dataclasses.dataclass(frozen=True)
+class SineTorque:
+    """The paper's torque, one sine period then nothing::
+
+        tau(t) = tau0 sin(2 pi t / tt)   for t <= tt,   0 after.
+    """
+
+    tau0: float = 10.0
+    tt: float = 10.0
+    theta0: float = 0.0
+    rate0: float = 0.0
+    kind = "torque"
+
+    def __post_init__(self):
+        _checked(self.tau0, "tau0", "a finite number", minimum=-math.inf)
+        _checked(self.tt, "tt")
+
+    def expression(self, t):
+        return ca.if_else(t <= self.tt, self.tau0 * ca.sin(2 * math.pi * t / self.tt), 0.0)
+
+    def describe(self) -> str:
+        return f"sine torque {self.tau0} N m for {self.tt} s"

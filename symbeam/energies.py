@@ -1,0 +1,185 @@
+"""Symbolic kinematics and energies of the planar hub-beam system (MODEL.md section 3).
+
+The beam point at material coordinate ``x`` sits, in the floating frame, at
+``p = (a + x + w1 + wc, w2)`` with ``w1 = Phi1 A``, ``w2 = Phi2 B`` and the
+foreshortening ``wc(x) = -1/2 int_0^x (w2')^2``. All spatial integrals are Gauss
+rules on the basis's cells, chosen to be exact for polynomial bases.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import casadi as ca
+import numpy as np
+import scipy.sparse as sp
+
+from .bases.base import ShapeBasis
+from .beam import Beam
+from .errors import bad_value
+
+COUPLINGS = ("full", "first-order", "zero")
+
+
+def sparse_dm(a: np.ndarray) -> ca.DM:
+    """A numpy matrix as a CasADi DM that keeps only its non-zeros."""
+    a = sp.csc_matrix(np.where(np.abs(a) > 0, a, 0.0))
+    a.eliminate_zeros()
+    return ca.DM(a)
+
+
+@dataclasses.dataclass(frozen=True)
+class Quadrature:
+    """Points, weights and what a basis's functions are at them."""
+
+    x: np.ndarray
+    w: np.ndarray
+    cell: np.ndarray
+    foreshortening: "Foreshortening"
+
+
+@dataclasses.dataclass(frozen=True)
+class Foreshortening:
+    """Exact ``int_0^x (w2')^2`` at the quadrature points, as a cumulative sum over cells.
+
+    ``I(x_k) = sum_{c < cell(k)} total_c + partial_k``; both are Gauss rules on the squared
+    slope ``s = Phi2' B``, sampled at ``x_sub``. The work grows linearly with the cells.
+    """
+
+    slope: ca.DM        # Phi2'(x_sub)
+    total: ca.DM        # (n_cells x n_sub): weights of whole-cell integrals
+    partial: ca.DM      # (n_points x n_sub): weights from the cell's start to each point
+    cell: np.ndarray
+
+    def integral(self, B) -> tuple[ca.SX, ca.SX]:
+        """``int_0^x (w2')^2`` at every point, and over the whole beam."""
+        s2 = ca.mtimes(self.slope, B) ** 2
+        totals = ca.mtimes(self.total, s2)
+        cum = [ca.SX(0)]
+        for c in range(totals.numel()):
+            cum.append(cum[-1] + totals[c])
+        before = ca.vertcat(*[cum[c] for c in self.cell])
+        return before + ca.mtimes(self.partial, s2), cum[-1]
+
+
+def _gauss(a: np.ndarray, b: np.ndarray, n: int) -> tuple[np.ndarray, np.ndarray]:
+    g, gw = np.polynomial.legendre.leggauss(n)
+    return (0.5 * (a + b)[:, None] + 0.5 * (b - a)[:, None] * g), 0.5 * (b - a)[:, None] * gw
+
+
+def quadrature(basis: ShapeBasis) -> Quadrature:
+    """Gauss rules exact for the kinetic energy of a polynomial basis of degree p.
+
+    The richest integrand is ``wc^2`` of degree ``4p - 2``; ``wc`` needs ``(w2')^2`` of
+    degree ``2p - 2`` integrated from each cell's start.
+    """
+    p = basis.degree
+    degree = max(4 * p - 2, 2 * p, 2) if p is not None else 0
+    x, w, cell = basis.quadrature(degree)
+    edges = basis.breakpoints
+    n_sub = basis.points_per_cell(max(2 * p - 2, 0) if p is not None else 0)
+    xs_tot, ws_tot = _gauss(edges[:-1], edges[1:], n_sub)
+    xs_part, ws_part = _gauss(edges[cell], x, n_sub)
+    n_cells, n_pts = len(edges) - 1, len(x)
+    rows_tot = np.repeat(np.arange(n_cells), n_sub)
+    total = sp.csc_matrix((ws_tot.ravel(), (rows_tot, np.arange(rows_tot.size))),
+                          shape=(n_cells, n_cells * n_sub + n_pts * n_sub))
+    partial = sp.csc_matrix((ws_part.ravel(), (np.repeat(np.arange(n_pts), n_sub),
+                                               n_cells * n_sub + np.arange(n_pts * n_sub))),
+                            shape=(n_pts, n_cells * n_sub + n_pts * n_sub))
+    x_sub = np.concatenate([xs_tot.ravel(), np.clip(xs_part.ravel(), 0.0, basis.length)])
+    fs = Foreshortening(slope=sparse_dm(basis.transverse(x_sub, 1)), total=ca.DM(total),
+                        partial=ca.DM(partial), cell=cell)
+    return Quadrature(x=x, w=w, cell=cell, foreshortening=fs)
+
+
+@dataclasses.dataclass(frozen=True)
+class HubBeamEnergies:
+    """Symbols and symbolic energies of the hub-beam system.
+
+    Coordinates ``q = (theta, A, B)``: hub angle, axial and transverse basis coordinates.
+    """
+
+    q: ca.SX
+    qd: ca.SX
+    tau: ca.SX
+    T: ca.SX
+    V: ca.SX
+    Q: ca.SX
+    tip_ux: ca.SX
+    tip_uy: ca.SX
+    tip_vy: ca.SX
+    labels: tuple[str, ...]
+    n_axial: int
+    n_transverse: int
+
+
+def hub_beam_energies(beam: Beam, basis: ShapeBasis, coupling: str = "full") -> HubBeamEnergies:
+    """Kinetic and strain energy of a hub with a beam clamped to its rim.
+
+    Parameters
+    ----------
+    beam : Beam
+    basis : ShapeBasis
+        Must be clamped at x = 0 and have the beam's length.
+    coupling : {"full", "first-order", "zero"}
+        ``full``: the kinematics exactly as stated; ``first-order``: the kinetic energy
+        truncated after the terms of second order in the deformation (linear equations
+        of the deformation that keep the dynamic stiffening); ``zero``: no foreshortening
+        term ``wc`` (the classic model that softens at high spin).
+    """
+    if coupling not in COUPLINGS:
+        raise bad_value("coupling", coupling, f"one of {COUPLINGS}")
+    if abs(basis.length - beam.length) > 1e-9 * beam.length:
+        raise bad_value("basis.length", basis.length, f"the beam length {beam.length}")
+    nA, nB = basis.n_axial, basis.n_transverse
+    q, qd = ca.SX.sym("q", 1 + nA + nB), ca.SX.sym("qd", 1 + nA + nB)
+    tau = ca.SX.sym("tau")
+    quad = quadrature(basis)
+    T, V, tips = _energies(beam, basis, quad, q, qd, coupling != "zero")
+    if coupling == "first-order":
+        T = _truncate(T, q, qd, nA + nB, order=2)
+    labels = ("theta",) + tuple(basis.axial_labels) + tuple(basis.transverse_labels)
+    Q = ca.vertcat(tau, ca.SX.zeros(nA + nB))
+    return HubBeamEnergies(q=q, qd=qd, tau=tau, T=T, V=V, Q=Q, tip_ux=tips[0], tip_uy=tips[1],
+                           tip_vy=tips[2], labels=labels, n_axial=nA, n_transverse=nB)
+
+
+def _energies(beam, basis, quad, q, qd, with_wc: bool):
+    nA = basis.n_axial
+    A, B = q[1:1 + nA], q[1 + nA:]
+    thd, Ad, Bd = qd[0], qd[1:1 + nA], qd[1 + nA:]
+    phi1, phi2 = sparse_dm(basis.axial(quad.x)), sparse_dm(basis.transverse(quad.x))
+    w1, w2 = ca.mtimes(phi1, A), ca.mtimes(phi2, B)
+    end = np.array([basis.length])
+    w1_tip = ca.mtimes(sparse_dm(basis.axial(end)), A)
+    w2_tip = ca.mtimes(sparse_dm(basis.transverse(end)), B)
+    vy_tip = ca.mtimes(sparse_dm(basis.transverse(end)), Bd)
+    if with_wc:
+        I_x, I_L = quad.foreshortening.integral(B)
+        wc, wc_tip = -0.5 * I_x, -0.5 * I_L
+    else:
+        wc, wc_tip = ca.SX.zeros(len(quad.x)), ca.SX(0)
+    px = beam.hub_radius + quad.x + w1 + wc
+    py = w2
+    pxd = ca.jtimes(px, q, qd)
+    pyd = ca.mtimes(phi2, Bd)
+    speed2 = thd**2 * (px**2 + py**2) + 2 * thd * (px * pyd - py * pxd) + pxd**2 + pyd**2
+    T = 0.5 * beam.hub_inertia * thd**2 + 0.5 * beam.mass_per_length * ca.dot(ca.DM(quad.w), speed2)
+    K1 = sparse_dm(basis.axial_stiffness(beam.ES))
+    K2 = sparse_dm(basis.bending_stiffness(beam.EI))
+    V = 0.5 * ca.dot(A, ca.mtimes(K1, A)) + 0.5 * ca.dot(B, ca.mtimes(K2, B))
+    return T, V, (w1_tip + wc_tip, w2_tip, vy_tip)
+
+
+def _truncate(T, q, qd, n_def: int, order: int):
+    """Taylor polynomial of ``T`` to ``order`` in the deformation coordinates and rates."""
+    eps = ca.SX.sym("eps")
+    scale = ca.vertcat(1, eps * ca.DM.ones(n_def))
+    Te = ca.substitute(T, ca.vertcat(q, qd), ca.vertcat(scale * q, scale * qd))
+    terms, d, fact = [], Te, 1.0
+    for k in range(order + 1):
+        terms.append(ca.substitute(d, eps, 0) / fact)
+        d = ca.jacobian(d, eps)
+        fact *= k + 1
+    return sum(terms[1:], terms[0])

@@ -1,0 +1,90 @@
+"""The hub-beam model: beam + basis + coupling -> equations of motion (derived on construction)."""
+
+from __future__ import annotations
+
+import time
+
+import casadi as ca
+import numpy as np
+
+from .bases import ShapeBasis, make_basis
+from .bc import End
+from .beam import Beam
+from .energies import hub_beam_energies
+from .errors import bad_value
+from .lagrange import EquationsOfMotion, derive
+
+
+class HubBeamModel:
+    """Equations of motion of a rigid hub with a flexible beam clamped to its rim.
+
+    Coordinates ``q = (theta, A, B)``: hub angle, axial coordinates ``A`` and transverse
+    coordinates ``B`` of the basis. The equations ``M(q, qd) qdd = f(q, qd, tau)`` are
+    derived once, on construction, by :func:`symbeam.lagrange.derive`.
+
+    Parameters
+    ----------
+    beam : Beam
+    basis : ShapeBasis
+        Clamped at x = 0 (the hub), usually free at x = L.
+    coupling : {"full", "first-order", "zero"}
+        How the foreshortening term enters (see :func:`symbeam.energies.hub_beam_energies`).
+
+    Examples
+    --------
+    >>> from symbeam import Beam, NSPIM
+    >>> beam = Beam.named("wu-haug")
+    >>> model = HubBeamModel(beam, NSPIM(5, beam.length))
+    >>> model.eom.n
+    9
+    """
+
+    def __init__(self, beam: Beam, basis: ShapeBasis, coupling: str = "full"):
+        if basis.bc[0] is not End.CLAMPED:
+            raise bad_value("basis.bc", basis.bc, "a basis clamped at x = 0 (the hub rim)")
+        self.beam, self.basis, self.coupling = beam, basis, coupling
+        start = time.perf_counter()
+        e = hub_beam_energies(beam, basis, coupling)
+        self.energies = e
+        self.eom: EquationsOfMotion = derive(e.T, e.V, e.q, e.qd, e.Q, e.tau, e.labels)
+        q, qd = e.q, e.qd
+        self.outputs = ca.Function(
+            "outputs", [q, qd], [e.tip_ux, e.tip_uy, e.tip_vy, e.T, e.V],
+            ["q", "qd"], ["tip_ux", "tip_uy", "tip_vy", "kinetic", "strain"])
+        self.derive_s = time.perf_counter() - start
+
+    @classmethod
+    def build(cls, basis: str, size, beam: Beam | str = "wu-haug", coupling: str = "full") -> "HubBeamModel":
+        """Model of a named basis on a clamped-free beam: ``HubBeamModel.build("nspim", 21)``."""
+        beam = Beam.named(beam) if isinstance(beam, str) else beam
+        return cls(beam, make_basis(basis, size, beam.length, "cantilever"), coupling)
+
+    @property
+    def n(self) -> int:
+        """Number of coordinates including the hub angle."""
+        return self.eom.n
+
+    @property
+    def flexible(self) -> slice:
+        """Index range of the deformation coordinates in ``q``."""
+        return slice(1, self.n)
+
+    @property
+    def dofs(self) -> int:
+        """Deformation DOFs (axial + transverse) after boundary conditions."""
+        return self.n - 1
+
+    def describe(self) -> str:
+        return (f"hub-beam model, coupling {self.coupling}, {self.basis.describe()}\n"
+                f"q = (theta, A[{self.energies.n_axial}], B[{self.energies.n_transverse}]): "
+                + ", ".join(self.eom.labels))
+
+    def __repr__(self) -> str:
+        return f"<HubBeamModel {self.basis.name} {self.dofs} DOFs coupling={self.coupling}>"
+
+
+def rigid_state(model: HubBeamModel, theta: float = 0.0, omega: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
+    """``(q, qd)`` of the undeformed beam at hub angle ``theta`` and rate ``omega``."""
+    q, qd = np.zeros(model.n), np.zeros(model.n)
+    q[0], qd[0] = theta, omega
+    return q, qd
