@@ -8,9 +8,18 @@ integrators -> :class:`SimulationResult`.
 from .bases import NSPIM, AssumedModes, HermiteFEM, ShapeBasis, make_basis, register_basis
 from .bc import End, parse_bc
 from .beam import Beam
+from .drive import AppliedTorque, PrescribedSpin, SineTorque, SpinUp
 from .errors import SimulationError, SymbeamError
+from .lagrange import EquationsOfMotion, derive
+from .model import HubBeamModel
+from .result import SimulationResult
+from .simulate import simulate
+from .static import Load, natural_frequencies, solve_static
+from . import cases
 
 __version__ = "0.1.0"
 
 __all__ = ["Beam", "End", "parse_bc", "ShapeBasis", "NSPIM", "HermiteFEM", "AssumedModes",
-           "make_basis", "register_basis", "SimulationError", "SymbeamError"]
+           "make_basis", "register_basis", "SimulationError", "SymbeamError", "Load", "solve_static",
+           "natural_frequencies", "EquationsOfMotion", "derive", "HubBeamModel", "PrescribedSpin",
+           "SpinUp", "AppliedTorque", "SineTorque", "simulate", "SimulationResult", "cases"]
