@@ -16,12 +16,15 @@ class SimulationError(SymbeamError, RuntimeError):
         Time (s) at which the integrator stopped.
     partial : SimulationResult or None
         The part of the trajectory computed before the failure.
+    reason : str
+        What the integrator reported, in short.
     """
 
-    def __init__(self, message: str, t_fail: float, partial=None):
+    def __init__(self, message: str, t_fail: float, partial=None, reason: str = ""):
         super().__init__(message)
         self.t_fail = t_fail
         self.partial = partial
+        self.reason = reason
 
 
 def bad_value(name: str, value, allowed: str) -> ValueError:

@@ -48,9 +48,10 @@ class HubBeamModel:
         self.energies = e
         self.eom: EquationsOfMotion = derive(e.T, e.V, e.q, e.qd, e.Q, e.tau, e.labels)
         q, qd = e.q, e.qd
+        momentum = ca.gradient(e.T, qd)[0]        # angular momentum about the hub axis
         self.outputs = ca.Function(
-            "outputs", [q, qd], [e.tip_ux, e.tip_uy, e.tip_vy, e.T, e.V],
-            ["q", "qd"], ["tip_ux", "tip_uy", "tip_vy", "kinetic", "strain"])
+            "outputs", [q, qd], [e.tip_ux, e.tip_uy, e.tip_vy, e.T, e.V, momentum],
+            ["q", "qd"], ["tip_ux", "tip_uy", "tip_vy", "kinetic", "strain", "angular_momentum"])
         self.derive_s = time.perf_counter() - start
 
     @classmethod

@@ -6,30 +6,39 @@ from pathlib import Path
 
 import matplotlib.pyplot as plt
 
-PANELS = (("tip_ux", "tip $u_x$ (m)"), ("tip_uy", "tip $u_y$ (m)"), ("tip_vy", "tip $du_y/dt$ (m/s)"),
-          ("theta", r"hub angle $\theta$ (rad)"))
+LABELS = {"tip_ux": "tip $u_x$ (m)", "tip_uy": "tip $u_y$ (m)", "tip_vy": "tip $du_y/dt$ (m/s)",
+          "theta": r"hub angle $\theta$ (rad)", "omega": r"hub rate $\dot\theta$ (rad/s)",
+          "torque": r"hub torque $\tau$ (N m)"}
+PANELS = ("tip_ux", "tip_uy", "tip_vy", "theta")
 
 
-def tip_figure(results, labels, path=None, panels=PANELS, window=None, title=None):
+def tip_figure(results, labels, path=None, panels=PANELS, title=None):
     """One panel a channel, one line a result; saves a PNG when ``path`` is given.
 
-    ``window=(t0, t1)`` zooms every panel on that time span.
+    A panel is a channel name or ``(channel, (t0, t1))`` to zoom on a time span.
+    Lines of failed (partial) runs end where the run stopped.
     """
-    fig, axes = plt.subplots(len(panels), 1, figsize=(7, 2.1 * len(panels)), sharex=True)
-    axes = [axes] if len(panels) == 1 else axes
+    panels = [(p, None) if isinstance(p, str) else p for p in panels]
+    fig, axes = plt.subplots(len(panels), 1, figsize=(7, 2.1 * len(panels)), squeeze=False)
+    axes = axes[:, 0]
     for res, label in zip(results, labels):
-        mask = res.window(*window) if window else slice(None)
-        for ax, (name, ylabel) in zip(axes, panels):
-            ax.plot(res.t[mask], res[name][mask], label=label, lw=1.2)
-            ax.set_ylabel(ylabel)
-            ax.grid(True, alpha=0.3)
-    axes[0].legend(fontsize=8)
-    axes[-1].set_xlabel("t (s)")
+        if res is None:
+            continue
+        for ax, (name, window) in zip(axes, panels):
+            mask = res.window(*window) if window else slice(None)
+            ax.plot(res.t[mask], res[name][mask], label=label, lw=1.1)
+    for ax, (name, window) in zip(axes, panels):
+        ax.set_ylabel(LABELS.get(name, name))
+        ax.set_xlabel("t (s)")
+        ax.grid(True, alpha=0.3)
+        if window:
+            ax.set_xlim(*window)
+    axes[0].legend(fontsize=7, ncol=2)
     if title:
-        axes[0].set_title(title)
+        axes[0].set_title(title, fontsize=10)
     fig.tight_layout()
     if path is not None:
         Path(path).parent.mkdir(parents=True, exist_ok=True)
-        fig.savefig(path, dpi=120)
+        fig.savefig(path, dpi=110)
         plt.close(fig)
     return fig

@@ -10,7 +10,8 @@ from pathlib import Path
 import numpy as np
 
 #: Scalar channels of every result, in the order of the CSV columns.
-CHANNELS = ("theta", "omega", "torque", "tip_ux", "tip_uy", "tip_vy", "kinetic", "strain", "work")
+CHANNELS = ("theta", "omega", "torque", "tip_ux", "tip_uy", "tip_vy", "kinetic", "strain", "work",
+            "angular_momentum")
 
 
 @dataclasses.dataclass(frozen=True)
@@ -26,7 +27,8 @@ class SimulationResult:
     channels : dict
         Scalar series: ``theta`` (rad), ``omega`` (rad/s), ``torque`` (hub torque, N m),
         ``tip_ux`` (m, longitudinal tip deformation ``w1(L) + wc(L)``), ``tip_uy`` (m),
-        ``tip_vy`` (m/s), ``kinetic``, ``strain`` (J) and ``work`` (J, work of the hub torque).
+        ``tip_vy`` (m/s), ``kinetic``, ``strain`` (J), ``work`` (J, work of the hub torque) and
+        ``angular_momentum`` (kg m^2/s, about the hub axis).
     meta : dict
         Basis, DOFs, coupling, solver, tolerances and timings (``derive_s``, ``simulate_s``).
 

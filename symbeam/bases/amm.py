@@ -108,9 +108,6 @@ class AssumedModes(ShapeBasis):
     def breakpoints(self) -> np.ndarray:
         return np.linspace(0.0, self.length, self.modes + 3)
 
-    def points_per_cell(self, degree: int) -> int:
-        return max(10, degree // 2 + 1)
-
     @property
     def raw_dofs(self) -> int:
         return self.modes

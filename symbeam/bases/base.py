@@ -91,8 +91,12 @@ class ShapeBasis(abc.ABC):
                 f"{self.n_axial} axial coordinates, bc {self.bc[0].value}-{self.bc[1].value}")
 
     def points_per_cell(self, degree: int) -> int:
-        """Gauss points per cell that integrate a polynomial of ``degree`` exactly."""
-        return degree // 2 + 1
+        """Gauss points per cell that integrate a polynomial of ``degree`` exactly.
+
+        A non-polynomial basis (``degree = None``) gets 10 points a cell at least: make its
+        cells short enough for that (one per half wave, say).
+        """
+        return degree // 2 + 1 if self.degree is not None else max(10, degree // 2 + 1)
 
     def quadrature(self, degree: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Gauss rule on every cell, exact for piecewise polynomials of ``degree``.

@@ -1,0 +1,54 @@
+"""Reproduce the paper's torque-driven manoeuvres: Fig 12 (tau0 = 10 N m) and Fig 13 (50 N m).
+
+    python examples/torque_manoeuvre.py --case torque-10
+    python examples/torque_manoeuvre.py --case torque-50
+
+The hub angle is free; J_h = 1 kg m^2 (the paper does not state it; see MODEL.md).
+Prints, for each method, the final hub angle, the residual tip vibration after the
+torque ends (10-20 s) and whether the integration went through.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+
+from symbeam import cases
+from symbeam.compare import amplitude_table, format_table, run_methods
+from symbeam.plotting import tip_figure
+
+FIGURES = {"torque-10": "fig12", "torque-50": "fig13"}
+METHODS = (("amm", 3), ("fem", 10), ("nspim", 21))
+
+
+def main(argv=None) -> list[dict]:
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--case", default="torque-10", choices=sorted(FIGURES))
+    p.add_argument("--out", default="out")
+    p.add_argument("--t-end", type=float, help="shorter span for a quick look (default 20 s)")
+    args = p.parse_args(argv)
+    case = cases.get(args.case)
+    t_end = args.t_end or case.t_end
+    window = (min(case.window[0], 0.75 * t_end), t_end)
+    print(f"{case.name}: {case.description}; simulating 0-{t_end:g} s")
+    runs = run_methods(case, METHODS, t_end=t_end)
+    rows = amplitude_table(runs, window)
+    for row, run in zip(rows, runs):
+        row["final_theta"] = float(run.result["theta"][-1]) if run.result is not None and run.error is None else None
+    print(format_table(rows, f"{case.name}: tip u_y vibration over {window[0]:g}-{window[1]:g} s"))
+    for row in rows:
+        theta = "-" if row["final_theta"] is None else f"{row['final_theta']:.4f} rad"
+        print(f"  {row['method']:<18} final hub angle {theta}")
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    (out / f"{case.name}_table.json").write_text(json.dumps(rows, indent=1))
+    path = out / f"{FIGURES[case.name]}_{case.name}.png"
+    tip_figure([r.result for r in runs], [r.label for r in runs], path,
+               ["theta", ("tip_uy", (0, min(15, t_end))), ("tip_uy", window)], title=case.description)
+    print(f"wrote {path}")
+    return rows
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,60 @@
+"""The dynamic example scripts and the simulation CLI run, on short spans."""
+
+from __future__ import annotations
+
+import importlib.util
+import json
+from pathlib import Path
+
+import pytest
+
+from symbeam.cli import main as cli
+
+EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
+
+
+def load(name: str):
+    spec = importlib.util.spec_from_file_location(name, EXAMPLES / f"{name}.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+@pytest.mark.parametrize("case", ["spinup-slow", "spinup-fast", "large-deformation"])
+def test_spinup_tables_example(tmp_path, case):
+    rows = load("spinup_tables").main(["--case", case, "--t-end", "2", "--methods", "three", "--out", str(tmp_path)])
+    assert [r["method"] for r in rows] == ["AMM 3 modes", "FEM 10 elements", "NS-PIM 21 nodes"]
+    fem = next(r for r in rows if r["basis"] == "fem")
+    assert fem["relative_error"] == 0.0 and fem["amplitude"] > 0
+    assert all(r["error"] is None for r in rows)
+    assert (tmp_path / f"{case}_table.json").exists()
+    assert list(tmp_path.glob("fig*.png"))
+
+
+@pytest.mark.parametrize("case", ["torque-10", "torque-50"])
+def test_torque_example(tmp_path, case):
+    rows = load("torque_manoeuvre").main(["--case", case, "--t-end", "2", "--out", str(tmp_path)])
+    thetas = [r["final_theta"] for r in rows]
+    assert max(thetas) - min(thetas) < 1e-3 * max(thetas)     # the bases agree on the hub angle
+    assert list(tmp_path.glob("fig1*.png"))
+
+
+def test_spinup_cli_writes_json_csv_plot(tmp_path, capsys):
+    out = tmp_path / "run.json"
+    code = cli(["spinup", "--basis", "fem", "--elements", "3", "--t-end", "1", "--dt", "0.05", "--quiet",
+                "--json", str(out), "--csv", str(tmp_path / "run.csv"), "--plot", str(tmp_path / "run.png")])
+    assert code == 0
+    data = json.loads(out.read_text())
+    assert set(data) >= {"t", "tip_ux", "tip_uy", "tip_vy", "theta", "omega", "energy", "basis", "dofs",
+                         "derive_s", "simulate_s"}
+    assert set(data["energy"]) == {"kinetic", "strain", "work"}
+    assert len(data["t"]) == len(data["tip_uy"]) == 21 and data["basis"] == "fem" and data["dofs"] == 9
+    assert (tmp_path / "run.csv").read_text().splitlines()[0].startswith("t,theta,omega")
+    assert (tmp_path / "run.png").stat().st_size > 1000
+    assert "simulate time" in capsys.readouterr().out
+
+
+def test_torque_cli_and_bad_input(capsys):
+    assert cli(["torque", "--basis", "amm", "--modes", "2", "--t-end", "0.5", "--dt", "0.1", "--quiet"]) == 0
+    assert cli(["torque", "--basis", "nspim", "--nodes", "1", "--t-end", "0.5", "--quiet"]) == 2
+    assert "nodes=1" in capsys.readouterr().err
