@@ -262,3 +262,62 @@ def test_bad_inputs_are_named():
     with pytest.raises(ValueError, match="basis.bc"):
         from symbeam import NSPIM
         HubBeamModel(WU_HAUG, NSPIM(5, WU_HAUG.length, bc="simply-simply"))
+
+
+def gauss_on(edges: np.ndarray, n: int = 8) -> tuple[np.ndarray, np.ndarray]:
+    """An n-point Gauss rule on each interval between ``edges``."""
+    g, w = np.polynomial.legendre.leggauss(n)
+    a, b = edges[:-1, None], edges[1:, None]
+    return (0.5 * (a + b) + 0.5 * (b - a) * g).ravel(), (0.5 * (b - a) * w).ravel()
+
+
+@pytest.mark.parametrize("basis,size", [("nspim", 5), ("fem", 3), ("amm", 3)])
+@pytest.mark.parametrize("coupling", ["full", "zero"])
+def test_kinetic_energy_matches_independent_quadrature(basis, size, coupling):
+    """T(q, qd) of the symbolic pipeline equals MODEL.md's integral on a finer, separate Gauss rule.
+
+    Here ``wc(x)`` at every outer point is its own Gauss rule on ``[0, x]`` split at the cell
+    edges (no cumulative sums), and every cell is cut in 8 pieces of 8 points.
+    """
+    beam = WU_HAUG.replace(hub_radius=0.3)
+    model = HubBeamModel.build(basis, size, beam, coupling)
+    b = model.basis
+    rng = np.random.default_rng(1)
+    q, qd = rng.normal(size=model.n) * 0.05, rng.normal(size=model.n) * 0.05
+    nA = b.n_axial
+    A, B, Ad, Bd = q[1:1 + nA], q[1 + nA:], qd[1:1 + nA], qd[1 + nA:]
+    fine = np.unique(np.concatenate([np.linspace(e0, e1, 9) for e0, e1 in zip(b.breakpoints[:-1], b.breakpoints[1:])]))
+    x, w = gauss_on(fine)
+
+    def wc_and_rate(xk):
+        if coupling == "zero":
+            return 0.0, 0.0
+        xs, ws = gauss_on(np.concatenate([fine[fine < xk], [xk]]))
+        s, sd = b.transverse(xs, 1) @ B, b.transverse(xs, 1) @ Bd
+        return -0.5 * ws @ s**2, -(ws @ (s * sd))
+
+    wc, wcd = np.array([wc_and_rate(xk) for xk in np.append(x, b.length)]).T
+    px = beam.hub_radius + x + b.axial(x) @ A + wc[:-1]
+    py = b.transverse(x) @ B
+    pxd, pyd = b.axial(x) @ Ad + wcd[:-1], b.transverse(x) @ Bd
+    speed2 = qd[0] ** 2 * (px**2 + py**2) + 2 * qd[0] * (px * pyd - py * pxd) + pxd**2 + pyd**2
+    T_ref = 0.5 * beam.hub_inertia * qd[0] ** 2 + 0.5 * beam.mass_per_length * (w @ speed2)
+    out = model.outputs(q=q, qd=qd)
+    assert float(out["kinetic"]) == pytest.approx(T_ref, rel=1e-10)
+    tip_ux = float(b.axial(np.array([b.length]))[0] @ A) + wc[-1]
+    assert float(out["tip_ux"]) == pytest.approx(tip_ux, rel=1e-10, abs=1e-15)
+
+
+def test_first_order_model_is_the_second_order_taylor_polynomial_of_T():
+    """T_full - T_first-order vanishes like eps^3 when the deformation is scaled by eps."""
+    full = HubBeamModel.build("fem", 3, WU_HAUG)
+    first = HubBeamModel.build("fem", 3, WU_HAUG, coupling="first-order")
+    rng = np.random.default_rng(2)
+    q, qd = rng.normal(size=full.n), rng.normal(size=full.n)
+    gaps = []
+    for eps in (1e-1, 5e-2, 2.5e-2):
+        s = np.r_[1.0, eps * np.ones(full.n - 1)]
+        T = lambda m: float(m.outputs(q=s * q, qd=s * qd)["kinetic"])
+        gaps.append(abs(T(full) - T(first)))
+    ratios = np.array(gaps[:-1]) / np.array(gaps[1:])
+    assert np.all((ratios > 7.0) & (ratios < 9.0)), ratios
