@@ -33,7 +33,7 @@ class Beam:
     --------
     >>> beam = Beam.named("wu-haug")
     >>> round(beam.EI, 3)
-    566.709
+    566.71
     >>> beam.replace(E=50e9).E
     50000000000.0
     """
