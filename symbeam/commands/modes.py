@@ -1,0 +1,141 @@
+"""``symbeam modes``: natural frequencies about steady spin (Campbell diagram).
+
+Examples::
+
+    symbeam modes --basis nspim --nodes 41 --gamma 0:10:1 --modes 3
+    symbeam modes --basis fem --elements 20 --gamma 0:10:0.5 --delta 0.5 --json out/fem.json --plot out/fem.png
+    symbeam modes --basis amm --modes-basis 10 --gamma 0,5,10 --workers 2
+    symbeam modes --basis nspim --gamma 0:10:1 --scheduler tcp://10.0.0.5:8786     # a Dask cluster
+
+The frequencies are those of the first ``--modes`` in-plane bending modes, dimensionless:
+``omega_bar = omega L^2 sqrt(rho S / E I)`` at ``gamma = Omega L^2 sqrt(rho S / E I)``, from the
+gyroscopic eigenproblem about the relative equilibrium (``--no-gyroscopic`` drops the
+gyroscopic matrix). ``--json`` writes ``{"gamma": [...], "omega_bar": [[mode 1, mode 2, ...]
+per gamma], "basis", "size", "dofs" (deformation coordinates, axial + transverse),
+"raw_dofs" (the basis's transverse DOFs before boundary conditions), "delta", ...}``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import contextlib
+import math
+
+import numpy as np
+
+from ..bases import BASES
+from ..beam import NAMED_BEAMS, Beam
+from ..energies import COUPLINGS
+from ..errors import bad_value
+from ..modal import campbell
+from ..sweep import ModelSpec, process_pool
+
+#: Default size of each basis and the flag that sets it.
+SIZES = {"nspim": ("nodes", 41), "fem": ("elements", 20), "amm": ("modes_basis", 10)}
+
+
+def add_parser(subparsers) -> argparse.ArgumentParser:
+    """Register ``modes`` on the CLI's subparsers."""
+    p = subparsers.add_parser(
+        "modes", help="natural frequencies about steady spin (Campbell diagram)",
+        description="Steady state at constant spin, linearisation by AD and the gyroscopic eigenproblem: "
+                    "frequencies of the first in-plane bending modes over spin rates, in the "
+                    "dimensionless form gamma = Omega L^2 sqrt(rho S/EI), omega_bar = omega L^2 sqrt(rho S/EI).")
+    g = p.add_argument_group("discretisation")
+    g.add_argument("--basis", choices=sorted(BASES), default="nspim", help="shape basis (default nspim)")
+    g.add_argument("--nodes", type=int, help="NS-PIM nodes (default 41)")
+    g.add_argument("--elements", type=int, help="FEM elements (default 20)")
+    g.add_argument("--modes-basis", type=int, help="assumed modes of the AMM basis (default 10)")
+    g.add_argument("--coupling", choices=COUPLINGS, default="full", help="coupling model (default full)")
+    b = p.add_argument_group("beam and spin")
+    b.add_argument("--beam", choices=sorted(NAMED_BEAMS), default="wu-haug", help="beam (default wu-haug)")
+    b.add_argument("--E", type=float, help="Young's modulus in Pa (default: the beam's)")
+    b.add_argument("--gamma", default="0:10:1",
+                   help="spin rates: START:STOP:STEP (STOP included) or a comma list (default 0:10:1)")
+    b.add_argument("--delta", type=float, default=0.0, help="hub radius ratio a / L (default 0)")
+    b.add_argument("--modes", type=int, default=3, help="bending modes to report (default 3)")
+    b.add_argument("--no-gyroscopic", action="store_true", help="drop the gyroscopic matrix (K phi = omega^2 M phi)")
+    r = p.add_argument_group("execution and output")
+    r.add_argument("--workers", type=int, default=1, help="local worker processes (default 1: in-process)")
+    r.add_argument("--scheduler", metavar="ADDRESS",
+                   help="run the sweep on a Dask cluster at ADDRESS (needs symbeam[distributed])")
+    r.add_argument("--json", metavar="PATH", help="write gamma, omega_bar, basis, dofs as JSON")
+    r.add_argument("--plot", metavar="PNG", help="write the Campbell diagram")
+    p.set_defaults(func=run)
+    return p
+
+
+def parse_gamma(text: str) -> np.ndarray:
+    """``"0:10:1"`` -> 0, 1, ..., 10 (stop included); ``"0,2.5,5"`` -> those values."""
+    try:
+        if ":" in text:
+            start, stop, step = (float(v) for v in text.split(":"))
+            if not (step > 0 and stop >= start and math.isfinite(stop - start)):
+                raise ValueError
+            n = int(math.floor((stop - start) / step + 1e-9))
+            values = start + step * np.arange(n + 1)
+        else:
+            values = np.array([float(v) for v in text.split(",")])
+    except ValueError:
+        raise bad_value("--gamma", text, "START:STOP:STEP with STEP > 0 and STOP >= START, or a comma list") from None
+    if values.size == 0 or not np.all(np.isfinite(values)):
+        raise bad_value("--gamma", text, "finite spin rates")
+    return values
+
+
+def spec_from(args: argparse.Namespace) -> ModelSpec:
+    """The model the arguments ask for; a size flag of another basis is an error."""
+    for basis, (flag, _) in SIZES.items():
+        if basis != args.basis and getattr(args, flag) is not None:
+            raise bad_value(f"--{flag.replace('_', '-')}", getattr(args, flag),
+                            f"only with --basis {basis} (this run uses --basis {args.basis})")
+    flag, default = SIZES.get(args.basis, ("nodes", 41))
+    size = getattr(args, flag)
+    size = default if size is None else size
+    beam = Beam.named(args.beam)
+    if args.E is not None:
+        beam = beam.replace(E=args.E)
+    if args.modes < 1:
+        raise bad_value("--modes", args.modes, "an integer >= 1")
+    return ModelSpec(args.basis, size, beam, args.coupling).with_delta(args.delta)
+
+
+def _executor(args: argparse.Namespace):
+    if args.scheduler:
+        if args.workers != 1:
+            raise bad_value("--workers", args.workers, "1 (the default) with --scheduler: the cluster has its workers")
+        try:
+            from distributed import Client
+        except ImportError:
+            raise bad_value("--scheduler", args.scheduler,
+                            "an address used with Dask installed (pip install 'symbeam[distributed]')") from None
+        return _dask_executor(Client(args.scheduler))
+    if args.workers < 1:
+        raise bad_value("--workers", args.workers, "an integer >= 1")
+    return process_pool(args.workers) if args.workers > 1 else contextlib.nullcontext()
+
+
+@contextlib.contextmanager
+def _dask_executor(client):
+    try:
+        yield client.get_executor()
+    finally:
+        client.close()
+
+
+def run(args: argparse.Namespace) -> int:
+    spec = spec_from(args)
+    gamma = parse_gamma(args.gamma)
+    with _executor(args) as executor:
+        diagram = campbell(spec, gamma, args.modes, gyroscopic=not args.no_gyroscopic, executor=executor)
+    print(diagram.table())
+    if not diagram.stable.all():
+        print(f"# unstable (growing) modes at gamma = {diagram.gamma[~diagram.stable].tolist()}")
+    print(f"# {len(gamma)} points in {diagram.sweep.seconds:.2f} s ({diagram.sweep.executor}, "
+          f"{len(diagram.sweep.workers)} worker process(es))")
+    if args.json:
+        print(f"# wrote {diagram.save_json(args.json)}")
+    if args.plot:
+        diagram.plot(args.plot)
+        print(f"# wrote {args.plot}")
+    return 0

@@ -1,0 +1,93 @@
+"""Sweeps: one API over in-process, process-pool and Dask executors, with models built once per worker."""
+
+import concurrent.futures
+import functools
+
+import numpy as np
+import pytest
+
+from symbeam.beam import Beam
+from symbeam.modal import campbell, convergence_study
+from symbeam.sweep import ModelSpec, cache_stats, grid, model_for, process_pool, sweep
+
+GAMMA = [0.0, 2.5, 5.0, 7.5, 10.0]
+SPEC = ModelSpec("fem", 6)
+
+
+def _power(x, p=2):
+    return x**p
+
+
+def _fails(x):
+    if x == 2:
+        raise ArithmeticError("point 2")
+    return x
+
+
+def test_grid_is_the_cartesian_product_in_order():
+    pts = grid(a=[1, 2], b=["x", "y", "z"])
+    assert len(pts) == 6 and pts[0] == {"a": 1, "b": "x"} and pts[1] == {"a": 1, "b": "y"} and pts[-1] == {"a": 2, "b": "z"}
+    with pytest.raises(ValueError, match="b"):
+        grid(a=[1], b=[])
+
+
+def test_sweep_collects_in_point_order_with_fixed_arguments():
+    res = sweep(_power, {"x": [3, 1, 2]}, fixed={"p": 3})
+    assert res.values == (27, 1, 8) and res.column("x") == [3, 1, 2] and res.executor == "in-process"
+    with concurrent.futures.ThreadPoolExecutor(2) as ex:              # any Executor
+        assert sweep(functools.partial(_power, p=3), [{"x": 3}, {"x": 1}], executor=ex).values == (27, 1)
+    with pytest.raises(ArithmeticError, match="point 2"):
+        sweep(_fails, {"x": [1, 2, 3]})
+    with pytest.raises(ValueError, match="fixed"):
+        sweep(_power, {"x": [1]}, fixed={"x": 2})
+    with pytest.raises(ValueError, match="executor"):
+        sweep(_power, {"x": [1]}, executor="processes")
+    with pytest.raises(ValueError, match="points"):
+        sweep(_power, [])
+
+
+def test_model_spec_is_a_cache_key_and_models_are_built_once():
+    a, b = ModelSpec("fem", 3), ModelSpec("fem", 3, Beam.named("wu-haug"))
+    assert a == b and hash(a) == hash(b)
+    assert ModelSpec("nspim", np.linspace(0, 8, 5)).size == (0.0, 2.0, 4.0, 6.0, 8.0)
+    assert a.with_delta(0.5).beam.hub_radius == 4.0 and a.with_delta(0.5) != a
+    before = cache_stats()["builds"]
+    m1, m2 = model_for(a), model_for(b)
+    assert m1 is m2 and cache_stats()["builds"] - before <= 1
+    with pytest.raises(ValueError, match="basis"):
+        ModelSpec("spline", 3)
+    with pytest.raises(ValueError, match="size"):
+        ModelSpec("fem", 2.5)
+
+
+@pytest.fixture(scope="module")
+def serial():
+    return campbell(SPEC, GAMMA, 3), convergence_study("nspim", (6, 11), gamma=(0.0, 10.0), modes=2)
+
+
+def _check_identical(serial, diagram, study):
+    np.testing.assert_array_equal(diagram.omega_bar, serial[0].omega_bar)
+    np.testing.assert_array_equal(study.omega_bar, serial[1].omega_bar)
+    # built once per worker: each process derived the one Campbell model, not one per point
+    workers = diagram.sweep.models_built
+    assert 1 <= len(workers) <= 2 and set(workers.values()) == {1}, workers
+    # the convergence study has two models (6 and 11 nodes): at most two builds in any worker
+    assert max(study.sweep.models_built.values()) <= 3
+
+
+def test_sweep_is_identical_in_a_process_pool(serial):
+    with process_pool(2) as ex:
+        diagram = campbell(SPEC, GAMMA, 3, executor=ex)
+        study = convergence_study("nspim", (6, 11), gamma=(0.0, 10.0), modes=2, executor=ex)
+    assert diagram.sweep.executor == "ProcessPoolExecutor"
+    _check_identical(serial, diagram, study)
+
+
+def test_sweep_is_identical_on_a_dask_local_cluster(serial):
+    distributed = pytest.importorskip("distributed")
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None,
+                                  silence_logs=40) as cluster, distributed.Client(cluster) as client:
+        ex = client.get_executor()
+        diagram = campbell(SPEC, GAMMA, 3, executor=ex)
+        study = convergence_study("nspim", (6, 11), gamma=(0.0, 10.0), modes=2, executor=ex)
+    _check_identical(serial, diagram, study)
