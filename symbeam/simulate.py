@@ -36,6 +36,10 @@ class SystemDAE:
     ``dae`` has the keys ``x``, ``z`` (IDAS only), ``p``, ``t``, ``ode``, ``alg``, ``quad``;
     ``p = (t_shift,)``: the integrator runs on local time ``t`` and the drive sees
     ``t + t_shift``, so one integrator serves every chunk of a long run.
+
+    The implicit form is built entirely of ``SX`` (the integrator's Jacobians are then plain
+    scalar expression graphs); the explicit form is ``MX`` around a sparse LDL solve of the
+    mass matrix, whose entries come from one ``SX`` function.
     """
 
     dae: dict
@@ -46,11 +50,40 @@ class SystemDAE:
     accel: ca.Function         # (x, t) -> qdd of all coordinates
     torque: ca.Function        # (x, t) -> hub torque
     x_names: tuple[str, ...]
+    torque_z: ca.Function | None = None    # (x, z, t, t_shift) -> hub torque, implicit form only
+    n_z: int = 0
+    hub_acceleration: ca.Function | None = None   # (t) -> theta'' of a prescribed drive
 
     def initial_state(self, q0: np.ndarray, qd0: np.ndarray) -> np.ndarray:
         if self.kind == "prescribed":
             return np.concatenate([q0, qd0[1:]])
         return np.concatenate([q0, qd0])
+
+    def function(self) -> ca.Function:
+        """The DAE as one Function ``(t, x, z, p, u) -> (ode, alg, quad, zero)``, the layout
+        ``casadi.integrator`` accepts in place of the dict (used for code generation)."""
+        d = self.dae
+        X = ca.SX if isinstance(d["x"], ca.SX) else ca.MX
+        z = d.get("z", X(0, 1))
+        return ca.Function("dae", [d["t"], d["x"], z, d["p"], X(0, 1)],
+                           [d["ode"], d.get("alg", X(0, 1)), d["quad"], X(0, 1)],
+                           ["t", "x", "z", "p", "u"], ["ode", "alg", "quad", "zero"])
+
+
+def _coordinates(model: HubBeamModel, drive, X):
+    """Symbols ``x, t, t_shift`` and the coordinates, rates and drive terms expressed in them."""
+    n = model.n
+    t, shift = X.sym("t"), X.sym("t_shift")
+    drv = drive.expression(t + shift)
+    if drive.kind == "prescribed":
+        theta, qf, vf = X.sym("theta"), X.sym("qf", n - 1), X.sym("vf", n - 1)
+        x = ca.vertcat(theta, qf, vf)
+        q, qd = ca.vertcat(theta, qf), ca.vertcat(drv, vf)
+        alpha = ca.jacobian(drv, t)
+    else:
+        q, qd = X.sym("q", n), X.sym("qd", n)
+        x, alpha = ca.vertcat(q, qd), None
+    return x, t, shift, drv, q, qd, alpha
 
 
 def build_dae(model: HubBeamModel, drive, form: str = "implicit") -> SystemDAE:
@@ -61,43 +94,55 @@ def build_dae(model: HubBeamModel, drive, form: str = "implicit") -> SystemDAE:
     if kind not in ("prescribed", "torque"):
         raise bad_value("drive", drive, "a drive from symbeam.drive (PrescribedSpin, SpinUp, AppliedTorque, SineTorque)")
     eom, n = model.eom, model.n
-    t, shift = ca.MX.sym("t"), ca.MX.sym("t_shift")
-    drv = drive.expression(t + shift)
-    if kind == "prescribed":
-        theta, qf, vf = ca.MX.sym("theta"), ca.MX.sym("qf", n - 1), ca.MX.sym("vf", n - 1)
-        x = ca.vertcat(theta, qf, vf)
-        q, qd = ca.vertcat(theta, qf), ca.vertcat(drv, vf)
-        alpha = ca.jacobian(drv, t)
-        M, f = eom.mass_matrix(q, qd), eom.forcing(q, qd, 0)
-        acc_f = ca.solve(M[1:, 1:], f[1:] - M[1:, 0] * alpha, "ldl")
-        qdd = ca.vertcat(alpha, acc_f)
-        torque = eom.residual(q, qd, qdd, 0)[0]
-        labels = ("theta",) + eom.labels[1:] + tuple("d" + s for s in eom.labels[1:])
-    else:
-        q, qd = ca.MX.sym("q", n), ca.MX.sym("qd", n)
-        x = ca.vertcat(q, qd)
-        M, f = eom.mass_matrix(q, qd), eom.forcing(q, qd, drv)
-        qdd = ca.solve(M, f, "ldl")
-        torque = drv
-        labels = eom.labels + tuple("d" + s for s in eom.labels)
-    rate = qd[0]
-    fn = lambda name, out: ca.Function(name, [x, t, shift], out, ["x", "t", "t_shift"],
-                                       ["q", "qd"] if len(out) == 2 else [name])
-    if form == "explicit":
-        ode = ca.vertcat(qd[0], qd[1:], qdd[1:]) if kind == "prescribed" else ca.vertcat(qd, qdd)
-        dae = {"x": x, "p": shift, "t": t, "ode": ode, "quad": torque * rate}
-    else:
+    labels = (("theta",) + eom.labels[1:] + tuple("d" + s for s in eom.labels[1:]) if kind == "prescribed"
+              else eom.labels + tuple("d" + s for s in eom.labels))
+    # a drive written with MX operations cannot enter an SX graph
+    probe = drive.expression(ca.SX.sym("t"))
+    X = ca.SX if isinstance(probe, ca.SX) else ca.MX
+    torque_z, n_z = None, 0
+    if form == "implicit":
+        x, t, shift, drv, q, qd, alpha = _coordinates(model, drive, X)
         if kind == "prescribed":
-            z = ca.MX.sym("a", n - 1)
-            res = eom.residual(q, qd, ca.vertcat(alpha, z), 0)
-            ode, alg, tq = ca.vertcat(drv, vf, z), res[1:], res[0]
+            z = X.sym("a", n - 1)
+            qdd = ca.vertcat(alpha, z)
+            res = eom.residual(q, qd, qdd, 0)
+            ode, alg, tq = ca.vertcat(drv, x[n:], z), res[1:], res[0]
         else:
-            z = ca.MX.sym("a", n)
+            z = X.sym("a", n)
+            qdd = z
             ode, alg, tq = ca.vertcat(qd, z), eom.residual(q, qd, z, drv), drv
-        dae = {"x": x, "z": z, "p": shift, "t": t, "ode": ode, "alg": alg, "quad": tq * rate}
-    return SystemDAE(dae=dae, form=form, kind=kind, n_x=x.numel(),
-                     full_state=fn("full_state", [q, qd]), accel=fn("accel", [qdd]),
-                     torque=fn("torque", [torque]), x_names=labels)
+        dae = {"x": x, "z": z, "p": shift, "t": t, "ode": ode, "alg": alg, "quad": tq * qd[0]}
+        torque_z = ca.Function("torque_z", [x, z, t, shift], [tq], ["x", "z", "t", "t_shift"], ["torque"])
+        n_z = z.numel()
+    # the explicit form (and the accelerations/torque read from the states) need M^-1: MX + sparse LDL
+    xs, ts, shs, drvs, qs, qds, alphas = _coordinates(model, drive, X)
+    M, f = eom.mass_matrix(qs, qds), eom.forcing(qs, qds, 0 if kind == "prescribed" else drvs)
+    if kind == "prescribed":
+        mats = ca.Function("mf", [xs, ts, shs], [M[1:, 1:], f[1:] - M[1:, 0] * alphas, alphas])
+    else:
+        mats = ca.Function("mf", [xs, ts, shs], [M, f, X(0, 1)])
+    xm, tm, sm = ca.MX.sym("x", xs.numel()), ca.MX.sym("t"), ca.MX.sym("t_shift")
+    Mm, fm, am = mats(xm, tm, sm)
+    acc = ca.solve(Mm, fm, "ldl")
+    state = ca.Function("state", [xs, ts, shs], [qs, qds, drvs])
+    qm, qdm, drvm = state(xm, tm, sm)
+    qddm = ca.vertcat(am, acc)
+    if kind == "prescribed":
+        torque = eom.residual(qm, qdm, qddm, 0)[0]
+    else:
+        torque = drvm
+    if form == "explicit":
+        ode = ca.vertcat(qdm[0], qdm[1:], acc) if kind == "prescribed" else ca.vertcat(qdm, acc)
+        dae = {"x": xm, "p": sm, "t": tm, "ode": ode, "quad": torque * qdm[0]}
+    fn = lambda name, out: ca.Function(name, [xm, tm, sm], out, ["x", "t", "t_shift"],
+                                       ["q", "qd"] if len(out) == 2 else [name])
+    hub_acc = None
+    if kind == "prescribed":
+        hub_acc = ca.Function("hub_acceleration", [ts], [ca.substitute(alphas, shs, 0)], ["t"], ["alpha"])
+    return SystemDAE(dae=dae, form=form, kind=kind, n_x=xm.numel(),
+                     full_state=fn("full_state", [qm, qdm]), accel=fn("accel", [qddm]),
+                     torque=fn("torque", [torque]), x_names=labels, torque_z=torque_z, n_z=n_z,
+                     hub_acceleration=hub_acc)
 
 
 def _time_grid(t_end, dt, t) -> np.ndarray:
@@ -137,8 +182,8 @@ class _Progress:
 
 def simulate(model: HubBeamModel, drive, t_end: float = 20.0, dt: float = 0.01, t=None,
              solver: str = "idas", rtol: float = 1e-6, atol: float = 1e-8, q0=None, qd0=None,
-             progress: bool | None = None, options: dict | None = None, label: str | None = None
-             ) -> SimulationResult:
+             progress: bool | None = None, options: dict | None = None, label: str | None = None,
+             compiled: bool = False) -> SimulationResult:
     """Integrate the hub-beam equations and collect the named outputs.
 
     Parameters
@@ -159,6 +204,10 @@ def simulate(model: HubBeamModel, drive, t_end: float = 20.0, dt: float = 0.01, 
         Progress on stderr: ``None`` shows it once a run takes more than 2 s; ``False`` never.
     options : dict, optional
         Further options for ``casadi.integrator``.
+    compiled : bool
+        Run on the equations generated as C and compiled into a shared library
+        (:mod:`symbeam.codegen`; cached, so only the first run pays ``meta["codegen_s"]``);
+        without a C compiler this falls back to the CasADi virtual machine with a warning.
 
     Returns
     -------
@@ -178,6 +227,12 @@ def simulate(model: HubBeamModel, drive, t_end: float = 20.0, dt: float = 0.01, 
     grid = _time_grid(t_end, dt, t)
     start = time.perf_counter()
     sys_dae = build_dae(model, drive, "implicit" if solver == "idas" else "explicit")
+    oracle, codegen_s = sys_dae.dae, 0.0
+    if compiled:
+        from .codegen import compiled_dae
+        lib = compiled_dae(model, drive, sys_dae.form, sys_dae=sys_dae)
+        if lib is not None:
+            oracle, codegen_s = lib.dae, lib.codegen_s
     q0 = np.zeros(model.n) if q0 is None else np.asarray(q0, dtype=float).copy()
     qd0 = np.zeros(model.n) if qd0 is None else np.asarray(qd0, dtype=float).copy()
     for name, v in (("q0", q0), ("qd0", qd0)):
@@ -190,74 +245,120 @@ def simulate(model: HubBeamModel, drive, t_end: float = 20.0, dt: float = 0.01, 
     x0 = sys_dae.initial_state(q0, qd0)
     # BDF orders 3-5 are not A-stable: the undamped axial and high bending modes (eigenvalues
     # near the imaginary axis, up to ~1e4 rad/s) make them collapse the step; BDF2 is A-stable.
-    opts = {"abstol": atol, "reltol": rtol, "max_num_steps": 200000, "max_order": 2}
+    # The Newton matrix of IDAS, [[-cj I, 0, 0], [0, -cj I, I], [dr/dq, dr/dv, M]], is solved
+    # by sparse LU (csparse): twice as fast as CasADi's default sparse QR on these blocks.
+    opts = {"abstol": atol, "reltol": rtol, "max_num_steps": 200000, "max_order": 2,
+            "linear_solver": "csparse"}
     if solver == "idas":
         opts["suppress_algebraic"] = True
     opts.update(options or {})
     label = label or f"{model.basis.name} {solver}"
-    X, W, err = _integrate(sys_dae, solver, grid, x0, opts, _Progress(label, grid[-1], progress))
-    simulate_s = time.perf_counter() - start
+    # a deformation coordinate beyond 1000 beam lengths has left any meaning: stop as a failure
+    X, W, err, steps = _integrate(sys_dae, oracle, solver, grid, x0, opts, _Progress(label, grid[-1], progress),
+                                  n_q=model.n, diverged=1e3 * model.beam.length)
+    simulate_s = time.perf_counter() - start - codegen_s
     res = _collect(model, sys_dae, grid[:len(X)], np.array(X), np.array(W), solver, rtol, atol, simulate_s)
+    res.meta.update(codegen_s=codegen_s, compiled=oracle is not sys_dae.dae, steps=steps)
     if err is not None:
         t_fail, why = err
         raise SimulationError(
             f"{solver} failed at t = {t_fail:.6g} s ({model.basis.name}, {model.dofs} DOFs, coupling "
             f"{model.coupling}): {why}. The trajectory up to t = {res.t[-1]:.6g} s is in .partial. "
             "Hints: a diverging response (large deformation with coupling='zero' or too few modes) cannot "
-            "be integrated; otherwise try tighter rtol/atol or the other solver.", t_fail, partial=res)
+            "be integrated; otherwise try tighter rtol/atol or the other solver.", t_fail, partial=res,
+            reason=why)
     return res
 
 
-def _integrate(sys_dae: SystemDAE, solver, grid, x0, opts, progress):
-    """Integrate chunk by chunk; returns states, work and ``None`` or ``(t_fail, reason)``."""
+def _integrate(sys_dae: SystemDAE, oracle, solver, grid, x0, opts, progress, n_q: int = 1,
+               diverged: float = np.inf):
+    """Integrate chunk by chunk; returns states, work, ``None`` or ``(t_fail, reason)``, and steps.
+
+    One integrator serves every chunk (the drive's clock is shifted by ``p``). A restart costs
+    the step-size history and the Newton matrix, so a long run has only 10 chunks (a fast one
+    finishes in one call after the first), and IDAS restarts from the accelerations it ended
+    with (consistent: no ``IDACalcIC``).
+    """
     n_int = len(grid) - 1
     steps = np.diff(grid)
     uniform = np.allclose(steps, steps[0], rtol=1e-9, atol=0)
-    chunk = max(1, math.ceil(n_int / 20)) if uniform and n_int > 40 else n_int
-    cache: dict[int, ca.Function] = {}
+    chunk = max(1, math.ceil(n_int / 10)) if uniform and n_int > 40 else n_int
+    cache: dict = {}
+    n_steps = [0]
+    if sys_dae.n_z:
+        opts = {"calc_ic": False, **opts}
+
+    build_s = [0.0]
 
     def integrator(k: int, i0: int) -> ca.Function:
         key = k if uniform else (k, i0)
         if key not in cache:
             tout = grid[i0 + 1:i0 + k + 1] - grid[i0]
-            cache[key] = ca.integrator("sim", solver, sys_dae.dae, 0.0, tout.tolist(), opts)
+            t0 = time.perf_counter()
+            cache[key] = ca.integrator("sim", solver, oracle, 0.0, tout.tolist(), opts)
+            build_s[0] = time.perf_counter() - t0
         return cache[key]
 
+    def run(k: int, i0: int):
+        F = integrator(k, i0)
+        args = {"x0": X[-1], "p": grid[i0]}
+        if sys_dae.n_z:
+            args["z0"] = z[0]
+        out = F(**args)
+        n_steps[0] += int(F.stats().get("nsteps", 0))
+        xs = out["xf"].full().reshape(sys_dae.n_x, -1).T
+        if sys_dae.n_z:
+            z[0] = out["zf"].full().reshape(sys_dae.n_z, -1)[:, -1]
+        return xs, out["qf"].full().ravel()
+
     X, W = [np.asarray(x0, dtype=float)], [0.0]
-    i = 0
+    z = [None]
+    if sys_dae.n_z:
+        z[0] = sys_dae.accel(X[0], 0.0, grid[0]).full().ravel()[_z_offset(sys_dae):]
+    i, t_start = 0, time.perf_counter()
     while i < n_int:
         k = min(chunk, n_int - i)
+        if i == chunk and k < n_int - i:
+            # fast run: finish in one call when that is projected to take < 2 s and a second
+            # integrator costs less than the restarts it saves (cheap with compiled C)
+            per_chunk = (time.perf_counter() - t_start - build_s[0])
+            rest = (n_int - i) / chunk * per_chunk
+            if rest < 2.0 and build_s[0] < 0.5 * rest:
+                k = n_int - i
+        z_start = z[0]
         try:
-            xs, ws = _call(integrator(k, i), X[-1], grid[i], sys_dae.n_x)
+            xs, ws = run(k, i)
         except RuntimeError as err:
             # redo the chunk interval by interval to find where it fails
+            z[0] = z_start
             for j in range(k):
                 try:
-                    xs, ws = _call(integrator(1, i + j), X[-1], grid[i + j], sys_dae.n_x)
+                    xs, ws = run(1, i + j)
                 except RuntimeError as err2:
                     progress.close()
-                    return X, W, (grid[i + j], _reason(err2))
+                    return X, W, (grid[i + j], _reason(err2)), n_steps[0]
                 X.append(xs[0]), W.append(W[-1] + ws[0])
             progress.close()
-            return X, W, (grid[i + k], _reason(err))
-        bad = ~np.all(np.isfinite(xs), axis=1)
+            return X, W, (grid[i + k], _reason(err)), n_steps[0]
+        finite = np.all(np.isfinite(xs), axis=1)
+        bad = ~finite | (np.abs(np.where(finite[:, None], xs[:, 1:n_q], 0)).max(axis=1, initial=0) > diverged)
         if bad.any():
             first = int(np.argmax(bad))
             X.extend(xs[:first]), W.extend(W[-1] + ws[:first])
             progress.close()
-            return X, W, (grid[i + first + 1], "the solution is no longer finite (NaN or inf)")
+            why = ("the solution is no longer finite (NaN or inf)" if not finite[first] else
+                   f"the solution diverged (a deformation coordinate exceeds {diverged:g})")
+            return X, W, (grid[i + first + 1], why), n_steps[0]
         X.extend(xs), W.extend(W[-1] + ws)
         i += k
         progress.update(grid[i])
     progress.close()
-    return X, W, None
+    return X, W, None, n_steps[0]
 
 
-def _call(F: ca.Function, x0, t0, n_x):
-    out = F(x0=x0, p=t0)
-    xs = np.array(out["xf"]).reshape(n_x, -1).T
-    ws = np.array(out["qf"]).ravel()
-    return xs, ws
+def _z_offset(sys_dae: SystemDAE) -> int:
+    """Index of the first acceleration that is an algebraic variable (1 with a prescribed hub)."""
+    return 1 if sys_dae.kind == "prescribed" else 0
 
 
 def _reason(err: Exception) -> str:
@@ -272,11 +373,27 @@ def _reason(err: Exception) -> str:
     return text.strip().splitlines()[-1][:300] if text.strip() else type(err).__name__
 
 
+def _torque(model, sys_dae, q, qd, grid) -> np.ndarray:
+    """Hub torque at the output points; with a prescribed rate it is ``residual[0]`` at the
+    accelerations ``M^-1 f``, solved here in one batch (numpy) rather than point by point."""
+    N, n = len(grid), model.n
+    if sys_dae.kind == "torque":
+        return np.array(sys_dae.torque.map(N)(np.c_[q, qd].T, grid[None, :], np.zeros((1, N)))).ravel()
+    eom = model.eom
+    M = np.array(eom.mass_matrix.map(N)(q.T, qd.T)).reshape(n, N, n).transpose(1, 0, 2)
+    f = np.array(eom.forcing.map(N)(q.T, qd.T, np.zeros((1, N)))).T
+    alpha = np.array(sys_dae.hub_acceleration.map(N)(grid[None, :])).ravel()
+    rhs = f[:, 1:] - M[:, 1:, 0] * alpha[:, None]
+    acc = np.linalg.solve(M[:, 1:, 1:], rhs[..., None])[..., 0]
+    qdd = np.c_[alpha, acc]
+    return np.array(eom.residual.map(N)(q.T, qd.T, qdd.T, np.zeros((1, N)))).ravel()[:N]
+
+
 def _collect(model, sys_dae, grid, X, W, solver, rtol, atol, simulate_s) -> SimulationResult:
     N = len(grid)
     args = (X.T, grid[None, :], np.zeros((1, N)))
     q, qd = (np.array(v).T for v in sys_dae.full_state.map(N)(*args))
-    torque = np.array(sys_dae.torque.map(N)(*args)).ravel()
+    torque = _torque(model, sys_dae, q, qd, grid)
     outs = model.outputs.map(N)(q.T, qd.T)
     names = model.outputs.name_out()
     channels = {"theta": q[:, 0], "omega": qd[:, 0], "torque": torque}

@@ -30,6 +30,8 @@ def add_simulation_arguments(p: argparse.ArgumentParser) -> None:
     s.add_argument("--solver", default="idas", choices=SOLVERS, help="idas: implicit form; cvodes: explicit")
     s.add_argument("--rtol", type=float, default=1e-6)
     s.add_argument("--atol", type=float, default=1e-8)
+    s.add_argument("--compiled", action="store_true",
+                   help="run on the equations generated as C and compiled (cached; see symbeam codegen)")
     o = p.add_argument_group("output")
     o.add_argument("--json", metavar="PATH", help="write the time series as JSON")
     o.add_argument("--csv", metavar="PATH", help="write the scalar channels as CSV")
@@ -55,7 +57,8 @@ def run_and_report(args, drive, window: tuple[float, float]) -> int:
     """Derive, simulate, print a summary and write the requested files."""
     model = HubBeamModel.build(args.basis, basis_size(args), beam_from(args), args.model)
     res = simulate(model, drive, t_end=args.t_end, dt=args.dt, solver=args.solver, rtol=args.rtol,
-                   atol=args.atol, progress=False if args.quiet else None)
+                   atol=args.atol, progress=False if args.quiet else None,
+                   compiled=getattr(args, "compiled", False))
     t0, t1 = window
     inside = res.window(t0, t1).any()
     print(f"{model.describe().splitlines()[0]}")

@@ -1,0 +1,272 @@
+"""C code of the hub-beam equations: generate, compile, cache and load back.
+
+The integrators need two functions, written here as self-contained C by CasADi's
+``CodeGenerator`` (no CasADi runtime is needed to compile or call them):
+
+``dae(t, x, z, p, u) -> (ode, alg, quad, zero)``
+    The layout ``casadi.integrator`` takes in place of a DAE dict.
+    *implicit* form (IDAS): ``x' = ode``, ``0 = alg = M(q) a - f(q, q', t)`` with the
+    accelerations ``z = a``; *explicit* form (CVODES): ``x' = ode`` with ``M(q)^-1 f``
+    solved inside (a sparse LDL factorisation of the generated mass matrix), no ``z``.
+``jac_dae(t, x, z, p, u, out_ode, out_alg, out_quad, out_zero) -> (jac_ode_t, jac_ode_x, ...)``
+    Its Jacobian blocks, the name CasADi looks for when it differentiates an external
+    function. The explicit form's Jacobian is formed without differentiating the solve:
+    with ``a = M^-1 f`` and the residual ``r(x, t, a) = M a - f``,
+    ``da/dx = -M^-1 dr/dx`` (the dense ``dM/dq`` tensor never appears).
+
+The explicit library also exports ``rhs(t, x, p) -> xdot``, ``rhs_jac(t, x, p) -> J`` (dense)
+and ``tip(x) -> (tip_ux, tip_uy, tip_vy)`` for use from plain C (see ``generated/``).
+
+``dae`` is compiled with ``-O2``; the Jacobian, large and evaluated only when the
+integrator refreshes its Newton matrix, with ``-O0`` so that compiling stays quick.
+
+Compiled libraries are cached under ``$SYMBEAM_CACHE`` (default ``~/.cache/symbeam``) by a
+hash of the serialised equations, the compiler and its flags.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import hashlib
+import os
+import shutil
+import subprocess
+import tempfile
+import time
+import warnings
+from pathlib import Path
+
+import casadi as ca
+
+from .errors import bad_value
+from .model import HubBeamModel
+from .simulate import SystemDAE, _coordinates, build_dae
+
+FORMS = ("explicit", "implicit")
+#: Optimisation flags of the two translation units (equations, Jacobian).
+FLAGS = {"dae": "-O2", "jac": "-O0"}
+
+
+def cache_dir() -> Path:
+    """Where compiled libraries are kept: ``$SYMBEAM_CACHE`` or ``~/.cache/symbeam``."""
+    return Path(os.environ.get("SYMBEAM_CACHE") or Path.home() / ".cache" / "symbeam")
+
+
+def find_compiler() -> str | None:
+    """The C compiler: ``$CC`` if set, else the first of ``cc``, ``gcc``, ``clang`` on the PATH."""
+    for name in ([os.environ["CC"]] if os.environ.get("CC") else []) + ["cc", "gcc", "clang"]:
+        path = shutil.which(name.split()[0])
+        if path:
+            return path
+    return None
+
+
+@dataclasses.dataclass(frozen=True)
+class GeneratedFunctions:
+    """The Functions written to C: ``dae`` and ``jac_dae``, plus the helpers of the explicit form."""
+
+    form: str
+    dae: ca.Function
+    jac: ca.Function
+    helpers: tuple[ca.Function, ...]
+    sys_dae: SystemDAE
+
+
+
+def library_key(dae: ca.Function, form: str, compiler: str = "") -> str:
+    """Hash naming the compiled library: the serialised equations (which determine their
+    Jacobian and helpers), the form, the CasADi and symbeam versions, the compiler and flags."""
+    from . import __version__
+    h = hashlib.sha256(dae.serialize().encode())
+    h.update(f"{form}|{ca.__version__}|{__version__}|{compiler}|{FLAGS}".encode())
+    return h.hexdigest()[:20]
+
+
+def functions(model: HubBeamModel, drive, form: str = "implicit", sys_dae: SystemDAE | None = None
+              ) -> GeneratedFunctions:
+    """The Functions of ``model`` moved by ``drive`` that :func:`write_sources` turns into C."""
+    if form not in FORMS:
+        raise bad_value("form", form, f"one of {FORMS}")
+    sys_dae = sys_dae if sys_dae is not None and sys_dae.form == form else build_dae(model, drive, form)
+    dae = sys_dae.function()
+    if form == "implicit":
+        return GeneratedFunctions(form, dae, dae.jacobian(), (), sys_dae)
+    jac, helpers = _explicit_jacobian(model, drive, dae, sys_dae)
+    return GeneratedFunctions(form, dae, jac, helpers, sys_dae)
+
+
+def _explicit_jacobian(model, drive, dae, sys_dae):
+    """``jac_dae`` of the explicit form by ``da/dx = -M^-1 dr/dx``, and the plain-C helpers."""
+    x, t, shift, drv, q, qd, alpha = _coordinates(model, drive, ca.SX)
+    eom, n = model.eom, model.n
+    if sys_dae.kind == "prescribed":
+        a = ca.SX.sym("a", n - 1)
+        r = eom.residual(q, qd, ca.vertcat(alpha, a), 0)[1:]
+        M = eom.mass_matrix(q, qd)[1:, 1:]
+        structural = ca.vertcat(drv, x[n:])            # theta' = Omega(t), q_f' = v_f
+    else:
+        a = ca.SX.sym("a", n)
+        r = eom.residual(q, qd, a, drv)
+        M = eom.mass_matrix(q, qd)
+        structural = qd
+    pieces = ca.Function("pieces", [x, t, shift, a],
+                         [M, ca.jacobian(r, x), ca.jacobian(r, t),
+                          ca.jacobian(structural, x), ca.jacobian(structural, t)])
+    nx = sys_dae.n_x
+    xm, tm, pm = ca.MX.sym("x", nx), ca.MX.sym("t"), ca.MX.sym("p")
+    zm, um = ca.MX(0, 1), ca.MX(0, 1)
+    ode, _, quad, _ = dae(tm, xm, zm, pm, um)
+    acc = ode[nx - a.numel():]
+    Mm, rx, rt, sx, st = pieces(xm, tm, pm, acc)
+    ax, at = -ca.solve(Mm, ca.densify(rx), "ldl"), -ca.solve(Mm, ca.densify(rt), "ldl")
+    jx, jt = ca.vertcat(sx, ax), ca.vertcat(st, at)     # the drive sees t + p: d/dp = d/dt
+    blocks = {("ode", "t"): jt, ("ode", "x"): jx, ("ode", "p"): jt}
+    ins = [tm, xm, zm, pm, um]
+    names_in, names_out = dae.name_in(), dae.name_out()
+    outs, onames = [], []
+    for o in names_out:
+        for i, v in zip(names_in, ins):
+            rows = dae.size1_out(o)
+            outs.append(blocks.get((o, i), ca.MX(rows, v.numel())))
+            onames.append(f"jac_{o}_{i}")
+    nom = [ca.MX.sym(f"out_{o}", dae.sparsity_out(o)) for o in names_out]
+    jac = ca.Function("jac_dae", ins + nom, outs, names_in + [f"out_{o}" for o in names_out], onames)
+    rhs = ca.Function("rhs", [tm, xm, pm], [ode], ["t", "x", "p"], ["xdot"])
+    rhs_jac = ca.Function("rhs_jac", [tm, xm, pm], [ca.densify(jx)], ["t", "x", "p"], ["J"])
+    work_rate = ca.Function("work_rate", [tm, xm, pm], [quad], ["t", "x", "p"], ["work_rate"])
+    qs, qds = sys_dae.full_state(xm, tm, pm)
+    tip = ca.Function("tip", [tm, xm, pm], model.outputs(qs, qds)[:3], ["t", "x", "p"],
+                      ["tip_ux", "tip_uy", "tip_vy"])
+    return jac, (rhs, rhs_jac, tip, work_rate)
+
+
+_FORM_DOC = {"implicit": "IDAS: x' = ode, 0 = alg, z = accelerations",
+             "explicit": "CVODES: x' = ode = F(t, x, p), mass-matrix solve inside"}
+
+
+def _layout_header(model: HubBeamModel, gen: GeneratedFunctions, name: str) -> str:
+    s = gen.sys_dae
+    lines = [f"/* {name}.h: generated by symbeam (CasADi {ca.__version__} CodeGenerator).",
+             f" * Model: {model.describe()}".replace("\n", "\n * "),
+             f" * Form: {gen.form} ({_FORM_DOC[gen.form]})",
+             " *",
+             " * Calling convention (CasADi): int f(const casadi_real** arg, casadi_real** res,",
+             " *   casadi_int* iw, casadi_real* w, int mem); sizes from f_work(); NULL inputs read as 0.",
+             " * dae(t, x, z, p, u) -> (ode, alg, quad, zero); jac_dae(t, x, z, p, u, out_...) -> Jacobian",
+             " * blocks jac_<out>_<in> (sparse, column compressed: see jac_dae_sparsity_out).",
+             " *",
+             f" * t : local time (s); the drive sees t + p.  p = (t_shift,) (s).  u: none.",
+             f" * quad : rate of work of the hub torque (W).",
+             f" * x[{s.n_x}] (state layout):"]
+    lines += [f" *   x[{i:3d}] = {nm}" for i, nm in enumerate(s.x_names)]
+    if s.n_z:
+        lines.append(f" * z[{s.n_z}] = accelerations of x[{s.n_x - s.n_z}..{s.n_x - 1}]'s coordinates"
+                     " (d/dt of the rates)")
+    lines += [" */", f"#define SYMBEAM_NX {s.n_x}", f"#define SYMBEAM_NZ {s.n_z}", "#define SYMBEAM_NP 1", ""]
+    return "\n".join(lines)
+
+
+def write_sources(model: HubBeamModel, drive, out: str | Path, form: str = "implicit",
+                  gen: GeneratedFunctions | None = None) -> list[Path]:
+    """Write ``<out>/<name>_dae.c``, ``<name>_jac.c`` and ``<name>.h`` (``name`` = last part of ``out``).
+
+    Returns the paths written. The header documents the state and parameter layout and
+    declares every exported function.
+    """
+    gen = gen or functions(model, drive, form)
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    name = out.name.replace("-", "_")
+    paths = []
+    groups = (("dae", [gen.dae] + [h for h in gen.helpers if h.name() != "rhs_jac"]),
+              ("jac", [gen.jac] + [h for h in gen.helpers if h.name() == "rhs_jac"]))
+    decls = []
+    for part, funs in groups:
+        fname = f"{name}_{part}.c"
+        cg = ca.CodeGenerator(fname, {"with_header": True, "prefix": f"{name}_{part}_"})
+        for f in funs:
+            cg.add(f)
+        cwd = os.getcwd()
+        try:
+            os.chdir(out)
+            cg.generate()
+        finally:
+            os.chdir(cwd)
+        paths.append(out / fname)
+        hdr = out / fname.replace(".c", ".h")
+        decls.append(f'#include "{hdr.name}"')
+        paths.append(hdr)
+    header = out / f"{name}.h"
+    header.write_text(f"#ifndef SYMBEAM_{name.upper()}_H\n#define SYMBEAM_{name.upper()}_H\n"
+                      + _layout_header(model, gen, name) + "\n".join(decls) + "\n#endif\n")
+    paths.append(header)
+    return paths
+
+
+def compile_library(sources: list[Path], target: Path, compiler: str) -> Path:
+    """Compile the ``_dae.c`` / ``_jac.c`` sources into the shared library ``target``."""
+    objs = []
+    for src in sources:
+        if src.suffix != ".c":
+            continue
+        flag = FLAGS["jac"] if src.stem.endswith("_jac") else FLAGS["dae"]
+        obj = src.with_suffix(".o")
+        subprocess.run([compiler, flag, "-fPIC", "-c", str(src), "-o", str(obj)], check=True,
+                       capture_output=True, text=True)
+        objs.append(str(obj))
+    tmp = target.with_suffix(f".{os.getpid()}.tmp")
+    subprocess.run([compiler, "-shared", *objs, "-o", str(tmp), "-lm"], check=True, capture_output=True, text=True)
+    os.replace(tmp, target)                      # atomic: concurrent runs never see half a file
+    return target
+
+
+@dataclasses.dataclass(frozen=True)
+class CompiledDAE:
+    """A compiled DAE: the external Functions and what it cost to get them."""
+
+    dae: ca.Function
+    library: Path
+    codegen_s: float
+    cached: bool
+
+
+_LOADED: dict[str, CompiledDAE] = {}
+
+
+def compiled_dae(model: HubBeamModel, drive, form: str = "implicit", directory: str | Path | None = None,
+                 sys_dae: SystemDAE | None = None) -> CompiledDAE | None:
+    """The DAE of ``model`` as compiled C, generated and compiled unless cached.
+
+    Returns ``None`` (with a warning) when no C compiler is found or compiling fails; the
+    caller then uses the CasADi virtual machine.
+    """
+    compiler = find_compiler()
+    if compiler is None:
+        warnings.warn("symbeam: no C compiler found (set $CC); running on the CasADi virtual machine",
+                      RuntimeWarning, stacklevel=2)
+        return None
+    start = time.perf_counter()
+    sys_dae = sys_dae if sys_dae is not None and sys_dae.form == form else build_dae(model, drive, form)
+    key = library_key(sys_dae.function(), form, compiler)
+    if key in _LOADED:
+        return dataclasses.replace(_LOADED[key], codegen_s=0.0, cached=True)
+    directory = Path(directory) if directory is not None else cache_dir()
+    directory.mkdir(parents=True, exist_ok=True)
+    lib = directory / f"symbeam_{key}.so"
+    cached = lib.exists()
+    if not cached:
+        with tempfile.TemporaryDirectory(dir=directory) as tmp:
+            try:
+                gen = functions(model, drive, form, sys_dae)
+                sources = write_sources(model, drive, Path(tmp) / f"m{key[:8]}", form, gen)
+                compile_library(sources, lib, compiler)
+            except (subprocess.CalledProcessError, OSError) as err:
+                detail = getattr(err, "stderr", "") or str(err)
+                warnings.warn(f"symbeam: compiling the generated C failed ({detail.strip()[:300]}); "
+                              "running on the CasADi virtual machine", RuntimeWarning, stacklevel=2)
+                return None
+    ext = ca.external("dae", str(lib))
+    result = CompiledDAE(dae=ext, library=lib, codegen_s=0.0 if cached else time.perf_counter() - start,
+                         cached=cached)
+    _LOADED[key] = result
+    return result

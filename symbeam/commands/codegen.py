@@ -1,0 +1,71 @@
+"""``symbeam codegen``: write the hub-beam equations as self-contained C.
+
+Example::
+
+    symbeam codegen --basis nspim --nodes 21 --form explicit --out generated/nspim21
+
+writes ``nspim21_dae.c`` (the equations, ``-O2``), ``nspim21_jac.c`` (their Jacobian, ``-O0``)
+and ``nspim21.h`` (state and parameter layout, prototypes). ``--compile`` also builds the
+shared library that :func:`symbeam.simulate.simulate` loads with ``compiled=True``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+from pathlib import Path
+
+from ..bases import BASES
+from ..cases import CASES, PAPER_SIZES, get
+from ..codegen import FORMS, compile_library, find_compiler, functions, write_sources
+from ..energies import COUPLINGS
+from ..model import HubBeamModel
+
+_SIZE_FLAG = {"nspim": "nodes", "fem": "elements", "amm": "modes"}
+
+
+def add_parser(subparsers) -> argparse.ArgumentParser:
+    """Register ``codegen`` on the CLI's subparsers."""
+    p = subparsers.add_parser(
+        "codegen", help="write the equations of motion as self-contained C",
+        description="Generate C sources (CasADi CodeGenerator, no CasADi runtime needed) for the explicit "
+                    "right-hand side x' = F(t, x, p) or the implicit residual, with their Jacobians.")
+    p.add_argument("--basis", default="nspim", choices=sorted(BASES))
+    p.add_argument("--nodes", type=int, help=f"NS-PIM nodes (default {PAPER_SIZES['nspim']})")
+    p.add_argument("--elements", type=int, help=f"FEM elements (default {PAPER_SIZES['fem']})")
+    p.add_argument("--modes", type=int, help=f"AMM modes (default {PAPER_SIZES['amm']})")
+    p.add_argument("--model", default="full", choices=COUPLINGS, help="coupling model (default full)")
+    p.add_argument("--form", default="explicit", choices=FORMS,
+                   help="explicit: x' = F(t, x, p) with the mass-matrix solve inside (CVODES, plain C); "
+                        "implicit: x' = ode, 0 = M a - f (IDAS)")
+    p.add_argument("--case", default="spinup-slow", choices=sorted(CASES), help="beam and drive (default spinup-slow)")
+    p.add_argument("--out", type=Path, required=True, metavar="DIR",
+                   help="output directory; its last part names the files (generated/nspim21 -> nspim21_dae.c)")
+    p.add_argument("--compile", action="store_true", help="also compile DIR/<name>.so with the system C compiler")
+    p.set_defaults(func=run)
+    return p
+
+
+def run(args: argparse.Namespace) -> int:
+    case = get(args.case)
+    flag = _SIZE_FLAG.get(args.basis, "nodes")
+    size = getattr(args, flag)
+    size = PAPER_SIZES.get(args.basis, 11) if size is None else size
+    start = time.perf_counter()
+    model = HubBeamModel.build(args.basis, size, case.beam, args.model)
+    gen = functions(model, case.drive, args.form)
+    paths = write_sources(model, case.drive, args.out, args.form, gen)
+    print(f"# {model.describe().splitlines()[0]}; case {case.name}; form {args.form}")
+    print(f"# {gen.sys_dae.n_x} states, {gen.sys_dae.n_z} algebraic; generated in "
+          f"{time.perf_counter() - start:.2f} s")
+    for path in paths:
+        print(f"wrote {path}")
+    if args.compile:
+        compiler = find_compiler()
+        if compiler is None:
+            print("no C compiler found (set $CC); sources only")
+            return 1
+        start = time.perf_counter()
+        lib = compile_library(paths, args.out / f"{args.out.name.replace('-', '_')}.so", compiler)
+        print(f"compiled {lib} in {time.perf_counter() - start:.1f} s")
+    return 0

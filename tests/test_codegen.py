@@ -1,0 +1,106 @@
+"""Generated C: the compiled library computes what the CasADi virtual machine computes."""
+
+from __future__ import annotations
+
+import shutil
+import subprocess
+from pathlib import Path
+
+import casadi as ca
+import numpy as np
+import pytest
+
+from symbeam import HubBeamModel, SpinUp, SineTorque, cases, simulate
+from symbeam.codegen import compiled_dae, find_compiler, functions
+
+needs_cc = pytest.mark.skipif(find_compiler() is None, reason="no C compiler")
+GENERATED = Path(__file__).resolve().parent.parent / "generated"
+SMALL = {"nspim": 5, "fem": 2, "amm": 1}   # AMM: many quadrature points, large code
+
+
+@pytest.fixture(scope="module", autouse=True)
+def private_cache(tmp_path_factory):
+    """Compile into a cache of this test session, not the user's."""
+    mp = pytest.MonkeyPatch()
+    mp.setenv("SYMBEAM_CACHE", str(tmp_path_factory.mktemp("symbeam-cache")))
+    yield
+    mp.undo()
+
+
+def _rel(a, b) -> float:
+    a, b = np.asarray(ca.DM(a).full()), np.asarray(ca.DM(b).full())
+    if b.size == 0:
+        return 0.0
+    return float(np.max(np.abs(a - b)) / max(np.max(np.abs(b)), 1e-300))
+
+
+@needs_cc
+@pytest.mark.parametrize("basis,form,drive", [
+    ("nspim", "implicit", SpinUp(4.0, 15.0)), ("fem", "implicit", SpinUp(4.0, 15.0)),
+    ("amm", "implicit", SpinUp(4.0, 15.0)), ("nspim", "explicit", SpinUp(4.0, 15.0)),
+    ("fem", "explicit", SineTorque(10.0, 10.0))])
+def test_compiled_rhs_and_jacobian_match_the_virtual_machine(basis, form, drive):
+    model = HubBeamModel.build(basis, SMALL[basis])
+    gen = functions(model, drive, form)
+    lib = compiled_dae(model, drive, form, sys_dae=gen.sys_dae)
+    jac_c = ca.external("jac_dae", str(lib.library))
+    rng = np.random.default_rng(1)
+    for _ in range(3):
+        args = [rng.uniform(0, 15), rng.normal(0, 1e-2, gen.sys_dae.n_x), rng.normal(0, 1.0, gen.sys_dae.n_z),
+                rng.uniform(0, 2), []]
+        for vm, cc in zip(gen.dae(*args), lib.dae(*args)):
+            assert _rel(cc, vm) < 1e-12
+        outs = gen.dae(*args)
+        for vm, cc in zip(gen.jac(*args, *outs), jac_c(*args, *outs)):
+            if vm.nnz():
+                assert _rel(cc, vm) < 1e-12
+
+
+def test_explicit_jacobian_is_the_derivative_of_the_rhs():
+    """The explicit Jacobian avoids differentiating the solve: check it against AD of F."""
+    model = HubBeamModel.build("nspim", 4)
+    gen = functions(model, SpinUp(4.0, 15.0), "explicit")
+    x = ca.MX.sym("x", gen.sys_dae.n_x)
+    ad = ca.Function("ad", [x], [ca.jacobian(gen.dae(0.7, x, ca.MX(0, 1), 0.3, ca.MX(0, 1))[0], x)])
+    x0 = np.random.default_rng(2).normal(0, 1e-2, gen.sys_dae.n_x)
+    ours = gen.helpers[1](0.7, x0, 0.3)
+    assert _rel(ours, ad(x0)) < 1e-10
+
+
+@needs_cc
+def test_compiled_spinup_matches_the_virtual_machine():
+    model = HubBeamModel.build("nspim", 5)
+    drive = SpinUp(3.0, 15.0)           # not compiled by the tests above
+    vm = simulate(model, drive, t_end=3.0, dt=0.05, progress=False)
+    first = simulate(model, drive, t_end=3.0, dt=0.05, progress=False, compiled=True)
+    again = simulate(model, drive, t_end=3.0, dt=0.05, progress=False, compiled=True)
+    assert first.meta["compiled"] and first.meta["codegen_s"] > 0
+    assert again.meta["codegen_s"] == 0.0                      # cached
+    assert not vm.meta["compiled"] and vm.meta["codegen_s"] == 0.0
+    np.testing.assert_allclose(first["tip_uy"], vm["tip_uy"], rtol=0, atol=1e-9)
+    np.testing.assert_allclose(again["torque"], vm["torque"], rtol=1e-6, atol=1e-9)
+
+
+def test_missing_compiler_falls_back_with_a_warning(monkeypatch):
+    monkeypatch.setattr("symbeam.codegen.find_compiler", lambda: None)
+    model = HubBeamModel.build("amm", 1)
+    with pytest.warns(RuntimeWarning, match="no C compiler"):
+        res = simulate(model, SpinUp(4.0, 15.0), t_end=0.5, dt=0.05, progress=False, compiled=True)
+    assert not res.meta["compiled"]
+
+
+@needs_cc
+def test_standalone_c_example_matches_python(tmp_path):
+    """generated/main.c integrates the 21-node NS-PIM spin-up for 1 s in plain C."""
+    for name in ("main.c", "Makefile", "nspim21"):
+        src = GENERATED / name
+        (shutil.copytree if src.is_dir() else shutil.copy)(src, tmp_path / name)
+    subprocess.run(["make", "-s", "spinup", f"CC={find_compiler()}"], cwd=tmp_path, check=True,
+                   capture_output=True)
+    out = subprocess.run(["./spinup", "1.0", "1e-3"], cwd=tmp_path, check=True, capture_output=True, text=True)
+    rows = np.array([[float(v) for v in line.split()] for line in out.stdout.splitlines()
+                     if not line.startswith("#")])
+    ref = cases.get("spinup-slow").run("nspim", 21, t_end=1.0, dt=0.1, rtol=1e-10, atol=1e-12, progress=False)
+    np.testing.assert_allclose(rows[:, 0], ref.t, atol=1e-12)
+    # second-order fixed step h = 1e-3: a few 1e-6 of the 1.3 cm tip deflection at t = 1 s
+    np.testing.assert_allclose(rows[:, 1], ref["tip_uy"], rtol=0, atol=2e-3 * abs(ref["tip_uy"]).max())
