@@ -275,28 +275,24 @@ def _integrate(sys_dae: SystemDAE, oracle, solver, grid, x0, opts, progress, n_q
     """Integrate chunk by chunk; returns states, work, ``None`` or ``(t_fail, reason)``, and steps.
 
     One integrator serves every chunk (the drive's clock is shifted by ``p``). A restart costs
-    the step-size history and the Newton matrix, so a long run has only 10 chunks (a fast one
-    finishes in one call after the first), and IDAS restarts from the accelerations it ended
-    with (consistent: no ``IDACalcIC``).
+    the step-size history and the Newton matrix, so a run shown with progress has 10 chunks and
+    a run with ``progress=False`` only one (the same results to the integrator's tolerance);
+    IDAS restarts from the accelerations it ended with (consistent: no ``IDACalcIC``).
     """
     n_int = len(grid) - 1
     steps = np.diff(grid)
     uniform = np.allclose(steps, steps[0], rtol=1e-9, atol=0)
-    chunk = max(1, math.ceil(n_int / 10)) if uniform and n_int > 40 else n_int
+    chunk = max(1, math.ceil(n_int / 10)) if uniform and n_int > 40 and progress.enabled is not False else n_int
     cache: dict = {}
     n_steps = [0]
     if sys_dae.n_z:
         opts = {"calc_ic": False, **opts}
 
-    build_s = [0.0]
-
     def integrator(k: int, i0: int) -> ca.Function:
         key = k if uniform else (k, i0)
         if key not in cache:
             tout = grid[i0 + 1:i0 + k + 1] - grid[i0]
-            t0 = time.perf_counter()
             cache[key] = ca.integrator("sim", solver, oracle, 0.0, tout.tolist(), opts)
-            build_s[0] = time.perf_counter() - t0
         return cache[key]
 
     def run(k: int, i0: int):
@@ -315,16 +311,9 @@ def _integrate(sys_dae: SystemDAE, oracle, solver, grid, x0, opts, progress, n_q
     z = [None]
     if sys_dae.n_z:
         z[0] = sys_dae.accel(X[0], 0.0, grid[0]).full().ravel()[_z_offset(sys_dae):]
-    i, t_start = 0, time.perf_counter()
+    i = 0
     while i < n_int:
         k = min(chunk, n_int - i)
-        if i == chunk and k < n_int - i:
-            # fast run: finish in one call when that is projected to take < 2 s and a second
-            # integrator costs less than the restarts it saves (cheap with compiled C)
-            per_chunk = (time.perf_counter() - t_start - build_s[0])
-            rest = (n_int - i) / chunk * per_chunk
-            if rest < 2.0 and build_s[0] < 0.5 * rest:
-                k = n_int - i
         z_start = z[0]
         try:
             xs, ws = run(k, i)
