@@ -311,24 +311,20 @@ def _integrate(sys_dae: SystemDAE, oracle, solver, grid, x0, opts, progress, n_q
     z = [None]
     if sys_dae.n_z:
         z[0] = sys_dae.accel(X[0], 0.0, grid[0]).full().ravel()[_z_offset(sys_dae):]
-    i = 0
+    i, size, end = 0, chunk, n_int
     while i < n_int:
-        k = min(chunk, n_int - i)
+        k = min(size, end - i)
         z_start = z[0]
         try:
             xs, ws = run(k, i)
         except RuntimeError as err:
-            # redo the chunk interval by interval to find where it fails
             z[0] = z_start
-            for j in range(k):
-                try:
-                    xs, ws = run(1, i + j)
-                except RuntimeError as err2:
-                    progress.close()
-                    return X, W, (grid[i + j], _reason(err2)), n_steps[0]
-                X.append(xs[0]), W.append(W[-1] + ws[0])
-            progress.close()
-            return X, W, (grid[i + k], _reason(err)), n_steps[0]
+            if k == 1:
+                progress.close()
+                return X, W, (grid[i], _reason(err)), n_steps[0]
+            # find where it fails: redo this chunk in chunks ten times shorter, down to one interval
+            size, end = max(1, math.ceil(k / 10)), i + k
+            continue
         finite = np.all(np.isfinite(xs), axis=1)
         bad = ~finite | (np.abs(np.where(finite[:, None], xs[:, 1:n_q], 0)).max(axis=1, initial=0) > diverged)
         if bad.any():
@@ -340,6 +336,8 @@ def _integrate(sys_dae: SystemDAE, oracle, solver, grid, x0, opts, progress, n_q
             return X, W, (grid[i + first + 1], why), n_steps[0]
         X.extend(xs), W.extend(W[-1] + ws)
         i += k
+        if i >= end:
+            size, end = chunk, n_int
         progress.update(grid[i])
     progress.close()
     return X, W, None, n_steps[0]
