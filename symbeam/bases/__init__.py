@@ -11,6 +11,7 @@ from .amm import AssumedModes
 from .base import ShapeBasis
 from .fem import HermiteFEM
 from .nspim import NSPIM
+from .projected import ProjectedBasis  # noqa: F401  (a reduction of another basis; not registered)
 
 BASES: dict[str, type[ShapeBasis]] = {}
 

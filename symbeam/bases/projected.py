@@ -1,0 +1,163 @@
+"""A basis of a few free-vibration modes of another basis (modal reduction, Rayleigh-Ritz)."""
+
+from __future__ import annotations
+
+import numpy as np
+import scipy.linalg as sla
+
+from ..errors import bad_value
+from .base import ShapeBasis
+
+
+def _count(value, name: str, top: int, minimum: int) -> int:
+    if not (isinstance(value, (int, np.integer)) and not isinstance(value, bool) and minimum <= value <= top):
+        raise bad_value(name, value, f"an integer in {minimum}..{top} (the parent's coordinates)")
+    return int(value)
+
+
+def _modes(K: np.ndarray, M: np.ndarray, count: int) -> np.ndarray:
+    """The ``count`` lowest mass-normalised eigenvectors of ``K phi = omega^2 M phi``."""
+    if count == 0:
+        return np.zeros((K.shape[0], 0))
+    _, phi = sla.eigh(K, M, subset_by_index=[0, count - 1])
+    return phi
+
+
+class ProjectedBasis(ShapeBasis):
+    """The lowest free-vibration modes of a parent basis, as a basis of their own.
+
+    Every function is a fixed linear combination of the parent's, ``Phi2 = Phi2_parent V``
+    and ``Phi1 = Phi1_parent U``, with the columns of ``V`` (``U``) the mass-normalised
+    generalised eigenvectors of the parent's bending (axial) stiffness and mass,
+
+    .. math:: K_\\text{parent} v_i = \\omega_i^2 M_\\text{parent} v_i,
+              \\qquad v_i^T M_\\text{parent} v_j = \\delta_{ij}
+
+    (for ``rho S = EI = ES = 1``: the modes of a uniform beam do not depend on its
+    constants). The breakpoints and the polynomial degree are the parent's, so the
+    quadratures of the energies stay exact, and the bending stiffness is
+    ``V^T K_parent V``, so a parent with its own bending energy (NS-PIM's smoothed
+    curvature) keeps it. A :class:`~symbeam.model.HubBeamModel` on this basis is the
+    Rayleigh-Ritz reduction of the parent's model: the generic Lagrange derivation gives
+    its (nonlinear, foreshortening-coupled) equations; nothing is derived by hand.
+
+    Parameters
+    ----------
+    parent : ShapeBasis
+    transverse_modes : int
+        Bending modes kept (``1 .. parent.n_transverse``).
+    axial_modes : int
+        Axial modes kept (``0 .. parent.n_axial``); ``0`` makes the beam inextensible
+        apart from the foreshortening.
+    hub_inertia : float or None
+        ``None``: the modes of the beam with the parent's end conditions (clamped to a fixed
+        hub). A number ``J_h / (rho S)`` (m^3): the bending modes of the beam on a hub of
+        that rotary inertia turning freely about its axis (the hub-coupled modes of the
+        system at rest, whose deformation parts then span the subspace). A Rayleigh-Ritz
+        model on those reproduces the parent model's first ``transverse_modes`` hub-coupled
+        frequencies exactly.
+    hub_radius : float
+        Hub radius ``a`` (m), used with ``hub_inertia``.
+
+    Examples
+    --------
+    >>> from symbeam.bases import NSPIM
+    >>> b = ProjectedBasis(NSPIM(11, 8.0), transverse_modes=3, axial_modes=1)
+    >>> b.n_transverse, b.n_axial
+    (3, 1)
+    """
+
+    name = "projected"
+
+    def __init__(self, parent: ShapeBasis, transverse_modes: int = 4, axial_modes: int = 1,
+                 hub_inertia: float | None = None, hub_radius: float = 0.0):
+        if not isinstance(parent, ShapeBasis):
+            raise bad_value("parent", parent, "a ShapeBasis")
+        super().__init__(parent.length, parent.bc)
+        self.parent = parent
+        k = _count(transverse_modes, "transverse_modes", parent.n_transverse, 1)
+        m = _count(axial_modes, "axial_modes", parent.n_axial, 0)
+        if hub_inertia is not None and not (np.isfinite(hub_inertia) and hub_inertia >= 0):
+            raise bad_value("hub_inertia", hub_inertia, "None or a finite J_h / (rho S) >= 0 (m^3)")
+        if not np.isfinite(hub_radius) or hub_radius < 0:
+            raise bad_value("hub_radius", hub_radius, "a finite number >= 0 (m)")
+        self.hub_inertia, self.hub_radius = hub_inertia, float(hub_radius)
+        self.degree = parent.degree
+        Kb, Mb = parent.bending_stiffness(1.0), parent.transverse_mass(1.0)
+        if hub_inertia is None:
+            V = _modes(Kb, Mb, k)
+        else:
+            V = self._hub_coupled_modes(Kb, Mb, k)
+        self.V = V
+        self.U = _modes(parent.axial_stiffness(1.0), parent.axial_mass(1.0), m)
+        for phi in (self.V, self.U):             # sign: tip deflection / stretch >= 0
+            if phi.size:
+                end = (parent.transverse if phi is self.V else parent.axial)(np.array([self.length])) @ phi
+                phi *= np.where(end[0] < 0, -1.0, 1.0)
+            phi.setflags(write=False)
+
+    def _hub_coupled_modes(self, Kb: np.ndarray, Mb: np.ndarray, k: int) -> np.ndarray:
+        """Deformation parts of the ``k`` lowest flexible modes with the hub angle free.
+
+        At rest the linearised system in ``(theta, B)`` has the mass
+        ``[[J, c^T], [c, M]]`` with ``J = J_h/(rho S) + int (a + x)^2`` and
+        ``c = int (a + x) Phi2^T``, and the stiffness ``diag(0, K)``. The deformation
+        parts are made mass-orthonormal (they span the same subspace).
+        """
+        p = self.parent
+        x, w, _ = p.quadrature((p.degree or 0) + 2)
+        r = self.hub_radius + x
+        c = (w * r) @ p.transverse(x)
+        J = self.hub_inertia + float(w @ r**2)
+        n = Kb.shape[0]
+        M = np.block([[np.array([[J]]), c[None, :]], [c[:, None], Mb]])
+        K = np.zeros((n + 1, n + 1))
+        K[1:, 1:] = Kb
+        _, phi = sla.eigh(K, M, subset_by_index=[1, k])        # skip the rigid rotation
+        V = phi[1:]
+        # mass-orthonormal basis of span(V): V L^-T with V^T M V = L L^T
+        L = np.linalg.cholesky(V.T @ Mb @ V)
+        return np.linalg.solve(L, V.T).T
+
+    # --- the interface ------------------------------------------------------------
+    @property
+    def breakpoints(self) -> np.ndarray:
+        return self.parent.breakpoints
+
+    @property
+    def raw_dofs(self) -> int:
+        return self.V.shape[1]
+
+    @property
+    def sample_points(self) -> np.ndarray:
+        return self.parent.sample_points
+
+    @property
+    def transverse_labels(self) -> list[str]:
+        return [f"mode {i + 1}" for i in range(self.V.shape[1])]
+
+    @property
+    def axial_labels(self) -> list[str]:
+        return [f"axial mode {i + 1}" for i in range(self.U.shape[1])]
+
+    def transverse(self, x, d: int = 0) -> np.ndarray:
+        return self.parent.transverse(x, d) @ self.V
+
+    def axial(self, x, d: int = 0) -> np.ndarray:
+        return self.parent.axial(x, d) @ self.U
+
+    def gram(self, field: str, d: int = 0) -> np.ndarray:
+        P = {"transverse": self.V, "axial": self.U}[field]
+        return P.T @ self.parent.gram(field, d) @ P
+
+    def bending_stiffness(self, EI: float = 1.0) -> np.ndarray:
+        return self.V.T @ self.parent.bending_stiffness(EI) @ self.V
+
+    def axial_stiffness(self, ES: float = 1.0) -> np.ndarray:
+        return self.U.T @ self.parent.axial_stiffness(ES) @ self.U
+
+    def describe(self) -> str:
+        hub = "clamped modes" if self.hub_inertia is None else \
+            f"free-hub modes (J_h/rho S = {self.hub_inertia:.4g} m^3)"
+        return (f"projected: {self.V.shape[1]} bending + {self.U.shape[1]} axial {hub} of "
+                f"[{self.parent.describe()}]")

@@ -1,0 +1,218 @@
+"""Hub torque optimisation: rigid-body optimum, feasibility, independent verification."""
+
+from __future__ import annotations
+
+import casadi as ca
+import numpy as np
+import pytest
+
+import scipy.linalg as sla
+
+from symbeam import Beam, HubBeamModel
+from symbeam.bases import NSPIM
+from symbeam.bases.projected import ProjectedBasis
+from symbeam.drive import SineTorque
+from symbeam.errors import SymbeamError
+from symbeam.optimize import (Collocation, InfeasibleSlewError, Slew, TorqueProfile, compare,
+                              rigid_inertia, verify_torque)
+from symbeam.simulate import simulate
+
+
+@pytest.fixture(scope="module")
+def rigid_model():
+    """The Wu & Haug beam a million times stiffer, on 3 NS-PIM nodes: a rigid body.
+
+    Its (very stiff) modes need the stiffly accurate Radau points: Gauss-Legendre does not
+    damp them, and at this step size follows them wrongly."""
+    beam = Beam.named("wu-haug").replace(E=68.952e9 * 1e6)
+    return HubBeamModel.build("nspim", 3, beam)
+
+
+@pytest.fixture(scope="module")
+def flexible_model():
+    return HubBeamModel.build("nspim", 4)
+
+
+DTHETA, T = 1.0, 2.0
+
+
+def test_rigid_constant_torque_is_the_discrete_minimum_effort(rigid_model):
+    """For J theta'' = tau, min int tau^2 with rest-to-rest: tau = 6 J dtheta/T^2 (1 - 2t/T).
+
+    On N constant intervals the optimum is linear in the interval midpoints,
+    tau_k = -12 J dtheta (t_k - T/2) / (T^3 (1 - 1/N^2)): the interval averages of the
+    continuous optimum times N^2/(N^2 - 1).
+    """
+    N = 10
+    J = rigid_inertia(rigid_model)
+    sol = (Slew(rigid_model, DTHETA, T).control("constant", N).minimize("effort", smoothing=0.0)
+           .terminal(False, torque=False).method(Collocation(3, 1, points="radau")).solve(guess="rigid"))
+    assert sol.stats["success"]
+    h = T / N
+    edges = np.arange(N + 1) * h
+    c = 6 * J * DTHETA / T**2
+    average = c * (1 - (edges[1:] + edges[:-1]) / T)        # of the linear analytic optimum
+    expected = average * N**2 / (N**2 - 1)
+    np.testing.assert_allclose(sol.torque.values, expected, rtol=1e-4, atol=1e-4 * c)
+    assert sol["theta"][-1] == pytest.approx(DTHETA, rel=1e-9)
+    # the effort of the continuous optimum is 12 J^2 dtheta^2 / T^3; the discrete one is larger
+    assert sol.torque.effort() == pytest.approx(12 * J**2 * DTHETA**2 / T**3 * N**2 / (N**2 - 1), rel=1e-4)
+
+
+def test_rigid_linear_torque_is_the_analytic_minimum_effort(rigid_model):
+    """The analytic optimum is linear in t, so the piecewise-linear profile holds it exactly."""
+    N = 8
+    J = rigid_inertia(rigid_model)
+    sol = (Slew(rigid_model, DTHETA, T).control("linear", N).minimize("effort", smoothing=0.0)
+           .terminal(False, torque=False).method(Collocation(3, 1, points="radau")).solve(guess="sine"))
+    t = np.linspace(0, T, N + 1)
+    c = 6 * J * DTHETA / T**2
+    np.testing.assert_allclose(sol.torque.values, c * (1 - 2 * t / T), rtol=1e-4, atol=1e-4 * c)
+
+
+def test_too_small_torque_bound_is_refused_upfront(rigid_model):
+    J = rigid_inertia(rigid_model)
+    tau_max = 0.5 * 4 * J * DTHETA / T**2       # half what bang-bang needs
+    problem = Slew(rigid_model, DTHETA, T).control("constant", 10, tau_max=tau_max)
+    assert problem.rigid_reach() == pytest.approx(tau_max * T**2 / (4 * J), rel=1e-9)
+    with pytest.raises(ValueError, match="not reachable with tau_max") as err:
+        problem.solve()
+    assert isinstance(err.value, SymbeamError)
+    assert "tau_max >=" in str(err.value)
+
+
+def test_infeasibility_found_by_ipopt_is_a_clear_error(rigid_model):
+    J = rigid_inertia(rigid_model)
+    tau_max = 0.5 * 4 * J * DTHETA / T**2
+    problem = Slew(rigid_model, DTHETA, T).control("constant", 10, tau_max=tau_max)
+    with pytest.raises(InfeasibleSlewError, match="IPOPT found no torque"):
+        problem.solve(check=False, guess="rigid")
+
+
+def test_rate_bound_enters_the_reach(rigid_model):
+    J = rigid_inertia(rigid_model)
+    free = Slew(rigid_model, DTHETA, T).control("linear", 20, tau_max=4 * J)
+    slow = free.control("linear", 20, tau_max=4 * J, rate_max=4 * J)
+    assert slow.rigid_reach() < free.rigid_reach() <= 4 * J * T**2 / (4 * J) + 1e-12
+
+
+@pytest.mark.parametrize("kind", ["constant", "linear"])
+def test_torque_expression_matches_profile_in_sx_and_mx(kind):
+    rng = np.random.default_rng(1)
+    N = 7
+    profile = TorqueProfile(kind, 3.5, rng.normal(size=TorqueProfile.n_values(kind, N)))
+    t = np.concatenate([np.linspace(-0.5, 4.0, 91), profile.edges])
+    for X in (ca.SX, ca.MX):
+        s = X.sym("t")
+        f = ca.Function("tau", [s], [profile.expression(s)])
+        got = np.array([float(f(ti)) for ti in t])
+        np.testing.assert_allclose(got, profile(t), atol=1e-12)
+
+
+def test_residual_amplitude_comes_from_the_resimulation(flexible_model):
+    """The verification simulates the torque it is given: perturbing the optimum changes the
+    reported residual amplitude (and it agrees with a direct IDAS run), while the
+    optimiser's own prediction cannot know about the perturbation."""
+    J = rigid_inertia(flexible_model)
+    dtheta, T_f = 1.0, 4.0
+    sol = (Slew(flexible_model, dtheta, T_f).control("linear", 12, tau_max=2 * 4 * J * dtheta / T_f**2)
+           .minimize("mixed").method(Collocation(3, 2)).solve(max_iter=200, accept_unconverged=True))
+    after = 3.0
+    base = sol.verify(after=after, dt=0.01)
+    bump = np.zeros_like(sol.torque.values)
+    bump[5], bump[6] = 0.5, -0.5                   # a torque doublet: same angle, extra vibration
+    small = verify_torque(flexible_model, sol.torque.replace(sol.torque.values + bump).drive(), T_f, after)
+    large = verify_torque(flexible_model, sol.torque.replace(sol.torque.values + 4 * bump).drive(), T_f, after)
+    assert small.residual_amplitude != pytest.approx(base.residual_amplitude, rel=1e-3)
+    # the response to the doublet is (nearly) linear in its size: 4x the bump, 4x the change
+    w = base.simulation.window(T_f, T_f + after)
+    d1 = small.simulation["tip_uy"][w] - base.simulation["tip_uy"][w]
+    d4 = large.simulation["tip_uy"][w] - base.simulation["tip_uy"][w]
+    assert np.abs(d4).max() == pytest.approx(4 * np.abs(d1).max(), rel=0.1)
+    # the reported figure is what IDAS gives for that torque, measured over [T_f, T_f + after]
+    direct = simulate(flexible_model, sol.torque.drive(), t_end=T_f + after, dt=0.01, rtol=1e-7, atol=1e-9,
+                      progress=False)
+    assert base.residual_amplitude == pytest.approx(direct.amplitude("tip_uy", T_f, T_f + after), rel=1e-3)
+
+
+def test_report_compares_with_the_paper_sine(flexible_model):
+    J = rigid_inertia(flexible_model)
+    dtheta, T_f = 0.5, 3.0
+    sol = (Slew(flexible_model, dtheta, T_f).control("linear", 10).minimize("mixed")
+           .method(Collocation(3, 2)).solve(max_iter=200, accept_unconverged=True))
+    rep = compare(sol, after=2.0)
+    tau0 = 2 * np.pi * J * dtheta / T_f**2
+    assert rep.baseline_tau0 == pytest.approx(tau0)
+    sine = verify_torque(flexible_model, SineTorque(tau0, T_f), T_f, 2.0)
+    assert rep.baseline_residual_amplitude == pytest.approx(sine.residual_amplitude, rel=1e-9)
+    d = rep.to_dict()
+    for key in ("t", "tau", "theta", "tip_uy", "residual_amplitude", "baseline_residual_amplitude",
+                "status", "iterations"):
+        assert key in d
+    assert len(d["t"]) == len(d["tau"]) == len(d["theta"]) == len(d["tip_uy"])
+
+
+def test_bad_arguments_name_themselves(rigid_model):
+    with pytest.raises(ValueError, match="objective"):
+        Slew(rigid_model, 1.0, 2.0, objective="speed")
+    with pytest.raises(ValueError, match="T_f"):
+        Slew(rigid_model, 1.0, -2.0)
+    with pytest.raises(ValueError, match="profile"):
+        Slew(rigid_model, 1.0, 2.0).control("cubic", 10)
+
+
+def _frequencies(model, hub_free=True):
+    e, z = model.energies, np.zeros(model.n)
+    M = np.array(model.eom.mass_matrix(z, z))
+    K = np.array(ca.Function("K", [e.q], [ca.hessian(e.V, e.q)[0]])(z))
+    if not hub_free:
+        M, K = M[1:, 1:], K[1:, 1:]
+    return np.sqrt(np.abs(sla.eigh(K, M, eigvals_only=True)))
+
+
+def test_projected_basis_with_all_modes_is_the_parent():
+    """Same span: the static tip deflection under a uniform load and all frequencies agree."""
+    parent = NSPIM(7, 8.0)
+    full = ProjectedBasis(parent, parent.n_transverse, parent.n_axial)
+    tip = lambda b: b.transverse(np.array([8.0]))[0] @ np.linalg.solve(b.bending_stiffness(2.0),
+                                                                      b.uniform_load(3.0))
+    assert tip(full) == pytest.approx(tip(parent), rel=1e-10)
+    beam = Beam.named("wu-haug")
+    np.testing.assert_allclose(_frequencies(HubBeamModel(beam, full))[1:],
+                               _frequencies(HubBeamModel(beam, parent))[1:], rtol=1e-9)
+
+
+@pytest.mark.parametrize("hub_free", [False, True])
+def test_projected_basis_keeps_the_parents_first_frequencies(hub_free):
+    """k clamped modes give the parent's first k clamped-beam frequencies exactly; k free-hub
+    modes the first k frequencies of the hub-beam system with the hub free."""
+    beam = Beam.named("wu-haug")
+    parent = NSPIM(11, beam.length)
+    k = 3
+    hub = beam.hub_inertia / beam.mass_per_length if hub_free else None
+    reduced = HubBeamModel(beam, ProjectedBasis(parent, k, 0, hub_inertia=hub))
+    ref = _frequencies(HubBeamModel(beam, parent), hub_free)
+    got = _frequencies(reduced, hub_free)
+    first = 1 if hub_free else 0                      # skip the rigid rotation
+    bending = ref[first:first + k]                    # the first axial mode lies far above
+    np.testing.assert_allclose(got[first:first + k], bending, rtol=1e-9)
+    with pytest.raises(ValueError, match="transverse_modes"):
+        ProjectedBasis(parent, parent.n_transverse + 1)
+
+
+def test_reduced_model_optimum_leaves_far_less_vibration_than_the_sine():
+    """Optimised on 2 free-hub modes, verified by IDAS on the full NS-PIM model: the beam ends
+    nearly at rest, while the sine torque with the same slew leaves it vibrating."""
+    model = HubBeamModel.build("nspim", 6)
+    J = rigid_inertia(model)
+    T_f = 3.0
+    problem = (Slew(model, 1.0, T_f).control("linear", 16, tau_max=12 * J / T_f**2)
+               .reduce(2, 0).method(Collocation(4, 2, points="legendre")))
+    assert problem.optimiser_model.n == 3 and problem.model.n == 11
+    sol = problem.solve()
+    assert sol.stats["success"]
+    assert sol.torque.values[0] == 0.0 and sol.torque.values[-1] == 0.0
+    rep = compare(sol, after=3.0)
+    assert rep.optimised.simulation.q.shape[1] == model.n          # verified on the full model
+    assert rep.optimised.final_angle == pytest.approx(1.0, abs=1e-3)
+    assert rep.residual_amplitude < rep.baseline_residual_amplitude / 100
