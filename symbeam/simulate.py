@@ -247,7 +247,7 @@ def simulate(model: HubBeamModel, drive, t_end: float = 20.0, dt: float = 0.01, 
     # near the imaginary axis, up to ~1e4 rad/s) make them collapse the step; BDF2 is A-stable.
     # The Newton matrix of IDAS, [[-cj I, 0, 0], [0, -cj I, I], [dr/dq, dr/dv, M]], is solved
     # by sparse LU (csparse): twice as fast as CasADi's default sparse QR on these blocks.
-    opts = {"abstol": atol, "reltol": rtol, "max_num_steps": 200000, "max_order": 2,
+    opts = {"abstol": atol, "reltol": rtol, "max_num_steps": 20000, "max_order": 2,
             "linear_solver": "csparse"}
     if solver == "idas":
         opts["suppress_algebraic"] = True
