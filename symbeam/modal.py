@@ -745,6 +745,8 @@ def plot_campbell(diagrams: Sequence[CampbellDiagram], path=None, labels: Sequen
     """Campbell diagrams on one axes; ``reference`` adds :func:`reference_frequencies` (dotted)."""
     from matplotlib.figure import Figure
 
+    from .plotting import save_figure
+
     fig = Figure(figsize=(6.4, 4.8))
     ax = fig.add_subplot()
     styles = ["-", "--", "-.", ":"]
@@ -766,12 +768,7 @@ def plot_campbell(diagrams: Sequence[CampbellDiagram], path=None, labels: Sequen
     ax.set_title("Campbell diagram: in-plane bending modes about steady spin", fontsize=10)
     ax.grid(True, alpha=0.3)
     ax.legend(fontsize=8)
-    fig.tight_layout()
-    if path is not None:
-        path = Path(path)
-        path.parent.mkdir(parents=True, exist_ok=True)
-        fig.savefig(path, dpi=120)
-    return fig
+    return save_figure(fig, path, dpi=120)
 
 
 def _convergence_point(basis: str, size, gamma: float, beam: Beam, coupling: str, modes: int,

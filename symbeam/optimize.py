@@ -1003,6 +1003,8 @@ class SlewReport:
         """Torque, hub angle and tip ``u_y`` of the optimised and the sine torque; the last
         panel zooms on the residual vibration after ``T_f``."""
         import matplotlib.pyplot as plt
+
+        from .plotting import save_figure
         T_f = self.solution.problem.T_f
         fig, axes = plt.subplots(4, 1, figsize=(7.5, 9.5))
         for v, style in ((self.baseline, dict(color="0.5", lw=1.2, ls="--")),
@@ -1026,12 +1028,7 @@ class SlewReport:
         axes[-1].set_xlabel("t (s)")
         axes[0].set_title(f"rest-to-rest slew {self.solution.problem.dtheta:.4g} rad in {T_f:g} s "
                           f"(IDAS verification)", fontsize=10)
-        fig.tight_layout()
-        if path is not None:
-            Path(path).parent.mkdir(parents=True, exist_ok=True)
-            fig.savefig(path, dpi=120)
-            plt.close(fig)
-        return fig
+        return save_figure(fig, path, dpi=120)
 
 
 def compare(solution: SlewSolution, after: float = 10.0, dt: float = 0.01, baseline_tau0: float | None = None,

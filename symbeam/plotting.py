@@ -36,9 +36,14 @@ def tip_figure(results, labels, path=None, panels=PANELS, title=None):
     axes[0].legend(fontsize=7, ncol=2)
     if title:
         axes[0].set_title(title, fontsize=10)
+    return save_figure(fig, path)
+
+
+def save_figure(fig, path=None, dpi: int = 110):
+    """Lay out ``fig``; when ``path`` is given, write it as PNG (folders made) and close it."""
     fig.tight_layout()
     if path is not None:
         Path(path).parent.mkdir(parents=True, exist_ok=True)
-        fig.savefig(path, dpi=110)
+        fig.savefig(path, dpi=dpi)
         plt.close(fig)
     return fig
