@@ -50,7 +50,6 @@ class SystemDAE:
     accel: ca.Function         # (x, t) -> qdd of all coordinates
     torque: ca.Function        # (x, t) -> hub torque
     x_names: tuple[str, ...]
-    torque_z: ca.Function | None = None    # (x, z, t, t_shift) -> hub torque, implicit form only
     n_z: int = 0
     hub_acceleration: ca.Function | None = None   # (t) -> theta'' of a prescribed drive
 
@@ -99,7 +98,7 @@ def build_dae(model: HubBeamModel, drive, form: str = "implicit") -> SystemDAE:
     # a drive written with MX operations cannot enter an SX graph
     probe = drive.expression(ca.SX.sym("t"))
     X = ca.SX if isinstance(probe, ca.SX) else ca.MX
-    torque_z, n_z = None, 0
+    n_z = 0
     if form == "implicit":
         x, t, shift, drv, q, qd, alpha = _coordinates(model, drive, X)
         if kind == "prescribed":
@@ -112,7 +111,6 @@ def build_dae(model: HubBeamModel, drive, form: str = "implicit") -> SystemDAE:
             qdd = z
             ode, alg, tq = ca.vertcat(qd, z), eom.residual(q, qd, z, drv), drv
         dae = {"x": x, "z": z, "p": shift, "t": t, "ode": ode, "alg": alg, "quad": tq * qd[0]}
-        torque_z = ca.Function("torque_z", [x, z, t, shift], [tq], ["x", "z", "t", "t_shift"], ["torque"])
         n_z = z.numel()
     # the explicit form (and the accelerations/torque read from the states) need M^-1: MX + sparse LDL
     xs, ts, shs, drvs, qs, qds, alphas = _coordinates(model, drive, X)
@@ -141,7 +139,7 @@ def build_dae(model: HubBeamModel, drive, form: str = "implicit") -> SystemDAE:
         hub_acc = ca.Function("hub_acceleration", [ts], [ca.substitute(alphas, shs, 0)], ["t"], ["alpha"])
     return SystemDAE(dae=dae, form=form, kind=kind, n_x=xm.numel(),
                      full_state=fn("full_state", [qm, qdm]), accel=fn("accel", [qddm]),
-                     torque=fn("torque", [torque]), x_names=labels, torque_z=torque_z, n_z=n_z,
+                     torque=fn("torque", [torque]), x_names=labels, n_z=n_z,
                      hub_acceleration=hub_acc)
 
 
