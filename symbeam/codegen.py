@@ -40,7 +40,7 @@ import casadi as ca
 
 from .errors import bad_value
 from .model import HubBeamModel
-from .simulate import SystemDAE, _coordinates, build_dae
+from .simulate import SystemDAE, _coordinates, build_dae, system
 
 FORMS = ("explicit", "implicit")
 #: Optimisation flags of the two translation units (equations, Jacobian).
@@ -90,7 +90,7 @@ def functions(model: HubBeamModel, drive, form: str = "implicit", sys_dae: Syste
     sys_dae = sys_dae if sys_dae is not None and sys_dae.form == form else build_dae(model, drive, form)
     dae = sys_dae.function()
     if form == "implicit":
-        return GeneratedFunctions(form, dae, dae.jacobian(), (), sys_dae)
+        return GeneratedFunctions(form, dae, dae.jacobian(), (sys_dae.readout,), sys_dae)
     jac, helpers = _explicit_jacobian(model, drive, dae, sys_dae)
     return GeneratedFunctions(form, dae, jac, helpers, sys_dae)
 
@@ -134,10 +134,9 @@ def _explicit_jacobian(model, drive, dae, sys_dae):
     rhs = ca.Function("rhs", [tm, xm, pm], [ode], ["t", "x", "p"], ["xdot"])
     rhs_jac = ca.Function("rhs_jac", [tm, xm, pm], [ca.densify(jx)], ["t", "x", "p"], ["J"])
     work_rate = ca.Function("work_rate", [tm, xm, pm], [quad], ["t", "x", "p"], ["work_rate"])
-    qs, qds = sys_dae.full_state(xm, tm, pm)
-    tip = ca.Function("tip", [tm, xm, pm], model.outputs(qs, qds)[:3], ["t", "x", "p"],
-                      ["tip_ux", "tip_uy", "tip_vy"])
-    return jac, (rhs, rhs_jac, tip, work_rate)
+    outs = sys_dae.readout(tm, xm, zm, pm)
+    tip = ca.Function("tip", [tm, xm, pm], outs[3:6], ["t", "x", "p"], ["tip_ux", "tip_uy", "tip_vy"])
+    return jac, (rhs, rhs_jac, tip, work_rate, sys_dae.readout)
 
 
 _FORM_DOC = {"implicit": "IDAS: x' = ode, 0 = alg, z = accelerations",
@@ -156,7 +155,10 @@ def _layout_header(model: HubBeamModel, gen: GeneratedFunctions, name: str) -> s
              " * blocks jac_<out>_<in> (sparse, column compressed: see jac_dae_sparsity_out).",
              " *",
              f" * t : local time (s); the drive sees t + p.  p = (t_shift,) (s).  u: none.",
-             f" * quad : rate of work of the hub torque (W).",
+             (" * quad : none (the work of the hub torque is the last state)." if s.work_in_state
+              else " * quad : rate of work of the hub torque (W)."),
+             " * readout(t, x, z, p) -> (q, qd, torque, tip_ux, tip_uy, tip_vy, kinetic, strain,"
+             " angular_momentum).",
              f" * x[{s.n_x}] (state layout):"]
     lines += [f" *   x[{i:3d}] = {nm}" for i, nm in enumerate(s.x_names)]
     if s.n_z:
@@ -225,6 +227,7 @@ class CompiledDAE:
     """A compiled DAE: the external Functions and what it cost to get them."""
 
     dae: ca.Function
+    readout: ca.Function
     library: Path
     codegen_s: float
     cached: bool
@@ -246,8 +249,10 @@ def compiled_dae(model: HubBeamModel, drive, form: str = "implicit", directory: 
                       RuntimeWarning, stacklevel=2)
         return None
     start = time.perf_counter()
-    sys_dae = sys_dae if sys_dae is not None and sys_dae.form == form else build_dae(model, drive, form)
-    key = library_key(sys_dae.function(), form, compiler)
+    sys_dae = sys_dae if sys_dae is not None and sys_dae.form == form else system(model, drive, form)
+    key = sys_dae.cache.get(("library_key", compiler))
+    if key is None:
+        key = sys_dae.cache[("library_key", compiler)] = library_key(sys_dae.function(), form, compiler)
     if key in _LOADED:
         return dataclasses.replace(_LOADED[key], codegen_s=0.0, cached=True)
     directory = Path(directory) if directory is not None else cache_dir()
@@ -265,8 +270,7 @@ def compiled_dae(model: HubBeamModel, drive, form: str = "implicit", directory: 
                 warnings.warn(f"symbeam: compiling the generated C failed ({detail.strip()[:300]}); "
                               "running on the CasADi virtual machine", RuntimeWarning, stacklevel=2)
                 return None
-    ext = ca.external("dae", str(lib))
-    result = CompiledDAE(dae=ext, library=lib, codegen_s=0.0 if cached else time.perf_counter() - start,
-                         cached=cached)
+    result = CompiledDAE(dae=ca.external("dae", str(lib)), readout=ca.external("readout", str(lib)),
+                         library=lib, codegen_s=0.0 if cached else time.perf_counter() - start, cached=cached)
     _LOADED[key] = result
     return result

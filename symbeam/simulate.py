@@ -18,6 +18,7 @@ import dataclasses
 import math
 import sys
 import time
+import weakref
 
 import casadi as ca
 import numpy as np
@@ -33,30 +34,34 @@ SOLVERS = ("idas", "cvodes")
 class SystemDAE:
     """The DAE handed to ``casadi.integrator`` and the functions to read its states.
 
-    ``dae`` has the keys ``x``, ``z`` (IDAS only), ``p``, ``t``, ``ode``, ``alg``, ``quad``;
-    ``p = (t_shift,)``: the integrator runs on local time ``t`` and the drive sees
-    ``t + t_shift``, so one integrator serves every chunk of a long run.
+    ``dae`` has the keys ``x``, ``z`` (IDAS only), ``p``, ``t``, ``ode``, ``alg`` and, in the
+    explicit form, ``quad``; ``p = (t_shift,)``: the integrator runs on local time ``t`` and
+    the drive sees ``t + t_shift``, so one integrator serves every chunk of a long run.
 
     The implicit form is built entirely of ``SX`` (the integrator's Jacobians are then plain
-    scalar expression graphs); the explicit form is ``MX`` around a sparse LDL solve of the
-    mass matrix, whose entries come from one ``SX`` function.
+    scalar expression graphs) and carries the work of the hub torque as its last state (one
+    evaluation of the equations a step, no separate quadrature); the explicit form is ``MX``
+    around a sparse LDL solve of the mass matrix, whose entries come from one ``SX`` function,
+    with the work as a quadrature.
     """
 
     dae: dict
     form: str
     kind: str
     n_x: int
-    full_state: ca.Function    # (x, t) -> (q, qd) of all coordinates
-    accel: ca.Function         # (x, t) -> qdd of all coordinates
-    torque: ca.Function        # (x, t) -> hub torque
+    readout: ca.Function       # (t, x, z, p) -> q, qd and the named channels of READOUT
+    drive_terms: ca.Function   # (t) -> (hub rate or torque, hub acceleration of a prescribed drive)
     x_names: tuple[str, ...]
     n_z: int = 0
-    hub_acceleration: ca.Function | None = None   # (t) -> theta'' of a prescribed drive
+    cache: dict = dataclasses.field(default_factory=dict, compare=False, repr=False)
+
+    @property
+    def work_in_state(self) -> bool:
+        return "quad" not in self.dae
 
     def initial_state(self, q0: np.ndarray, qd0: np.ndarray) -> np.ndarray:
-        if self.kind == "prescribed":
-            return np.concatenate([q0, qd0[1:]])
-        return np.concatenate([q0, qd0])
+        x0 = np.concatenate([q0, qd0[1:]] if self.kind == "prescribed" else [q0, qd0])
+        return np.append(x0, 0.0) if self.work_in_state else x0
 
     def function(self) -> ca.Function:
         """The DAE as one Function ``(t, x, z, p, u) -> (ode, alg, quad, zero)``, the layout
@@ -65,8 +70,12 @@ class SystemDAE:
         X = ca.SX if isinstance(d["x"], ca.SX) else ca.MX
         z = d.get("z", X(0, 1))
         return ca.Function("dae", [d["t"], d["x"], z, d["p"], X(0, 1)],
-                           [d["ode"], d.get("alg", X(0, 1)), d["quad"], X(0, 1)],
+                           [d["ode"], d.get("alg", X(0, 1)), d.get("quad", X(0, 1)), X(0, 1)],
                            ["t", "x", "z", "p", "u"], ["ode", "alg", "quad", "zero"])
+
+
+#: Channels computed from the states by :attr:`SystemDAE.readout` (after ``q`` and ``qd``).
+READOUT = ("torque", "tip_ux", "tip_uy", "tip_vy", "kinetic", "strain", "angular_momentum")
 
 
 def _coordinates(model: HubBeamModel, drive, X):
@@ -85,6 +94,23 @@ def _coordinates(model: HubBeamModel, drive, X):
     return x, t, shift, drv, q, qd, alpha
 
 
+_SYSTEMS: "weakref.WeakKeyDictionary[HubBeamModel, dict]" = weakref.WeakKeyDictionary()
+
+
+def system(model: HubBeamModel, drive, form: str = "implicit") -> SystemDAE:
+    """:func:`build_dae`, kept with the model: a model simulated again under the same drive
+    reuses its DAE, its integrators and (``compiled=True``) its library."""
+    per_model = _SYSTEMS.setdefault(model, {})
+    try:
+        key = (drive, form)
+        hash(key)
+    except TypeError:                      # a drive that cannot be hashed is built anew
+        return build_dae(model, drive, form)
+    if key not in per_model:
+        per_model[key] = build_dae(model, drive, form)
+    return per_model[key]
+
+
 def build_dae(model: HubBeamModel, drive, form: str = "implicit") -> SystemDAE:
     """The integrator's DAE for ``model`` moved by ``drive``; ``form`` is ``"implicit"`` or ``"explicit"``."""
     if form not in ("implicit", "explicit"):
@@ -98,49 +124,53 @@ def build_dae(model: HubBeamModel, drive, form: str = "implicit") -> SystemDAE:
     # a drive written with MX operations cannot enter an SX graph
     probe = drive.expression(ca.SX.sym("t"))
     X = ca.SX if isinstance(probe, ca.SX) else ca.MX
-    n_z = 0
+    x, t, shift, drv, q, qd, alpha = _coordinates(model, drive, X)
+    drive_terms = ca.Function("drive_terms", [t], [ca.substitute(e, shift, 0) for e in
+                                                    (drv, alpha if alpha is not None else X(0))])
+    n_a = n - 1 if kind == "prescribed" else n          # accelerations solved for
     if form == "implicit":
-        x, t, shift, drv, q, qd, alpha = _coordinates(model, drive, X)
-        if kind == "prescribed":
-            z = X.sym("a", n - 1)
-            qdd = ca.vertcat(alpha, z)
-            res = eom.residual(q, qd, qdd, 0)
-            ode, alg, tq = ca.vertcat(drv, x[n:], z), res[1:], res[0]
-        else:
-            z = X.sym("a", n)
-            qdd = z
-            ode, alg, tq = ca.vertcat(qd, z), eom.residual(q, qd, z, drv), drv
-        dae = {"x": x, "z": z, "p": shift, "t": t, "ode": ode, "alg": alg, "quad": tq * qd[0]}
-        n_z = z.numel()
-    # the explicit form (and the accelerations/torque read from the states) need M^-1: MX + sparse LDL
-    xs, ts, shs, drvs, qs, qds, alphas = _coordinates(model, drive, X)
-    M, f = eom.mass_matrix(qs, qds), eom.forcing(qs, qds, 0 if kind == "prescribed" else drvs)
+        z = X.sym("a", n_a)
+        qdd = ca.vertcat(alpha, z) if kind == "prescribed" else z
+        res = eom.residual(q, qd, qdd, 0 if kind == "prescribed" else drv)
+        tau = res[0] if kind == "prescribed" else drv
+        work = X.sym("work")
+        xw = ca.vertcat(x, work)
+        dae = {"x": xw, "z": z, "p": shift, "t": t, "alg": res[n - n_a:],
+               "ode": ca.vertcat(qd[0], qd[1:], z, tau * qd[0]) if kind == "prescribed"
+               else ca.vertcat(qd, z, tau * qd[0])}
+        readout = ca.Function("readout", [t, xw, z, shift], [q, qd, tau, *model.outputs(q, qd)],
+                              ["t", "x", "z", "p"], ["q", "qd", *READOUT])
+        return SystemDAE(dae=dae, form=form, kind=kind, n_x=xw.numel(), readout=readout,
+                         drive_terms=drive_terms, x_names=labels + ("work",), n_z=n_a)
+    # the explicit form needs M^-1: MX around a sparse LDL solve of the SX mass matrix
+    M, f = eom.mass_matrix(q, qd), eom.forcing(q, qd, 0 if kind == "prescribed" else drv)
     if kind == "prescribed":
-        mats = ca.Function("mf", [xs, ts, shs], [M[1:, 1:], f[1:] - M[1:, 0] * alphas, alphas])
+        mats = ca.Function("mf", [x, t, shift], [M[1:, 1:], f[1:] - M[1:, 0] * alpha, alpha])
     else:
-        mats = ca.Function("mf", [xs, ts, shs], [M, f, X(0, 1)])
-    xm, tm, sm = ca.MX.sym("x", xs.numel()), ca.MX.sym("t"), ca.MX.sym("t_shift")
+        mats = ca.Function("mf", [x, t, shift], [M, f, X(0, 1)])
+    xm, tm, sm = ca.MX.sym("x", x.numel()), ca.MX.sym("t"), ca.MX.sym("t_shift")
     Mm, fm, am = mats(xm, tm, sm)
     acc = ca.solve(Mm, fm, "ldl")
-    state = ca.Function("state", [xs, ts, shs], [qs, qds, drvs])
-    qm, qdm, drvm = state(xm, tm, sm)
+    qm, qdm, drvm = ca.Function("state", [x, t, shift], [q, qd, drv])(xm, tm, sm)
     qddm = ca.vertcat(am, acc)
-    if kind == "prescribed":
-        torque = eom.residual(qm, qdm, qddm, 0)[0]
-    else:
-        torque = drvm
-    if form == "explicit":
-        ode = ca.vertcat(qdm[0], qdm[1:], acc) if kind == "prescribed" else ca.vertcat(qdm, acc)
-        dae = {"x": xm, "p": sm, "t": tm, "ode": ode, "quad": torque * qdm[0]}
-    fn = lambda name, out: ca.Function(name, [xm, tm, sm], out, ["x", "t", "t_shift"],
-                                       ["q", "qd"] if len(out) == 2 else [name])
-    hub_acc = None
-    if kind == "prescribed":
-        hub_acc = ca.Function("hub_acceleration", [ts], [ca.substitute(alphas, shs, 0)], ["t"], ["alpha"])
-    return SystemDAE(dae=dae, form=form, kind=kind, n_x=xm.numel(),
-                     full_state=fn("full_state", [qm, qdm]), accel=fn("accel", [qddm]),
-                     torque=fn("torque", [torque]), x_names=labels, n_z=n_z,
-                     hub_acceleration=hub_acc)
+    torque = eom.residual(qm, qdm, qddm, 0)[0] if kind == "prescribed" else drvm
+    ode = ca.vertcat(qdm[0], qdm[1:], acc) if kind == "prescribed" else ca.vertcat(qdm, acc)
+    dae = {"x": xm, "p": sm, "t": tm, "ode": ode, "quad": torque * qdm[0]}
+    zm = ca.MX(0, 1)
+    readout = ca.Function("readout", [tm, xm, zm, sm], [qm, qdm, torque, *model.outputs(qm, qdm)],
+                          ["t", "x", "z", "p"], ["q", "qd", *READOUT])
+    return SystemDAE(dae=dae, form=form, kind=kind, n_x=xm.numel(), readout=readout,
+                     drive_terms=drive_terms, x_names=labels)
+
+
+def _initial_acceleration(model: HubBeamModel, sys_dae: SystemDAE, q0, qd0, t0: float) -> np.ndarray:
+    """The accelerations ``z`` consistent with ``(q0, qd0)`` at ``t0``: ``M a = f``, solved once."""
+    drv, alpha = (float(v) for v in sys_dae.drive_terms(t0))
+    M = np.array(model.eom.mass_matrix(q0, qd0))
+    if sys_dae.kind == "prescribed":
+        f = np.array(model.eom.forcing(q0, qd0, 0)).ravel()
+        return np.linalg.solve(M[1:, 1:], f[1:] - M[1:, 0] * alpha)
+    return np.linalg.solve(M, np.array(model.eom.forcing(q0, qd0, drv)).ravel())
 
 
 def _time_grid(t_end, dt, t) -> np.ndarray:
@@ -165,8 +195,11 @@ class _Progress:
         self.label, self.t_end, self.enabled, self.after = label, t_end, enabled, after
         self.start, self.shown = time.perf_counter(), False
 
+    def elapsed(self) -> float:
+        return time.perf_counter() - self.start
+
     def update(self, t_now: float) -> None:
-        elapsed = time.perf_counter() - self.start
+        elapsed = self.elapsed()
         if self.enabled is False or (self.enabled is None and elapsed < self.after):
             return
         self.shown = True
@@ -217,30 +250,32 @@ def simulate(model: HubBeamModel, drive, t_end: float = 20.0, dt: float = 0.01, 
         When the integrator fails or the solution stops being finite; its ``partial``
         attribute holds the trajectory up to that time.
     """
+    start = time.perf_counter()
     if solver not in SOLVERS:
         raise bad_value("solver", solver, f"one of {SOLVERS}")
     for name, value in (("rtol", rtol), ("atol", atol)):
         if not (isinstance(value, (int, float)) and 0 < value < 1):
             raise bad_value(name, value, "a number in (0, 1)")
     grid = _time_grid(t_end, dt, t)
-    start = time.perf_counter()
-    sys_dae = build_dae(model, drive, "implicit" if solver == "idas" else "explicit")
-    oracle, codegen_s = sys_dae.dae, 0.0
-    if compiled:
-        from .codegen import compiled_dae
-        lib = compiled_dae(model, drive, sys_dae.form, sys_dae=sys_dae)
-        if lib is not None:
-            oracle, codegen_s = lib.dae, lib.codegen_s
     q0 = np.zeros(model.n) if q0 is None else np.asarray(q0, dtype=float).copy()
     qd0 = np.zeros(model.n) if qd0 is None else np.asarray(qd0, dtype=float).copy()
     for name, v in (("q0", q0), ("qd0", qd0)):
         if v.shape != (model.n,) or not np.all(np.isfinite(v)):
             raise bad_value(name, v, f"{model.n} finite numbers, ordered as {model.eom.labels}")
+    sys_dae = system(model, drive, "implicit" if solver == "idas" else "explicit")
+    oracle, readout, codegen_s = sys_dae.dae, sys_dae.readout, 0.0
+    if compiled:
+        from .codegen import compiled_dae
+        lib = compiled_dae(model, drive, sys_dae.form, sys_dae=sys_dae)
+        if lib is not None:
+            oracle, readout, codegen_s = lib.dae, lib.readout, lib.codegen_s
     if sys_dae.kind == "torque" and q0[0] == 0 and qd0[0] == 0:
         q0[0], qd0[0] = drive.theta0, drive.rate0
     elif sys_dae.kind == "prescribed":
         q0[0] = drive.theta0 if q0[0] == 0 else q0[0]
+        qd0[0] = float(sys_dae.drive_terms(grid[0])[0])
     x0 = sys_dae.initial_state(q0, qd0)
+    z0 = _initial_acceleration(model, sys_dae, q0, qd0, grid[0]) if sys_dae.n_z else None
     # BDF orders 3-5 are not A-stable: the undamped axial and high bending modes (eigenvalues
     # near the imaginary axis, up to ~1e4 rad/s) make them collapse the step; BDF2 is A-stable.
     # The Newton matrix of IDAS, [[-cj I, 0, 0], [0, -cj I, I], [dr/dq, dr/dv, M]], is solved
@@ -252,11 +287,12 @@ def simulate(model: HubBeamModel, drive, t_end: float = 20.0, dt: float = 0.01, 
     opts.update(options or {})
     label = label or f"{model.basis.name} {solver}"
     # a deformation coordinate beyond 1000 beam lengths has left any meaning: stop as a failure
-    X, W, err, steps = _integrate(sys_dae, oracle, solver, grid, x0, opts, _Progress(label, grid[-1], progress),
-                                  n_q=model.n, diverged=1e3 * model.beam.length)
-    simulate_s = time.perf_counter() - start - codegen_s
-    res = _collect(model, sys_dae, grid[:len(X)], np.array(X), np.array(W), solver, rtol, atol, simulate_s)
-    res.meta.update(codegen_s=codegen_s, compiled=oracle is not sys_dae.dae, steps=steps)
+    X, Z, W, err, steps = _integrate(sys_dae, oracle, solver, grid, x0, z0, opts,
+                                     _Progress(label, grid[-1], progress), n_q=model.n,
+                                     diverged=1e3 * model.beam.length)
+    res = _collect(model, sys_dae, readout, grid[:len(X)], X, Z, W, solver, rtol, atol)
+    res.meta.update(codegen_s=codegen_s, compiled=oracle is not sys_dae.dae, steps=steps,
+                    simulate_s=time.perf_counter() - start - codegen_s)
     if err is not None:
         t_fail, why = err
         raise SimulationError(
@@ -268,58 +304,57 @@ def simulate(model: HubBeamModel, drive, t_end: float = 20.0, dt: float = 0.01, 
     return res
 
 
-def _integrate(sys_dae: SystemDAE, oracle, solver, grid, x0, opts, progress, n_q: int = 1,
+def _integrate(sys_dae: SystemDAE, oracle, solver, grid, x0, z0, opts, progress, n_q: int = 1,
                diverged: float = np.inf):
-    """Integrate chunk by chunk; returns states, work, ``None`` or ``(t_fail, reason)``, and steps.
+    """Integrate chunk by chunk; returns states, accelerations (IDAS), work, ``None`` or
+    ``(t_fail, reason)``, and the number of steps.
 
-    One integrator serves every chunk (the drive's clock is shifted by ``p``). A restart costs
-    the step-size history and the Newton matrix, so a run shown with progress has 10 chunks and
-    a run with ``progress=False`` only one (the same results to the integrator's tolerance);
+    One integrator serves every chunk (the drive's clock is shifted by ``p``) and is kept in
+    ``sys_dae.cache`` for the next run. A restart costs the step-size history and the Newton
+    matrix, so a run is split into 10 chunks only when progress is shown: always with
+    ``progress=True``, with ``None`` once the first tenth shows the run will take over 2 s.
     IDAS restarts from the accelerations it ended with (consistent: no ``IDACalcIC``).
     """
     n_int = len(grid) - 1
     steps = np.diff(grid)
     uniform = np.allclose(steps, steps[0], rtol=1e-9, atol=0)
-    chunk = max(1, math.ceil(n_int / 10)) if uniform and n_int > 40 and progress.enabled is not False else n_int
-    cache: dict = {}
+    tenth = max(1, math.ceil(n_int / 10)) if uniform and n_int > 40 else n_int
+    chunk = n_int if progress.enabled is False else tenth
     n_steps = [0]
     if sys_dae.n_z:
         opts = {"calc_ic": False, **opts}
+    opts_key = repr(sorted(opts.items()))
 
     def integrator(k: int, i0: int) -> ca.Function:
-        key = k if uniform else (k, i0)
-        if key not in cache:
+        key = (id(oracle), solver, opts_key, k) + ((steps[0],) if uniform else (i0,))
+        if key not in sys_dae.cache:
             tout = grid[i0 + 1:i0 + k + 1] - grid[i0]
-            cache[key] = ca.integrator("sim", solver, oracle, 0.0, tout.tolist(), opts)
-        return cache[key]
+            sys_dae.cache[key] = (oracle, ca.integrator("sim", solver, oracle, 0.0, tout.tolist(), opts))
+        return sys_dae.cache[key][1]
 
     def run(k: int, i0: int):
         F = integrator(k, i0)
-        args = {"x0": X[-1], "p": grid[i0]}
-        if sys_dae.n_z:
-            args["z0"] = z[0]
-        out = F(**args)
-        n_steps[0] += int(F.stats().get("nsteps", 0))
-        xs = out["xf"].full().reshape(sys_dae.n_x, -1).T
-        if sys_dae.n_z:
-            z[0] = out["zf"].full().reshape(sys_dae.n_z, -1)[:, -1]
-        return xs, out["qf"].full().ravel()
+        given = {"x0": X[-1], "p": [grid[i0]], "z0": Z[-1]}
+        stats: dict = {}
+        try:
+            out = _evaluate(F, *(given.get(nm, np.zeros(F.nnz_in(nm))) for nm in F.name_in()), stats=stats)
+        finally:
+            n_steps[0] += int(stats.get("nsteps", 0))
+        out = dict(zip(F.name_out(), out))
+        xs, zs = out["xf"].reshape(k, sys_dae.n_x), out["zf"].reshape(k, sys_dae.n_z)
+        ws = xs[:, -1] if sys_dae.work_in_state else W[-1] + out["qf"].ravel()
+        return xs, zs, ws
 
-    X, W = [np.asarray(x0, dtype=float)], [0.0]
-    z = [None]
-    if sys_dae.n_z:
-        z[0] = sys_dae.accel(X[0], 0.0, grid[0]).full().ravel()[_z_offset(sys_dae):]
+    X, Z, W = [np.asarray(x0, dtype=float)], [np.zeros(0) if z0 is None else np.asarray(z0, dtype=float)], [0.0]
     i, size, end = 0, chunk, n_int
     while i < n_int:
         k = min(size, end - i)
-        z_start = z[0]
         try:
-            xs, ws = run(k, i)
+            xs, zs, ws = run(k, i)
         except RuntimeError as err:
-            z[0] = z_start
             if k == 1:
                 progress.close()
-                return X, W, (grid[i], _reason(err)), n_steps[0]
+                return X, Z, W, (grid[i], _reason(err)), n_steps[0]
             # find where it fails: redo this chunk in chunks ten times shorter, down to one interval
             size, end = max(1, math.ceil(k / 10)), i + k
             continue
@@ -327,23 +362,51 @@ def _integrate(sys_dae: SystemDAE, oracle, solver, grid, x0, opts, progress, n_q
         bad = ~finite | (np.abs(np.where(finite[:, None], xs[:, 1:n_q], 0)).max(axis=1, initial=0) > diverged)
         if bad.any():
             first = int(np.argmax(bad))
-            X.extend(xs[:first]), W.extend(W[-1] + ws[:first])
+            X.extend(xs[:first]), Z.extend(zs[:first]), W.extend(ws[:first])
             progress.close()
             why = ("the solution is no longer finite (NaN or inf)" if not finite[first] else
                    f"the solution diverged (a deformation coordinate exceeds {diverged:g})")
-            return X, W, (grid[i + first + 1], why), n_steps[0]
-        X.extend(xs), W.extend(W[-1] + ws)
+            return X, Z, W, (grid[i + first + 1], why), n_steps[0]
+        X.extend(xs), Z.extend(zs), W.extend(ws)
         i += k
         if i >= end:
             size, end = chunk, n_int
+        if progress.enabled is None and i == tenth and chunk < n_int and progress.elapsed() * n_int < 2.0 * i:
+            chunk = size = n_int              # a short run: the rest in one call
         progress.update(grid[i])
     progress.close()
-    return X, W, None, n_steps[0]
+    return X, Z, W, None, n_steps[0]
 
 
-def _z_offset(sys_dae: SystemDAE) -> int:
-    """Index of the first acceleration that is an algebraic variable (1 with a prescribed hub)."""
-    return 1 if sys_dae.kind == "prescribed" else 0
+def _evaluate(fn: ca.Function, *args, stats: dict | None = None) -> list[np.ndarray]:
+    """``fn`` on numpy arrays without copies through CasADi: an input of shape ``(r, c)`` is
+    given as a C-ordered ``(c, r)`` array (or a vector when ``c = 1``); outputs come back
+    likewise (``(c, r)``), dense. ``stats`` receives the evaluation's statistics."""
+    buf, run = fn.buffer()
+    keep = []
+    for i, a in enumerate(args):
+        a = np.ascontiguousarray(a, dtype=float)
+        if a.size != fn.nnz_in(i):
+            raise ValueError(f"{fn.name()}: input {fn.name_in(i)} has {a.size} values, expected {fn.nnz_in(i)}")
+        keep.append(a)
+        buf.set_arg(i, memoryview(a.reshape(-1)))
+    outs = [np.zeros(fn.nnz_out(i)) for i in range(fn.n_out())]
+    for i, o in enumerate(outs):
+        buf.set_res(i, memoryview(o))
+    run()
+    if stats is not None:
+        stats.update(buf.stats())
+    dense = []
+    for i, o in enumerate(outs):
+        sp = fn.sparsity_out(i)
+        if sp.is_dense():
+            dense.append(o.reshape(sp.size2(), sp.size1()))
+        else:
+            d = np.zeros((sp.size2(), sp.size1()))
+            rows, cols = sp.get_triplet()
+            d[cols, rows] = o
+            dense.append(d)
+    return dense
 
 
 def _reason(err: Exception) -> str:
@@ -358,33 +421,19 @@ def _reason(err: Exception) -> str:
     return text.strip().splitlines()[-1][:300] if text.strip() else type(err).__name__
 
 
-def _torque(model, sys_dae, q, qd, grid) -> np.ndarray:
-    """Hub torque at the output points; with a prescribed rate it is ``residual[0]`` at the
-    accelerations ``M^-1 f``, solved here in one batch (numpy) rather than point by point."""
-    N, n = len(grid), model.n
-    if sys_dae.kind == "torque":
-        return np.array(sys_dae.torque.map(N)(np.c_[q, qd].T, grid[None, :], np.zeros((1, N)))).ravel()
-    eom = model.eom
-    M = np.array(eom.mass_matrix.map(N)(q.T, qd.T)).reshape(n, N, n).transpose(1, 0, 2)
-    f = np.array(eom.forcing.map(N)(q.T, qd.T, np.zeros((1, N)))).T
-    alpha = np.array(sys_dae.hub_acceleration.map(N)(grid[None, :])).ravel()
-    rhs = f[:, 1:] - M[:, 1:, 0] * alpha[:, None]
-    acc = np.linalg.solve(M[:, 1:, 1:], rhs[..., None])[..., 0]
-    qdd = np.c_[alpha, acc]
-    return np.array(eom.residual.map(N)(q.T, qd.T, qdd.T, np.zeros((1, N)))).ravel()[:N]
-
-
-def _collect(model, sys_dae, grid, X, W, solver, rtol, atol, simulate_s) -> SimulationResult:
+def _collect(model, sys_dae, readout, grid, X, Z, W, solver, rtol, atol) -> SimulationResult:
+    """The named channels at the output times, from one mapped call of ``readout``."""
     N = len(grid)
-    args = (X.T, grid[None, :], np.zeros((1, N)))
-    q, qd = (np.array(v).T for v in sys_dae.full_state.map(N)(*args))
-    torque = _torque(model, sys_dae, q, qd, grid)
-    outs = model.outputs.map(N)(q.T, qd.T)
-    names = model.outputs.name_out()
-    channels = {"theta": q[:, 0], "omega": qd[:, 0], "torque": torque}
-    channels.update({k: np.array(v).ravel() for k, v in zip(names, outs)})
-    channels["work"] = W
+    maps = sys_dae.cache.setdefault("readout_maps", {})
+    key = (id(readout), N)
+    if key not in maps:
+        maps[key] = (readout, readout.map(N))
+    X, Z = np.array(X), np.array(Z).reshape(N, sys_dae.n_z)
+    q, qd, *channels = _evaluate(maps[key][1], grid, X, Z, np.zeros(N))
+    named = dict(zip(READOUT, (c.ravel() for c in channels)))
+    named = {"theta": q[:, 0], "omega": qd[:, 0], "torque": named.pop("torque"), **named,
+             "work": np.asarray(W, dtype=float)}
     meta = {"basis": model.basis.name, "dofs": model.dofs, "raw_dofs": model.basis.raw_dofs,
             "coupling": model.coupling, "solver": solver, "rtol": rtol, "atol": atol,
-            "derive_s": model.derive_s, "simulate_s": simulate_s, "labels": list(model.eom.labels)}
-    return SimulationResult(t=grid, q=q, qd=qd, channels=channels, meta=meta)
+            "derive_s": model.derive_s, "labels": list(model.eom.labels)}
+    return SimulationResult(t=grid, q=q, qd=qd, channels=named, meta=meta)

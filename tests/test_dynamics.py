@@ -141,7 +141,13 @@ def test_idas_and_cvodes_agree(small_models, drive):
     scale = np.abs(a["tip_uy"]).max()
     assert scale > 0.05
     assert np.max(np.abs(a["tip_uy"] - b["tip_uy"])) < 1e-5 * scale
-    assert np.max(np.abs(a["theta"] - b["theta"])) < 1e-7 * max(1.0, np.abs(a["theta"]).max())
+    # the hub angle is a state of both forms: its global error is ~ (steps x rtol) x theta, some 1e-7 here
+    assert np.max(np.abs(a["theta"] - b["theta"])) < 1e-6 * max(1.0, np.abs(a["theta"]).max())
+    if isinstance(drive, SpinUp):     # against the integral of the spin-up law
+        w0, ts, t = drive.omega0, drive.ts, a.t
+        exact = w0 / ts * (t**2 / 2 + (ts / (2 * math.pi))**2 * (np.cos(2 * math.pi * t / ts) - 1))
+        for res in (a, b):
+            assert np.max(np.abs(res["theta"] - exact)) < 1e-6 * max(1.0, exact.max())
 
 
 @pytest.fixture(scope="module")
