@@ -1,27 +1,33 @@
 """Speed and accuracy of the spin-up (Omega0 = 4 rad/s, 0-20 s, output every 0.01 s), run by hand.
 
 For each basis and size: derivation time, code generation + compile time, simulate time on
-the CasADi virtual machine and on generated C, integrator steps, accuracy (max |tip u_y - ref|,
-the reference being the same model at rtol 1e-10) and a plain ``scipy.integrate.solve_ivp``
-(Radau IIA, L-stable: its BDF, of order up to 5, collapses the step like IDAS at orders 3-5;
-same tolerances, the model's explicit right-hand side and its Jacobian through CasADi)
-as the baseline. Prints a table and writes ``benchmarks/results.json``.
+the CasADi virtual machine and on generated C (the first run of a derived model, which also
+builds the DAE and the integrator, and the best of ``--repeats`` further runs), the same on
+the dense Newton matrix (``running_sums=False``, the setup before the running sums),
+integrator steps, accuracy (max |tip u_y - ref| over 0-20 s, the reference being the same
+model at rtol 1e-10) and a plain ``scipy.integrate.solve_ivp`` (Radau IIA, L-stable: its
+BDF, of order up to 5, collapses the step like IDAS at orders 3-5; same tolerances, the
+model's explicit right-hand side and its Jacobian through CasADi) as the baseline, with the
+ratio to our best time. Prints a table and writes ``benchmarks/results.json``.
 
-    python benchmarks/speed.py                              # the default (moderate) set
-    python benchmarks/speed.py --nspim 11 21 41 81 161 --fem 5 10 20 40 80 --amm 3 5 7
-    python benchmarks/speed.py --nspim 21 --no-scipy --t-end 5
+    python benchmarks/speed.py                              # the issue's set (about 20 min)
+    python benchmarks/speed.py --nspim 21 --fem --amm --no-scipy --t-end 5
+    python benchmarks/speed.py --naive-t 2                  # also the naive IDAS setup, 0-2 s
 
-Large sizes are slow to compile and to reference: ``--compile-max-dofs`` and ``--ref-max-dofs``
-skip those parts above a DOF count (reported as null).
+``--compile-max-dofs``, ``--ref-max-dofs`` and ``--dense-max-dofs`` skip those parts above a
+DOF count (reported as null).
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import os
+import platform
 import time
 from pathlib import Path
 
+import casadi as ca
 import numpy as np
 
 from symbeam import cases
@@ -54,68 +60,114 @@ def scipy_baseline(model, drive, grid, rtol, atol, max_s):
     return seconds, uy
 
 
+def timed_runs(case, model, repeats, **kw):
+    """First run (builds the DAE and the integrator) and the best of ``repeats`` more."""
+    first = case.run(model, **kw)
+    again = [case.run(model, **kw) for _ in range(repeats)]
+    best = min(again, key=lambda r: r.meta["simulate_s"]) if again else first
+    return first, best
+
+
 def bench(basis, size, args):
     case = cases.get("spinup-slow")
     row = {"basis": basis, "size": size}
     model = HubBeamModel.build(basis, size, case.beam)
     row.update(dofs=model.dofs, derive_s=model.derive_s)
     kw = dict(t_end=args.t_end, dt=0.01, progress=False)
-    vm = case.run(model, **kw)
-    row.update(simulate_vm_s=vm.meta["simulate_s"], steps=vm.meta["steps"])
-    row.update(codegen_s=None, simulate_c_s=None, accuracy_m=None, scipy_s=None, speedup_vs_scipy=None)
-    if model.dofs <= args.compile_max_dofs:
-        first = case.run(model, compiled=True, **kw)
-        again = case.run(model, compiled=True, **kw)
-        row.update(codegen_s=first.meta["codegen_s"], simulate_c_s=min(first.meta["simulate_s"], again.meta["simulate_s"]),
-                   c_vs_vm_m=float(np.abs(again["tip_uy"] - vm["tip_uy"]).max()))
+    first, vm = timed_runs(case, model, args.repeats, **kw)
+    row.update(simulate_vm_first_s=first.meta["simulate_s"], simulate_vm_s=vm.meta["simulate_s"],
+               steps=vm.meta["steps"])
+    row.update(codegen_s=None, simulate_c_first_s=None, simulate_c_s=None, c_vs_vm_m=None, accuracy_m=None,
+               simulate_vm_dense_s=None, scipy_s=None, speedup_vs_scipy=None, scipy_vs_ours_m=None)
+    if model.dofs <= args.dense_max_dofs and model.eom.chained is not None:
+        _, dense = timed_runs(case, model, 1, running_sums=False, **kw)
+        row["simulate_vm_dense_s"] = dense.meta["simulate_s"]
+    compiled = model.dofs <= args.compile_max_dofs
+    if compiled:
+        first_c, c = timed_runs(case, model, args.repeats, compiled=True, **kw)
+        row.update(codegen_s=first_c.meta["codegen_s"], simulate_c_first_s=first_c.meta["simulate_s"],
+                   simulate_c_s=c.meta["simulate_s"], c_vs_vm_m=float(np.abs(c["tip_uy"] - vm["tip_uy"]).max()))
     if model.dofs <= args.ref_max_dofs:
-        ref = case.run(model, rtol=1e-10, atol=1e-12, compiled=model.dofs <= args.compile_max_dofs, **kw)
+        ref = case.run(model, rtol=1e-10, atol=1e-12, compiled=compiled, **kw)
         row["accuracy_m"] = float(np.abs(vm["tip_uy"] - ref["tip_uy"]).max())
     if not args.no_scipy:
         s, uy = scipy_baseline(model, case.drive, vm.t, 1e-6, 1e-8, args.scipy_max_s)
         row["scipy_s"] = s
         if s is not None:
-            best = row["simulate_c_s"] or row["simulate_vm_s"]
-            row["speedup_vs_scipy"] = s / best
+            row["speedup_vs_scipy"] = s / (row["simulate_c_s"] or row["simulate_vm_s"])
             row["scipy_vs_ours_m"] = float(np.abs(uy - vm["tip_uy"]).max())
     return row
+
+
+def naive_setup(args):
+    """The setup the issue starts from: IDAS at its default BDF order (up to 5), scalar
+    ``atol = 1e-9``, NS-PIM 21; integrated over ``--naive-t`` seconds only (it is that slow)."""
+    case = cases.get("spinup-slow")
+    model = HubBeamModel.build("nspim", 21, case.beam)
+    opts = {"max_order": 5, "max_num_steps": 10**7}
+    res = case.run(model, t_end=args.naive_t, dt=0.01, atol=1e-9, progress=False, options=opts)
+    ours = case.run(model, t_end=args.naive_t, dt=0.01, progress=False)
+    return {"case": "nspim 21, IDAS max order 5, rtol 1e-6, atol 1e-9", "t_end": args.naive_t,
+            "simulate_s": res.meta["simulate_s"], "steps": res.meta["steps"],
+            "defaults_simulate_s": ours.meta["simulate_s"], "defaults_steps": ours.meta["steps"]}
 
 
 def fmt(v, spec):
     return f"{v:{spec}}" if v is not None else "-"
 
 
+COLUMNS = (("basis", "basis", "<6"), ("size", "size", ">5"), ("dofs", "DOFs", ">5"), ("derive_s", "derive", "8.3f"),
+           ("codegen_s", "codegen", "8.1f"), ("simulate_vm_first_s", "VM 1st", "8.3f"),
+           ("simulate_vm_s", "VM", "7.3f"), ("simulate_vm_dense_s", "VMdense", "8.3f"),
+           ("simulate_c_first_s", "C 1st", "7.3f"), ("simulate_c_s", "C", "7.3f"), ("steps", "steps", ">6"),
+           ("accuracy_m", "accuracy", "10.2e"), ("scipy_s", "scipy", "8.2f"), ("speedup_vs_scipy", "speedup", "8.1f"))
+
+
 def table(rows) -> str:
-    head = (f"{'basis':<6}{'size':>5}{'DOFs':>6}{'derive s':>10}{'codegen s':>11}{'sim VM s':>10}"
-            f"{'sim C s':>9}{'steps':>7}{'accuracy m':>12}{'scipy s':>9}{'speedup':>9}")
+    width = lambda spec: int("".join(ch for ch in spec.split(".")[0] if ch.isdigit()))
+    head = "".join(f"{title:>{width(spec)}}" if i else f"{title:<{width(spec)}}"
+                   for i, (_, title, spec) in enumerate(COLUMNS))
     lines = [head, "-" * len(head)]
     for r in rows:
-        lines.append(f"{r['basis']:<6}{r['size']:>5}{r['dofs']:>6}{r['derive_s']:>10.3f}{fmt(r['codegen_s'], '11.1f')}"
-                     f"{r['simulate_vm_s']:>10.3f}{fmt(r['simulate_c_s'], '9.3f')}{r['steps']:>7}"
-                     f"{fmt(r['accuracy_m'], '12.2e')}{fmt(r['scipy_s'], '9.2f')}{fmt(r['speedup_vs_scipy'], '9.1f')}")
+        lines.append("".join(fmt(r[key], spec) if r[key] is not None else f"{'-':>{width(spec)}}"
+                             for key, _, spec in COLUMNS))
     return "\n".join(lines)
 
 
 def main(argv=None):
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    p.add_argument("--nspim", type=int, nargs="*", default=[11, 21, 41])
-    p.add_argument("--fem", type=int, nargs="*", default=[5, 10, 20])
-    p.add_argument("--amm", type=int, nargs="*", default=[3])
+    p.add_argument("--nspim", type=int, nargs="*", default=[11, 21, 41, 81, 161])
+    p.add_argument("--fem", type=int, nargs="*", default=[5, 10, 20, 40, 80])
+    p.add_argument("--amm", type=int, nargs="*", default=[3, 5, 7])
     p.add_argument("--t-end", type=float, default=20.0)
-    p.add_argument("--compile-max-dofs", type=int, default=80, help="no generated C above this many DOFs")
-    p.add_argument("--ref-max-dofs", type=int, default=80, help="no rtol 1e-10 reference above this many DOFs")
+    p.add_argument("--repeats", type=int, default=2, help="runs after the first; the best is reported")
+    p.add_argument("--compile-max-dofs", type=int, default=10**9, help="no generated C above this many DOFs")
+    p.add_argument("--ref-max-dofs", type=int, default=10**9, help="no rtol 1e-10 reference above this many DOFs")
+    p.add_argument("--dense-max-dofs", type=int, default=160,
+                   help="time the dense Newton matrix (running_sums=False) up to this many DOFs")
     p.add_argument("--no-scipy", action="store_true")
-    p.add_argument("--scipy-max-s", type=float, default=600.0, help="give up the solve_ivp baseline after this")
+    p.add_argument("--scipy-max-s", type=float, default=300.0, help="give up the solve_ivp baseline after this")
+    p.add_argument("--naive-t", type=float, default=0.0,
+                   help="also time the naive IDAS setup (order 5, atol 1e-9) over this many seconds")
     p.add_argument("--out", type=Path, default=HERE / "results.json")
     args = p.parse_args(argv)
+    machine = {"platform": platform.platform(), "processor": platform.processor() or platform.machine(),
+               "cpus": os.cpu_count(), "python": platform.python_version(), "casadi": ca.__version__}
     rows = []
+    print(table([]).splitlines()[0], flush=True)
     for basis, sizes in (("nspim", args.nspim), ("fem", args.fem), ("amm", args.amm)):
         for size in sizes:
             rows.append(bench(basis, size, args))
             print(table(rows[-1:]).splitlines()[-1], flush=True)
+    naive = naive_setup(args) if args.naive_t > 0 else None
     print()
     print(table(rows))
-    args.out.write_text(json.dumps({"case": "spinup-slow", "t_end": args.t_end, "rows": rows}, indent=1))
+    if naive:
+        print(f"\nnaive IDAS (order 5, atol 1e-9), NS-PIM 21, 0-{args.naive_t:g} s: {naive['simulate_s']:.2f} s, "
+              f"{naive['steps']} steps; defaults: {naive['defaults_simulate_s']:.3f} s, {naive['defaults_steps']} steps")
+    args.out.write_text(json.dumps({"case": "spinup-slow", "t_end": args.t_end, "machine": machine,
+                                    "columns": {k: t for k, t, _ in COLUMNS}, "rows": rows, "naive": naive},
+                                   indent=1))
     print(f"wrote {args.out}")
 
 

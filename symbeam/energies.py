@@ -17,6 +17,7 @@ import scipy.sparse as sp
 from .bases.base import ShapeBasis
 from .beam import Beam
 from .errors import bad_value
+from .lagrange import Cumulative
 
 COUPLINGS = ("full", "first-order", "zero")
 
@@ -51,15 +52,23 @@ class Foreshortening:
     partial: ca.DM      # (n_points x n_sub): weights from the cell's start to each point
     cell: np.ndarray
 
-    def integral(self, B) -> tuple[ca.SX, ca.SX]:
-        """``int_0^x (w2')^2`` at every point, and over the whole beam."""
+    def increments(self, B) -> ca.SX:
+        """``int (w2')^2`` over each cell: the increments of the cumulative integral."""
+        return ca.mtimes(self.total, ca.mtimes(self.slope, B) ** 2)
+
+    def at_points(self, B, c) -> ca.SX:
+        """``int_0^x (w2')^2`` at every point from ``c``, the integral up to each cell's end."""
+        before = ca.vertcat(0, c)
         s2 = ca.mtimes(self.slope, B) ** 2
-        totals = ca.mtimes(self.total, s2)
-        cum = [ca.SX(0)]
-        for c in range(totals.numel()):
-            cum.append(cum[-1] + totals[c])
-        before = ca.vertcat(*[cum[c] for c in self.cell])
-        return before + ca.mtimes(self.partial, s2), cum[-1]
+        return ca.vertcat(*[before[k] for k in self.cell]) + ca.mtimes(self.partial, s2)
+
+
+def cumulative_sum(v: ca.SX) -> ca.SX:
+    """Running sums ``v_0, v_0 + v_1, ...`` (linear work, no dense matrix)."""
+    cum = [v[0]]
+    for k in range(1, v.numel()):
+        cum.append(cum[-1] + v[k])
+    return ca.vertcat(*cum)
 
 
 def _gauss(a: np.ndarray, b: np.ndarray, n: int) -> tuple[np.ndarray, np.ndarray]:
@@ -112,6 +121,7 @@ class HubBeamEnergies:
     labels: tuple[str, ...]
     n_axial: int
     n_transverse: int
+    cumulative: Cumulative | None = None
 
 
 def hub_beam_energies(beam: Beam, basis: ShapeBasis, coupling: str = "full") -> HubBeamEnergies:
@@ -127,6 +137,10 @@ def hub_beam_energies(beam: Beam, basis: ShapeBasis, coupling: str = "full") -> 
         truncated after the terms of second order in the deformation (linear equations
         of the deformation that keep the dynamic stiffening); ``zero``: no foreshortening
         term ``wc`` (the classic model that softens at high spin).
+
+    With ``full`` coupling the energies also come written in the running foreshortening
+    integrals ``c`` (``cumulative``): the only long-range dependence of ``T`` on ``B``, which
+    :func:`symbeam.lagrange.derive` turns into equations local in the cells.
     """
     if coupling not in COUPLINGS:
         raise bad_value("coupling", coupling, f"one of {COUPLINGS}")
@@ -136,16 +150,18 @@ def hub_beam_energies(beam: Beam, basis: ShapeBasis, coupling: str = "full") -> 
     q, qd = ca.SX.sym("q", 1 + nA + nB), ca.SX.sym("qd", 1 + nA + nB)
     tau = ca.SX.sym("tau")
     quad = quadrature(basis)
-    T, V, tips = _energies(beam, basis, quad, q, qd, coupling != "zero")
+    T, V, tips, cumulative = _energies(beam, basis, quad, q, qd, coupling != "zero")
     if coupling == "first-order":
-        T = _truncate(T, q, qd, nA + nB, order=2)
+        T, cumulative = _truncate(T, q, qd, nA + nB, order=2), None
     labels = ("theta",) + tuple(basis.axial_labels) + tuple(basis.transverse_labels)
     Q = ca.vertcat(tau, ca.SX.zeros(nA + nB))
     return HubBeamEnergies(q=q, qd=qd, tau=tau, T=T, V=V, Q=Q, tip_ux=tips[0], tip_uy=tips[1],
-                           tip_vy=tips[2], labels=labels, n_axial=nA, n_transverse=nB)
+                           tip_vy=tips[2], labels=labels, n_axial=nA, n_transverse=nB,
+                           cumulative=cumulative)
 
 
 def _energies(beam, basis, quad, q, qd, with_wc: bool):
+    """``T``, ``V``, the tip motion and (``with_wc``) ``T`` in the running integrals ``c``."""
     nA = basis.n_axial
     A, B = q[1:1 + nA], q[1 + nA:]
     thd, Ad, Bd = qd[0], qd[1:1 + nA], qd[1 + nA:]
@@ -155,21 +171,27 @@ def _energies(beam, basis, quad, q, qd, with_wc: bool):
     w1_tip = ca.mtimes(sparse_dm(basis.axial(end)), A)
     w2_tip = ca.mtimes(sparse_dm(basis.transverse(end)), B)
     vy_tip = ca.mtimes(sparse_dm(basis.transverse(end)), Bd)
-    if with_wc:
-        I_x, I_L = quad.foreshortening.integral(B)
-        wc, wc_tip = -0.5 * I_x, -0.5 * I_L
-    else:
-        wc, wc_tip = ca.SX.zeros(len(quad.x)), ca.SX(0)
+    fs = quad.foreshortening
+    n_cells = fs.total.size1()
+    c, cd = ca.SX.sym("c", n_cells), ca.SX.sym("cd", n_cells)
+    wc = -0.5 * fs.at_points(B, c) if with_wc else ca.SX.zeros(len(quad.x))
     px = beam.hub_radius + quad.x + w1 + wc
     py = w2
-    pxd = ca.jtimes(px, q, qd)
+    pxd = ca.jtimes(px, ca.vertcat(q, c), ca.vertcat(qd, cd))
     pyd = ca.mtimes(phi2, Bd)
     speed2 = thd**2 * (px**2 + py**2) + 2 * thd * (px * pyd - py * pxd) + pxd**2 + pyd**2
-    T = 0.5 * beam.hub_inertia * thd**2 + 0.5 * beam.mass_per_length * ca.dot(ca.DM(quad.w), speed2)
+    T_aux = 0.5 * beam.hub_inertia * thd**2 + 0.5 * beam.mass_per_length * ca.dot(ca.DM(quad.w), speed2)
     K1 = sparse_dm(basis.axial_stiffness(beam.ES))
     K2 = sparse_dm(basis.bending_stiffness(beam.EI))
     V = 0.5 * ca.dot(A, ca.mtimes(K1, A)) + 0.5 * ca.dot(B, ca.mtimes(K2, B))
-    return T, V, (w1_tip + wc_tip, w2_tip, vy_tip)
+    tip_ux = w1_tip - 0.5 * c[-1] if with_wc else w1_tip
+    if not with_wc:
+        return T_aux, V, (tip_ux, w2_tip, vy_tip), None
+    increments = fs.increments(B)
+    C = cumulative_sum(increments)
+    aux, value = ca.vertcat(c, cd), ca.vertcat(C, ca.jtimes(C, q, qd))
+    T, tip_ux = ca.substitute([T_aux, tip_ux], [aux], [value])
+    return T, V, (tip_ux, w2_tip, vy_tip), Cumulative(c=c, cd=cd, T=T_aux, increments=increments)
 
 
 def _truncate(T, q, qd, n_def: int, order: int):

@@ -1,10 +1,36 @@
-"""One generic derivation of Lagrange's equations of the second kind with CasADi AD."""
+"""One generic derivation of Lagrange's equations of the second kind with CasADi AD.
+
+Optionally in *running-sum coordinates*: when ``T`` reaches far along the structure only
+through running sums ``c = cumsum(increments(q))`` of local quantities (the foreshortening
+integral of a beam is one), write ``T = T_aux(q, qd, c, cd)`` and the equations become
+
+    E_q[T_aux] + (d increments/dq)^T sigma = Q,      sigma_j = sum_{k >= j} E_c[T_aux]_k,
+
+with ``E_x[T] = d/dt(dT/dx') - dT/dx`` (the chain rule ``E_q[T] = E_q[T_aux] +
+(dC/dq)^T E_c[T_aux]`` for ``c = C(q)``, summed in reverse). Every equation then involves a
+few neighbouring coordinates, running sums and their recurrences: the Jacobian an implicit
+integrator factorises is sparse where the dense mass matrix is not.
+"""
 
 from __future__ import annotations
 
 import dataclasses
 
 import casadi as ca
+
+
+@dataclasses.dataclass(frozen=True)
+class Cumulative:
+    """``T`` written in running sums ``c = cumsum(increments(q))`` and their rates ``cd``.
+
+    ``T`` is ``T_aux(q, qd, c, cd)``; substituting ``c = cumsum(increments)`` and
+    ``cd = dc/dq qd`` gives the kinetic energy in ``(q, qd)`` alone.
+    """
+
+    c: ca.SX
+    cd: ca.SX
+    T: ca.SX
+    increments: ca.SX
 
 
 @dataclasses.dataclass(frozen=True)
@@ -25,6 +51,12 @@ class EquationsOfMotion:
         (no dense ``M``).
     labels : tuple of str
         One name a coordinate.
+    chained : casadi.Function or None
+        With running sums (see the module notes): ``(q, qd, qdd, c, cd, cdd, sigma, u) ->
+        (res, Ec, inc, dinc, ddinc)``: the equations given the sums ``c`` and their rates,
+        ``E_c[T_aux]`` and the increments with their first and second time derivatives.
+        ``res`` equals :attr:`residual` when ``c``, ``cd``, ``cdd`` are the running sums of
+        ``inc``, ``dinc``, ``ddinc`` and ``sigma`` the reverse running sum of ``Ec``.
     """
 
     q: ca.SX
@@ -37,6 +69,7 @@ class EquationsOfMotion:
     mass_matrix: ca.Function
     forcing: ca.Function
     residual: ca.Function
+    chained: ca.Function | None = None
 
     @property
     def n(self) -> int:
@@ -47,7 +80,7 @@ class EquationsOfMotion:
 
 
 def derive(T: ca.SX, V: ca.SX, q: ca.SX, qd: ca.SX, Q: ca.SX | None = None, u: ca.SX | None = None,
-           labels=None) -> EquationsOfMotion:
+           labels=None, cumulative: Cumulative | None = None) -> EquationsOfMotion:
     """Lagrange's equations ``d/dt(dT/dqd) - dT/dq + dV/dq = Q`` by automatic differentiation.
 
     Parameters
@@ -60,6 +93,8 @@ def derive(T: ca.SX, V: ca.SX, q: ca.SX, qd: ca.SX, Q: ca.SX | None = None, u: c
         Generalised forces (length ``n``), functions of ``q``, ``qd`` and ``u``.
     u : casadi.SX, optional
         Symbols of the external inputs in ``Q``.
+    cumulative : Cumulative, optional
+        ``T`` written in running sums as well: adds :attr:`EquationsOfMotion.chained`.
 
     Returns
     -------
@@ -78,9 +113,27 @@ def derive(T: ca.SX, V: ca.SX, q: ca.SX, qd: ca.SX, Q: ca.SX | None = None, u: c
     res = ca.jtimes(p, ca.vertcat(q, qd), ca.vertcat(qd, qdd)) - dLdq - Q
     fun = lambda name, ins, outs: ca.Function(
         name, [v for _, v in ins], outs[1], [k for k, _ in ins], outs[0])
+    chained = None
+    if cumulative is not None:
+        chained = fun("chained", *_chained(cumulative, V, q, qd, qdd, Q, u))
     return EquationsOfMotion(
         q=q, qd=qd, qdd=qdd, u=u, T=T, V=V, labels=labels,
         mass_matrix=fun("mass_matrix", [("q", q), ("qd", qd)], (["M"], [M])),
         forcing=fun("forcing", [("q", q), ("qd", qd), ("u", u)], (["f"], [f])),
         residual=fun("residual", [("q", q), ("qd", qd), ("qdd", qdd), ("u", u)], (["res"], [res])),
+        chained=chained,
     )
+
+
+def _chained(cum: Cumulative, V, q, qd, qdd, Q, u):
+    """Inputs and outputs of :attr:`EquationsOfMotion.chained`."""
+    c, cd, Ta, inc = cum.c, cum.cd, cum.T, cum.increments
+    cdd, sigma = ca.SX.sym("cdd", c.numel()), ca.SX.sym("sigma", c.numel())
+    X, Xd = ca.vertcat(q, qd, c, cd), ca.vertcat(qd, qdd, cd, cdd)      # d/dt along the motion
+    res = (ca.jtimes(ca.gradient(Ta, qd), X, Xd) - ca.gradient(Ta - V, q) - Q
+           + ca.gradient(ca.dot(sigma, inc), q))
+    Ec = ca.jtimes(ca.gradient(Ta, cd), X, Xd) - ca.gradient(Ta, c)
+    dinc = ca.jtimes(inc, q, qd)
+    ddinc = ca.jtimes(dinc, ca.vertcat(q, qd), ca.vertcat(qd, qdd))
+    ins = [("q", q), ("qd", qd), ("qdd", qdd), ("c", c), ("cd", cd), ("cdd", cdd), ("sigma", sigma), ("u", u)]
+    return ins, (["res", "Ec", "inc", "dinc", "ddinc"], [res, Ec, inc, dinc, ddinc])

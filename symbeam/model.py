@@ -46,7 +46,8 @@ class HubBeamModel:
         start = time.perf_counter()
         e = hub_beam_energies(beam, basis, coupling)
         self.energies = e
-        self.eom: EquationsOfMotion = derive(e.T, e.V, e.q, e.qd, e.Q, e.tau, e.labels)
+        self.eom: EquationsOfMotion = derive(e.T, e.V, e.q, e.qd, e.Q, e.tau, e.labels,
+                                             cumulative=e.cumulative)
         q, qd = e.q, e.qd
         momentum = ca.gradient(e.T, qd)[0]        # angular momentum about the hub axis
         self.outputs = ca.Function(

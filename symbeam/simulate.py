@@ -22,6 +22,8 @@ import weakref
 
 import casadi as ca
 import numpy as np
+import scipy.sparse
+from scipy.sparse.csgraph import reverse_cuthill_mckee
 
 from .errors import SimulationError, bad_value
 from .model import HubBeamModel
@@ -53,6 +55,7 @@ class SystemDAE:
     drive_terms: ca.Function   # (t) -> (hub rate or torque, hub acceleration of a prescribed drive)
     x_names: tuple[str, ...]
     n_z: int = 0
+    z_order: np.ndarray | None = None   # how the algebraic variables are ordered (see _banded_order)
     cache: dict = dataclasses.field(default_factory=dict, compare=False, repr=False)
 
     @property
@@ -97,22 +100,28 @@ def _coordinates(model: HubBeamModel, drive, X):
 _SYSTEMS: "weakref.WeakKeyDictionary[HubBeamModel, dict]" = weakref.WeakKeyDictionary()
 
 
-def system(model: HubBeamModel, drive, form: str = "implicit") -> SystemDAE:
+def system(model: HubBeamModel, drive, form: str = "implicit", running_sums: bool = True) -> SystemDAE:
     """:func:`build_dae`, kept with the model: a model simulated again under the same drive
     reuses its DAE, its integrators and (``compiled=True``) its library."""
     per_model = _SYSTEMS.setdefault(model, {})
     try:
-        key = (drive, form)
+        key = (drive, form, running_sums)
         hash(key)
     except TypeError:                      # a drive that cannot be hashed is built anew
-        return build_dae(model, drive, form)
+        return build_dae(model, drive, form, running_sums)
     if key not in per_model:
-        per_model[key] = build_dae(model, drive, form)
+        per_model[key] = build_dae(model, drive, form, running_sums)
     return per_model[key]
 
 
-def build_dae(model: HubBeamModel, drive, form: str = "implicit") -> SystemDAE:
-    """The integrator's DAE for ``model`` moved by ``drive``; ``form`` is ``"implicit"`` or ``"explicit"``."""
+def build_dae(model: HubBeamModel, drive, form: str = "implicit", running_sums: bool = True) -> SystemDAE:
+    """The integrator's DAE for ``model`` moved by ``drive``; ``form`` is ``"implicit"`` or ``"explicit"``.
+
+    ``running_sums``: the implicit form of a model whose equations come in running sums
+    (:attr:`symbeam.lagrange.EquationsOfMotion.chained`; full coupling) takes the running
+    foreshortening integrals as algebraic variables: a sparse, banded Newton matrix whose
+    work grows linearly with the DOFs. ``False``: the accelerations alone (dense Jacobian).
+    """
     if form not in ("implicit", "explicit"):
         raise bad_value("form", form, "'implicit' (IDAS) or 'explicit' (CVODES)")
     kind = getattr(drive, "kind", None)
@@ -129,19 +138,27 @@ def build_dae(model: HubBeamModel, drive, form: str = "implicit") -> SystemDAE:
                                                     (drv, alpha if alpha is not None else X(0))])
     n_a = n - 1 if kind == "prescribed" else n          # accelerations solved for
     if form == "implicit":
-        z = X.sym("a", n_a)
-        qdd = ca.vertcat(alpha, z) if kind == "prescribed" else z
-        res = eom.residual(q, qd, qdd, 0 if kind == "prescribed" else drv)
+        a = X.sym("a", n_a)
+        qdd = ca.vertcat(alpha, a) if kind == "prescribed" else a
+        u = 0 if kind == "prescribed" else drv
+        order = None
+        if eom.chained is None or not running_sums:
+            z, res = a, eom.residual(q, qd, qdd, u)
+            alg = res[n - n_a:]
+        else:
+            z, res, alg = _chained_equations(eom, q, qd, qdd, a, u, n - n_a, X)
+            order = _banded_order(alg, z, ca.vertcat(q[n - n_a:], qd[n - n_a:]), n_a)
+            z, alg = z[order], alg[order]
         tau = res[0] if kind == "prescribed" else drv
         work = X.sym("work")
         xw = ca.vertcat(x, work)
-        dae = {"x": xw, "z": z, "p": shift, "t": t, "alg": res[n - n_a:],
-               "ode": ca.vertcat(qd[0], qd[1:], z, tau * qd[0]) if kind == "prescribed"
-               else ca.vertcat(qd, z, tau * qd[0])}
+        dae = {"x": xw, "z": z, "p": shift, "t": t, "alg": alg,
+               "ode": ca.vertcat(qd[0], qd[1:], a, tau * qd[0]) if kind == "prescribed"
+               else ca.vertcat(qd, a, tau * qd[0])}
         readout = ca.Function("readout", [t, xw, z, shift], [q, qd, tau, *model.outputs(q, qd)],
                               ["t", "x", "z", "p"], ["q", "qd", *READOUT])
         return SystemDAE(dae=dae, form=form, kind=kind, n_x=xw.numel(), readout=readout,
-                         drive_terms=drive_terms, x_names=labels + ("work",), n_z=n_a)
+                         drive_terms=drive_terms, x_names=labels + ("work",), n_z=z.numel(), z_order=order)
     # the explicit form needs M^-1: MX around a sparse LDL solve of the SX mass matrix
     M, f = eom.mass_matrix(q, qd), eom.forcing(q, qd, 0 if kind == "prescribed" else drv)
     if kind == "prescribed":
@@ -163,14 +180,62 @@ def build_dae(model: HubBeamModel, drive, form: str = "implicit") -> SystemDAE:
                      drive_terms=drive_terms, x_names=labels)
 
 
+def _chained_equations(eom, q, qd, qdd, a, u, skip: int, X):
+    """Algebraic variables and equations of the implicit form in running sums.
+
+    ``z = (a, c, c', c'', sigma)``: the accelerations, the running sums of the increments, their
+    two rates and the reverse running sum of ``E_c``, tied by one recurrence each
+    (``c_j = c_{j-1} + inc_j``, ``sigma_j = sigma_{j+1} + Ec_j``). Returns ``z``, the residual of
+    all coordinates and the algebraic equations (the residual without its first ``skip`` rows).
+    """
+    m = eom.chained.size1_in("c")
+    c, cd, cdd, sigma = (X.sym(name, m) for name in ("c", "cd", "cdd", "sigma"))
+    res, Ec, inc, dinc, ddinc = eom.chained(q, qd, qdd, c, cd, cdd, sigma, u)
+    shift = ca.DM(scipy.sparse.eye(m, k=-1, format="csc"))     # (shift v)_j = v_{j-1}, 0 for j = 0
+    before, after = (lambda v: ca.mtimes(shift, v)), (lambda v: ca.mtimes(shift.T, v))
+    alg = ca.vertcat(res[skip:], c - before(c) - inc, cd - before(cd) - dinc, cdd - before(cdd) - ddinc,
+                     sigma - after(sigma) - Ec)
+    return ca.vertcat(a, c, cd, cdd, sigma), res, alg
+
+
+def _banded_order(alg, z, qv, n_a: int) -> np.ndarray:
+    """A permutation of the algebraic variables (and their equations) that keeps the LU factors
+    of the integrator's Newton matrix narrow: reverse Cuthill-McKee on the pattern the matrix
+    has once the states are eliminated (``dalg/dz``, with ``dalg/dq`` and ``dalg/dq'`` folded
+    onto the accelerations)."""
+    S = _pattern(ca.jacobian_sparsity(alg, z))
+    Sqv = _pattern(ca.jacobian_sparsity(alg, qv))
+    S[:, :n_a] = S[:, :n_a] + Sqv[:, :n_a] + Sqv[:, n_a:]
+    S = (S + S.T).tocsr()
+    return np.asarray(reverse_cuthill_mckee(S, symmetric_mode=True), dtype=int)
+
+
+def _pattern(sp: ca.Sparsity):
+    rows, cols = sp.get_triplet()
+    return scipy.sparse.csc_matrix((np.ones(len(rows)), (rows, cols)), shape=sp.shape).tolil()
+
+
 def _initial_acceleration(model: HubBeamModel, sys_dae: SystemDAE, q0, qd0, t0: float) -> np.ndarray:
-    """The accelerations ``z`` consistent with ``(q0, qd0)`` at ``t0``: ``M a = f``, solved once."""
+    """The algebraic variables consistent with ``(q0, qd0)`` at ``t0``: the accelerations from
+    ``M a = f`` (solved once), then the running sums (implicit form in running sums)."""
     drv, alpha = (float(v) for v in sys_dae.drive_terms(t0))
-    M = np.array(model.eom.mass_matrix(q0, qd0))
+    eom = model.eom
+    M = np.array(eom.mass_matrix(q0, qd0))
+    u = 0.0 if sys_dae.kind == "prescribed" else drv
+    f = np.array(eom.forcing(q0, qd0, u)).ravel()
     if sys_dae.kind == "prescribed":
-        f = np.array(model.eom.forcing(q0, qd0, 0)).ravel()
-        return np.linalg.solve(M[1:, 1:], f[1:] - M[1:, 0] * alpha)
-    return np.linalg.solve(M, np.array(model.eom.forcing(q0, qd0, drv)).ravel())
+        a = np.linalg.solve(M[1:, 1:], f[1:] - M[1:, 0] * alpha)
+        qdd = np.r_[alpha, a]
+    else:
+        a = qdd = np.linalg.solve(M, f)
+    if sys_dae.n_z == a.size:
+        return a
+    m = eom.chained.size1_in("c")
+    zero = np.zeros(m)
+    _, _, inc, dinc, ddinc = (np.array(v).ravel() for v in eom.chained(q0, qd0, qdd, zero, zero, zero, zero, u))
+    c, cd, cdd = np.cumsum(inc), np.cumsum(dinc), np.cumsum(ddinc)
+    Ec = np.array(eom.chained(q0, qd0, qdd, c, cd, cdd, zero, u)[1]).ravel()
+    return np.concatenate([a, c, cd, cdd, np.cumsum(Ec[::-1])[::-1]])[sys_dae.z_order]
 
 
 def _time_grid(t_end, dt, t) -> np.ndarray:
@@ -214,7 +279,7 @@ class _Progress:
 def simulate(model: HubBeamModel, drive, t_end: float = 20.0, dt: float = 0.01, t=None,
              solver: str = "idas", rtol: float = 1e-6, atol: float = 1e-8, q0=None, qd0=None,
              progress: bool | None = None, options: dict | None = None, label: str | None = None,
-             compiled: bool = False) -> SimulationResult:
+             compiled: bool = False, running_sums: bool = True) -> SimulationResult:
     """Integrate the hub-beam equations and collect the named outputs.
 
     Parameters
@@ -239,6 +304,10 @@ def simulate(model: HubBeamModel, drive, t_end: float = 20.0, dt: float = 0.01, 
         Run on the equations generated as C and compiled into a shared library
         (:mod:`symbeam.codegen`; cached, so only the first run pays ``meta["codegen_s"]``);
         without a C compiler this falls back to the CasADi virtual machine with a warning.
+    running_sums : bool
+        IDAS with the running foreshortening integrals as algebraic variables (sparse Newton
+        matrix, the default; see :func:`build_dae`), or ``False`` for the accelerations alone.
+        The same equations: the trajectories agree to the integrator's tolerance.
 
     Returns
     -------
@@ -249,6 +318,13 @@ def simulate(model: HubBeamModel, drive, t_end: float = 20.0, dt: float = 0.01, 
     SimulationError
         When the integrator fails or the solution stops being finite; its ``partial``
         attribute holds the trajectory up to that time.
+
+    Notes
+    -----
+    ``meta["simulate_s"]`` is the wall time of the call without code generation: building
+    the DAE and the integrator, integrating and reading the channels out. The DAE, the
+    integrators and the loaded library are kept with the model, so a second run of the same
+    model and drive (a sweep, a repeated run) pays only the integration and the readout.
     """
     start = time.perf_counter()
     if solver not in SOLVERS:
@@ -262,7 +338,7 @@ def simulate(model: HubBeamModel, drive, t_end: float = 20.0, dt: float = 0.01, 
     for name, v in (("q0", q0), ("qd0", qd0)):
         if v.shape != (model.n,) or not np.all(np.isfinite(v)):
             raise bad_value(name, v, f"{model.n} finite numbers, ordered as {model.eom.labels}")
-    sys_dae = system(model, drive, "implicit" if solver == "idas" else "explicit")
+    sys_dae = system(model, drive, "implicit" if solver == "idas" else "explicit", running_sums)
     oracle, readout, codegen_s = sys_dae.dae, sys_dae.readout, 0.0
     if compiled:
         from .codegen import compiled_dae

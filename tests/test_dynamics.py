@@ -327,3 +327,47 @@ def test_first_order_model_is_the_second_order_taylor_polynomial_of_T():
         gaps.append(abs(T(full) - T(first)))
     ratios = np.array(gaps[:-1]) / np.array(gaps[1:])
     assert np.all((ratios > 7.0) & (ratios < 9.0)), ratios
+
+
+@pytest.mark.parametrize("basis,size", [("nspim", 6), ("fem", 3), ("amm", 3)])
+def test_running_sum_equations_are_the_lagrange_equations(basis, size):
+    """The equations in running sums give the residual of the dense derivation once the sums
+    and the reverse sum of E_c are those of the state (random state, all bases)."""
+    eom = HubBeamModel.build(basis, size).eom
+    rng = np.random.default_rng(3)
+    q, qd, qdd = rng.normal(0, 0.05, eom.n), rng.normal(0, 0.5, eom.n), rng.normal(0, 1, eom.n)
+    zero = np.zeros(eom.chained.size1_in("c"))
+    _, _, inc, dinc, ddinc = (np.array(v).ravel() for v in eom.chained(q, qd, qdd, zero, zero, zero, zero, 0.3))
+    c, cd, cdd = np.cumsum(inc), np.cumsum(dinc), np.cumsum(ddinc)
+    Ec = np.array(eom.chained(q, qd, qdd, c, cd, cdd, zero, 0.3)[1]).ravel()
+    res = np.array(eom.chained(q, qd, qdd, c, cd, cdd, np.cumsum(Ec[::-1])[::-1], 0.3)[0]).ravel()
+    dense = np.array(eom.residual(q, qd, qdd, 0.3)).ravel()
+    assert np.max(np.abs(res - dense)) < 1e-12 * np.max(np.abs(dense))
+    wrong = np.array(eom.chained(q, qd, qdd, c, cd, cdd, zero, 0.3)[0]).ravel()   # sigma matters
+    assert np.max(np.abs(wrong - dense)) > 1e3 * max(np.max(np.abs(res - dense)), 1e-300)
+
+
+@pytest.mark.parametrize("drive", [SpinUp(4.0, 15.0), SineTorque(10.0, 10.0)], ids=["spinup", "torque"])
+def test_running_sums_and_dense_newton_matrix_agree(small_models, drive):
+    model = small_models["nspim"]
+    kw = dict(t_end=4.0, dt=0.05, rtol=1e-8, atol=1e-10, progress=False)
+    a, b = simulate(model, drive, **kw), simulate(model, drive, running_sums=False, **kw)
+    assert a.meta["dofs"] == b.meta["dofs"]
+    scale = np.abs(a["tip_uy"]).max()
+    assert np.max(np.abs(a["tip_uy"] - b["tip_uy"])) < 1e-6 * scale
+    assert np.max(np.abs(a["torque"] - b["torque"])) < 1e-5 * np.abs(a["torque"]).max()
+
+
+def test_newton_matrix_grows_linearly_with_the_nodes():
+    """In running sums the Jacobian IDAS factorises has a bounded number of non-zeros per DOF
+    (dense accelerations: it grows like the DOFs squared)."""
+    from symbeam.simulate import build_dae
+    per_dof = {}
+    for sums in (True, False):
+        for nodes in (11, 21, 41):
+            model = HubBeamModel.build("nspim", nodes)
+            d = build_dae(model, SpinUp(4.0, 15.0), "implicit", running_sums=sums).dae
+            nnz = ca.jacobian_sparsity(d["alg"], ca.vertcat(d["x"], d["z"])).nnz()
+            per_dof[sums, nodes] = nnz / model.dofs
+    assert per_dof[True, 41] < 1.2 * per_dof[True, 11]
+    assert per_dof[False, 41] > 3 * per_dof[False, 11]
