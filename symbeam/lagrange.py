@@ -15,6 +15,7 @@ integrator factorises is sparse where the dense mass matrix is not.
 from __future__ import annotations
 
 import dataclasses
+import functools
 
 import casadi as ca
 
@@ -43,7 +44,10 @@ class EquationsOfMotion:
     Attributes
     ----------
     mass_matrix : casadi.Function
-        ``(q, qd) -> M``, the Hessian of ``T`` in ``qd``.
+        ``(q, qd) -> M``, the Hessian of ``T`` in ``qd``; formed on first use (a dense
+        symbolic matrix: the costliest part of a derivation with many DOFs).
+    mass_times : casadi.Function
+        ``(q, qd, v) -> M v`` by forward AD (no dense ``M``).
     forcing : casadi.Function
         ``(q, qd, u) -> f = Q + dL/dq - (d^2 T/dqd dq) qd``.
     residual : casadi.Function
@@ -66,10 +70,16 @@ class EquationsOfMotion:
     T: ca.SX
     V: ca.SX
     labels: tuple[str, ...]
-    mass_matrix: ca.Function
+    momenta: ca.SX
+    mass_times: ca.Function
     forcing: ca.Function
     residual: ca.Function
     chained: ca.Function | None = None
+
+    @functools.cached_property
+    def mass_matrix(self) -> ca.Function:
+        M = ca.jacobian(self.momenta, self.qd)
+        return ca.Function("mass_matrix", [self.q, self.qd], [M], ["q", "qd"], ["M"])
 
     @property
     def n(self) -> int:
@@ -107,7 +117,7 @@ def derive(T: ca.SX, V: ca.SX, q: ca.SX, qd: ca.SX, Q: ca.SX | None = None, u: c
     qdd = ca.SX.sym("qdd", n)
     p = ca.gradient(T, qd)                         # generalised momenta
     dLdq = ca.gradient(T - V, q)
-    M = ca.jacobian(p, qd)
+    v = ca.SX.sym("v", n)
     velocity_terms = ca.jtimes(p, q, qd)           # (d p / d q) qd
     f = Q + dLdq - velocity_terms
     res = ca.jtimes(p, ca.vertcat(q, qd), ca.vertcat(qd, qdd)) - dLdq - Q
@@ -118,7 +128,7 @@ def derive(T: ca.SX, V: ca.SX, q: ca.SX, qd: ca.SX, Q: ca.SX | None = None, u: c
         chained = fun("chained", *_chained(cumulative, V, q, qd, qdd, Q, u))
     return EquationsOfMotion(
         q=q, qd=qd, qdd=qdd, u=u, T=T, V=V, labels=labels,
-        mass_matrix=fun("mass_matrix", [("q", q), ("qd", qd)], (["M"], [M])),
+        momenta=p, mass_times=fun("mass_times", [("q", q), ("qd", qd), ("v", v)], (["Mv"], [ca.jtimes(p, qd, v)])),
         forcing=fun("forcing", [("q", q), ("qd", qd), ("u", u)], (["f"], [f])),
         residual=fun("residual", [("q", q), ("qd", qd), ("qdd", qdd), ("u", u)], (["res"], [res])),
         chained=chained,

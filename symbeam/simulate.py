@@ -220,7 +220,8 @@ def _initial_acceleration(model: HubBeamModel, sys_dae: SystemDAE, q0, qd0, t0: 
     ``M a = f`` (solved once), then the running sums (implicit form in running sums)."""
     drv, alpha = (float(v) for v in sys_dae.drive_terms(t0))
     eom = model.eom
-    M = np.array(eom.mass_matrix(q0, qd0))
+    n = eom.n
+    M = np.array(eom.mass_times.map(n)(np.tile(q0, (n, 1)).T, np.tile(qd0, (n, 1)).T, np.eye(n)))
     u = 0.0 if sys_dae.kind == "prescribed" else drv
     f = np.array(eom.forcing(q0, qd0, u)).ravel()
     if sys_dae.kind == "prescribed":
