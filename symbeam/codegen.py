@@ -1,6 +1,6 @@
 """C code of the hub-beam equations: generate, compile, cache and load back.
 
-The integrators need two functions, written here as self-contained C by CasADi's
+The integrators need two functions (and the results a third), written here as self-contained C by CasADi's
 ``CodeGenerator`` (no CasADi runtime is needed to compile or call them):
 
 ``dae(t, x, z, p, u) -> (ode, alg, quad, zero)``
@@ -14,8 +14,13 @@ The integrators need two functions, written here as self-contained C by CasADi's
     with ``a = M^-1 f`` and the residual ``r(x, t, a) = M a - f``,
     ``da/dx = -M^-1 dr/dx`` (the dense ``dM/dq`` tensor never appears).
 
-The explicit library also exports ``rhs(t, x, p) -> xdot``, ``rhs_jac(t, x, p) -> J`` (dense)
-and ``tip(x) -> (tip_ux, tip_uy, tip_vy)`` for use from plain C (see ``generated/``).
+``readout(t, x, z, p) -> (q, qd, torque, tip_ux, tip_uy, tip_vy, kinetic, strain, angular_momentum)``
+    The channels of a result from the states (mapped over the output times).
+
+In running sums (the implicit form's default) the Jacobian is sparse and banded, so its code
+grows linearly with the DOFs. The explicit library also exports ``rhs(t, x, p) -> xdot``,
+``rhs_jac(t, x, p) -> J`` (dense) and ``tip(t, x, p) -> (tip_ux, tip_uy, tip_vy)`` for use
+from plain C (see ``generated/``).
 
 ``dae`` is compiled with ``-O2``; the Jacobian, large and evaluated only when the
 integrator refreshes its Newton matrix, with ``-O0`` so that compiling stays quick.

@@ -30,6 +30,8 @@ from .model import HubBeamModel
 from .result import SimulationResult
 
 SOLVERS = ("idas", "cvodes")
+#: Least absolute tolerance of IDAS's algebraic variables (see :func:`simulate`).
+ALGEBRAIC_ATOL = 1e-8
 
 
 @dataclasses.dataclass(frozen=True)
@@ -360,7 +362,14 @@ def simulate(model: HubBeamModel, drive, t_end: float = 20.0, dt: float = 0.01, 
     opts = {"abstol": atol, "reltol": rtol, "max_num_steps": 20000, "max_order": 2,
             "linear_solver": "csparse"}
     if solver == "idas":
+        # The algebraic variables (accelerations, running sums, their recurrences) are kept out
+        # of the error test; their tolerance enters only IDAS's Newton convergence test, where
+        # at tight tolerances the roundoff of the stiff axial forces in them exceeds atol and
+        # the corrector never converges (NS-PIM 41 at rtol 1e-10, atol 1e-12: 15331 convergence
+        # failures, 37 s for 5 s of spin-up; with 1e-10 or more on them: none, 0.3 s, the same
+        # result). A floor, so that the default tolerances keep their accuracy.
         opts["suppress_algebraic"] = True
+        opts["abstolv"] = [atol] * sys_dae.n_x + [max(atol, ALGEBRAIC_ATOL)] * sys_dae.n_z
     opts.update(options or {})
     label = label or f"{model.basis.name} {solver}"
     # a deformation coordinate beyond 1000 beam lengths has left any meaning: stop as a failure

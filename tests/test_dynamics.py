@@ -371,3 +371,13 @@ def test_newton_matrix_grows_linearly_with_the_nodes():
             per_dof[sums, nodes] = nnz / model.dofs
     assert per_dof[True, 41] < 1.2 * per_dof[True, 11]
     assert per_dof[False, 41] > 3 * per_dof[False, 11]
+
+
+def test_a_pinned_tip_does_not_deflect():
+    """Clamped at the hub, simply supported at the tip: the tip channels are exactly zero
+    (structurally zero outputs come back as zeros) while the beam itself bends."""
+    from symbeam.bases import make_basis
+    model = HubBeamModel(WU_HAUG, make_basis("nspim", 6, WU_HAUG.length, ("clamped", "simply")))
+    res = simulate(model, SpinUp(4.0, 15.0), t_end=2.0, dt=0.1, progress=False)
+    assert np.all(res["tip_uy"] == 0.0) and np.all(res["tip_vy"] == 0.0)
+    assert np.abs(res.q[:, model.flexible]).max() > 0 and res["tip_ux"][-1] < 0

@@ -12,6 +12,7 @@
  *
  * t : local time (s); the drive sees t + p.  p = (t_shift,) (s).  u: none.
  * quad : rate of work of the hub torque (W).
+ * readout(t, x, z, p) -> (q, qd, torque, tip_ux, tip_uy, tip_vy, kinetic, strain, angular_momentum).
  * x[81] (state layout):
  *   x[  0] = theta
  *   x[  1] = u[1]

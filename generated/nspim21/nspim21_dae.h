@@ -67,10 +67,10 @@ const casadi_int* tip_sparsity_in(casadi_int i);
 const casadi_int* tip_sparsity_out(casadi_int i);
 int tip_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 int tip_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-#define tip_SZ_ARG 9
-#define tip_SZ_RES 9
+#define tip_SZ_ARG 11
+#define tip_SZ_RES 18
 #define tip_SZ_IW 0
-#define tip_SZ_W 253
+#define tip_SZ_W 2239
 int work_rate(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
 int work_rate_checkout(void);
 void work_rate_release(int mem);
@@ -89,6 +89,24 @@ int work_rate_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_
 #define work_rate_SZ_RES 8
 #define work_rate_SZ_IW 0
 #define work_rate_SZ_W 2236
+int readout(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
+int readout_checkout(void);
+void readout_release(int mem);
+void readout_incref(void);
+void readout_decref(void);
+casadi_int readout_n_in(void);
+casadi_int readout_n_out(void);
+casadi_real readout_default_in(casadi_int i);
+const char* readout_name_in(casadi_int i);
+const char* readout_name_out(casadi_int i);
+const casadi_int* readout_sparsity_in(casadi_int i);
+const casadi_int* readout_sparsity_out(casadi_int i);
+int readout_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+int readout_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+#define readout_SZ_ARG 8
+#define readout_SZ_RES 15
+#define readout_SZ_IW 0
+#define readout_SZ_W 2152
 void nspim21_dae__casadi_version(int* major, int* minor, int* patch);
 int nspim21_dae__casadi_int_size(void);
 int nspim21_dae__casadi_real_size(void);
