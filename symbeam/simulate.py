@@ -223,7 +223,8 @@ def _initial_acceleration(model: HubBeamModel, sys_dae: SystemDAE, q0, qd0, t0: 
     drv, alpha = (float(v) for v in sys_dae.drive_terms(t0))
     eom = model.eom
     n = eom.n
-    M = np.array(eom.mass_times.map(n)(np.tile(q0, (n, 1)).T, np.tile(qd0, (n, 1)).T, np.eye(n)))
+    M = _evaluate_columns(eom.mass_times, np.tile(q0, (n, 1)), np.tile(qd0, (n, 1)), np.eye(n),
+                          cache=sys_dae.cache)[0].T
     u = 0.0 if sys_dae.kind == "prescribed" else drv
     f = np.array(eom.forcing(q0, qd0, u)).ravel()
     if sys_dae.kind == "prescribed":
@@ -495,6 +496,29 @@ def _evaluate(fn: ca.Function, *args, stats: dict | None = None) -> list[np.ndar
     return dense
 
 
+#: Columns a mapped call evaluates at once (creating a map costs ~9 us a column, once).
+MAP_BLOCK = 64
+
+
+def _evaluate_columns(fn: ca.Function, *args, cache: dict) -> list[np.ndarray]:
+    """``fn`` at each of ``N`` points: ``args[i]`` has one row a point, the outputs too.
+
+    Evaluated ``MAP_BLOCK`` points at a time by one map of ``fn`` (kept in ``cache`` for the
+    next call), the last block padded with copies of the last point.
+    """
+    N = len(args[0])
+    rows = [np.asarray(a, dtype=float).reshape(N, -1) for a in args]
+    B = min(MAP_BLOCK, N)
+    key = ("map", fn.__hash__(), B)
+    if key not in cache:
+        cache[key] = (fn, fn.map(B))           # fn kept alive with it: its hash stays unique
+    mapped = cache[key][1]
+    pad = -N % B
+    rows = [np.concatenate([r, np.repeat(r[-1:], pad, axis=0)]) if pad else r for r in rows]
+    blocks = [_evaluate(mapped, *(r[i:i + B] for r in rows)) for i in range(0, N + pad, B)]
+    return [np.concatenate([b[k] for b in blocks])[:N] for k in range(fn.n_out())]
+
+
 def _reason(err: Exception) -> str:
     text = str(err)
     for flag in ("TOO_MUCH_WORK", "CONV_FAIL", "ERR_FAIL", "TOO_CLOSE", "LSETUP_FAIL", "LSOLVE_FAIL",
@@ -508,14 +532,10 @@ def _reason(err: Exception) -> str:
 
 
 def _collect(model, sys_dae, readout, grid, X, Z, W, solver, rtol, atol) -> SimulationResult:
-    """The named channels at the output times, from one mapped call of ``readout``."""
+    """The named channels at the output times, from mapped calls of ``readout``."""
     N = len(grid)
-    maps = sys_dae.cache.setdefault("readout_maps", {})
-    key = (id(readout), N)
-    if key not in maps:
-        maps[key] = (readout, readout.map(N))
     X, Z = np.array(X), np.array(Z).reshape(N, sys_dae.n_z)
-    q, qd, *channels = _evaluate(maps[key][1], grid, X, Z, np.zeros(N))
+    q, qd, *channels = _evaluate_columns(readout, grid, X, Z, np.zeros(N), cache=sys_dae.cache)
     named = dict(zip(READOUT, (c.ravel() for c in channels)))
     named = {"theta": q[:, 0], "omega": qd[:, 0], "torque": named.pop("torque"), **named,
              "work": np.asarray(W, dtype=float)}
