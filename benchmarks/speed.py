@@ -33,6 +33,7 @@ import numpy as np
 from symbeam import cases
 from symbeam.codegen import functions
 from symbeam.model import HubBeamModel
+from symbeam.simulate import system
 
 HERE = Path(__file__).resolve().parent
 
@@ -88,7 +89,12 @@ def bench(basis, size, args):
         row.update(codegen_s=first_c.meta["codegen_s"], simulate_c_first_s=first_c.meta["simulate_s"],
                    simulate_c_s=c.meta["simulate_s"], c_vs_vm_m=float(np.abs(c["tip_uy"] - vm["tip_uy"]).max()))
     if model.dofs <= args.ref_max_dofs:
-        ref = case.run(model, rtol=1e-10, atol=1e-12, compiled=compiled, **kw)
+        # the algebraic variables are outside the error test; at 161 nodes their roundoff
+        # stalls IDAS's corrector below 1e-6 (see symbeam.simulate), so the reference sets
+        # that floor: the states keep rtol 1e-10, atol 1e-12
+        s = system(model, case.drive)
+        floor = {"abstolv": [1e-12] * s.n_x + [1e-6] * s.n_z}
+        ref = case.run(model, rtol=1e-10, atol=1e-12, compiled=compiled, options=floor, **kw)
         row["accuracy_m"] = float(np.abs(vm["tip_uy"] - ref["tip_uy"]).max())
     if not args.no_scipy:
         s, uy = scipy_baseline(model, case.drive, vm.t, 1e-6, 1e-8, args.scipy_max_s)

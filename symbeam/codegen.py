@@ -32,8 +32,10 @@ hash of the serialised equations, the compiler and its flags.
 from __future__ import annotations
 
 import dataclasses
+import functools
 import hashlib
 import os
+import pickle
 import shutil
 import subprocess
 import tempfile
@@ -85,6 +87,36 @@ def library_key(dae: ca.Function, form: str, compiler: str = "") -> str:
     h = hashlib.sha256(dae.serialize().encode())
     h.update(f"{form}|{ca.__version__}|{__version__}|{compiler}|{FLAGS}".encode())
     return h.hexdigest()[:20]
+
+
+def model_key(model: HubBeamModel, drive, sys_dae: SystemDAE, compiler: str = "") -> str | None:
+    """A cheaper :func:`library_key` when the model is symbeam's own: the package's source,
+    the pickled beam, basis, coupling and drive, the DAE's layout, CasADi and the compiler.
+
+    ``None`` (use the serialised equations) for a basis or drive defined outside symbeam, whose
+    code the source hash would not cover, and for drives holding a callable.
+    """
+    if not (type(model.basis).__module__.startswith("symbeam.") and type(drive).__module__ == "symbeam.drive"):
+        return None
+    if any(callable(v) for v in vars(drive).values()):
+        return None
+    try:
+        state = pickle.dumps((model.beam, model.basis, model.coupling, drive), protocol=4)
+    except (pickle.PicklingError, TypeError, AttributeError):
+        return None
+    h = hashlib.sha256(_source_digest())
+    h.update(state)
+    h.update(f"{sys_dae.form}|{sys_dae.n_x}|{sys_dae.n_z}|{ca.__version__}|{compiler}|{FLAGS}".encode())
+    return "m" + h.hexdigest()[:19]
+
+
+@functools.lru_cache(maxsize=1)
+def _source_digest() -> bytes:
+    """Digest of every module of the installed package (any change of the code changes it)."""
+    h = hashlib.sha256()
+    for path in sorted(Path(__file__).resolve().parent.rglob("*.py")):
+        h.update(path.read_bytes())
+    return h.digest()
 
 
 def functions(model: HubBeamModel, drive, form: str = "implicit", sys_dae: SystemDAE | None = None
@@ -257,7 +289,8 @@ def compiled_dae(model: HubBeamModel, drive, form: str = "implicit", directory: 
     sys_dae = sys_dae if sys_dae is not None and sys_dae.form == form else system(model, drive, form)
     key = sys_dae.cache.get(("library_key", compiler))
     if key is None:
-        key = sys_dae.cache[("library_key", compiler)] = library_key(sys_dae.function(), form, compiler)
+        key = model_key(model, drive, sys_dae, compiler) or library_key(sys_dae.function(), form, compiler)
+        sys_dae.cache[("library_key", compiler)] = key
     if key in _LOADED:
         return dataclasses.replace(_LOADED[key], codegen_s=0.0, cached=True)
     directory = Path(directory) if directory is not None else cache_dir()

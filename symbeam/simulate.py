@@ -297,6 +297,7 @@ def simulate(model: HubBeamModel, drive, t_end: float = 20.0, dt: float = 0.01, 
     rtol, atol : float
         Integrator tolerances. The defaults keep the tip deflection of the paper's spin-up
         within 1e-4 m of a run at ``rtol = 1e-10``; the BDF order is capped at 2 (see below).
+        IDAS's algebraic variables (outside its error test) get ``max(atol, ALGEBRAIC_ATOL)``.
     q0, qd0 : array_like, optional
         Initial coordinates and rates (all ``model.n`` of them; at rest by default). With a
         prescribed drive the hub rate is the drive's.
@@ -368,7 +369,9 @@ def simulate(model: HubBeamModel, drive, t_end: float = 20.0, dt: float = 0.01, 
         # at tight tolerances the roundoff of the stiff axial forces in them exceeds atol and
         # the corrector never converges (NS-PIM 41 at rtol 1e-10, atol 1e-12: 15331 convergence
         # failures, 37 s for 5 s of spin-up; with 1e-10 or more on them: none, 0.3 s, the same
-        # result). A floor, so that the default tolerances keep their accuracy.
+        # result). A floor, so that the default tolerances keep their accuracy. The roundoff
+        # grows with the mesh: NS-PIM 161 at rtol 1e-10 needs 1e-6 on the accelerations
+        # (options={"abstolv": [...]}, as benchmarks/speed.py does for its references).
         opts["suppress_algebraic"] = True
         opts["abstolv"] = [atol] * sys_dae.n_x + [max(atol, ALGEBRAIC_ATOL)] * sys_dae.n_z
     opts.update(options or {})

@@ -104,3 +104,19 @@ def test_standalone_c_example_matches_python(tmp_path):
     np.testing.assert_allclose(rows[:, 0], ref.t, atol=1e-12)
     # second-order fixed step h = 1e-3: a few 1e-6 of the 1.3 cm tip deflection at t = 1 s
     np.testing.assert_allclose(rows[:, 1], ref["tip_uy"], rtol=0, atol=2e-3 * abs(ref["tip_uy"]).max())
+
+
+def test_library_key_names_the_model():
+    """The cheap key of symbeam's own models: equal for equal models, different for another
+    beam, drive or form; a drive holding a callable falls back to the serialised equations."""
+    from symbeam import PrescribedSpin
+    from symbeam.codegen import model_key
+    from symbeam.simulate import system
+    drive = SpinUp(4.0, 15.0)
+    key = lambda m, d=drive, form="implicit": model_key(m, d, system(m, d, form))
+    a, b = HubBeamModel.build("nspim", 5), HubBeamModel.build("nspim", 5)
+    assert key(a) is not None and key(a) == key(b)
+    stiffer = HubBeamModel.build("nspim", 5, HubBeamModel.build("nspim", 5).beam.replace(E=1e11))
+    assert len({key(a), key(stiffer), key(a, SpinUp(5.0, 15.0)), key(a, form="explicit"),
+                key(HubBeamModel.build("fem", 2))}) == 5
+    assert key(a, PrescribedSpin(lambda t: 2 * t)) is None
