@@ -160,20 +160,22 @@ def main(argv=None):
     machine = {"platform": platform.platform(), "processor": platform.processor() or platform.machine(),
                "cpus": os.cpu_count(), "python": platform.python_version(), "casadi": ca.__version__}
     rows = []
+    write = lambda naive=None: args.out.write_text(json.dumps(
+        {"case": "spinup-slow", "t_end": args.t_end, "machine": machine,
+         "columns": {k: t for k, t, _ in COLUMNS}, "rows": rows, "naive": naive}, indent=1))
     print(table([]).splitlines()[0], flush=True)
     for basis, sizes in (("nspim", args.nspim), ("fem", args.fem), ("amm", args.amm)):
         for size in sizes:
             rows.append(bench(basis, size, args))
             print(table(rows[-1:]).splitlines()[-1], flush=True)
+            write()                      # after every row: a long run stopped early keeps its rows
     naive = naive_setup(args) if args.naive_t > 0 else None
     print()
     print(table(rows))
     if naive:
         print(f"\nnaive IDAS (order 5, atol 1e-9), NS-PIM 21, 0-{args.naive_t:g} s: {naive['simulate_s']:.2f} s, "
               f"{naive['steps']} steps; defaults: {naive['defaults_simulate_s']:.3f} s, {naive['defaults_steps']} steps")
-    args.out.write_text(json.dumps({"case": "spinup-slow", "t_end": args.t_end, "machine": machine,
-                                    "columns": {k: t for k, t, _ in COLUMNS}, "rows": rows, "naive": naive},
-                                   indent=1))
+    write(naive)
     print(f"wrote {args.out}")
 
 
