@@ -155,8 +155,7 @@ def build_dae(model: HubBeamModel, drive, form: str = "implicit", running_sums: 
         work = X.sym("work")
         xw = ca.vertcat(x, work)
         dae = {"x": xw, "z": z, "p": shift, "t": t, "alg": alg,
-               "ode": ca.vertcat(qd[0], qd[1:], a, tau * qd[0]) if kind == "prescribed"
-               else ca.vertcat(qd, a, tau * qd[0])}
+               "ode": ca.vertcat(qd, a, tau * qd[0])}
         readout = ca.Function("readout", [t, xw, z, shift], [q, qd, tau, *model.outputs(q, qd)],
                               ["t", "x", "z", "p"], ["q", "qd", *READOUT])
         return SystemDAE(dae=dae, form=form, kind=kind, n_x=xw.numel(), readout=readout,
@@ -173,8 +172,7 @@ def build_dae(model: HubBeamModel, drive, form: str = "implicit", running_sums: 
     qm, qdm, drvm = ca.Function("state", [x, t, shift], [q, qd, drv])(xm, tm, sm)
     qddm = ca.vertcat(am, acc)
     torque = eom.residual(qm, qdm, qddm, 0)[0] if kind == "prescribed" else drvm
-    ode = ca.vertcat(qdm[0], qdm[1:], acc) if kind == "prescribed" else ca.vertcat(qdm, acc)
-    dae = {"x": xm, "p": sm, "t": tm, "ode": ode, "quad": torque * qdm[0]}
+    dae = {"x": xm, "p": sm, "t": tm, "ode": ca.vertcat(qdm, acc), "quad": torque * qdm[0]}
     zm = ca.MX(0, 1)
     readout = ca.Function("readout", [tm, xm, zm, sm], [qm, qdm, torque, *model.outputs(qm, qdm)],
                           ["t", "x", "z", "p"], ["q", "qd", *READOUT])
@@ -264,11 +262,8 @@ class _Progress:
         self.label, self.t_end, self.enabled, self.after = label, t_end, enabled, after
         self.start, self.shown = time.perf_counter(), False
 
-    def elapsed(self) -> float:
-        return time.perf_counter() - self.start
-
     def update(self, t_now: float) -> None:
-        elapsed = self.elapsed()
+        elapsed = time.perf_counter() - self.start
         if self.enabled is False or (self.enabled is None and elapsed < self.after):
             return
         self.shown = True
@@ -401,15 +396,14 @@ def _integrate(sys_dae: SystemDAE, oracle, solver, grid, x0, z0, opts, progress,
 
     One integrator serves every chunk (the drive's clock is shifted by ``p``) and is kept in
     ``sys_dae.cache`` for the next run. A restart costs the step-size history and the Newton
-    matrix, so a run is split into 10 chunks only when progress is shown: always with
-    ``progress=True``, with ``None`` once the first tenth shows the run will take over 2 s.
-    IDAS restarts from the accelerations it ended with (consistent: no ``IDACalcIC``).
+    matrix, so a run shown with progress has 10 chunks and a run with ``progress=False`` only
+    one (the same results to the integrator's tolerance, and never dependent on timing); IDAS
+    restarts from the accelerations it ended with (consistent: no ``IDACalcIC``).
     """
     n_int = len(grid) - 1
     steps = np.diff(grid)
     uniform = np.allclose(steps, steps[0], rtol=1e-9, atol=0)
-    tenth = max(1, math.ceil(n_int / 10)) if uniform and n_int > 40 else n_int
-    chunk = n_int if progress.enabled is False else tenth
+    chunk = max(1, math.ceil(n_int / 10)) if uniform and n_int > 40 and progress.enabled is not False else n_int
     n_steps = [0]
     if sys_dae.n_z:
         opts = {"calc_ic": False, **opts}
@@ -461,8 +455,6 @@ def _integrate(sys_dae: SystemDAE, oracle, solver, grid, x0, z0, opts, progress,
         i += k
         if i >= end:
             size, end = chunk, n_int
-        if progress.enabled is None and i == tenth and chunk < n_int and progress.elapsed() * n_int < 2.0 * i:
-            chunk = size = n_int              # a short run: the rest in one call
         progress.update(grid[i])
     progress.close()
     return X, Z, W, None, n_steps[0]

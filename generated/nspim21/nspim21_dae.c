@@ -25420,7 +25420,7 @@ static int casadi_f3(const casadi_real** arg, casadi_real** res, casadi_int* iw,
 /* dae:(t,x[81],z[0],p,u[0])->(ode[81],alg[0],quad,zero[0]) */
 static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_int i;
-  casadi_real **res1=res+4, *rr, w1, w2, *w3=w+1032, *w4=w+1073, w5, *w6=w+1114, *w7=w+1154, *w8=w+2070, *w9=w+2111;
+  casadi_real **res1=res+4, *rr, w1, w2, *w3=w+1032, *w4=w+1073, *w5=w+1114, *w6=w+2030, w7, *w8=w+2070, *w9=w+2111;
   const casadi_real **arg1=arg+5, *cs, *ss, *wr0;
   /* #0: @0 = input[1][0] */
   wr0 = arg[1] ? arg[1] : casadi_zeros;
@@ -25436,54 +25436,48 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   res1[1]=w4;
   res1[2]=0;
   if (casadi_f1(arg1, res1, iw, w, 0)) return 1;
-  /* #4: @5 = @4[0] */
-  for (rr=(&w5), cs=w4+0; cs!=w4+1; cs+=1) *rr++ = *cs;
-  /* #5: output[0][0] = @5 */
-  if (res[0]) res[0][0] = w5;
-  /* #6: @6 = @4[1:41] */
-  for (rr=w6, cs=w4+1; cs!=w4+41; cs+=1) *rr++ = *cs;
-  /* #7: output[0][1] = @6 */
-  if (res[0]) casadi_copy(w6, 40, res[0]+1);
-  /* #8: {@7, @6, @5} = mf(@0, @1, @2) */
+  /* #4: output[0][0] = @4 */
+  casadi_copy(w4, 41, res[0]);
+  /* #5: {@5, @6, @7} = mf(@0, @1, @2) */
   arg1[0]=wr0;
   arg1[1]=(&w1);
   arg1[2]=(&w2);
-  res1[0]=w7;
+  res1[0]=w5;
   res1[1]=w6;
-  res1[2]=(&w5);
+  res1[2]=(&w7);
   if (casadi_f2(arg1, res1, iw, w, 0)) return 1;
-  /* #9: @6 = (@7\@6) */
+  /* #6: @6 = (@5\@6) */
   rr = w6;
-  ss = w7;
+  ss = w5;
   {
     /* FIXME(@jaeandersson): Memory allocation can be avoided */
     casadi_real lt[438], d[40], w[40];
     casadi_ldl(casadi_s0, ss, casadi_s1, lt, d, casadi_s2, w);
     casadi_ldl_solve(rr, 1, casadi_s1, lt, d, casadi_s2, w);
   }
-  /* #10: output[0][2] = @6 */
+  /* #7: output[0][1] = @6 */
   if (res[0]) casadi_copy(w6, 40, res[0]+41);
-  /* #11: @8 = vertcat(@5, @6) */
+  /* #8: @8 = vertcat(@7, @6) */
   rr=w8;
-  *rr++ = w5;
+  *rr++ = w7;
   for (i=0, cs=w6; i<40; ++i) *rr++ = *cs++;
-  /* #12: @5 = 0 */
-  w5 = 0.;
-  /* #13: @9 = residual(@3, @4, @8, @5) */
+  /* #9: @7 = 0 */
+  w7 = 0.;
+  /* #10: @9 = residual(@3, @4, @8, @7) */
   arg1[0]=w3;
   arg1[1]=w4;
   arg1[2]=w8;
-  arg1[3]=(&w5);
+  arg1[3]=(&w7);
   res1[0]=w9;
   if (casadi_f3(arg1, res1, iw, w, 0)) return 1;
-  /* #14: @5 = @9[0] */
-  for (rr=(&w5), cs=w9+0; cs!=w9+1; cs+=1) *rr++ = *cs;
-  /* #15: @1 = @4[0] */
+  /* #11: @7 = @9[0] */
+  for (rr=(&w7), cs=w9+0; cs!=w9+1; cs+=1) *rr++ = *cs;
+  /* #12: @1 = @4[0] */
   for (rr=(&w1), cs=w4+0; cs!=w4+1; cs+=1) *rr++ = *cs;
-  /* #16: @5 = (@5*@1) */
-  w5 *= w1;
-  /* #17: output[2][0] = @5 */
-  if (res[2]) res[2][0] = w5;
+  /* #13: @7 = (@7*@1) */
+  w7 *= w1;
+  /* #14: output[2][0] = @7 */
+  if (res[2]) res[2][0] = w7;
   return 0;
 }
 
