@@ -89,11 +89,17 @@ def bench(basis, size, args):
         row.update(codegen_s=first_c.meta["codegen_s"], simulate_c_first_s=first_c.meta["simulate_s"],
                    simulate_c_s=c.meta["simulate_s"], c_vs_vm_m=float(np.abs(c["tip_uy"] - vm["tip_uy"]).max()))
     if model.dofs <= args.ref_max_dofs:
-        # the algebraic variables are outside the error test; at 161 nodes their roundoff
-        # stalls IDAS's corrector below 1e-6 (see symbeam.simulate), so the reference sets
-        # that floor: the states keep rtol 1e-10, atol 1e-12
+        # rtol 1e-10 and atol 1e-12 on the coordinates, with two floors: the algebraic
+        # variables are outside the error test, and at 161 nodes their roundoff stalls IDAS's
+        # corrector below 1e-6 (see symbeam.simulate); the rates of the stiff FEM 40 slopes
+        # and axial DOFs stall it below ~1e-10 (from t = 6 s: 9201 steps for 0.05 s, 989
+        # convergence failures; with 1e-10: 89 steps). The floors cost the reference little
+        # accuracy: NS-PIM 21 with 1e-12 on the rates differs by 3e-7 m.
         s = system(model, case.drive)
-        floor = {"abstolv": [1e-12] * s.n_x + [1e-6] * s.n_z}
+        n = model.n                     # spin-up states: theta, the n - 1 coordinates, their rates, work
+        atol = np.full(s.n_x, 1e-12)
+        atol[n:2 * n - 1] = 1e-10
+        floor = {"abstolv": list(atol) + [1e-6] * s.n_z}
         ref = case.run(model, rtol=1e-10, atol=1e-12, compiled=compiled, options=floor, **kw)
         row["accuracy_m"] = float(np.abs(vm["tip_uy"] - ref["tip_uy"]).max())
     if not args.no_scipy:

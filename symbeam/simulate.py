@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import re
 import sys
 import time
 import weakref
@@ -58,6 +59,9 @@ class SystemDAE:
     x_names: tuple[str, ...]
     n_z: int = 0
     z_order: np.ndarray | None = None   # how the algebraic variables are ordered (see _banded_order)
+    #: metres of displacement per unit of each state (1 for the hub angle and the work): the
+    #: integrators' absolute tolerance is ``atol / x_scale``
+    x_scale: np.ndarray | None = dataclasses.field(default=None, compare=False)
     cache: dict = dataclasses.field(default_factory=dict, compare=False, repr=False)
 
     @property
@@ -132,6 +136,8 @@ def build_dae(model: HubBeamModel, drive, form: str = "implicit", running_sums: 
     eom, n = model.eom, model.n
     labels = (("theta",) + eom.labels[1:] + tuple("d" + s for s in eom.labels[1:]) if kind == "prescribed"
               else eom.labels + tuple("d" + s for s in eom.labels))
+    scale = np.r_[1.0, model.basis.coordinate_scales()]
+    x_scale = np.r_[scale, scale[1:]] if kind == "prescribed" else np.r_[scale, scale]
     # a drive written with MX operations cannot enter an SX graph
     probe = drive.expression(ca.SX.sym("t"))
     X = ca.SX if isinstance(probe, ca.SX) else ca.MX
@@ -159,7 +165,8 @@ def build_dae(model: HubBeamModel, drive, form: str = "implicit", running_sums: 
         readout = ca.Function("readout", [t, xw, z, shift], [q, qd, tau, *model.outputs(q, qd)],
                               ["t", "x", "z", "p"], ["q", "qd", *READOUT])
         return SystemDAE(dae=dae, form=form, kind=kind, n_x=xw.numel(), readout=readout,
-                         drive_terms=drive_terms, x_names=labels + ("work",), n_z=z.numel(), z_order=order)
+                         drive_terms=drive_terms, x_names=labels + ("work",), n_z=z.numel(), z_order=order,
+                         x_scale=np.r_[x_scale, 1.0])
     # the explicit form needs M^-1: MX around a sparse LDL solve of the SX mass matrix
     M, f = eom.mass_matrix(q, qd), eom.forcing(q, qd, 0 if kind == "prescribed" else drv)
     if kind == "prescribed":
@@ -177,7 +184,7 @@ def build_dae(model: HubBeamModel, drive, form: str = "implicit", running_sums: 
     readout = ca.Function("readout", [tm, xm, zm, sm], [qm, qdm, torque, *model.outputs(qm, qdm)],
                           ["t", "x", "z", "p"], ["q", "qd", *READOUT])
     return SystemDAE(dae=dae, form=form, kind=kind, n_x=xm.numel(), readout=readout,
-                     drive_terms=drive_terms, x_names=labels)
+                     drive_terms=drive_terms, x_names=labels, x_scale=x_scale)
 
 
 def _chained_equations(eom, q, qd, qdd, a, u, skip: int, X):
@@ -290,9 +297,15 @@ def simulate(model: HubBeamModel, drive, t_end: float = 20.0, dt: float = 0.01, 
     solver : {"idas", "cvodes"}
         IDAS on the implicit form ``M qdd = f``, or CVODES on the explicit form.
     rtol, atol : float
-        Integrator tolerances. The defaults keep the tip deflection of the paper's spin-up
-        within 1e-4 m of a run at ``rtol = 1e-10``; the BDF order is capped at 2 (see below).
-        IDAS's algebraic variables (outside its error test) get ``max(atol, ALGEBRAIC_ATOL)``.
+        Integrator tolerances. ``atol`` is in metres of beam displacement (m/s for the rates,
+        rad for the hub angle): each coordinate gets ``atol`` divided by the largest
+        displacement one unit of it gives (:meth:`ShapeBasis.coordinate_scales
+        <symbeam.bases.base.ShapeBasis.coordinate_scales>`), so that nodal values, Hermite
+        slopes and modal amplitudes are held to the same physical accuracy. The defaults keep
+        the tip deflection of the paper's spin-up within 1e-4 m of a run at ``rtol = 1e-10``
+        for every basis; the BDF order is capped at 2 (see below). IDAS's algebraic variables
+        (outside its error test) get ``max(atol, ALGEBRAIC_ATOL)``. ``options={"abstolv": [...]}``
+        sets the tolerance of every state (and algebraic variable) yourself.
     q0, qd0 : array_like, optional
         Initial coordinates and rates (all ``model.n`` of them; at rest by default). With a
         prescribed drive the hub rate is the drive's.
@@ -368,7 +381,11 @@ def simulate(model: HubBeamModel, drive, t_end: float = 20.0, dt: float = 0.01, 
         # grows with the mesh: NS-PIM 161 at rtol 1e-10 needs 1e-6 on the accelerations
         # (options={"abstolv": [...]}, as benchmarks/speed.py does for its references).
         opts["suppress_algebraic"] = True
-        opts["abstolv"] = [atol] * sys_dae.n_x + [max(atol, ALGEBRAIC_ATOL)] * sys_dae.n_z
+        # atol is in metres (m/s) of beam displacement: a coordinate moving the beam by s metres
+        # a unit (a Hermite slope, a normalised mode) gets atol / s (ShapeBasis.coordinate_scales)
+        opts["abstolv"] = list(atol / sys_dae.x_scale) + [max(atol, ALGEBRAIC_ATOL)] * sys_dae.n_z
+    else:
+        opts["abstol"] = atol / sys_dae.x_scale.max()      # CVODES takes one: the strictest
     opts.update(options or {})
     label = label or f"{model.basis.name} {solver}"
     # a deformation coordinate beyond 1000 beam lengths has left any meaning: stop as a failure
@@ -413,7 +430,15 @@ def _integrate(sys_dae: SystemDAE, oracle, solver, grid, x0, z0, opts, progress,
         key = (id(oracle), solver, opts_key, k) + ((steps[0],) if uniform else (i0,))
         if key not in sys_dae.cache:
             tout = grid[i0 + 1:i0 + k + 1] - grid[i0]
-            sys_dae.cache[key] = (oracle, ca.integrator("sim", solver, oracle, 0.0, tout.tolist(), opts))
+            try:
+                F = ca.integrator("sim", solver, oracle, 0.0, tout.tolist(), opts)
+            except RuntimeError as err:
+                lines = [re.sub(r"^.*\.cpp:\d+:\s*", "", ln.strip())
+                         for ln in str(err).splitlines() if "option" in ln.lower()]
+                raise ValueError(f"options: casadi.integrator('{solver}') rejects them: "
+                                 f"{lines[0] if lines else _reason(err)} (see casadi.integrator's "
+                                 f"documentation for the {solver.upper()} options)") from None
+            sys_dae.cache[key] = (oracle, F)
         return sys_dae.cache[key][1]
 
     def run(k: int, i0: int):

@@ -141,3 +141,17 @@ def test_fem_frequencies_converge_from_above_at_fourth_order():
     for k in range(3):   # measured: 3.97, 3.95, 3.89 (eigenvalue error ~ h^(2(p-1)), cubic p = 3)
         assert 3.8 < order(1.0 / elements, err[:, k]) < 4.2
     assert np.all(err[-1] < 2e-5)
+
+
+def test_coordinate_scales_are_the_largest_displacement_of_a_unit_coordinate():
+    # nodal values of interpolating functions: 1; a Hermite slope h xi (1 - xi)^2 peaks at
+    # 4h/27; a clamped-free mode normalised to int phi^2 = L has |phi(L)| = 2
+    L = 8.0
+    assert np.allclose(NSPIM(11, L).coordinate_scales(), 1.0)
+    fem = HermiteFEM(10, L)
+    s = fem.coordinate_scales()
+    slopes = np.array(["'" in lab for lab in fem.axial_labels + fem.transverse_labels])
+    assert np.allclose(s[~slopes], 1.0)
+    assert np.allclose(s[slopes], 4 * (L / 10) / 27, rtol=2e-3)
+    amm = AssumedModes(5, L)
+    assert np.allclose(amm.coordinate_scales()[amm.n_axial:], 2.0, rtol=1e-9)

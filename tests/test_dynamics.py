@@ -265,6 +265,8 @@ def test_bad_inputs_are_named():
         HubBeamModel.build("nspim", 5, WU_HAUG, coupling="second")
     with pytest.raises(ValueError, match="q0"):
         simulate(model, SpinUp(), q0=np.zeros(3))
+    with pytest.raises(ValueError, match="Unknown option: max_stepz"):
+        simulate(model, SpinUp(), t_end=1.0, options={"max_stepz": 1e-3}, progress=False)
     with pytest.raises(ValueError, match="basis.bc"):
         from symbeam import NSPIM
         HubBeamModel(WU_HAUG, NSPIM(5, WU_HAUG.length, bc="simply-simply"))

@@ -110,6 +110,19 @@ class ShapeBasis(abc.ABC):
         cell = np.repeat(np.arange(len(a)), len(g))
         return x.ravel(), w.ravel(), cell
 
+    def coordinate_scales(self) -> np.ndarray:
+        """Largest displacement one unit of each coordinate gives anywhere on the beam:
+        ``max_x |phi_i(x)|``, axial coordinates first, then transverse (1 for a nodal value,
+        about ``0.15 h`` for a Hermite slope, 2 for a mode normalised to ``int phi^2 = L``).
+
+        The integrators divide their absolute tolerance by it, so that ``atol`` is in metres
+        of displacement (m/s for the rates) whatever the coordinates are.
+        """
+        a, b = self.breakpoints[:-1, None], self.breakpoints[1:, None]
+        x = (a + (b - a) * np.linspace(0.0, 1.0, 33)).ravel()      # 33 even points a cell
+        scales = np.concatenate([np.abs(self.axial(x)).max(axis=0), np.abs(self.transverse(x)).max(axis=0)])
+        return np.where(scales > 0, scales, 1.0)
+
     def gram(self, field: str, d: int = 0) -> np.ndarray:
         """``int Phi^(d)T Phi^(d) dx`` for ``field`` ``"transverse"`` or ``"axial"``."""
         fun = {"transverse": self.transverse, "axial": self.axial}[field]
