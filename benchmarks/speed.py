@@ -6,11 +6,11 @@ builds the DAE and the integrator, and the best of ``--repeats`` further runs), 
 the dense Newton matrix (``running_sums=False``, the setup before the running sums),
 integrator steps, accuracy (max |tip u_y - ref| over 0-20 s, the reference being the same
 model at rtol 1e-10) and a plain ``scipy.integrate.solve_ivp`` (Radau IIA, L-stable: its
-BDF, of order up to 5, collapses the step like IDAS at orders 3-5; same tolerances, the
-model's explicit right-hand side and its Jacobian through CasADi) as the baseline, with the
-ratio to our best time. Prints a table and writes ``benchmarks/results.json``.
+BDF, of order up to 5, collapses the step like IDAS at orders 3-5; the same tolerances, per
+state as symbeam's ``atol / x_scale``; the model's explicit right-hand side and its Jacobian
+through CasADi) as the baseline, with the ratio to our best time. Prints a table and writes ``benchmarks/results.json``.
 
-    python benchmarks/speed.py                              # the set (about 20 min)
+    python benchmarks/speed.py                              # the set (about 45 min)
     python benchmarks/speed.py --nspim 21 --fem --amm --no-scipy --t-end 5
     python benchmarks/speed.py --naive-t 2                  # also the naive IDAS setup, 0-2 s
 
@@ -53,7 +53,7 @@ def scipy_baseline(model, drive, grid, rtol, atol, max_s):
     start = time.perf_counter()
     try:
         sol = solve_ivp(f, (grid[0], grid[-1]), np.zeros(gen.sys_dae.n_x), method="Radau", t_eval=grid,
-                        rtol=rtol, atol=atol, jac=lambda t, x: jac(t, x, 0.0).full())
+                        rtol=rtol, atol=atol / gen.sys_dae.x_scale, jac=lambda t, x: jac(t, x, 0.0).full())
     except TimeoutError:
         return None, None
     seconds = time.perf_counter() - start
