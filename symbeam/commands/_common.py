@@ -28,8 +28,9 @@ def add_simulation_arguments(p: argparse.ArgumentParser) -> None:
     s.add_argument("--t-end", type=float, default=20.0, help="end time in s (default 20)")
     s.add_argument("--dt", type=float, default=0.01, help="output step in s (default 0.01)")
     s.add_argument("--solver", default="idas", choices=SOLVERS, help="idas: implicit form; cvodes: explicit")
-    s.add_argument("--rtol", type=float, default=1e-6)
-    s.add_argument("--atol", type=float, default=1e-8)
+    s.add_argument("--rtol", type=float, default=1e-6, help="relative tolerance (default 1e-6)")
+    s.add_argument("--atol", type=float, default=1e-8,
+                   help="absolute tolerance in m of beam displacement, m/s for rates (default 1e-8)")
     s.add_argument("--compiled", action="store_true",
                    help="run on the equations generated as C and compiled (cached; see symbeam codegen)")
     o = p.add_argument_group("output")
