@@ -305,7 +305,9 @@ def simulate(model: HubBeamModel, drive, t_end: float = 20.0, dt: float = 0.01, 
         the tip deflection of the paper's spin-up within 1e-4 m of a run at ``rtol = 1e-10``
         for every basis; the BDF order is capped at 2 (see below). IDAS's algebraic variables
         (outside its error test) get ``max(atol, ALGEBRAIC_ATOL)``. ``options={"abstolv": [...]}``
-        sets the tolerance of every state (and algebraic variable) yourself.
+        sets the tolerance of every state (and algebraic variable) yourself: at ``rtol = 1e-10``
+        fine meshes need floors (FEM 40: 1e-10 on the rates; NS-PIM 161: 1e-6 on the
+        algebraic variables), as ``benchmarks/speed.py`` sets for its references.
     q0, qd0 : array_like, optional
         Initial coordinates and rates (all ``model.n`` of them; at rest by default). With a
         prescribed drive the hub rate is the drive's.
