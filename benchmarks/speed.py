@@ -8,7 +8,8 @@ integrator steps, accuracy (max |tip u_y - ref| over 0-20 s, the reference being
 model at rtol 1e-10) and a plain ``scipy.integrate.solve_ivp`` (Radau IIA, L-stable: its
 BDF, of order up to 5, collapses the step like IDAS at orders 3-5; the same tolerances, per
 state as symbeam's ``atol / x_scale``; the model's explicit right-hand side and its Jacobian
-through CasADi) as the baseline, with the ratio to our best time. Prints a table and writes ``benchmarks/results.json``.
+through CasADi) as the baseline, with the ratio to our best time. Prints a table and writes
+``benchmarks/results.json``.
 
     python benchmarks/speed.py                              # the set (about 45 min)
     python benchmarks/speed.py --nspim 21 --fem --amm --no-scipy --t-end 5

@@ -1,7 +1,7 @@
 """C code of the hub-beam equations: generate, compile, cache and load back.
 
-The integrators need two functions (and the results a third), written here as self-contained C by CasADi's
-``CodeGenerator`` (no CasADi runtime is needed to compile or call them):
+The integrators need two functions (and the results a third), written here as self-contained
+C by CasADi's ``CodeGenerator`` (no CasADi runtime is needed to compile or call them):
 
 ``dae(t, x, z, p, u) -> (ode, alg, quad, zero)``
     The layout ``casadi.integrator`` takes in place of a DAE dict.

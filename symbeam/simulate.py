@@ -57,11 +57,11 @@ class SystemDAE:
     readout: ca.Function       # (t, x, z, p) -> q, qd and the named channels of READOUT
     drive_terms: ca.Function   # (t) -> (hub rate or torque, hub acceleration of a prescribed drive)
     x_names: tuple[str, ...]
-    n_z: int = 0
-    z_order: np.ndarray | None = None   # how the algebraic variables are ordered (see _banded_order)
     #: metres of displacement per unit of each state (1 for the hub angle and the work): the
     #: integrators' absolute tolerance is ``atol / x_scale``
-    x_scale: np.ndarray | None = dataclasses.field(default=None, compare=False)
+    x_scale: np.ndarray = dataclasses.field(compare=False)
+    n_z: int = 0
+    z_order: np.ndarray | None = None   # how the algebraic variables are ordered (see _banded_order)
     cache: dict = dataclasses.field(default_factory=dict, compare=False, repr=False)
 
     @property

@@ -116,7 +116,7 @@ def test_library_key_names_the_model():
     key = lambda m, d=drive, form="implicit": model_key(m, d, system(m, d, form))
     a, b = HubBeamModel.build("nspim", 5), HubBeamModel.build("nspim", 5)
     assert key(a) is not None and key(a) == key(b)
-    stiffer = HubBeamModel.build("nspim", 5, HubBeamModel.build("nspim", 5).beam.replace(E=1e11))
+    stiffer = HubBeamModel.build("nspim", 5, a.beam.replace(E=1e11))
     assert len({key(a), key(stiffer), key(a, SpinUp(5.0, 15.0)), key(a, form="explicit"),
                 key(HubBeamModel.build("fem", 2))}) == 5
     assert key(a, PrescribedSpin(lambda t: 2 * t)) is None
