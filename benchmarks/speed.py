@@ -34,7 +34,7 @@ import numpy as np
 from symbeam import cases
 from symbeam.codegen import functions
 from symbeam.model import HubBeamModel
-from symbeam.simulate import system
+from symbeam.dae import system
 
 HERE = Path(__file__).resolve().parent
 

@@ -15,9 +15,8 @@ from .model import HubBeamModel
 from .result import SimulationResult
 from .simulate import simulate
 from .static import Load, natural_frequencies, solve_static
+from .version import __version__
 from . import cases
-
-__version__ = "0.1.0"
 
 __all__ = ["Beam", "End", "parse_bc", "ShapeBasis", "NSPIM", "HermiteFEM", "AssumedModes",
            "make_basis", "register_basis", "SimulationError", "SymbeamError", "Load", "solve_static",

@@ -45,9 +45,10 @@ from pathlib import Path
 
 import casadi as ca
 
+from .dae import SystemDAE, build_dae, coordinates, system
 from .errors import bad_value
 from .model import HubBeamModel
-from .simulate import SystemDAE, _coordinates, build_dae, system
+from .version import __version__
 
 FORMS = ("explicit", "implicit")
 #: Optimisation flags of the two translation units (equations, Jacobian).
@@ -83,7 +84,6 @@ class GeneratedFunctions:
 def library_key(dae: ca.Function, form: str, compiler: str = "") -> str:
     """Hash naming the compiled library: the serialised equations (which determine their
     Jacobian and helpers), the form, the CasADi and symbeam versions, the compiler and flags."""
-    from . import __version__
     h = hashlib.sha256(dae.serialize().encode())
     h.update(f"{form}|{ca.__version__}|{__version__}|{compiler}|{FLAGS}".encode())
     return h.hexdigest()[:20]
@@ -134,7 +134,7 @@ def functions(model: HubBeamModel, drive, form: str = "implicit", sys_dae: Syste
 
 def _explicit_jacobian(model, drive, dae, sys_dae):
     """``jac_dae`` of the explicit form by ``da/dx = -M^-1 dr/dx``, and the plain-C helpers."""
-    x, t, shift, drv, q, qd, alpha = _coordinates(model, drive, ca.SX)
+    x, t, shift, drv, q, qd, alpha = coordinates(model, drive, ca.SX)
     eom, n = model.eom, model.n
     if sys_dae.kind == "prescribed":
         a = ca.SX.sym("a", n - 1)

@@ -10,22 +10,23 @@ Two forms of the same equations:
 
 With a prescribed hub rate the states are ``x = (theta, A, B, dA, dB)`` and ``theta'``,
 ``theta''`` come from the drive; with an applied torque ``x = (theta, A, B, dtheta, dA, dB)``.
+
+The DAE comes from :mod:`symbeam.dae` (kept with the model by :func:`~symbeam.dae.system`), its
+compiled C, on request, from :func:`symbeam.codegen.compiled_dae`; this module integrates it.
 """
 
 from __future__ import annotations
 
-import dataclasses
 import math
 import re
 import sys
 import time
-import weakref
 
 import casadi as ca
 import numpy as np
-import scipy.sparse
-from scipy.sparse.csgraph import reverse_cuthill_mckee
 
+from .codegen import compiled_dae
+from .dae import READOUT, SystemDAE, build_dae, system  # noqa: F401 (build_dae: importable from here, as before)
 from .errors import SimulationError, bad_value
 from .model import HubBeamModel
 from .result import SimulationResult
@@ -33,193 +34,6 @@ from .result import SimulationResult
 SOLVERS = ("idas", "cvodes")
 #: Least absolute tolerance of IDAS's algebraic variables (see :func:`simulate`).
 ALGEBRAIC_ATOL = 1e-8
-
-
-@dataclasses.dataclass(frozen=True)
-class SystemDAE:
-    """The DAE handed to ``casadi.integrator`` and the functions to read its states.
-
-    ``dae`` has the keys ``x``, ``z`` (IDAS only), ``p``, ``t``, ``ode``, ``alg`` and, in the
-    explicit form, ``quad``; ``p = (t_shift,)``: the integrator runs on local time ``t`` and
-    the drive sees ``t + t_shift``, so one integrator serves every chunk of a long run.
-
-    The implicit form is built entirely of ``SX`` (the integrator's Jacobians are then plain
-    scalar expression graphs) and carries the work of the hub torque as its last state (one
-    evaluation of the equations a step, no separate quadrature); the explicit form is ``MX``
-    around a sparse LDL solve of the mass matrix, whose entries come from one ``SX`` function,
-    with the work as a quadrature.
-    """
-
-    dae: dict
-    form: str
-    kind: str
-    n_x: int
-    readout: ca.Function       # (t, x, z, p) -> q, qd and the named channels of READOUT
-    drive_terms: ca.Function   # (t) -> (hub rate or torque, hub acceleration of a prescribed drive)
-    x_names: tuple[str, ...]
-    #: metres of displacement per unit of each state (1 for the hub angle and the work): the
-    #: integrators' absolute tolerance is ``atol / x_scale``
-    x_scale: np.ndarray = dataclasses.field(compare=False)
-    n_z: int = 0
-    z_order: np.ndarray | None = None   # how the algebraic variables are ordered (see _banded_order)
-    cache: dict = dataclasses.field(default_factory=dict, compare=False, repr=False)
-
-    @property
-    def work_in_state(self) -> bool:
-        return "quad" not in self.dae
-
-    def initial_state(self, q0: np.ndarray, qd0: np.ndarray) -> np.ndarray:
-        x0 = np.concatenate([q0, qd0[1:]] if self.kind == "prescribed" else [q0, qd0])
-        return np.append(x0, 0.0) if self.work_in_state else x0
-
-    def function(self) -> ca.Function:
-        """The DAE as one Function ``(t, x, z, p, u) -> (ode, alg, quad, zero)``, the layout
-        ``casadi.integrator`` accepts in place of the dict (used for code generation)."""
-        d = self.dae
-        X = ca.SX if isinstance(d["x"], ca.SX) else ca.MX
-        z = d.get("z", X(0, 1))
-        return ca.Function("dae", [d["t"], d["x"], z, d["p"], X(0, 1)],
-                           [d["ode"], d.get("alg", X(0, 1)), d.get("quad", X(0, 1)), X(0, 1)],
-                           ["t", "x", "z", "p", "u"], ["ode", "alg", "quad", "zero"])
-
-
-#: Channels computed from the states by :attr:`SystemDAE.readout` (after ``q`` and ``qd``).
-READOUT = ("torque", "tip_ux", "tip_uy", "tip_vy", "kinetic", "strain", "angular_momentum")
-
-
-def _coordinates(model: HubBeamModel, drive, X):
-    """Symbols ``x, t, t_shift`` and the coordinates, rates and drive terms expressed in them."""
-    n = model.n
-    t, shift = X.sym("t"), X.sym("t_shift")
-    drv = drive.expression(t + shift)
-    if drive.kind == "prescribed":
-        theta, qf, vf = X.sym("theta"), X.sym("qf", n - 1), X.sym("vf", n - 1)
-        x = ca.vertcat(theta, qf, vf)
-        q, qd = ca.vertcat(theta, qf), ca.vertcat(drv, vf)
-        alpha = ca.jacobian(drv, t)
-    else:
-        q, qd = X.sym("q", n), X.sym("qd", n)
-        x, alpha = ca.vertcat(q, qd), None
-    return x, t, shift, drv, q, qd, alpha
-
-
-_SYSTEMS: "weakref.WeakKeyDictionary[HubBeamModel, dict]" = weakref.WeakKeyDictionary()
-
-
-def system(model: HubBeamModel, drive, form: str = "implicit", running_sums: bool = True) -> SystemDAE:
-    """:func:`build_dae`, kept with the model: a model simulated again under the same drive
-    reuses its DAE, its integrators and (``compiled=True``) its library."""
-    per_model = _SYSTEMS.setdefault(model, {})
-    try:
-        key = (drive, form, running_sums)
-        hash(key)
-    except TypeError:                      # a drive that cannot be hashed is built anew
-        return build_dae(model, drive, form, running_sums)
-    if key not in per_model:
-        per_model[key] = build_dae(model, drive, form, running_sums)
-    return per_model[key]
-
-
-def build_dae(model: HubBeamModel, drive, form: str = "implicit", running_sums: bool = True) -> SystemDAE:
-    """The integrator's DAE for ``model`` moved by ``drive``; ``form`` is ``"implicit"`` or ``"explicit"``.
-
-    ``running_sums``: the implicit form of a model whose equations come in running sums
-    (:attr:`symbeam.lagrange.EquationsOfMotion.chained`; full coupling) takes the running
-    foreshortening integrals as algebraic variables: a sparse, banded Newton matrix whose
-    work grows linearly with the DOFs. ``False``: the accelerations alone (dense Jacobian).
-    """
-    if form not in ("implicit", "explicit"):
-        raise bad_value("form", form, "'implicit' (IDAS) or 'explicit' (CVODES)")
-    kind = getattr(drive, "kind", None)
-    if kind not in ("prescribed", "torque"):
-        raise bad_value("drive", drive, "a drive from symbeam.drive (PrescribedSpin, SpinUp, AppliedTorque, SineTorque)")
-    eom, n = model.eom, model.n
-    labels = (("theta",) + eom.labels[1:] + tuple("d" + s for s in eom.labels[1:]) if kind == "prescribed"
-              else eom.labels + tuple("d" + s for s in eom.labels))
-    scale = np.r_[1.0, model.basis.coordinate_scales()]
-    x_scale = np.r_[scale, scale[1:]] if kind == "prescribed" else np.r_[scale, scale]
-    # a drive written with MX operations cannot enter an SX graph
-    probe = drive.expression(ca.SX.sym("t"))
-    X = ca.SX if isinstance(probe, ca.SX) else ca.MX
-    x, t, shift, drv, q, qd, alpha = _coordinates(model, drive, X)
-    drive_terms = ca.Function("drive_terms", [t], [ca.substitute(e, shift, 0) for e in
-                                                    (drv, alpha if alpha is not None else X(0))])
-    n_a = n - 1 if kind == "prescribed" else n          # accelerations solved for
-    if form == "implicit":
-        a = X.sym("a", n_a)
-        qdd = ca.vertcat(alpha, a) if kind == "prescribed" else a
-        u = 0 if kind == "prescribed" else drv
-        order = None
-        if eom.chained is None or not running_sums:
-            z, res = a, eom.residual(q, qd, qdd, u)
-            alg = res[n - n_a:]
-        else:
-            z, res, alg = _chained_equations(eom, q, qd, qdd, a, u, n - n_a, X)
-            order = _banded_order(alg, z, ca.vertcat(q[n - n_a:], qd[n - n_a:]), n_a)
-            z, alg = z[order], alg[order]
-        tau = res[0] if kind == "prescribed" else drv
-        work = X.sym("work")
-        xw = ca.vertcat(x, work)
-        dae = {"x": xw, "z": z, "p": shift, "t": t, "alg": alg,
-               "ode": ca.vertcat(qd, a, tau * qd[0])}
-        readout = ca.Function("readout", [t, xw, z, shift], [q, qd, tau, *model.outputs(q, qd)],
-                              ["t", "x", "z", "p"], ["q", "qd", *READOUT])
-        return SystemDAE(dae=dae, form=form, kind=kind, n_x=xw.numel(), readout=readout,
-                         drive_terms=drive_terms, x_names=labels + ("work",), n_z=z.numel(), z_order=order,
-                         x_scale=np.r_[x_scale, 1.0])
-    # the explicit form needs M^-1: MX around a sparse LDL solve of the SX mass matrix
-    M, f = eom.mass_matrix(q, qd), eom.forcing(q, qd, 0 if kind == "prescribed" else drv)
-    if kind == "prescribed":
-        mats = ca.Function("mf", [x, t, shift], [M[1:, 1:], f[1:] - M[1:, 0] * alpha, alpha])
-    else:
-        mats = ca.Function("mf", [x, t, shift], [M, f, X(0, 1)])
-    xm, tm, sm = ca.MX.sym("x", x.numel()), ca.MX.sym("t"), ca.MX.sym("t_shift")
-    Mm, fm, am = mats(xm, tm, sm)
-    acc = ca.solve(Mm, fm, "ldl")
-    qm, qdm, drvm = ca.Function("state", [x, t, shift], [q, qd, drv])(xm, tm, sm)
-    qddm = ca.vertcat(am, acc)
-    torque = eom.residual(qm, qdm, qddm, 0)[0] if kind == "prescribed" else drvm
-    dae = {"x": xm, "p": sm, "t": tm, "ode": ca.vertcat(qdm, acc), "quad": torque * qdm[0]}
-    zm = ca.MX(0, 1)
-    readout = ca.Function("readout", [tm, xm, zm, sm], [qm, qdm, torque, *model.outputs(qm, qdm)],
-                          ["t", "x", "z", "p"], ["q", "qd", *READOUT])
-    return SystemDAE(dae=dae, form=form, kind=kind, n_x=xm.numel(), readout=readout,
-                     drive_terms=drive_terms, x_names=labels, x_scale=x_scale)
-
-
-def _chained_equations(eom, q, qd, qdd, a, u, skip: int, X):
-    """Algebraic variables and equations of the implicit form in running sums.
-
-    ``z = (a, c, c', c'', sigma)``: the accelerations, the running sums of the increments, their
-    two rates and the reverse running sum of ``E_c``, tied by one recurrence each
-    (``c_j = c_{j-1} + inc_j``, ``sigma_j = sigma_{j+1} + Ec_j``). Returns ``z``, the residual of
-    all coordinates and the algebraic equations (the residual without its first ``skip`` rows).
-    """
-    m = eom.chained.size1_in("c")
-    c, cd, cdd, sigma = (X.sym(name, m) for name in ("c", "cd", "cdd", "sigma"))
-    res, Ec, inc, dinc, ddinc = eom.chained(q, qd, qdd, c, cd, cdd, sigma, u)
-    shift = ca.DM(scipy.sparse.eye(m, k=-1, format="csc"))     # (shift v)_j = v_{j-1}, 0 for j = 0
-    before, after = (lambda v: ca.mtimes(shift, v)), (lambda v: ca.mtimes(shift.T, v))
-    alg = ca.vertcat(res[skip:], c - before(c) - inc, cd - before(cd) - dinc, cdd - before(cdd) - ddinc,
-                     sigma - after(sigma) - Ec)
-    return ca.vertcat(a, c, cd, cdd, sigma), res, alg
-
-
-def _banded_order(alg, z, qv, n_a: int) -> np.ndarray:
-    """A permutation of the algebraic variables (and their equations) that keeps the LU factors
-    of the integrator's Newton matrix narrow: reverse Cuthill-McKee on the pattern the matrix
-    has once the states are eliminated (``dalg/dz``, with ``dalg/dq`` and ``dalg/dq'`` folded
-    onto the accelerations)."""
-    S = _pattern(ca.jacobian_sparsity(alg, z))
-    Sqv = _pattern(ca.jacobian_sparsity(alg, qv))
-    S[:, :n_a] = S[:, :n_a] + Sqv[:, :n_a] + Sqv[:, n_a:]
-    S = (S + S.T).tocsr()
-    return np.asarray(reverse_cuthill_mckee(S, symmetric_mode=True), dtype=int)
-
-
-def _pattern(sp: ca.Sparsity):
-    rows, cols = sp.get_triplet()
-    return scipy.sparse.csc_matrix((np.ones(len(rows)), (rows, cols)), shape=sp.shape).tolil()
 
 
 def _initial_acceleration(model: HubBeamModel, sys_dae: SystemDAE, q0, qd0, t0: float) -> np.ndarray:
@@ -321,7 +135,7 @@ def simulate(model: HubBeamModel, drive, t_end: float = 20.0, dt: float = 0.01, 
         without a C compiler this falls back to the CasADi virtual machine with a warning.
     running_sums : bool
         IDAS with the running foreshortening integrals as algebraic variables (sparse Newton
-        matrix, the default; see :func:`build_dae`), or ``False`` for the accelerations alone.
+        matrix, the default; see :func:`symbeam.dae.build_dae`), or ``False`` for the accelerations alone.
         The same equations: the trajectories agree to the integrator's tolerance.
 
     Returns
@@ -356,7 +170,6 @@ def simulate(model: HubBeamModel, drive, t_end: float = 20.0, dt: float = 0.01, 
     sys_dae = system(model, drive, "implicit" if solver == "idas" else "explicit", running_sums)
     oracle, readout, codegen_s = sys_dae.dae, sys_dae.readout, 0.0
     if compiled:
-        from .codegen import compiled_dae
         lib = compiled_dae(model, drive, sys_dae.form, sys_dae=sys_dae)
         if lib is not None:
             oracle, readout, codegen_s = lib.dae, lib.readout, lib.codegen_s

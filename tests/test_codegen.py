@@ -111,7 +111,7 @@ def test_library_key_names_the_model():
     beam, drive or form; a drive holding a callable falls back to the serialised equations."""
     from symbeam import PrescribedSpin
     from symbeam.codegen import model_key
-    from symbeam.simulate import system
+    from symbeam.dae import system
     drive = SpinUp(4.0, 15.0)
     key = lambda m, d=drive, form="implicit": model_key(m, d, system(m, d, form))
     a, b = HubBeamModel.build("nspim", 5), HubBeamModel.build("nspim", 5)

@@ -363,7 +363,7 @@ def test_running_sums_and_dense_newton_matrix_agree(small_models, drive):
 def test_newton_matrix_grows_linearly_with_the_nodes():
     """In running sums the Jacobian IDAS factorises has a bounded number of non-zeros per DOF
     (dense accelerations: it grows like the DOFs squared)."""
-    from symbeam.simulate import build_dae
+    from symbeam.dae import build_dae
     per_dof = {}
     for sums in (True, False):
         for nodes in (11, 21, 41):
