@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+
 
 class SymbeamError(Exception):
     """Base class of symbeam's own errors."""
@@ -30,3 +32,12 @@ class SimulationError(SymbeamError, RuntimeError):
 def bad_value(name: str, value, allowed: str) -> ValueError:
     """A ``ValueError`` naming the argument, its value and what is allowed."""
     return ValueError(f"{name}={value!r} is not allowed: {allowed}")
+
+
+def finite_number(value, name: str, allowed: str = "a finite number > 0", positive: bool = True) -> float:
+    """``value`` as a float if it is a finite real number (and ``> 0`` when ``positive``);
+    otherwise the :func:`bad_value` error naming ``name`` and ``allowed``. Booleans are refused."""
+    ok = isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value)
+    if not ok or (positive and value <= 0):
+        raise bad_value(name, value, allowed)
+    return float(value)

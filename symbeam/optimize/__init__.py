@@ -1,0 +1,73 @@
+"""Hub torque-profile optimisation: rest-to-rest slews of the hub-beam system.
+
+The problem (a direct transcription of an optimal-control problem, solved by IPOPT)::
+
+    find        tau(t) on N intervals (piecewise constant or continuous piecewise linear)
+    subject to  M(q, qd) qdd = f(q, qd, tau)              (the derived equations, implicit form)
+                q(0) = 0, qd(0) = 0                        (at rest, undeformed)
+                theta(T_f) = dtheta, theta'(T_f) = 0       (rest-to-rest slew)
+                [deformation and its rates = 0 at T_f]     (default: all of them)
+                [tau(0) = tau(T_f) = 0]                    (default, linear profile)
+                |tau| <= tau_max, [|tau'| <= rate_max]
+    minimising  effort     int_0^T_f tau^2 dt / (tau_ref^2 T_f)
+                vibration  E_vib(T_f) / E_ref  (+ 1e-6 effort, which makes the optimum unique)
+                mixed      effort + weight * E_vib(T_f) / E_ref
+                [+ smoothing * T_f int tau'^2 dt / tau_ref^2]   (default smoothing 0.01)
+
+The residual vibration energy ``E_vib = V(q) + T(q, qd) - H^2 / (2 M_theta_theta(q))`` is the
+strain energy plus the kinetic energy relative to the rigid rotation with the same angular
+momentum ``H = dT/d theta'`` (the least kinetic energy any hub rate could leave): it is the
+energy of the free vibration once the torque is removed. ``tau_ref = tau_max`` and
+``E_ref = J dtheta^2 / T_f^2`` with ``J`` the rigid inertia about the hub axis.
+
+**Optimise on a reduced model, verify on the full one.** By default the optimiser works on
+a Rayleigh-Ritz reduction of the given model (:class:`Reduction`: 3 bending modes of the
+beam on the free hub, no axial mode, through :class:`~symbeam.bases.projected.ProjectedBasis`
+and the same generic Lagrange derivation), which has exactly the full model's first three
+hub-coupled frequencies. Its equations are collocated (Gauss-Legendre by default: no
+numerical damping for the optimiser to hide vibration in; ``degree`` points on ``substeps``
+sub-intervals of each control interval) through ``casadi.nlpsol`` using the residual of
+:func:`symbeam.lagrange.derive` (no mass-matrix inverse). Neither the reduction nor the
+discretisation is trusted: :meth:`SlewSolution.verify` re-simulates the torque on the
+**given (full) model** with IDAS on a fine grid (:func:`symbeam.simulate.simulate`) and
+measures the residual tip vibration over the span after the manoeuvre, and :func:`compare`
+does the same for the paper's sine torque with the same slew.
+
+The parts, one module each: :mod:`~symbeam.optimize.profile` (the torque),
+:mod:`~symbeam.optimize.collocation` (the scheme), :mod:`~symbeam.optimize.reduction` (the
+optimiser's model), :mod:`~symbeam.optimize.measures` (rigid inertia, sine torque, vibration
+energy), :mod:`~symbeam.optimize.problem` (the builder and IPOPT),
+:mod:`~symbeam.optimize.transcription` (the NLP), :mod:`~symbeam.optimize.verify` and
+:mod:`~symbeam.optimize.report` (the re-simulation on the full model and the comparison with
+the sine torque). Every public name is importable from ``symbeam.optimize``.
+
+A thin builder in the manner of rockit, each step a new immutable problem::
+
+    >>> from symbeam import HubBeamModel
+    >>> from symbeam.optimize import Slew, Collocation, compare
+    >>> model = HubBeamModel.build("nspim", 11)                      # doctest: +SKIP
+    >>> sol = (Slew(model, dtheta=4.49, T_f=10.0)                    # doctest: +SKIP
+    ...        .control("linear", intervals=50, tau_max=10.0)
+    ...        .minimize("mixed")
+    ...        .reduce(transverse_modes=3, axial_modes=0)
+    ...        .method(Collocation(degree=5, substeps=2, points="legendre"))
+    ...        .solve())
+    >>> report = compare(sol)                                          # doctest: +SKIP
+    >>> report.residual_amplitude, report.baseline_residual_amplitude  # doctest: +SKIP
+"""
+
+from __future__ import annotations
+
+from .collocation import Collocation
+from .measures import rigid_inertia, sine_tau0, vibration_energy
+from .problem import GUESSES, OBJECTIVES, InfeasibleSlewError, OptimizationError, Slew, optimize_slew
+from .profile import PROFILES, TorqueProfile
+from .reduction import Reduction
+from .report import SlewReport, compare
+from .transcription import VIBRATION_REGULARIZATION
+from .verify import SlewSolution, Verification, verify_torque
+
+__all__ = ["PROFILES", "OBJECTIVES", "GUESSES", "VIBRATION_REGULARIZATION", "InfeasibleSlewError",
+           "OptimizationError", "TorqueProfile", "Collocation", "vibration_energy", "rigid_inertia",
+           "sine_tau0", "Reduction", "Slew", "Verification", "verify_torque", "SlewSolution", "SlewReport",
+           "compare", "optimize_slew"]

@@ -1,0 +1,55 @@
+"""The model the optimiser works on: a Rayleigh-Ritz reduction of the given one to a few modes
+(:class:`~symbeam.bases.projected.ProjectedBasis`, through the same Lagrange derivation)."""
+
+from __future__ import annotations
+
+import dataclasses
+import weakref
+
+from ..bases.projected import ProjectedBasis
+from ..errors import bad_value
+from ..model import HubBeamModel
+
+
+@dataclasses.dataclass(frozen=True)
+class Reduction:
+    """The model the optimiser works on: a few modes of the given model's basis.
+
+    The optimiser's model is ``HubBeamModel(beam, ProjectedBasis(basis, k, m, ...), coupling)``
+    (a Rayleigh-Ritz reduction derived by the same generic Lagrange code), with the bending
+    modes of the beam on the free hub (``hub="free"``: the reduced model has exactly the
+    given model's first ``k`` hub-coupled frequencies at rest) or clamped to a fixed hub
+    (``hub="clamped"``). The verification still simulates the given, full model.
+
+    ``transverse_modes`` larger than the basis has are capped at what it has.
+    """
+
+    transverse_modes: int = 3
+    axial_modes: int = 0
+    hub: str = "free"
+
+    def __post_init__(self):
+        if not (isinstance(self.transverse_modes, int) and self.transverse_modes >= 1):
+            raise bad_value("transverse_modes", self.transverse_modes, "an integer >= 1")
+        if not (isinstance(self.axial_modes, int) and self.axial_modes >= 0):
+            raise bad_value("axial_modes", self.axial_modes, "an integer >= 0")
+        if self.hub not in ("free", "clamped"):
+            raise bad_value("hub", self.hub, "'free' or 'clamped'")
+
+    def apply(self, model: HubBeamModel) -> HubBeamModel:
+        """The reduced model of ``model`` (cached per model)."""
+        cache = _REDUCED.setdefault(model, {})
+        if self not in cache:
+            b, beam = model.basis, model.beam
+            hub = beam.hub_inertia / beam.mass_per_length if self.hub == "free" else None
+            basis = ProjectedBasis(b, min(self.transverse_modes, b.n_transverse),
+                                   min(self.axial_modes, b.n_axial), hub_inertia=hub,
+                                   hub_radius=beam.hub_radius)
+            cache[self] = HubBeamModel(beam, basis, model.coupling)
+        return cache[self]
+
+    def describe(self) -> str:
+        return f"{self.transverse_modes} bending ({self.hub}-hub) + {self.axial_modes} axial modes"
+
+
+_REDUCED: "weakref.WeakKeyDictionary[HubBeamModel, dict]" = weakref.WeakKeyDictionary()
