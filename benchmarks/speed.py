@@ -33,8 +33,8 @@ import numpy as np
 
 from symbeam import cases
 from symbeam.codegen import functions
-from symbeam.model import HubBeamModel
 from symbeam.dae import system
+from symbeam.model import HubBeamModel
 
 HERE = Path(__file__).resolve().parent
 
