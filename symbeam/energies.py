@@ -2,8 +2,31 @@
 
 The beam point at material coordinate ``x`` sits, in the floating frame, at
 ``p = (a + x + w1 + wc, w2)`` with ``w1 = Phi1 A``, ``w2 = Phi2 B`` and the
-foreshortening ``wc(x) = -1/2 int_0^x (w2')^2``. All spatial integrals are Gauss
-rules on the basis's cells, chosen to be exact for polynomial bases.
+foreshortening ``wc(x) = -1/2 int_0^x (w2')^2``; in the geometrically exact model at
+``p = (a + x + u1, u2)``, the foreshortening carried by ``u1``. All spatial integrals are
+Gauss rules on the basis's cells, chosen to be exact for polynomial bases.
+
+The hierarchy of models (``coupling``):
+
+==============  =======================================  ===================================
+model           kinetic energy                           strain energy
+==============  =======================================  ===================================
+``zero``        ``p = (a + x + w1, w2)``                 linear: ``1/2 ES w1'^2 + 1/2 EI w2''^2``
+``first-order`` ``full``'s, truncated after 2nd order    linear
+``full``        ``p = (a + x + w1 + wc, w2)``            linear
+``exact``       ``p = (a + x + u1, u2)``                 exact strain and curvature (below)
+==============  =======================================  ===================================
+
+``exact``: ``V = 1/2 int EA eps^2 + 1/2 int EI kappa^2`` with the axial strain of the centre
+line ``eps = |p'| - 1`` and its material curvature ``kappa = (p'_x p''_y - p'_y p''_x) / |p'|^2``
+(the rotation of the tangent per unit of reference length; ``|p'|^3`` in the denominator gives
+the spatial curvature, which differs at the order ``eps kappa``, negligible for a slender beam;
+established ANCF cable elements use ``|p'|^2``). The energy is invariant under rigid rotations
+of the beam and equals the linear one to second order in the deformation
+(:meth:`~symbeam.bases.ShapeBasis.centreline_strains`, smoothed node by node for NS-PIM).
+``full`` keeps ``wc`` to all orders in ``T`` but its strain linear: its centrifugal potential
+holds a negative quartic term (about ``-1/2 Omega^2 rho S int wc^2``) that the quadratic bending
+energy cannot bound, so it softens as the slopes grow and runs away at large deflection.
 """
 
 from __future__ import annotations
@@ -14,19 +37,12 @@ import casadi as ca
 import numpy as np
 import scipy.sparse as sp
 
-from .bases.base import ShapeBasis
+from .bases.base import ShapeBasis, sparse_dm
 from .beam import Beam
 from .errors import bad_value
 from .lagrange import Cumulative
 
-COUPLINGS = ("full", "first-order", "zero")
-
-
-def sparse_dm(a: np.ndarray) -> ca.DM:
-    """A numpy matrix as a CasADi DM that keeps only its non-zeros."""
-    a = sp.csc_matrix(np.where(np.abs(a) > 0, a, 0.0))
-    a.eliminate_zeros()
-    return ca.DM(a)
+COUPLINGS = ("exact", "full", "first-order", "zero")
 
 
 @dataclasses.dataclass(frozen=True)
@@ -76,14 +92,14 @@ def _gauss(a: np.ndarray, b: np.ndarray, n: int) -> tuple[np.ndarray, np.ndarray
     return (0.5 * (a + b)[:, None] + 0.5 * (b - a)[:, None] * g), 0.5 * (b - a)[:, None] * gw
 
 
-def quadrature(basis: ShapeBasis) -> Quadrature:
+def quadrature(basis: ShapeBasis, with_wc: bool = True) -> Quadrature:
     """Gauss rules exact for the kinetic energy of a polynomial basis of degree p.
 
-    The richest integrand is ``wc^2`` of degree ``4p - 2``; ``wc`` needs ``(w2')^2`` of
-    degree ``2p - 2`` integrated from each cell's start.
+    The richest integrand is ``wc^2`` of degree ``4p - 2`` (``2p`` without ``wc``); ``wc``
+    needs ``(w2')^2`` of degree ``2p - 2`` integrated from each cell's start.
     """
     p = basis.degree
-    degree = max(4 * p - 2, 2 * p, 2) if p is not None else 0
+    degree = max(4 * p - 2 if with_wc else 0, 2 * p, 2) if p is not None else 0
     x, w, cell = basis.quadrature(degree)
     edges = basis.breakpoints
     n_sub = basis.points_per_cell(max(2 * p - 2, 0) if p is not None else 0)
@@ -132,11 +148,13 @@ def hub_beam_energies(beam: Beam, basis: ShapeBasis, coupling: str = "full") -> 
     beam : Beam
     basis : ShapeBasis
         Must be clamped at x = 0 and have the beam's length.
-    coupling : {"full", "first-order", "zero"}
-        ``full``: the kinematics exactly as stated; ``first-order``: the kinetic energy
-        truncated after the terms of second order in the deformation (linear equations
-        of the deformation that keep the dynamic stiffening); ``zero``: no foreshortening
-        term ``wc`` (the classic model that softens at high spin).
+    coupling : {"exact", "full", "first-order", "zero"}
+        ``exact``: geometrically exact kinematics and strains (see the module notes; the
+        basis is ``basis.for_coupling("exact")``); ``full``: ``wc`` kept in full in the
+        kinetic energy, strains linear; ``first-order`` (the paper's model): the kinetic
+        energy truncated after the terms of second order in the deformation (linear
+        equations of the deformation that keep the dynamic stiffening); ``zero``: no
+        foreshortening term ``wc`` (the classic model that softens at high spin).
 
     With ``full`` coupling the energies also come written in the running foreshortening
     integrals ``c`` (``cumulative``): the only long-range dependence of ``T`` on ``B``, which
@@ -149,8 +167,12 @@ def hub_beam_energies(beam: Beam, basis: ShapeBasis, coupling: str = "full") -> 
     nA, nB = basis.n_axial, basis.n_transverse
     q, qd = ca.SX.sym("q", 1 + nA + nB), ca.SX.sym("qd", 1 + nA + nB)
     tau = ca.SX.sym("tau")
-    quad = quadrature(basis)
-    T, V, tips, cumulative = _energies(beam, basis, quad, q, qd, coupling != "zero")
+    with_wc = coupling in ("full", "first-order")
+    quad = quadrature(basis, with_wc)
+    T, V, tips, cumulative = _energies(beam, basis, quad, q, qd, with_wc)
+    if coupling == "exact":
+        nA = basis.n_axial
+        V = basis.centreline_strains(q[1:1 + nA], q[1 + nA:]).energy(beam.ES, beam.EI)
     if coupling == "first-order":
         T, cumulative = _truncate(T, q, qd, nA + nB, order=2), None
     labels = ("theta",) + tuple(basis.axial_labels) + tuple(basis.transverse_labels)

@@ -26,9 +26,12 @@ class HubBeamModel:
     ----------
     beam : Beam
     basis : ShapeBasis
-        Clamped at x = 0 (the hub), usually free at x = L.
-    coupling : {"full", "first-order", "zero"}
-        How the foreshortening term enters (see :func:`symbeam.energies.hub_beam_energies`).
+        Clamped at x = 0 (the hub), usually free at x = L. The model keeps
+        ``basis.for_coupling(coupling)`` (Hermite FEM takes Hermite axial functions under
+        ``"exact"``).
+    coupling : {"exact", "full", "first-order", "zero"}
+        The model of the hierarchy (see :mod:`symbeam.energies`): ``exact`` kinematics and
+        strains, ``full`` and ``first-order`` (the paper's) foreshortening, or ``zero``.
 
     Examples
     --------
@@ -42,6 +45,7 @@ class HubBeamModel:
     def __init__(self, beam: Beam, basis: ShapeBasis, coupling: str = "full"):
         if basis.bc[0] is not End.CLAMPED:
             raise bad_value("basis.bc", basis.bc, "a basis clamped at x = 0 (the hub rim)")
+        basis = basis.for_coupling(coupling)
         self.beam, self.basis, self.coupling = beam, basis, coupling
         start = time.perf_counter()
         e = hub_beam_energies(beam, basis, coupling)

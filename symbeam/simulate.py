@@ -34,6 +34,8 @@ from .result import SimulationResult
 SOLVERS = ("idas", "cvodes")
 #: Least absolute tolerance of IDAS's algebraic variables (see :func:`simulate`).
 ALGEBRAIC_ATOL = 1e-8
+#: Factor on ``atol`` for the rates of the axial coordinates (see :func:`simulate`).
+AXIAL_RATE_TOLERANCE = 100.0
 
 
 def _initial_acceleration(model: HubBeamModel, sys_dae: SystemDAE, q0, qd0, t0: float) -> np.ndarray:
@@ -198,7 +200,14 @@ def simulate(model: HubBeamModel, drive, t_end: float = 20.0, dt: float = 0.01, 
         opts["suppress_algebraic"] = True
         # atol is in metres (m/s) of beam displacement: a coordinate moving the beam by s metres
         # a unit (a Hermite slope, a normalised mode) gets atol / s (ShapeBasis.coordinate_scales)
-        opts["abstolv"] = list(atol / sys_dae.x_scale) + [max(atol, ALGEBRAIC_ATOL)] * sys_dae.n_z
+        tol = atol / sys_dae.x_scale
+        # the axial rates move at the axial frequencies (~1e4 rad/s): a rate error dv there
+        # displaces the beam by about dv / omega_axial, so they get AXIAL_RATE_TOLERANCE x atol
+        # (the exact model, whose u1 carries the foreshortening, excites them: 3235 instead of
+        # 9880 steps for FEM 10 at 4 rad/s, the tip as accurate; other models: no change)
+        first = model.n if sys_dae.kind == "prescribed" else model.n + 1
+        tol[first:first + model.basis.n_axial] *= AXIAL_RATE_TOLERANCE
+        opts["abstolv"] = list(tol) + [max(atol, ALGEBRAIC_ATOL)] * sys_dae.n_z
     else:
         opts["abstol"] = atol / sys_dae.x_scale.max()      # CVODES takes one: the strictest
     opts.update(options or {})

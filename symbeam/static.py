@@ -7,6 +7,12 @@ already provides (MODEL.md sections 1-2):
   energy, smoothed for NS-PIM) and ``f`` the generalised force of the loads;
 * free vibration: ``K phi = omega^2 M phi`` with ``M`` the consistent transverse mass.
 
+With ``model="exact"`` the statics are those of the geometrically exact beam (large
+deflection): both fields, the exact strain energy
+(:meth:`~symbeam.bases.ShapeBasis.centreline_strains`), dead forces and an end moment that
+works on the rotation of the end tangent; the equilibrium is solved by CasADi's Newton
+rootfinder under load steps.
+
 Examples
 --------
 >>> from symbeam import NSPIM
@@ -20,12 +26,13 @@ from __future__ import annotations
 import dataclasses
 import math
 
+import casadi as ca
 import numpy as np
 import scipy.linalg
 
 from .bases import ShapeBasis
 from .beam import Beam
-from .errors import bad_value
+from .errors import SymbeamError, bad_value
 
 
 def _finite(name: str, value) -> float:
@@ -41,7 +48,9 @@ def _positive(name: str, value) -> float:
 
 
 #: Named load cases with exact references (:mod:`symbeam.exact`).
-LOAD_KINDS = ("uniform", "tip-moment")
+LOAD_KINDS = ("uniform", "tip-moment", "tip-force")
+#: Static models: linear beam theory, or the geometrically exact beam.
+STATIC_MODELS = ("linear", "exact")
 
 
 @dataclasses.dataclass(frozen=True)
@@ -55,16 +64,20 @@ class Load:
     point : (float, float) or None
         A point force ``(x0, F)``: force ``F`` (N) at ``0 <= x0 <= L``.
     end_moment : float
-        Moment ``Me`` (N m) at ``x = L``; it does the work ``Me v'(L)``.
+        Moment ``Me`` (N m) at ``x = L``; it does the work ``Me v'(L)`` (linear model) or
+        ``Me theta(L)``, the rotation of the end tangent (exact model).
+    end_force : float
+        Transverse force ``P`` (N) at ``x = L``, a dead load (its direction stays +v).
     """
 
     q: float = 0.0
     point: tuple[float, float] | None = None
     end_moment: float = 0.0
+    end_force: float = 0.0
 
     def __post_init__(self):
-        object.__setattr__(self, "q", _finite("q", self.q))
-        object.__setattr__(self, "end_moment", _finite("end_moment", self.end_moment))
+        for name in ("q", "end_moment", "end_force"):
+            object.__setattr__(self, name, _finite(name, getattr(self, name)))
         if self.point is not None:
             try:
                 x0, force = self.point
@@ -74,19 +87,23 @@ class Load:
 
     @classmethod
     def named(cls, kind: str, magnitude: float = 1.0) -> "Load":
-        """One of the reference load cases :data:`LOAD_KINDS`: ``"uniform"`` (``q``) or ``"tip-moment"`` (``Me``)."""
-        if kind == "uniform":
-            return cls(q=magnitude)
-        if kind == "tip-moment":
-            return cls(end_moment=magnitude)
-        raise bad_value("load", kind, f"one of {list(LOAD_KINDS)}")
+        """One of the reference load cases :data:`LOAD_KINDS`: ``"uniform"`` (``q``),
+        ``"tip-moment"`` (``Me``) or ``"tip-force"`` (``P``)."""
+        field = {"uniform": "q", "tip-moment": "end_moment", "tip-force": "end_force"}.get(kind)
+        if field is None:
+            raise bad_value("load", kind, f"one of {list(LOAD_KINDS)}")
+        return cls(**{field: magnitude})
 
-    def vector(self, basis: ShapeBasis) -> np.ndarray:
-        """The generalised force ``f`` of these loads on ``basis``'s coordinates."""
-        f = basis.uniform_load(self.q)
+    def forces(self, basis: ShapeBasis) -> np.ndarray:
+        """The generalised force of the transverse forces alone (without the end moment)."""
+        f = basis.uniform_load(self.q) + basis.point_load(basis.length, self.end_force)
         if self.point is not None:
             f = f + basis.point_load(*self.point)
-        return f + basis.end_moment(self.end_moment, at="right")
+        return f
+
+    def vector(self, basis: ShapeBasis) -> np.ndarray:
+        """The generalised force ``f`` of these loads on ``basis``'s coordinates (linear model)."""
+        return self.forces(basis) + basis.end_moment(self.end_moment, at="right")
 
 
 @dataclasses.dataclass(frozen=True)
@@ -105,7 +122,13 @@ class StaticSolution:
     v : numpy.ndarray
         The deflection at :attr:`x`.
     compliance : float
-        ``f . c``, the work of the load (twice the strain energy at equilibrium).
+        The work of the loads (``f . c``, twice the strain energy at equilibrium of the
+        linear model).
+    model : {"linear", "exact"}
+    axial_coefficients : numpy.ndarray
+        ``A``, the axial coordinates (zero in the linear model).
+    u : numpy.ndarray
+        The axial displacement at :attr:`x` (zero in the linear model).
     """
 
     basis: ShapeBasis
@@ -115,10 +138,23 @@ class StaticSolution:
     x: np.ndarray
     v: np.ndarray
     compliance: float
+    model: str = "linear"
+    axial_coefficients: np.ndarray | None = None
+    u: np.ndarray | None = None
+
+    def __post_init__(self):
+        if self.axial_coefficients is None:
+            object.__setattr__(self, "axial_coefficients", _read_only(np.zeros(self.basis.n_axial)))
+        if self.u is None:
+            object.__setattr__(self, "u", _read_only(np.zeros_like(self.x)))
 
     def __call__(self, x, d: int = 0) -> np.ndarray:
         """The ``d``-th derivative of the deflection at the points ``x`` (in [0, L])."""
         return self.basis.transverse(np.atleast_1d(np.asarray(x, dtype=float)), d) @ self.coefficients
+
+    def axial(self, x, d: int = 0) -> np.ndarray:
+        """The ``d``-th derivative of the axial displacement at the points ``x``."""
+        return self.basis.axial(np.atleast_1d(np.asarray(x, dtype=float)), d) @ self.axial_coefficients
 
 
 def _read_only(a: np.ndarray) -> np.ndarray:
@@ -148,8 +184,9 @@ def _stiffness(basis: ShapeBasis, EI) -> np.ndarray:
     return K
 
 
-def solve_static(basis: ShapeBasis, EI: float = 1.0, load: Load | None = None) -> StaticSolution:
-    """Solve ``K c = f`` for the static deflection.
+def solve_static(basis: ShapeBasis, EI: float = 1.0, load: Load | None = None, model: str = "linear",
+                 EA: float | None = None, steps: int = 20) -> StaticSolution:
+    """Solve for the static deflection: ``K c = f`` (linear) or the exact beam's equilibrium.
 
     Parameters
     ----------
@@ -159,6 +196,17 @@ def solve_static(basis: ShapeBasis, EI: float = 1.0, load: Load | None = None) -
         Bending stiffness (N m^2), > 0.
     load : Load, optional
         The loads; default a unit uniform load ``Load(q=1)``.
+    model : {"linear", "exact"}
+        Linear beam theory, or the geometrically exact beam (large deflection; the basis is
+        ``basis.for_coupling("exact")``): the stationary point of
+        ``V(A, B) - f . B - Me theta(L)`` with ``V`` the exact strain energy, found by Newton's
+        method (``casadi.rootfinder``) from the undeformed beam under ``steps`` equal load
+        increments.
+    EA : float, optional
+        Axial stiffness (N) of the exact model; default ``1e6 EI / L^2`` (stretching
+        negligible: a strain of about ``1e-6 P L^2 / EI``).
+    steps : int
+        Load increments of the exact model.
 
     Returns
     -------
@@ -167,18 +215,71 @@ def solve_static(basis: ShapeBasis, EI: float = 1.0, load: Load | None = None) -
     Raises
     ------
     ValueError
-        For a non-positive ``EI``, a ``load`` that is not a :class:`Load` or a point
+        For a non-positive ``EI`` or ``EA``, a ``load`` that is not a :class:`Load` or a point
         force outside the beam, or a ``basis`` whose stiffness is singular.
+    SymbeamError
+        When Newton's method does not converge on a load step (try more ``steps``).
+
+    Examples
+    --------
+    >>> from symbeam import HermiteFEM
+    >>> sol = solve_static(HermiteFEM(10, 1.0), load=Load(end_moment=math.pi / 2), model="exact")
+    >>> [round(float(v), 4) for v in (1 + sol.u[-1], sol.v[-1])]     # arc: (2/pi, 2/pi)
+    [0.6366, 0.6366]
     """
     load = Load(q=1.0) if load is None else load
     if not isinstance(load, Load):
         raise bad_value("load", load, "a symbeam.static.Load, e.g. Load(q=1.0, end_moment=0.5)")
+    if model not in STATIC_MODELS:
+        raise bad_value("model", model, f"one of {STATIC_MODELS}")
+    if model == "exact":
+        return _solve_exact(basis, EI, load, EA, steps)
     K = _stiffness(basis, EI)
     f = load.vector(basis)
     c = scipy.linalg.solve(K, f, assume_a="pos")
     x = basis.sample_points
     return StaticSolution(basis, float(EI), load, _read_only(c), _read_only(x),
                           _read_only(basis.transverse(x) @ c), float(f @ c))
+
+
+def _solve_exact(basis: ShapeBasis, EI, load: Load, EA, steps) -> StaticSolution:
+    """Equilibrium of the geometrically exact beam by Newton's method under load steps."""
+    _stiffness(basis, EI)                          # the same checks as the linear solve
+    basis = basis.for_coupling("exact")
+    EA = 1e6 * EI / basis.length**2 if EA is None else _positive("EA", EA)
+    if not (isinstance(steps, (int, np.integer)) and not isinstance(steps, bool) and steps >= 1):
+        raise bad_value("steps", steps, "an integer >= 1")
+    nA, nB = basis.n_axial, basis.n_transverse
+    c = ca.SX.sym("c", nA + nB)
+    lam, psi = ca.SX.sym("lam"), ca.SX.sym("psi")       # load factor, reference angle of the end
+    A, B = c[:nA], c[nA:]
+    tx, ty = basis.end_tangent(A, B)
+    # rotation of the end tangent, continuous about the reference angle psi (no branch cut there)
+    theta_end = psi + ca.atan2(ca.cos(psi) * ty - ca.sin(psi) * tx, ca.cos(psi) * tx + ca.sin(psi) * ty)
+    f = load.forces(basis)
+    V = basis.centreline_strains(A, B).energy(EA, EI)
+    work = ca.dot(ca.DM(f), B) + load.end_moment * theta_end
+    grad = ca.gradient(V - lam * work, c)
+    solve = ca.rootfinder("equilibrium", "newton", ca.Function("g", [c, ca.vertcat(lam, psi)], [grad]),
+                          {"abstol": 1e-12 * (EA + EI / basis.length**2), "abstolStep": 1e-12 * basis.length,
+                           "max_iter": 50, "error_on_fail": True,
+                           # a full Newton step first raises the residual of the stiff axial strain;
+                           # casadi's line search on |F| then stalls the iteration
+                           "line_search": False})
+    angle = ca.Function("theta_end", [c, psi], [theta_end])
+    sol, ref = np.zeros(nA + nB), 0.0
+    for k in range(1, steps + 1):
+        try:
+            sol = np.array(solve(sol, [k / steps, ref])).ravel()
+        except RuntimeError:
+            raise SymbeamError(f"exact statics: Newton's method did not converge on load step {k} of {steps} "
+                               f"({basis.describe()}); try more --steps") from None
+        ref = float(angle(sol, ref))
+    A_, B_ = sol[:nA], sol[nA:]
+    x = basis.sample_points
+    return StaticSolution(basis, float(EI), load, _read_only(B_), _read_only(x), _read_only(basis.transverse(x) @ B_),
+                          float(f @ B_ + load.end_moment * ref), model="exact",
+                          axial_coefficients=_read_only(A_), u=_read_only(basis.axial(x) @ A_))
 
 
 def natural_frequencies(basis: ShapeBasis, beam: Beam | tuple[float, float] = (1.0, 1.0),

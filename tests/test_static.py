@@ -64,7 +64,7 @@ def test_exact_headline_values():
     assert v.max() == pytest.approx(0.005416, abs=5e-7) and X[v.argmax()] == pytest.approx(0.5785, abs=1e-3)
     assert exact_deflection("cantilever", "tip-moment", 2.0, Me=3.0, EI=2.0, L=2.0) == pytest.approx(3.0)
     assert exact_deflection("simply-sliding", "uniform", X) is None
-    with pytest.raises(ValueError, match=r"load='gravity' is not allowed: one of \['uniform', 'tip-moment'\]"):
+    with pytest.raises(ValueError, match=r"load='gravity' is not allowed: one of \['uniform', 'tip-moment', 'tip-force'\]"):
         exact_deflection("cantilever", "gravity", X)
 
 

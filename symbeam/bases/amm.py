@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 from scipy.optimize import brentq
 
-from ..bc import End
+from ..bc import End, parse_bc
 from ..errors import bad_value
 from .base import ShapeBasis
 
@@ -62,6 +62,17 @@ class AssumedModes(ShapeBasis):
         Beam length.
     bc : str or pair
         End conditions.
+    axial_modes : int, optional
+        Number of axial functions (default ``modes``).
+    axial : {"bar", "complete"}
+        ``bar``: the bar's modes. ``complete`` (a beam axially fixed at x = 0 and free at
+        x = L): the bar's modes and the uniform strain ``u1 = x``, so that the strain at the
+        free end need not vanish. Every bar mode has ``u1'(L) = 0``; under exact kinematics,
+        where ``u1`` carries the foreshortening ``-1/2 int v'^2`` (whose slope at the tip is
+        ``-v'(L)^2/2``), a turned tip tangent then means axial strain and the beam locks (a tip
+        moment of ``EI pi/(2L)`` bent the beam 0.03 L instead of 0.64 L with 8 bar modes, and
+        3 modes at 4 rad/s deflected 0.20 m instead of 0.53 m). The exact model takes
+        ``complete`` (:meth:`for_coupling`).
 
     Examples
     --------
@@ -73,9 +84,16 @@ class AssumedModes(ShapeBasis):
     name = "amm"
     degree = None
 
-    def __init__(self, modes: int, length: float, bc=("clamped", "free"), axial_modes: int | None = None):
+    def __init__(self, modes: int, length: float, bc=("clamped", "free"), axial_modes: int | None = None,
+                 axial: str = "bar"):
         if not (isinstance(modes, (int, np.integer)) and modes >= 1):
             raise bad_value("modes", modes, "an integer >= 1")
+        if axial not in ("bar", "complete"):
+            raise bad_value("axial", axial, "'bar' or 'complete'")
+        if axial == "complete" and not (parse_bc(bc)[0].fixes_deflection and not parse_bc(bc)[1].fixes_deflection):
+            raise bad_value("axial", axial, "'bar' for these end conditions ('complete' is for a beam "
+                            "axially fixed at x = 0 and free at x = L)")
+        self.axial_kind = axial
         axial_modes = modes if axial_modes is None else axial_modes
         if not (isinstance(axial_modes, (int, np.integer)) and axial_modes >= 0):
             raise bad_value("axial_modes", axial_modes, "an integer >= 0")
@@ -104,6 +122,13 @@ class AssumedModes(ShapeBasis):
         else:
             self._axial = ("cos", i * np.pi / self.length)  # both ends axially free: non-rigid modes
 
+    def for_coupling(self, coupling: str) -> "AssumedModes":
+        if coupling == "exact" and self.axial_kind == "bar":
+            fixed_free = self.bc[0].fixes_deflection and not self.bc[1].fixes_deflection
+            if fixed_free:
+                return AssumedModes(self.modes, self.length, self.bc, self._n_axial, axial="complete")
+        return self
+
     @property
     def breakpoints(self) -> np.ndarray:
         return np.linspace(0.0, self.length, self.modes + 3)
@@ -118,7 +143,7 @@ class AssumedModes(ShapeBasis):
 
     @property
     def axial_labels(self) -> list[str]:
-        return [f"axial mode {i + 1}" for i in range(self._n_axial)]
+        return [f"axial mode {i + 1}" for i in range(self._n_axial)] + (["axial x"] if self.axial_kind == "complete" else [])
 
     def _raw(self, x: np.ndarray, d: int) -> np.ndarray:
         out = np.empty((len(x), self.modes))
@@ -137,4 +162,7 @@ class AssumedModes(ShapeBasis):
             vals = [np.sin(arg), np.cos(arg), -np.sin(arg), -np.cos(arg)][d % 4]
         else:
             vals = [np.cos(arg), -np.sin(arg), -np.cos(arg), np.sin(arg)][d % 4]
-        return vals * k**d
+        vals = vals * k**d
+        if self.axial_kind == "complete":          # and the uniform strain u1 = x
+            vals = np.column_stack([vals, x if d == 0 else np.full_like(x, 1.0 if d == 1 else 0.0)])
+        return vals

@@ -3,9 +3,12 @@
 from __future__ import annotations
 
 import abc
+import dataclasses
 from typing import ClassVar
 
+import casadi as ca
 import numpy as np
+import scipy.sparse as sp
 
 from ..bc import End, parse_bc
 from ..errors import bad_value
@@ -72,6 +75,55 @@ class ShapeBasis(abc.ABC):
         """Transverse DOFs before boundary conditions (the paper's DOF count; modes for AMM)."""
 
     # --- shared ---------------------------------------------------------------------
+    def for_coupling(self, coupling: str) -> "ShapeBasis":
+        """The basis a model of ``coupling`` needs: this one, unless its functions cannot carry
+        that model (:class:`~symbeam.bases.HermiteFEM` swaps its linear bar functions for Hermite
+        cubics under ``"exact"``, whose curvature needs a C1 centre line)."""
+        return self
+
+    def centreline_strains(self, A, B) -> "CentrelineStrains":
+        """Exact axial strain and curvature of the centre line ``p(x) = (x + u1, u2)``.
+
+        With ``u1 = Phi1 A``, ``u2 = Phi2 B`` and ``p' = (1 + u1', u2')``:
+
+        .. math:: \\varepsilon = |p'| - 1, \\qquad
+                  \\kappa = \\frac{p'_x p''_y - p'_y p''_x}{|p'|^2}
+
+        (``kappa`` is the material curvature: the rotation of the tangent per unit of
+        reference length, ``d theta/dx`` with ``theta = atan2(p'_y, p'_x)``), sampled at Gauss
+        points of every cell (:meth:`strain_quadrature`). This needs C1 functions in both fields
+        with second derivatives; a basis without them (NS-PIM) overrides this method.
+
+        Parameters
+        ----------
+        A, B : casadi.SX
+            Axial and transverse coordinates (column vectors).
+
+        Returns
+        -------
+        CentrelineStrains
+            The strain energy of the exact model is
+            ``1/2 EA sum(w_eps eps^2) + 1/2 EI sum(w_kappa kappa^2)``.
+        """
+        x, w, _ = self.strain_quadrature()
+        u1p, u1pp = (ca.mtimes(sparse_dm(self.axial(x, d)), A) for d in (1, 2))
+        u2p, u2pp = (ca.mtimes(sparse_dm(self.transverse(x, d)), B) for d in (1, 2))
+        px, py = 1 + u1p, u2p
+        stretch2 = px**2 + py**2
+        return CentrelineStrains(eps=ca.sqrt(stretch2) - 1, eps_weights=w,
+                                 kappa=(px * u2pp - py * u1pp) / stretch2, kappa_weights=w)
+
+    def strain_quadrature(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Gauss rule of :meth:`centreline_strains`: ``2p + 2`` exact for a polynomial basis of
+        degree ``p`` (the small-deformation energies, of degree ``2p - 2``, exactly; the
+        non-polynomial ones to the order of the rule); 10 points a cell otherwise."""
+        return self.quadrature(2 * self.degree + 2 if self.degree is not None else 0)
+
+    def end_tangent(self, A, B, at: str = "right") -> tuple:
+        """``p'`` at an end (``x = 0`` or ``L``): the direction an end moment turns."""
+        xe = np.array([{"left": 0.0, "right": self.length}[at]])
+        return (1 + ca.mtimes(sparse_dm(self.axial(xe, 1)), A), ca.mtimes(sparse_dm(self.transverse(xe, 1)), B))
+
     @property
     def n_transverse(self) -> int:
         return len(self.transverse_labels)
@@ -174,6 +226,29 @@ class ShapeBasis(abc.ABC):
 
     def __repr__(self) -> str:
         return f"<{type(self).__name__} {self.describe()}>"
+
+
+@dataclasses.dataclass(frozen=True)
+class CentrelineStrains:
+    """Axial strains ``eps`` and curvatures ``kappa`` (CasADi column vectors) with the
+    weights (lengths, m) of the points or domains they stand for:
+    ``V = 1/2 EA sum(eps_weights eps^2) + 1/2 EI sum(kappa_weights kappa^2)``."""
+
+    eps: ca.SX
+    eps_weights: np.ndarray
+    kappa: ca.SX
+    kappa_weights: np.ndarray
+
+    def energy(self, EA: float, EI: float) -> ca.SX:
+        return 0.5 * EA * ca.dot(ca.DM(self.eps_weights), self.eps**2) \
+            + 0.5 * EI * ca.dot(ca.DM(self.kappa_weights), self.kappa**2)
+
+
+def sparse_dm(a) -> ca.DM:
+    """A numpy (or scipy.sparse) matrix as a CasADi DM that keeps only its non-zeros."""
+    a = sp.csc_matrix(a)
+    a.eliminate_zeros()
+    return ca.DM(a)
 
 
 # ------------------------------------------------------------------------------------

@@ -8,6 +8,10 @@ from ..errors import bad_value
 from .base import ShapeBasis, check_nodes, free_columns, linear_hats
 
 
+#: Functions of the axial field.
+AXIAL_KINDS = ("linear", "hermite")
+
+
 def _hermite(s: np.ndarray, h: np.ndarray, d: int) -> np.ndarray:
     """Local Hermite functions (v_i, v'_i, v_j, v'_j) and their d-th x-derivatives."""
     one = np.ones_like(s)
@@ -27,6 +31,11 @@ def _hermite(s: np.ndarray, h: np.ndarray, d: int) -> np.ndarray:
 class HermiteFEM(ShapeBasis):
     """Cubic Hermite beam elements: DOFs ``(v_i, v'_i)`` per node; linear bar elements for ``w1``.
 
+    With ``axial="hermite"`` the axial field is of Hermite cubics too (DOFs ``(u_i, u'_i)``,
+    ``u`` fixed where ``v`` is): the centre line is then C1 in both components, as the exact
+    model's curvature needs (the planar gradient-deficient ANCF cable element). The exact
+    model chooses it by itself (:meth:`for_coupling`).
+
     Parameters
     ----------
     elements : int or array_like
@@ -35,6 +44,8 @@ class HermiteFEM(ShapeBasis):
         Beam length (needed when ``elements`` is a count).
     bc : str or pair
         End conditions. A fixed deflection removes ``v``, a fixed slope removes ``v'``.
+    axial : {"linear", "hermite"}
+        Functions of the axial field (default linear bar elements).
 
     Examples
     --------
@@ -46,7 +57,10 @@ class HermiteFEM(ShapeBasis):
     name = "fem"
     degree = 3
 
-    def __init__(self, elements, length: float | None = None, bc=("clamped", "free")):
+    def __init__(self, elements, length: float | None = None, bc=("clamped", "free"), axial: str = "linear"):
+        if axial not in AXIAL_KINDS:
+            raise bad_value("axial", axial, f"one of {AXIAL_KINDS}")
+        self.axial_kind = axial
         if np.ndim(elements) == 0:
             if not (isinstance(elements, (int, np.integer)) and elements >= 1):
                 raise bad_value("elements", elements, "an integer >= 1 or an array of node coordinates")
@@ -66,7 +80,12 @@ class HermiteFEM(ShapeBasis):
         if self._free.size == 0:
             raise bad_value("elements", n - 1, "at least 2 elements between two clamped ends "
                             "(one element leaves no free DOF)")
-        self._free_axial = free_columns(n, left.fixes_deflection, right.fixes_deflection)
+        if axial == "linear":
+            self._free_axial = free_columns(n, left.fixes_deflection, right.fixes_deflection)
+        else:
+            keep = np.ones(2 * n, dtype=bool)
+            keep[0], keep[-2] = not left.fixes_deflection, not right.fixes_deflection
+            self._free_axial = np.flatnonzero(keep)
 
     @property
     def breakpoints(self) -> np.ndarray:
@@ -86,9 +105,19 @@ class HermiteFEM(ShapeBasis):
 
     @property
     def axial_labels(self) -> list[str]:
-        return [f"u[{i}]" for i in self._free_axial]
+        if self.axial_kind == "linear":
+            return [f"u[{i}]" for i in self._free_axial]
+        return [("u[%d]" if k % 2 == 0 else "u'[%d]") % (k // 2) for k in self._free_axial]
 
-    def transverse(self, x, d: int = 0) -> np.ndarray:
+    def for_coupling(self, coupling: str) -> "HermiteFEM":
+        if coupling == "exact" and self.axial_kind == "linear":
+            return HermiteFEM(self.nodes, self.length, self.bc, axial="hermite")
+        return self
+
+    def describe(self) -> str:
+        return super().describe() + ("" if self.axial_kind == "linear" else ", Hermite axial")
+
+    def _hermite_columns(self, x, d: int) -> np.ndarray:
         x = self._check_x(x)
         nodes = self.nodes
         e = np.clip(np.searchsorted(nodes, x, side="right") - 1, 0, len(nodes) - 2)
@@ -97,7 +126,12 @@ class HermiteFEM(ShapeBasis):
         out = np.zeros((len(x), 2 * len(nodes)))
         rows = np.arange(len(x))[:, None]
         out[rows, 2 * e[:, None] + np.arange(4)] = local
-        return out[:, self._free]
+        return out
+
+    def transverse(self, x, d: int = 0) -> np.ndarray:
+        return self._hermite_columns(x, d)[:, self._free]
 
     def axial(self, x, d: int = 0) -> np.ndarray:
+        if self.axial_kind == "hermite":
+            return self._hermite_columns(x, d)[:, self._free_axial]
         return linear_hats(self.nodes, self._check_x(x), d)[:, self._free_axial]

@@ -6,7 +6,9 @@ import numpy as np
 
 from ..bc import End
 from ..errors import bad_value
-from .base import ShapeBasis, check_nodes, free_columns, linear_hats
+import casadi as ca
+
+from .base import CentrelineStrains, ShapeBasis, check_nodes, free_columns, linear_hats, sparse_dm
 
 
 class NSPIM(ShapeBasis):
@@ -84,6 +86,44 @@ class NSPIM(ShapeBasis):
 
     def axial(self, x, d: int = 0) -> np.ndarray:
         return linear_hats(self.nodes, self._check_x(x), d)[:, self._free_axial]
+
+    def centreline_strains(self, A, B) -> CentrelineStrains:
+        """The exact model's strains on NS-PIM's linear pieces, curvature smoothed node by node.
+
+        Each cell ``c`` is a straight piece of the centre line with the tangent
+        ``t_c = (l_c + du_c, dv_c) / l_c`` (``du_c``, ``dv_c`` the differences of its nodal
+        values): its axial strain ``eps_c = |t_c| - 1`` is exact (the unsmoothed bar energy of
+        MODEL.md 2.1, weight ``l_c``). The curvature is smoothed over each node's smoothing
+        domain ``Omega_n`` as in the linear method, but applied to the exact material
+        curvature ``kappa = d theta/dx``, ``theta`` the tangent angle. By the divergence
+        theorem, as for the smoothed strains of G. R. Liu's S-PIM (Liu & Zhang, *Smoothed
+        Point Interpolation Methods*, World Scientific 2013),
+
+        .. math:: \\bar\\kappa_n = \\frac{1}{l_{s,n}} \\int_{\\Omega_n} \\kappa\\,dx
+                  = \\frac{\\theta(\\text{right edge}) - \\theta(\\text{left edge})}{l_{s,n}},
+
+        the turning angle of the tangent across the node, ``atan2(t_L x t_R, t_L . t_R)`` (no
+        branch cut below half a turn per node; the same measure as the discrete curvature of
+        discrete elastic rods). The edge tangents are the cells' and, at the beam ends, those of
+        :meth:`curvature_operator`: the fixed direction ``(1, 0)`` of a clamped or sliding end
+        (zero slope), the adjacent cell's at a free or simply supported end (zero moment). At
+        small deformation ``theta ~ v'`` and this is the linear NS-PIM curvature ``B_n``.
+        """
+        x = self.nodes
+        n, h = len(x), np.diff(x)
+        D = np.zeros((n - 1, n))                   # nodal differences of each cell
+        D[np.arange(n - 1), np.arange(n - 1)], D[np.arange(n - 1), np.arange(1, n)] = -1.0, 1.0
+        du, dv = (ca.mtimes(sparse_dm(D[:, free]), c) for free, c in ((self._free_axial, A), (self._free, B)))
+        tx, ty = 1 + du / h, dv / h
+        eps = ca.sqrt(tx**2 + ty**2) - 1
+        fixed = lambda end: self.bc[end].fixes_slope
+        lx = ca.vertcat(1 if fixed(0) else tx[0], tx)
+        ly = ca.vertcat(0 if fixed(0) else ty[0], ty)
+        rx = ca.vertcat(tx, 1 if fixed(1) else tx[-1])
+        ry = ca.vertcat(ty, 0 if fixed(1) else ty[-1])
+        ls = np.concatenate([[h[0] / 2], (h[:-1] + h[1:]) / 2, [h[-1] / 2]])
+        turn = ca.atan2(lx * ry - ly * rx, lx * rx + ly * ry)
+        return CentrelineStrains(eps=eps, eps_weights=h, kappa=turn / ls, kappa_weights=ls)
 
     def curvature_operator(self) -> tuple[np.ndarray, np.ndarray]:
         """Rows ``B_n`` giving the smoothed curvatures from the free DOFs, and the lengths ``l_s,n``."""

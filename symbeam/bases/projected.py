@@ -2,11 +2,12 @@
 
 from __future__ import annotations
 
+import casadi as ca
 import numpy as np
 import scipy.linalg as sla
 
 from ..errors import bad_value
-from .base import ShapeBasis
+from .base import CentrelineStrains, ShapeBasis
 
 
 def _count(value, name: str, top: int, minimum: int) -> int:
@@ -82,6 +83,7 @@ class ProjectedBasis(ShapeBasis):
         if not np.isfinite(hub_radius) or hub_radius < 0:
             raise bad_value("hub_radius", hub_radius, "a finite number >= 0 (m)")
         self.hub_inertia, self.hub_radius = hub_inertia, float(hub_radius)
+        self._counts = (k, m)
         self.degree = parent.degree
         Kb, Mb = parent.bending_stiffness(1.0), parent.transverse_mass(1.0)
         if hub_inertia is None:
@@ -155,6 +157,16 @@ class ProjectedBasis(ShapeBasis):
 
     def axial_stiffness(self, ES: float = 1.0) -> np.ndarray:
         return self.U.T @ self.parent.axial_stiffness(ES) @ self.U
+
+    def centreline_strains(self, A, B) -> CentrelineStrains:
+        """The parent's exact strains at the parent coordinates ``U A``, ``V B``."""
+        return self.parent.centreline_strains(ca.mtimes(ca.DM(self.U), A), ca.mtimes(ca.DM(self.V), B))
+
+    def for_coupling(self, coupling: str) -> "ProjectedBasis":
+        parent = self.parent.for_coupling(coupling)
+        if parent is self.parent:
+            return self
+        return ProjectedBasis(parent, *self._counts, hub_inertia=self.hub_inertia, hub_radius=self.hub_radius)
 
     def describe(self) -> str:
         hub = "clamped modes" if self.hub_inertia is None else \

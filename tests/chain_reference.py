@@ -1,0 +1,50 @@
+"""An independent geometrically exact model of the spinning beam: a chain of rigid links.
+
+A second formulation and discretisation of the large-deflection beam, sharing no code with
+symbeam's energies, bases or integrator set-up: ``N`` inextensible uniform links of length
+``h = L/N`` whose coordinates are their absolute angles ``alpha_k`` in the floating frame (not
+displacements), joined by rotational springs of the discrete elastica (``EI/h`` at the joints,
+``2 EI/h`` at the clamp, whose turning is shared by half a link). The kinetic energy of each
+link is exact for a rigid uniform rod: ``rho S h / 6 (|v_a|^2 + v_a . v_b + |v_b|^2)`` from the
+velocities of its ends, ``v = theta' J r + r'`` in the frame turning with the hub. It converges
+to the inextensible elastica as ``N`` grows (order 2); the symbeam exact model is extensible,
+which moves the Wu-Haug beam's tip by about its stretch, a few millimetres at 20 rad/s.
+"""
+
+from __future__ import annotations
+
+import casadi as ca
+import numpy as np
+
+
+def chain_spinup(beam, omega, t, links: int = 40, rtol: float = 1e-7, atol: float = 1e-9):
+    """Tip displacement ``(u_x, u_y)`` in the floating frame at the times ``t`` (from rest at
+    ``t[0] = 0``) of a chain clamped to a hub turning at the rate ``omega(t)`` (CasADi callable)."""
+    N, L = links, beam.length
+    h, m = L / N, beam.mass_per_length * L / N
+    tt = ca.SX.sym("t")
+    al, w, acc = ca.SX.sym("al", N), ca.SX.sym("w", N), ca.SX.sym("acc", N)
+    Om = omega(tt)
+    Omd = ca.jacobian(Om, tt)
+    # node positions and velocities in the floating frame (node 0 on the hub axis, a = 0)
+    cx, cy = ca.cumsum(h * ca.cos(al)), ca.cumsum(h * ca.sin(al))
+    rx, ry = ca.vertcat(0, cx), ca.vertcat(0, cy)
+    drx, dry = ca.jtimes(rx, al, w), ca.jtimes(ry, al, w)
+    vx, vy = drx - Om * ry, dry + Om * rx
+    v2 = vx**2 + vy**2
+    T = m / 6 * ca.sum1(v2[:-1] + vx[:-1] * vx[1:] + vy[:-1] * vy[1:] + v2[1:])
+    turn = ca.vertcat(al[0], al[1:] - al[:-1])
+    stiff = ca.DM(np.r_[2.0, np.ones(N - 1)] * beam.EI / h)
+    V = 0.5 * ca.dot(stiff, turn**2)
+    p = ca.gradient(T, w)
+    # d/dt p along the motion (theta' enters through Om(t)) minus dL/dalpha
+    res = ca.jtimes(p, ca.vertcat(al, w, tt), ca.vertcat(w, acc, 1)) - ca.gradient(T - V, al)
+    dae = {"x": ca.vertcat(al, w), "z": acc, "t": tt, "ode": ca.vertcat(w, acc), "alg": res}
+    F = ca.integrator("chain", "idas", dae, float(t[0]), list(np.asarray(t[1:], dtype=float)),
+                      {"reltol": rtol, "abstol": atol, "max_order": 2, "max_num_steps": 100000, "linear_solver": "csparse"})
+    x0 = np.zeros(2 * N)
+    sol = F(x0=x0, z0=np.zeros(N))
+    X = np.hstack([x0[:, None], np.array(sol["xf"])])
+    tip = ca.Function("tip", [al], [cx[-1] - L, cy[-1]])
+    ux, uy = (np.array(v).ravel() for v in tip.map(X.shape[1])(X[:N]))
+    return ux, uy
