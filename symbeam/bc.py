@@ -10,7 +10,13 @@ from .errors import bad_value
 
 
 class End(str, enum.Enum):
-    """Boundary condition at one end of the beam (MODEL.md section 1)."""
+    """Boundary condition at one end of the beam (MODEL.md section 1).
+
+    Examples
+    --------
+    >>> End("clamped").fixes_slope, End.SIMPLY.fixes_slope
+    (True, False)
+    """
 
     CLAMPED = "clamped"      # v = 0, v' = 0
     SIMPLY = "simply"        # v = 0, M = 0
@@ -64,6 +70,17 @@ def parse_bc(bc) -> tuple[End, End]:
     ValueError
         For an unknown name or a pair that leaves a rigid-body motion free
         (free-free, simply-free, sliding-free, sliding-sliding, ...).
+
+    Examples
+    --------
+    >>> parse_bc("cantilever")
+    (<End.CLAMPED: 'clamped'>, <End.FREE: 'free'>)
+    >>> parse_bc(("clamped", "pinned"))
+    (<End.CLAMPED: 'clamped'>, <End.SIMPLY: 'simply'>)
+    >>> parse_bc("free-free")
+    Traceback (most recent call last):
+    ...
+    ValueError: bc='free-free' is not allowed: a pair that fixes rigid translation and rotation ...
     """
     if isinstance(bc, str):
         if bc.lower() in NAMED_PAIRS:

@@ -6,7 +6,8 @@ Examples
 >>> c = cases.get("spinup-slow")
 >>> c.drive
 SpinUp(omega0=4.0, ts=15.0, theta0=0.0)
->>> res = c.run("nspim", 21, t_end=1.0)          # doctest: +SKIP
+>>> c.run("nspim", 21, t_end=1.0)               # NS-PIM 21 nodes, the first second
+<SimulationResult nspim 101 points t=[0, 1] s>
 """
 
 from __future__ import annotations

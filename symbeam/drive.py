@@ -74,9 +74,21 @@ class PrescribedSpin:
 
 @dataclasses.dataclass(frozen=True)
 class SpinUp:
-    """The paper's spin-up law, reaching ``omega0`` at ``ts`` and holding it::
+    """The paper's spin-up law, reaching ``omega0`` at ``ts`` and holding it.
+
+    The law is::
 
         Omega(t) = omega0/ts * (t - ts/(2 pi) sin(2 pi t/ts))   for t < ts,   omega0 after.
+
+    Examples
+    --------
+    >>> drive = SpinUp(omega0=4.0, ts=15.0)
+    >>> drive.describe()
+    'spin-up to 4.0 rad/s in 15.0 s'
+    >>> t = ca.SX.sym("t")
+    >>> omega = ca.Function("omega", [t], [drive.expression(t)])
+    >>> round(float(omega(7.5)), 12), float(omega(20.0))     # half-way at ts/2; held after ts
+    (2.0, 4.0)
     """
 
     omega0: float = 4.0
@@ -106,6 +118,17 @@ class AppliedTorque:
         ``torque(t)`` with ``t`` a CasADi symbol.
     theta0, rate0 : float
         Initial hub angle (rad) and rate (rad/s).
+
+    Examples
+    --------
+    A torque pulse of 5 N m for the first second, written with CasADi operations:
+
+    >>> import casadi as ca
+    >>> drive = AppliedTorque(lambda t: ca.if_else(t < 1.0, 5.0, 0.0))
+    >>> t = ca.SX.sym("t")
+    >>> tau = ca.Function("tau", [t], [drive.expression(t)])
+    >>> float(tau(0.5)), float(tau(2.0))
+    (5.0, 0.0)
     """
 
     torque: Callable | float
@@ -122,9 +145,19 @@ class AppliedTorque:
 
 @dataclasses.dataclass(frozen=True)
 class SineTorque:
-    """The paper's torque, one sine period then nothing::
+    """The paper's torque, one sine period then nothing.
+
+    The law is::
 
         tau(t) = tau0 sin(2 pi t / tt)   for t <= tt,   0 after.
+
+    Examples
+    --------
+    >>> drive = SineTorque(tau0=10.0, tt=10.0)
+    >>> t = ca.SX.sym("t")
+    >>> tau = ca.Function("tau", [t], [drive.expression(t)])
+    >>> float(tau(2.5)), float(tau(12.0))                # the peak a quarter period in; off after tt
+    (10.0, 0.0)
     """
 
     tau0: float = 10.0

@@ -4,7 +4,14 @@ from __future__ import annotations
 
 
 class SymbeamError(Exception):
-    """Base class of symbeam's own errors."""
+    """Base class of symbeam's own errors.
+
+    Examples
+    --------
+    >>> from symbeam import SimulationError
+    >>> issubclass(SimulationError, SymbeamError)
+    True
+    """
 
 
 class SimulationError(SymbeamError, RuntimeError):
@@ -18,6 +25,18 @@ class SimulationError(SymbeamError, RuntimeError):
         The part of the trajectory computed before the failure.
     reason : str
         What the integrator reported, in short.
+
+    Examples
+    --------
+    :func:`symbeam.simulate` raises it with the trajectory computed so far; a caller keeps
+    that part:
+
+    >>> err = SimulationError("the corrector failed at t = 6.4 s", t_fail=6.4, reason="corrector failed")
+    >>> try:
+    ...     raise err
+    ... except SimulationError as e:
+    ...     print(e.t_fail, e.reason, e.partial)
+    6.4 corrector failed None
     """
 
     def __init__(self, message: str, t_fail: float, partial=None, reason: str = ""):

@@ -61,6 +61,18 @@ class EquationsOfMotion:
         ``E_c[T_aux]`` and the increments with their first and second time derivatives.
         ``res`` equals :attr:`residual` when ``c``, ``cd``, ``cdd`` are the running sums of
         ``inc``, ``dinc``, ``ddinc`` and ``sigma`` the reverse running sum of ``Ec``.
+
+    Examples
+    --------
+    The equations of a hub-beam model (three NS-PIM nodes: hub angle, two axial and two
+    transverse coordinates):
+
+    >>> from symbeam import HubBeamModel
+    >>> eom = HubBeamModel.build("nspim", 3).eom
+    >>> eom.describe()
+    '5 coordinates: theta, u[1], u[2], v[1], v[2]'
+    >>> eom.mass_matrix(q=[0, 0, 0, 0, 0], qd=[0, 0, 0, 0, 0])["M"].shape
+    (5, 5)
     """
 
     q: ca.SX
@@ -109,6 +121,18 @@ def derive(T: ca.SX, V: ca.SX, q: ca.SX, qd: ca.SX, Q: ca.SX | None = None, u: c
     Returns
     -------
     EquationsOfMotion
+
+    Examples
+    --------
+    A pendulum of length 1 m and mass 1 kg: ``theta'' = -g sin(theta)``.
+
+    >>> import casadi as ca
+    >>> q, qd = ca.SX.sym("theta"), ca.SX.sym("omega")
+    >>> eom = derive(T=0.5 * qd**2, V=-9.81 * ca.cos(q), q=q, qd=qd, labels=["theta"])
+    >>> float(eom.forcing(q=0.5, qd=0.0, u=[])["f"])        # -g sin(0.5)
+    -4.703...
+    >>> float(eom.mass_matrix(q=0.5, qd=0.0)["M"])
+    1.0
     """
     n = q.numel()
     u = ca.SX(0, 1) if u is None else u

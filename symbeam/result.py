@@ -34,8 +34,14 @@ class SimulationResult:
 
     Examples
     --------
-    >>> res["tip_uy"]                      # doctest: +SKIP
-    >>> res.amplitude("tip_uy", 15, 20)    # doctest: +SKIP
+    >>> from symbeam import HubBeamModel, SpinUp, simulate
+    >>> res = simulate(HubBeamModel.build("nspim", 5), SpinUp(4.0, 15.0), t_end=2.0, dt=0.1)
+    >>> res
+    <SimulationResult nspim 21 points t=[0, 2] s>
+    >>> res["tip_uy"].shape
+    (21,)
+    >>> round(res.amplitude("tip_uy", 1, 2), 4)      # (max - min)/2 over 1-2 s, in m
+    0.0...
     """
 
     t: np.ndarray

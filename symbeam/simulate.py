@@ -340,6 +340,18 @@ def simulate(model: HubBeamModel, drive, t_end: float = 20.0, dt: float = 0.01, 
     the DAE and the integrator, integrating and reading the channels out. The DAE, the
     integrators and the loaded library are kept with the model, so a second run of the same
     model and drive (a sweep, a repeated run) pays only the integration and the readout.
+
+    Examples
+    --------
+    The paper's spin-up on a coarse NS-PIM model for 2 s; the tip lags the hub (``u_y < 0``):
+
+    >>> from symbeam import HubBeamModel, SpinUp
+    >>> model = HubBeamModel.build("nspim", 5)
+    >>> res = simulate(model, SpinUp(omega0=4.0, ts=15.0), t_end=2.0, dt=0.1)
+    >>> res.meta["solver"], len(res.t)
+    ('idas', 21)
+    >>> bool(res["tip_uy"][-1] < 0)
+    True
     """
     start = time.perf_counter()
     if solver not in SOLVERS:

@@ -56,6 +56,13 @@ class Load:
         A point force ``(x0, F)``: force ``F`` (N) at ``0 <= x0 <= L``.
     end_moment : float
         Moment ``Me`` (N m) at ``x = L``; it does the work ``Me v'(L)``.
+
+    Examples
+    --------
+    >>> Load(q=1.0, end_moment=0.5)
+    Load(q=1.0, point=None, end_moment=0.5)
+    >>> Load.named("tip-moment").end_moment
+    1.0
     """
 
     q: float = 0.0
@@ -169,6 +176,16 @@ def solve_static(basis: ShapeBasis, EI: float = 1.0, load: Load | None = None) -
     ValueError
         For a non-positive ``EI``, a ``load`` that is not a :class:`Load` or a point
         force outside the beam, or a ``basis`` whose stiffness is singular.
+
+    Examples
+    --------
+    The cantilever under a unit end moment bends into ``v = x^2 / 2``: FEM's cubics are
+    exact there.
+
+    >>> from symbeam import HermiteFEM
+    >>> sol = solve_static(HermiteFEM(10, length=1.0), EI=1.0, load=Load(end_moment=1.0))
+    >>> round(float(sol(1.0)[0]), 10)
+    0.5
     """
     load = Load(q=1.0) if load is None else load
     if not isinstance(load, Load):
@@ -197,6 +214,17 @@ def natural_frequencies(basis: ShapeBasis, beam: Beam | tuple[float, float] = (1
         ``sqrt(EI / (rho S))``; for ``L = 1`` these are the coefficients ``c_i``.
     count : int, optional
         How many; default all (``basis.n_transverse``).
+
+    Examples
+    --------
+    The clamped-free coefficients ``c = 3.5160, 22.0345, 61.6972`` (``L = 1``): FEM from
+    above, NS-PIM from below.
+
+    >>> from symbeam import NSPIM, HermiteFEM
+    >>> natural_frequencies(HermiteFEM(10, length=1.0), count=3).round(4)
+    array([ 3.516 , 22.0352, 61.7129])
+    >>> natural_frequencies(NSPIM(41, length=1.0), count=3).round(4)
+    array([ 3.515 , 22.0126, 61.5965])
     """
     if isinstance(beam, Beam):
         if not math.isclose(beam.length, basis.length, rel_tol=1e-12):

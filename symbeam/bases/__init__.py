@@ -13,11 +13,27 @@ from .fem import HermiteFEM
 from .nspim import NSPIM
 from .projected import ProjectedBasis  # noqa: F401  (a reduction of another basis; not registered)
 
+#: The registry of :func:`make_basis`: name -> basis class, filled by :func:`register_basis`.
+#:
+#: >>> sorted(BASES)
+#: ['amm', 'fem', 'nspim']
 BASES: dict[str, type[ShapeBasis]] = {}
 
 
 def register_basis(cls: type[ShapeBasis]) -> type[ShapeBasis]:
-    """Class decorator: make a basis available to :func:`make_basis` under ``cls.name``."""
+    """Class decorator: make a basis available to :func:`make_basis` under ``cls.name``.
+
+    Examples
+    --------
+    >>> @register_basis
+    ... class FineNSPIM(NSPIM):                       # NS-PIM with twice the nodes asked for
+    ...     name = "nspim-fine"
+    ...     def __init__(self, nodes, length=None, bc=("clamped", "free")):
+    ...         super().__init__(2 * nodes - 1, length, bc)
+    >>> make_basis("nspim-fine", 11, 8.0).raw_dofs
+    21
+    >>> del BASES["nspim-fine"]                       # (leave the registry as it was)
+    """
     BASES[cls.name] = cls
     return cls
 
@@ -37,6 +53,15 @@ def make_basis(name: str, size, length: float, bc="cantilever") -> ShapeBasis:
     size : int or array_like
     length : float
     bc : str or pair
+
+    Examples
+    --------
+    >>> make_basis("fem", 10, length=8.0)
+    <HermiteFEM fem: 22 raw DOFs, 20 transverse + 10 axial coordinates, bc clamped-free>
+    >>> make_basis("spline", 10, length=8.0)
+    Traceback (most recent call last):
+    ...
+    ValueError: basis='spline' is not allowed: one of ['amm', 'fem', 'nspim']
     """
     try:
         cls = BASES[name]
@@ -46,7 +71,13 @@ def make_basis(name: str, size, length: float, bc="cantilever") -> ShapeBasis:
 
 
 def size_from_dofs(name: str, dofs: int) -> int:
-    """The basis size that gives ``dofs`` raw transverse DOFs (22 -> 22 nodes, 10 elements, 22 modes)."""
+    """The basis size that gives ``dofs`` raw transverse DOFs (22 -> 22 nodes, 10 elements, 22 modes).
+
+    Examples
+    --------
+    >>> size_from_dofs("nspim", 22), size_from_dofs("fem", 22)
+    (22, 10)
+    """
     if not (isinstance(dofs, int) and dofs >= 1):
         raise bad_value("dofs", dofs, "an integer >= 1")
     if name == "fem":

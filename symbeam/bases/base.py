@@ -31,6 +31,30 @@ class ShapeBasis(abc.ABC):
         Polynomial degree of the transverse functions on one cell between
         :attr:`breakpoints`; ``None`` for non-polynomial functions. Used to choose
         Gauss rules that integrate the energies exactly.
+
+    Examples
+    --------
+    A basis of one function a field, ``x^2`` bending and ``x`` stretch (the Legendre basis of
+    the user guide, of degree 0). Everything else comes from this class:
+
+    >>> import numpy as np
+    >>> class Quadratic(ShapeBasis):
+    ...     name, degree = "quadratic", 2
+    ...     breakpoints = property(lambda self: np.array([0.0, self.length]))
+    ...     transverse_labels = property(lambda self: ["c0"])
+    ...     axial_labels = property(lambda self: ["a0"])
+    ...     raw_dofs = property(lambda self: 1)
+    ...     def transverse(self, x, d=0):
+    ...         x = self._check_x(x)
+    ...         return np.stack([[x**2, 2 * x, 2 + 0 * x][d]], 1)
+    ...     def axial(self, x, d=0):
+    ...         x = self._check_x(x)
+    ...         return np.stack([[x, 1 + 0 * x][d]], 1)
+    >>> b = Quadratic(length=2.0)
+    >>> b.bending_stiffness(EI=1.0)                  # int_0^2 (2)^2 dx
+    array([[8.]])
+    >>> b.coordinate_scales()                        # largest displacement of one unit: x = L
+    array([2., 4.])
     """
 
     name: ClassVar[str]
