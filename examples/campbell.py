@@ -1,4 +1,5 @@
 """Campbell diagram of the Wu-Haug beam: NS-PIM 41 nodes and FEM 20 elements, gamma = 0..10.
+=========================================================================================
 
 Writes to ``--out`` (default ``out/campbell``):
 
@@ -23,6 +24,9 @@ import numpy as np
 from symbeam.modal import campbell, plot_campbell, reference_frequencies
 from symbeam.sweep import ModelSpec, process_pool
 
+#: Arguments of the documentation's gallery page: every second gamma (6 points instead of 11).
+DOCS_ARGS = ["--step", "2"]
+
 SPECS = (ModelSpec("nspim", 41), ModelSpec("fem", 20))
 
 
@@ -43,7 +47,7 @@ def comparison(diagrams, plain, gamma) -> str:
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = argparse.ArgumentParser(description=__doc__.partition("\n")[0])
     parser.add_argument("--out", type=Path, default=Path("out/campbell"), help="output folder")
     parser.add_argument("--workers", type=int, default=1, help="worker processes (default 1: in-process)")
     parser.add_argument("--step", type=float, default=1.0, help="gamma step (default 1)")
@@ -72,4 +76,6 @@ def main(argv: list[str] | None = None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    status = main()
+    if status:                  # no SystemExit on success: the docs' gallery runs this file in-process
+        sys.exit(status)

@@ -1,4 +1,5 @@
 """The paper's torque manoeuvre (Fig 12), then an optimised torque for the same slew.
+==================================================================================
 
 Wu & Haug beam on a hub with ``J_h = 1 kg m^2``. First the paper's torque
 ``tau = 10 sin(2 pi t / 10)`` N m for 10 s is simulated (NS-PIM, IDAS): the hub ends at
@@ -9,8 +10,8 @@ manoeuvre: the residual tip vibration amplitudes are compared. The optimiser wor
 three free-hub bending modes of the NS-PIM model (Gauss-Legendre collocation); the
 verification simulates the full NS-PIM model.
 
-Run ``python examples/optimize_slew.py --out out/`` (``--nodes 5 --intervals 20`` for a
-quick look).
+Run ``python examples/optimize_slew.py --out out/`` (``--nodes 5`` for a quick look; with
+20 intervals IPOPT finds the slew infeasible).
 """
 
 from __future__ import annotations
@@ -27,9 +28,12 @@ matplotlib.use("Agg")
 from symbeam import cases  # noqa: E402
 from symbeam.optimize import Collocation, Slew, compare  # noqa: E402
 
+#: Arguments of the documentation's gallery page: the quick look (NS-PIM 5 nodes).
+DOCS_ARGS = ["--nodes", "5"]
+
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = argparse.ArgumentParser(description=__doc__.partition("\n")[0])
     parser.add_argument("--out", type=Path, default=Path("out"), help="folder for the figure and JSON")
     parser.add_argument("--nodes", type=int, default=11, help="NS-PIM nodes (default 11)")
     parser.add_argument("--intervals", type=int, default=50, help="control intervals (default 50)")
@@ -66,4 +70,6 @@ def main(argv: list[str] | None = None) -> int:
 
 
 if __name__ == "__main__":
-    raise SystemExit(main())
+    status = main()
+    if status:                  # no SystemExit on success: the docs' gallery runs this file in-process
+        raise SystemExit(status)

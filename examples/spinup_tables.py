@@ -1,4 +1,7 @@
 """Reproduce the paper's spin-up results: Tables 4-5 and Figs 7-11.
+================================================================
+
+The full runs::
 
     python examples/spinup_tables.py --case spinup-slow          # Table 4, Figs 7-8
     python examples/spinup_tables.py --case spinup-fast          # Table 5, Figs 9-10
@@ -20,6 +23,10 @@ from symbeam import cases
 from symbeam.compare import PAPER_METHODS, amplitude_table, format_table, run_methods
 from symbeam.plotting import tip_figure
 
+#: Arguments of the documentation's gallery page: Table 4 with AMM 3, FEM 10 and NS-PIM 21
+#: over the full 20 s (the README's first command).
+DOCS_ARGS = ["--case", "spinup-slow", "--methods", "three"]
+
 FIGURES = {
     "spinup-slow": {"fig7": ["tip_ux", "tip_uy", ("tip_uy", (15, 20))], "fig8": ["tip_vy", ("tip_vy", (15, 20))]},
     "spinup-fast": {"fig9": ["tip_ux", "tip_uy", ("tip_uy", (15, 20))], "fig10": ["tip_vy", ("tip_vy", (15, 20))]},
@@ -28,7 +35,7 @@ FIGURES = {
 
 
 def main(argv=None) -> list[dict]:
-    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p = argparse.ArgumentParser(description=__doc__.partition("\n")[0])
     p.add_argument("--case", default="spinup-slow", choices=sorted(FIGURES))
     p.add_argument("--out", default="out", help="folder for the table (JSON, text) and the figures")
     p.add_argument("--t-end", type=float, help="shorter span for a quick look (default: the case's 20 s)")

@@ -1,4 +1,5 @@
 """Tables 1-3 and Figs 3 and 5 of Du et al. (2018): static deflection of the unit beam.
+====================================================================================
 
 Unit beam ``L = 1 m``, ``EI = 1 N m^2``; uniform load ``q = 1 N/m`` on a cantilever, a
 simply-simply and a clamped-simply beam (Tables 1-3, Fig 3), and an end moment
@@ -29,6 +30,9 @@ import numpy as np  # noqa: E402
 from symbeam.bases import make_basis, size_from_dofs  # noqa: E402
 from symbeam.exact import exact_deflection  # noqa: E402
 from symbeam.static import Load, StaticSolution, solve_static  # noqa: E402
+
+#: Arguments of the documentation's gallery page: the full run (it takes a second or two).
+DOCS_ARGS = []
 
 #: (label, basis, DOFs as the paper counts them)
 METHODS = (("NS-PIM", "nspim", 22), ("FEM", "fem", 22), ("AMM", "amm", 3))
@@ -83,7 +87,7 @@ def plot_case(ax, bc: str, load: str, title: str) -> None:
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = argparse.ArgumentParser(description=__doc__.partition("\n")[0])
     parser.add_argument("--out", type=Path, default=Path("out"), help="folder for the figures")
     args = parser.parse_args(argv)
     args.out.mkdir(parents=True, exist_ok=True)
@@ -113,4 +117,6 @@ def main(argv: list[str] | None = None) -> int:
 
 
 if __name__ == "__main__":
-    raise SystemExit(main())
+    status = main()
+    if status:                  # no SystemExit on success: the docs' gallery runs this file in-process
+        raise SystemExit(status)

@@ -1,4 +1,7 @@
 """Reproduce the paper's torque-driven manoeuvres: Fig 12 (tau0 = 10 N m) and Fig 13 (50 N m).
+===========================================================================================
+
+The full runs::
 
     python examples/torque_manoeuvre.py --case torque-10
     python examples/torque_manoeuvre.py --case torque-50
@@ -18,12 +21,15 @@ from symbeam import cases
 from symbeam.compare import amplitude_table, format_table, run_methods
 from symbeam.plotting import tip_figure
 
+#: Arguments of the documentation's gallery page: Fig 12 on 0-14 s instead of 0-20 s.
+DOCS_ARGS = ["--case", "torque-10", "--t-end", "14"]
+
 FIGURES = {"torque-10": "fig12", "torque-50": "fig13"}
 METHODS = (("amm", 3), ("fem", 10), ("nspim", 21))
 
 
 def main(argv=None) -> list[dict]:
-    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p = argparse.ArgumentParser(description=__doc__.partition("\n")[0])
     p.add_argument("--case", default="torque-10", choices=sorted(FIGURES))
     p.add_argument("--out", default="out")
     p.add_argument("--t-end", type=float, help="shorter span for a quick look (default 20 s)")
