@@ -35,7 +35,7 @@ class ShapeBasis(abc.ABC):
     Examples
     --------
     A basis of one function a field, ``x^2`` bending and ``x`` stretch (the Legendre basis of
-    the user guide, of degree 0). Everything else comes from this class:
+    the user guide with ``n = 1``). Everything else comes from this class:
 
     >>> import numpy as np
     >>> class Quadratic(ShapeBasis):
