@@ -38,6 +38,7 @@ extensions = [
 ]
 
 root_doc = "index"
+smartquotes = False                        # "--load" in the CLI's help must not become an en dash
 # The CLI's help texts are plain text that sphinx-argparse reads as reST: "|tau| <= tau_max"
 # would be a substitution reference. Make it print as written.
 rst_prolog = r"""
