@@ -8,15 +8,16 @@ Gauss rules on the basis's cells, chosen to be exact for polynomial bases.
 
 The hierarchy of models (``coupling``):
 
-==============  =======================================  ===================================
-model           kinetic energy                           strain energy
-==============  =======================================  ===================================
-``zero``        ``p = (a + x + w1, w2)``                 linear: ``1/2 ES w1'^2 + 1/2 EI w2''^2``
-``first-order`` ``full``'s, truncated after 2nd order    linear
-``full``        ``p = (a + x + w1 + wc, w2)``            linear
-``exact``       ``p = (a + x + u1, u2)``                 exact strain and curvature (below)
-==============  =======================================  ===================================
+=================  ==========================================  =============================
+model              kinetic energy                              strain energy
+=================  ==========================================  =============================
+``zero``           ``p = (a + x + w1, w2)``                    linear
+``first-order``    ``full``'s, truncated after second order    linear
+``full``           ``p = (a + x + w1 + wc, w2)``               linear
+``exact``          ``p = (a + x + u1, u2)``                    exact strain and curvature
+=================  ==========================================  =============================
 
+linear: ``1/2 int ES w1'^2 + 1/2 int EI w2''^2`` (NS-PIM: its smoothed curvature).
 ``exact``: ``V = 1/2 int EA eps^2 + 1/2 int EI kappa^2`` with the axial strain of the centre
 line ``eps = |p'| - 1`` and its material curvature ``kappa = (p'_x p''_y - p'_y p''_x) / |p'|^2``
 (the rotation of the tangent per unit of reference length; ``|p'|^3`` in the denominator gives

@@ -84,7 +84,7 @@ class SlewReport:
         panel zooms on the residual vibration after ``T_f``."""
         import matplotlib.pyplot as plt
 
-        from .plotting import save_figure
+        from ..plotting import save_figure
         T_f = self.solution.problem.T_f
         fig, axes = plt.subplots(4, 1, figsize=(7.5, 9.5))
         for v, style in ((self.baseline, dict(color="0.5", lw=1.2, ls="--")),
