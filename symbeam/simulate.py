@@ -28,6 +28,7 @@ import numpy as np
 from .codegen import compiled_dae
 from .dae import READOUT, SystemDAE, build_dae, system  # noqa: F401 (build_dae: importable from here, as before)
 from .errors import SimulationError, bad_value
+from .evaluation import evaluate, evaluate_columns
 from .model import HubBeamModel
 from .result import SimulationResult
 
@@ -44,7 +45,7 @@ def _initial_acceleration(model: HubBeamModel, sys_dae: SystemDAE, q0, qd0, t0: 
     drv, alpha = (float(v) for v in sys_dae.drive_terms(t0))
     eom = model.eom
     n = eom.n
-    M = _evaluate_columns(eom.mass_times, np.tile(q0, (n, 1)), np.tile(qd0, (n, 1)), np.eye(n),
+    M = evaluate_columns(eom.mass_times, np.tile(q0, (n, 1)), np.tile(qd0, (n, 1)), np.eye(n),
                           cache=sys_dae.cache)[0].T
     u = 0.0 if sys_dae.kind == "prescribed" else drv
     f = np.array(eom.forcing(q0, qd0, u)).ravel()
@@ -282,7 +283,7 @@ def _integrate(sys_dae: SystemDAE, oracle, solver, grid, x0, z0, opts, progress,
         given = {"x0": X[-1], "p": [grid[i0]], "z0": Z[-1]}
         stats: dict = {}
         try:
-            out = _evaluate(F, *(given.get(nm, np.zeros(F.nnz_in(nm))) for nm in F.name_in()), stats=stats)
+            out = evaluate(F, *(given.get(nm, np.zeros(F.nnz_in(nm))) for nm in F.name_in()), stats=stats)
         finally:
             n_steps[0] += int(stats.get("nsteps", 0))
         out = dict(zip(F.name_out(), out))
@@ -321,60 +322,6 @@ def _integrate(sys_dae: SystemDAE, oracle, solver, grid, x0, z0, opts, progress,
     return X, Z, W, None, n_steps[0]
 
 
-def _evaluate(fn: ca.Function, *args, stats: dict | None = None) -> list[np.ndarray]:
-    """``fn`` on numpy arrays without copies through CasADi: an input of shape ``(r, c)`` is
-    given as a C-ordered ``(c, r)`` array (or a vector when ``c = 1``); outputs come back
-    likewise (``(c, r)``), dense. ``stats`` receives the evaluation's statistics."""
-    buf, run = fn.buffer()
-    keep = []
-    for i, a in enumerate(args):
-        a = np.ascontiguousarray(a, dtype=float)
-        if a.size != fn.nnz_in(i):
-            raise ValueError(f"{fn.name()}: input {fn.name_in(i)} has {a.size} values, expected {fn.nnz_in(i)}")
-        keep.append(a)
-        buf.set_arg(i, memoryview(a.reshape(-1)))
-    outs = [np.zeros(fn.nnz_out(i)) for i in range(fn.n_out())]
-    for i, o in enumerate(outs):
-        buf.set_res(i, memoryview(o))
-    run()
-    if stats is not None:
-        stats.update(buf.stats())
-    dense = []
-    for i, o in enumerate(outs):
-        sp = fn.sparsity_out(i)
-        if sp.is_dense():
-            dense.append(o.reshape(sp.size2(), sp.size1()))
-        else:
-            d = np.zeros((sp.size2(), sp.size1()))
-            rows, cols = sp.get_triplet()
-            d[cols, rows] = o
-            dense.append(d)
-    return dense
-
-
-#: Columns a mapped call evaluates at once (creating a map costs ~9 us a column, once).
-MAP_BLOCK = 64
-
-
-def _evaluate_columns(fn: ca.Function, *args, cache: dict) -> list[np.ndarray]:
-    """``fn`` at each of ``N`` points: ``args[i]`` has one row a point, the outputs too.
-
-    Evaluated ``MAP_BLOCK`` points at a time by one map of ``fn`` (kept in ``cache`` for the
-    next call), the last block padded with copies of the last point.
-    """
-    N = len(args[0])
-    rows = [np.asarray(a, dtype=float).reshape(N, -1) for a in args]
-    B = min(MAP_BLOCK, N)
-    key = ("map", fn.__hash__(), B)
-    if key not in cache:
-        cache[key] = (fn, fn.map(B))           # fn kept alive with it: its hash stays unique
-    mapped = cache[key][1]
-    pad = -N % B
-    rows = [np.concatenate([r, np.repeat(r[-1:], pad, axis=0)]) if pad else r for r in rows]
-    blocks = [_evaluate(mapped, *(r[i:i + B] for r in rows)) for i in range(0, N + pad, B)]
-    return [np.concatenate([b[k] for b in blocks])[:N] for k in range(fn.n_out())]
-
-
 def _reason(err: Exception) -> str:
     text = str(err)
     for flag in ("TOO_MUCH_WORK", "CONV_FAIL", "ERR_FAIL", "TOO_CLOSE", "LSETUP_FAIL", "LSOLVE_FAIL",
@@ -391,7 +338,7 @@ def _collect(model, sys_dae, readout, grid, X, Z, W, solver, rtol, atol) -> Simu
     """The named channels at the output times, from mapped calls of ``readout``."""
     N = len(grid)
     X, Z = np.array(X), np.array(Z).reshape(N, sys_dae.n_z)
-    q, qd, *channels = _evaluate_columns(readout, grid, X, Z, np.zeros(N), cache=sys_dae.cache)
+    q, qd, *channels = evaluate_columns(readout, grid, X, Z, np.zeros(N), cache=sys_dae.cache)
     named = dict(zip(READOUT, (c.ravel() for c in channels)))
     named = {"theta": q[:, 0], "omega": qd[:, 0], "torque": named.pop("torque"), **named,
              "work": np.asarray(W, dtype=float)}
