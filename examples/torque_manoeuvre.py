@@ -6,7 +6,8 @@ The full runs::
     python examples/torque_manoeuvre.py --case torque-10
     python examples/torque_manoeuvre.py --case torque-50
 
-The hub angle is free; J_h = 1 kg m^2 (the paper does not state it; see MODEL.md).
+On the paper's first-order coupling model by default (``--model exact`` for the
+geometrically exact one). The hub angle is free; J_h = 1 kg m^2 (the paper does not state it; see MODEL.md).
 Prints, for each method, the final hub angle, the residual tip vibration after the
 torque ends (10-20 s) and whether the integration went through.
 """
@@ -18,6 +19,7 @@ import json
 from pathlib import Path
 
 from symbeam import cases
+from symbeam.energies import COUPLINGS, PAPER_COUPLING
 from symbeam.compare import amplitude_table, format_table, run_methods
 from symbeam.plotting import tip_figure
 
@@ -33,16 +35,19 @@ def main(argv=None) -> list[dict]:
     p.add_argument("--case", default="torque-10", choices=sorted(FIGURES))
     p.add_argument("--out", default="out")
     p.add_argument("--t-end", type=float, help="shorter span for a quick look (default 20 s)")
+    p.add_argument("--model", default=PAPER_COUPLING, choices=COUPLINGS,
+                   help=f"model of the hierarchy (default {PAPER_COUPLING}, the paper's)")
     args = p.parse_args(argv)
     case = cases.get(args.case)
     t_end = args.t_end or case.t_end
     window = (min(case.window[0], 0.75 * t_end), t_end)
-    print(f"{case.name}: {case.description}; simulating 0-{t_end:g} s")
-    runs = run_methods(case, METHODS, t_end=t_end)
+    paper = " (the paper's model)" if args.model == PAPER_COUPLING else ""
+    print(f"{case.name}: {case.description}; simulating 0-{t_end:g} s with the {args.model} model{paper}")
+    runs = run_methods(case, METHODS, args.model, t_end=t_end)
     rows = amplitude_table(runs, window)
     for row, run in zip(rows, runs):
         row["final_theta"] = float(run.result["theta"][-1]) if run.result is not None and run.error is None else None
-    print(format_table(rows, f"{case.name}: tip u_y vibration over {window[0]:g}-{window[1]:g} s"))
+    print(format_table(rows, f"{case.name}, {args.model} model: tip u_y vibration over {window[0]:g}-{window[1]:g} s"))
     for row in rows:
         theta = "-" if row["final_theta"] is None else f"{row['final_theta']:.4f} rad"
         print(f"  {row['method']:<18} final hub angle {theta}")
@@ -51,7 +56,8 @@ def main(argv=None) -> list[dict]:
     (out / f"{case.name}_table.json").write_text(json.dumps(rows, indent=1))
     path = out / f"{FIGURES[case.name]}_{case.name}.png"
     tip_figure([r.result for r in runs], [r.label for r in runs], path,
-               ["theta", ("tip_uy", (0, min(15, t_end))), ("tip_uy", window)], title=case.description)
+               ["theta", ("tip_uy", (0, min(15, t_end))), ("tip_uy", window)],
+               title=f"{case.description}, {args.model} model")
     print(f"wrote {path}")
     return rows
 

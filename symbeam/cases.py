@@ -16,6 +16,7 @@ import dataclasses
 
 from .beam import Beam
 from .drive import SineTorque, SpinUp
+from .energies import PAPER_COUPLING
 from .errors import bad_value
 from .model import HubBeamModel
 from .result import SimulationResult
@@ -42,14 +43,15 @@ class Case:
     window: tuple[float, float]
     description: str
 
-    def model(self, basis: str, size=None, coupling: str = "full") -> HubBeamModel:
-        """The derived model of this case for a named basis (paper size by default)."""
+    def model(self, basis: str, size=None, coupling: str = PAPER_COUPLING) -> HubBeamModel:
+        """The derived model of this case for a named basis (paper size and the paper's
+        ``first-order`` model by default)."""
         size = PAPER_SIZES.get(basis) if size is None else size
         if size is None:
             raise bad_value("size", size, f"a basis size (no default for basis {basis!r})")
         return HubBeamModel.build(basis, size, self.beam, coupling)
 
-    def run(self, basis: str | HubBeamModel, size=None, coupling: str = "full", **kwargs) -> SimulationResult:
+    def run(self, basis: str | HubBeamModel, size=None, coupling: str = PAPER_COUPLING, **kwargs) -> SimulationResult:
         """Simulate this case; ``kwargs`` go to :func:`symbeam.simulate.simulate` (``t_end`` defaults to the case's)."""
         model = basis if isinstance(basis, HubBeamModel) else self.model(basis, size, coupling)
         kwargs.setdefault("t_end", self.t_end)

@@ -6,6 +6,7 @@ import dataclasses
 import time
 
 from .cases import Case
+from .energies import PAPER_COUPLING
 from .errors import SimulationError
 from .result import SimulationResult
 
@@ -31,7 +32,7 @@ class MethodRun:
         return f"{ {'amm': 'AMM', 'fem': 'FEM', 'nspim': 'NS-PIM'}.get(self.basis, self.basis)} {self.size} {unit}"
 
 
-def run_methods(case: Case, methods=PAPER_METHODS, coupling: str = "full", progress: bool | None = False,
+def run_methods(case: Case, methods=PAPER_METHODS, coupling: str = PAPER_COUPLING, progress: bool | None = False,
                 **kwargs) -> list[MethodRun]:
     """Derive and simulate ``case`` for every ``(basis, size)``; failures are kept, not raised."""
     runs = []

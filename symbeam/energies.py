@@ -44,6 +44,10 @@ from .errors import bad_value
 from .lagrange import Cumulative
 
 COUPLINGS = ("exact", "full", "first-order", "zero")
+#: The library's default: the model to trust at large deflection, and as fast as ``full``.
+DEFAULT_COUPLING = "exact"
+#: The paper's model (Du et al. 2018), on which :mod:`symbeam.cases` reproduces its tables.
+PAPER_COUPLING = "first-order"
 
 
 @dataclasses.dataclass(frozen=True)
@@ -141,7 +145,7 @@ class HubBeamEnergies:
     cumulative: Cumulative | None = None
 
 
-def hub_beam_energies(beam: Beam, basis: ShapeBasis, coupling: str = "full") -> HubBeamEnergies:
+def hub_beam_energies(beam: Beam, basis: ShapeBasis, coupling: str = DEFAULT_COUPLING) -> HubBeamEnergies:
     """Kinetic and strain energy of a hub with a beam clamped to its rim.
 
     Parameters

@@ -10,7 +10,7 @@ import numpy as np
 from .bases import ShapeBasis, make_basis
 from .bc import End
 from .beam import Beam
-from .energies import hub_beam_energies
+from .energies import DEFAULT_COUPLING, hub_beam_energies
 from .errors import bad_value
 from .lagrange import EquationsOfMotion, derive
 
@@ -31,7 +31,8 @@ class HubBeamModel:
         ``"exact"``).
     coupling : {"exact", "full", "first-order", "zero"}
         The model of the hierarchy (see :mod:`symbeam.energies`): ``exact`` kinematics and
-        strains, ``full`` and ``first-order`` (the paper's) foreshortening, or ``zero``.
+        strains (the default), ``full`` and ``first-order`` (the paper's) foreshortening, or
+        ``zero``.
 
     Examples
     --------
@@ -42,7 +43,7 @@ class HubBeamModel:
     9
     """
 
-    def __init__(self, beam: Beam, basis: ShapeBasis, coupling: str = "full"):
+    def __init__(self, beam: Beam, basis: ShapeBasis, coupling: str = DEFAULT_COUPLING):
         if basis.bc[0] is not End.CLAMPED:
             raise bad_value("basis.bc", basis.bc, "a basis clamped at x = 0 (the hub rim)")
         basis = basis.for_coupling(coupling)
@@ -60,7 +61,7 @@ class HubBeamModel:
         self.derive_s = time.perf_counter() - start
 
     @classmethod
-    def build(cls, basis: str, size, beam: Beam | str = "wu-haug", coupling: str = "full") -> "HubBeamModel":
+    def build(cls, basis: str, size, beam: Beam | str = "wu-haug", coupling: str = DEFAULT_COUPLING) -> "HubBeamModel":
         """Model of a named basis on a clamped-free beam: ``HubBeamModel.build("nspim", 21)``."""
         beam = Beam.named(beam) if isinstance(beam, str) else beam
         return cls(beam, make_basis(basis, size, beam.length, "cantilever"), coupling)

@@ -46,6 +46,7 @@ import numpy as np
 
 from .bases import BASES
 from .beam import Beam
+from .energies import DEFAULT_COUPLING
 from .errors import bad_value
 from .model import HubBeamModel
 
@@ -63,7 +64,8 @@ class ModelSpec:
         The basis size, or node coordinates (stored as a tuple so that the spec is hashable).
     beam : Beam or str
         The beam (a named one is looked up); ``"wu-haug"`` by default.
-    coupling : {"full", "first-order", "zero"}
+    coupling : {"exact", "full", "first-order", "zero"}
+        The model of the hierarchy (default :data:`symbeam.energies.DEFAULT_COUPLING`).
 
     Examples
     --------
@@ -75,7 +77,7 @@ class ModelSpec:
     basis: str
     size: Any
     beam: Beam | str = "wu-haug"
-    coupling: str = "full"
+    coupling: str = DEFAULT_COUPLING
 
     def __post_init__(self):
         if self.basis not in BASES:

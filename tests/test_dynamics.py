@@ -37,7 +37,7 @@ def test_stiff_beam_approaches_rigid_hub_law(basis):
     """
     size = dict(SMALL)[basis]
     stiff = WU_HAUG.replace(E=WU_HAUG.E * 100)
-    model = HubBeamModel.build(basis, size, stiff)
+    model = HubBeamModel.build(basis, size, stiff)            # the exact model
     tau0, tt, t_end = 10.0, 10.0, (10.0 if basis != "amm" else 5.0)
     res = simulate(model, SineTorque(tau0, tt), t_end=t_end, dt=0.5, rtol=1e-8, atol=1e-8, progress=False)
     J = stiff.hub_inertia + stiff.beam_inertia
@@ -46,9 +46,11 @@ def test_stiff_beam_approaches_rigid_hub_law(basis):
     final = tau0 * tt**2 / (2 * math.pi * J)        # rigid angle when the torque ends
     assert np.max(np.abs(res["theta"] - theta)) < 1e-4 * final
     # prescribed spin: the deformation is 100 times smaller (quasi-static spin-up, within 2 %)
-    soft = simulate(HubBeamModel.build(basis, size, WU_HAUG), SpinUp(4.0, 15.0), t_end=5.0, dt=0.5,
-                    progress=False)
-    flex = simulate(model, SpinUp(4.0, 15.0), t_end=5.0, dt=0.5, progress=False)
+    # in a model linear in the deformation (the exact one adds its geometric nonlinearity)
+    soft = simulate(HubBeamModel.build(basis, size, WU_HAUG, "first-order"), SpinUp(4.0, 15.0), t_end=5.0,
+                    dt=0.5, progress=False)
+    flex = simulate(HubBeamModel.build(basis, size, stiff, "first-order"), SpinUp(4.0, 15.0), t_end=5.0,
+                    dt=0.5, progress=False)
     ratio = np.abs(flex["tip_uy"]).max() / np.abs(soft["tip_uy"]).max()
     assert 0.98e-2 < ratio < 1.02e-2
 
@@ -96,7 +98,7 @@ def test_steady_stretch_converges_at_second_order(basis):
     sizes = (10, 20, 40) if basis == "fem" else (11, 21, 41)
     errors = []
     for n in sizes:
-        model = HubBeamModel.build(basis, n, beam)
+        model = HubBeamModel.build(basis, n, beam, "full")       # linear bar elements for FEM
         qd = np.zeros(model.n)
         qd[0] = omega
         errors.append(abs(float(model.outputs(q=steady_state(model, omega), qd=qd)["tip_ux"]) - exact))
@@ -176,7 +178,7 @@ def test_nspim_converges_at_second_order_to_fem(spinup_8s):
 def test_zero_order_model_softens_spuriously_at_high_spin():
     """Without foreshortening the beam loses its centrifugal stiffening and the deflection runs away."""
     case = cases.get("spinup-fast")
-    full = case.run("nspim", 11, t_end=15.0, dt=0.1, progress=False)
+    full = case.run("nspim", 11, coupling="full", t_end=15.0, dt=0.1, progress=False)
     first = case.run("nspim", 11, coupling="first-order", t_end=15.0, dt=0.1, progress=False)
     bound = np.abs(full["tip_uy"]).max()
     assert bound < 0.5 * case.beam.length and np.abs(first["tip_uy"]).max() < 2 * bound
@@ -200,9 +202,9 @@ def test_failure_keeps_partial_trajectory_and_says_when():
 
 
 def test_first_order_model_close_to_full_for_small_deformation(spinup_8s):
-    model = HubBeamModel.build("nspim", 11, WU_HAUG, coupling="first-order")
-    first = simulate(model, SpinUp(4.0, 15.0), t_end=8.0, dt=0.05, rtol=1e-7, atol=1e-9, progress=False)
-    full = spinup_8s[("nspim", 11)]
+    model = HubBeamModel.build("nspim", 11, WU_HAUG, coupling="full")
+    full = simulate(model, SpinUp(4.0, 15.0), t_end=8.0, dt=0.05, rtol=1e-7, atol=1e-9, progress=False)
+    first = spinup_8s[("nspim", 11)]                   # the cases run the paper's first-order model
     # tip deflection ~7 % of L: the neglected terms are of relative order (u/L)^2 ~ 0.5 %
     diff = np.max(np.abs(first["tip_uy"] - full["tip_uy"])) / np.abs(full["tip_uy"]).max()
     assert 1e-5 < diff < 1e-2
@@ -235,12 +237,17 @@ class Legendre(ShapeBasis):
         return self._poly(x, d, 1)
 
 
-def test_user_defined_basis_goes_through_the_same_derivation(spinup_8s):
+@pytest.mark.parametrize("coupling", ["exact", "first-order"])
+def test_user_defined_basis_goes_through_the_same_derivation(spinup_8s, coupling):
     beam = WU_HAUG
-    model = HubBeamModel(beam, Legendre(6, beam.length))
-    res = simulate(model, SpinUp(4.0, 15.0), t_end=8.0, dt=0.05, rtol=1e-7, atol=1e-9, progress=False)
-    ref = spinup_8s[("fem", 5)]["tip_uy"]
-    assert np.max(np.abs(res["tip_uy"] - ref)) < 1e-3 * np.abs(ref).max()
+    kw = dict(t_end=8.0, dt=0.05, rtol=1e-7, atol=1e-9, progress=False)
+    res = simulate(HubBeamModel(beam, Legendre(6, beam.length), coupling), SpinUp(4.0, 15.0), **kw)
+    if coupling == "exact":
+        ref = simulate(HubBeamModel.build("fem", 10, beam, "exact"), SpinUp(4.0, 15.0), **kw)["tip_uy"]
+        assert np.max(np.abs(res["tip_uy"] - ref)) < 1e-4 * np.abs(ref).max()
+    else:
+        ref = spinup_8s[("fem", 5)]["tip_uy"]
+        assert np.max(np.abs(res["tip_uy"] - ref)) < 1e-3 * np.abs(ref).max()
 
 
 def test_derive_reproduces_a_pendulum():
@@ -280,7 +287,7 @@ def gauss_on(edges: np.ndarray, n: int = 8) -> tuple[np.ndarray, np.ndarray]:
 
 
 @pytest.mark.parametrize("basis,size", [("nspim", 5), ("fem", 3), ("amm", 3)])
-@pytest.mark.parametrize("coupling", ["full", "zero"])
+@pytest.mark.parametrize("coupling", ["full", "zero", "exact"])
 def test_kinetic_energy_matches_independent_quadrature(basis, size, coupling):
     """T(q, qd) of the symbolic pipeline equals MODEL.md's integral on a finer, separate Gauss rule.
 
@@ -298,7 +305,7 @@ def test_kinetic_energy_matches_independent_quadrature(basis, size, coupling):
     x, w = gauss_on(fine)
 
     def wc_and_rate(xk):
-        if coupling == "zero":
+        if coupling in ("zero", "exact"):           # no wc: u1 carries the foreshortening
             return 0.0, 0.0
         xs, ws = gauss_on(np.concatenate([fine[fine < xk], [xk]]))
         s, sd = b.transverse(xs, 1) @ B, b.transverse(xs, 1) @ Bd
@@ -318,7 +325,7 @@ def test_kinetic_energy_matches_independent_quadrature(basis, size, coupling):
 
 def test_first_order_model_is_the_second_order_taylor_polynomial_of_T():
     """T_full - T_first-order vanishes like eps^3 when the deformation is scaled by eps."""
-    full = HubBeamModel.build("fem", 3, WU_HAUG)
+    full = HubBeamModel.build("fem", 3, WU_HAUG, coupling="full")
     first = HubBeamModel.build("fem", 3, WU_HAUG, coupling="first-order")
     rng = np.random.default_rng(2)
     q, qd = rng.normal(size=full.n), rng.normal(size=full.n)
@@ -335,7 +342,7 @@ def test_first_order_model_is_the_second_order_taylor_polynomial_of_T():
 def test_running_sum_equations_are_the_lagrange_equations(basis, size):
     """The equations in running sums give the residual of the dense derivation once the sums
     and the reverse sum of E_c are those of the state (random state, all bases)."""
-    eom = HubBeamModel.build(basis, size).eom
+    eom = HubBeamModel.build(basis, size, coupling="full").eom
     rng = np.random.default_rng(3)
     q, qd, qdd = rng.normal(0, 0.05, eom.n), rng.normal(0, 0.5, eom.n), rng.normal(0, 1, eom.n)
     zero = np.zeros(eom.chained.size1_in("c"))
@@ -350,8 +357,8 @@ def test_running_sum_equations_are_the_lagrange_equations(basis, size):
 
 
 @pytest.mark.parametrize("drive", [SpinUp(4.0, 15.0), SineTorque(10.0, 10.0)], ids=["spinup", "torque"])
-def test_running_sums_and_dense_newton_matrix_agree(small_models, drive):
-    model = small_models["nspim"]
+def test_running_sums_and_dense_newton_matrix_agree(drive):
+    model = HubBeamModel.build("nspim", 7, WU_HAUG, coupling="full")
     kw = dict(t_end=4.0, dt=0.05, rtol=1e-8, atol=1e-10, progress=False)
     a, b = simulate(model, drive, **kw), simulate(model, drive, running_sums=False, **kw)
     assert a.meta["dofs"] == b.meta["dofs"]
@@ -362,24 +369,30 @@ def test_running_sums_and_dense_newton_matrix_agree(small_models, drive):
 
 def test_newton_matrix_grows_linearly_with_the_nodes():
     """In running sums the Jacobian IDAS factorises has a bounded number of non-zeros per DOF
-    (dense accelerations: it grows like the DOFs squared)."""
+    (dense accelerations: it grows like the DOFs squared); the exact model, whose energies are
+    local in the cells, has one without running sums."""
     from symbeam.dae import build_dae
     per_dof = {}
-    for sums in (True, False):
+    for coupling, sums in (("full", True), ("full", False), ("exact", False)):
         for nodes in (11, 21, 41):
-            model = HubBeamModel.build("nspim", nodes)
+            model = HubBeamModel.build("nspim", nodes, coupling=coupling)
             d = build_dae(model, SpinUp(4.0, 15.0), "implicit", running_sums=sums).dae
             nnz = ca.jacobian_sparsity(d["alg"], ca.vertcat(d["x"], d["z"])).nnz()
-            per_dof[sums, nodes] = nnz / model.dofs
-    assert per_dof[True, 41] < 1.2 * per_dof[True, 11]
-    assert per_dof[False, 41] > 3 * per_dof[False, 11]
+            per_dof[coupling, sums, nodes] = nnz / model.dofs
+    assert per_dof["full", True, 41] < 1.2 * per_dof["full", True, 11]
+    assert per_dof["full", False, 41] > 3 * per_dof["full", False, 11]
+    assert per_dof["exact", False, 41] < 1.2 * per_dof["exact", False, 11]
 
 
-def test_a_pinned_tip_does_not_deflect():
+@pytest.mark.parametrize("coupling", ["full", "exact"])
+def test_a_pinned_tip_does_not_deflect(coupling):
     """Clamped at the hub, simply supported at the tip: the tip channels are exactly zero
-    (structurally zero outputs come back as zeros) while the beam itself bends."""
+    (structurally zero outputs come back as zeros) while the beam itself bends. The pin fixes
+    the tip axially too: with wc the tip still foreshortens (u_x = wc(L) < 0); in the exact
+    model it cannot move at all, and the beam stretches as it bends."""
     from symbeam.bases import make_basis
-    model = HubBeamModel(WU_HAUG, make_basis("nspim", 6, WU_HAUG.length, ("clamped", "simply")))
+    model = HubBeamModel(WU_HAUG, make_basis("nspim", 6, WU_HAUG.length, ("clamped", "simply")), coupling)
     res = simulate(model, SpinUp(4.0, 15.0), t_end=2.0, dt=0.1, progress=False)
     assert np.all(res["tip_uy"] == 0.0) and np.all(res["tip_vy"] == 0.0)
-    assert np.abs(res.q[:, model.flexible]).max() > 0 and res["tip_ux"][-1] < 0
+    assert np.abs(res.q[:, model.flexible]).max() > 0
+    assert res["tip_ux"][-1] < 0 if coupling == "full" else np.all(res["tip_ux"] == 0.0)

@@ -48,7 +48,9 @@ def test_spinup_cli_writes_json_csv_plot(tmp_path, capsys):
     assert set(data) >= {"t", "tip_ux", "tip_uy", "tip_vy", "theta", "omega", "energy", "basis", "dofs",
                          "derive_s", "simulate_s"}
     assert set(data["energy"]) == {"kinetic", "strain", "work"}
-    assert len(data["t"]) == len(data["tip_uy"]) == 21 and data["basis"] == "fem" and data["dofs"] == 9
+    # the default, exact model: 6 bending and 7 Hermite axial coordinates on 3 elements
+    assert len(data["t"]) == len(data["tip_uy"]) == 21 and data["basis"] == "fem" and data["dofs"] == 13
+    assert data["coupling"] == "exact"
     assert (tmp_path / "run.csv").read_text().splitlines()[0].startswith("t,theta,omega")
     assert (tmp_path / "run.png").stat().st_size > 1000
     assert "simulate time" in capsys.readouterr().out

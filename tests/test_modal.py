@@ -18,7 +18,7 @@ import numpy as np
 import pytest
 import scipy.linalg
 
-from symbeam import PrescribedSpin, simulate
+from symbeam import Beam, PrescribedSpin, simulate
 from symbeam.cli import main as cli_main
 from symbeam.exact import cantilever_frequency_coefficients, cantilever_roots
 from symbeam.modal import (campbell, convergence_study, exact_axial_stretch, linearise, measured_frequency,
@@ -134,7 +134,7 @@ def test_at_rest_the_linearisation_is_the_basis_eigenproblem(basis, size):
 # --- rotating: Campbell diagram, bases, literature ---------------------------------------------------
 @pytest.fixture(scope="module")
 def diagrams():
-    return {b: campbell(ModelSpec(b, n), GAMMAS, 3) for b, n in (("nspim", 41), ("fem", 20), ("amm", 10))}
+    return {b: campbell(ModelSpec(b, n, coupling="full"), GAMMAS, 3) for b, n in (("nspim", 41), ("fem", 20), ("amm", 10))}
 
 
 def test_first_inplane_frequency_rises_with_spin(diagrams):
@@ -278,13 +278,32 @@ def test_bad_arguments_are_named():
         campbell(ModelSpec("fem", 4), [0.0], 0)
 
 
+def test_exact_model_campbell_differs_from_the_wc_models_at_the_order_of_the_axial_strain():
+    """The exact model's frequencies about steady spin: within 1e-4 of the first-order model's,
+    and away from the full model's by an amount of the order of the steady axial strain
+    ``eps0 ~ rho Omega^2 L^2 / (2E)`` (8.8e-5 at gamma = 10 on the Wu-Haug beam), which both
+    put into the geometric stiffness differently. At a given gamma, eps0 = gamma^2 I / (2 S L^2)
+    depends on the slenderness alone: ten times less I, ten times closer."""
+    gaps = {}
+    for scale in (1.0, 10.0):
+        beam = Beam.named("wu-haug")
+        beam = beam.replace(I=beam.I / scale)
+        w = {c: campbell(ModelSpec("fem", 10, beam, c), [0.0, 5.0, 10.0], 3).omega_bar
+             for c in ("exact", "full", "first-order")}
+        assert np.max(np.abs(w["exact"] / w["first-order"] - 1)) < 1e-4 / scale
+        gaps[scale] = np.max(np.abs(w["exact"] / w["full"] - 1))
+        assert np.max(np.abs(w["exact"][0] / w["full"][0] - 1)) < 1e-9     # at rest: the linear model
+    assert 8 < gaps[1.0] / gaps[10.0] < 12 and gaps[1.0] < 3e-4
+
+
 # --- CLI and example -----------------------------------------------------------------------------------------
 def test_cli_modes_writes_the_json_layout_and_the_plot(tmp_path, capsys):
     out, png = tmp_path / "modes.json", tmp_path / "modes.png"
     assert cli_main(["modes", "--basis", "fem", "--elements", "6", "--gamma", "0:4:2", "--modes", "2",
                      "--delta", "0.5", "--json", str(out), "--plot", str(png)]) == 0
     data = json.loads(out.read_text())
-    assert data["gamma"] == [0.0, 2.0, 4.0] and data["basis"] == "fem" and data["dofs"] == 18
+    # the exact model: 12 bending and 13 Hermite axial coordinates (u, u' at 7 nodes, u(0) = 0)
+    assert data["gamma"] == [0.0, 2.0, 4.0] and data["basis"] == "fem" and data["dofs"] == 25
     d = campbell(ModelSpec("fem", 6).with_delta(0.5), [0.0, 2.0, 4.0], 2)
     np.testing.assert_array_equal(np.array(data["omega_bar"]), d.omega_bar)
     assert png.stat().st_size > 10_000

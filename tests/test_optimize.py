@@ -25,12 +25,12 @@ def rigid_model():
     Its (very stiff) modes need the stiffly accurate Radau points: Gauss-Legendre does not
     damp them, and at this step size follows them wrongly."""
     beam = Beam.named("wu-haug").replace(E=68.952e9 * 1e6)
-    return HubBeamModel.build("nspim", 3, beam)
+    return HubBeamModel.build("nspim", 3, beam, "first-order")    # linear in the deformation
 
 
 @pytest.fixture(scope="module")
 def flexible_model():
-    return HubBeamModel.build("nspim", 4)
+    return HubBeamModel.build("nspim", 4, coupling="first-order")
 
 
 DTHETA, T = 1.0, 2.0
@@ -200,19 +200,25 @@ def test_projected_basis_keeps_the_parents_first_frequencies(hub_free):
         ProjectedBasis(parent, parent.n_transverse + 1)
 
 
-def test_reduced_model_optimum_leaves_far_less_vibration_than_the_sine():
+@pytest.mark.parametrize("coupling", ["full", "exact"])
+def test_reduced_model_optimum_leaves_far_less_vibration_than_the_sine(coupling):
     """Optimised on 2 free-hub modes, verified by IDAS on the full NS-PIM model: the beam ends
-    nearly at rest, while the sine torque with the same slew leaves it vibrating."""
-    model = HubBeamModel.build("nspim", 6)
+    nearly at rest, while the sine torque with the same slew leaves it vibrating. An exact
+    model is reduced to the first-order model of its modes and verified exact: on a 6 s slew
+    (tip deflection about 0.1 m) that leaves 76 times less vibration than the sine; on the 3 s
+    slew of the full model (0.2 m residual after the sine) only 6.7 times less, the first-order
+    and full models being poor surrogates of the exact one at those accelerations."""
+    model = HubBeamModel.build("nspim", 6, coupling=coupling)
     J = rigid_inertia(model)
-    T_f = 3.0
+    T_f = 3.0 if coupling == "full" else 6.0
     problem = (Slew(model, 1.0, T_f).control("linear", 16, tau_max=12 * J / T_f**2)
                .reduce(2, 0).method(Collocation(4, 2, points="legendre")))
     assert problem.optimiser_model.n == 3 and problem.model.n == 11
+    assert problem.optimiser_model.coupling == ("full" if coupling == "full" else "first-order")
     sol = problem.solve()
     assert sol.stats["success"]
     assert sol.torque.values[0] == 0.0 and sol.torque.values[-1] == 0.0
     rep = compare(sol, after=3.0)
     assert rep.optimised.simulation.q.shape[1] == model.n          # verified on the full model
     assert rep.optimised.final_angle == pytest.approx(1.0, abs=1e-3)
-    assert rep.residual_amplitude < rep.baseline_residual_amplitude / 100
+    assert rep.residual_amplitude < rep.baseline_residual_amplitude / (100 if coupling == "full" else 50)

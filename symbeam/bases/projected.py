@@ -59,6 +59,14 @@ class ProjectedBasis(ShapeBasis):
         frequencies exactly.
     hub_radius : float
         Hub radius ``a`` (m), used with ``hub_inertia``.
+    foreshortening : bool
+        Add to the axial functions the foreshortening shapes of the kept bending modes,
+        ``-1/2 int_0^x phi_i' phi_j'`` (``i <= j``), projected onto the parent's axial
+        functions (the quadratic shapes that modal derivatives add to a reduction of a
+        geometrically nonlinear structure, Idelsohn & Cardona 1985). Under exact kinematics the
+        axial field must carry the foreshortening of the bending modes; the bar's own lowest
+        modes cannot (their strain vanishes at the free end), and the reduced beam would lock.
+        :meth:`for_coupling` turns it on for ``"exact"``.
 
     Examples
     --------
@@ -71,7 +79,7 @@ class ProjectedBasis(ShapeBasis):
     name = "projected"
 
     def __init__(self, parent: ShapeBasis, transverse_modes: int = 4, axial_modes: int = 1,
-                 hub_inertia: float | None = None, hub_radius: float = 0.0):
+                 hub_inertia: float | None = None, hub_radius: float = 0.0, foreshortening: bool = False):
         if not isinstance(parent, ShapeBasis):
             raise bad_value("parent", parent, "a ShapeBasis")
         super().__init__(parent.length, parent.bc)
@@ -92,6 +100,9 @@ class ProjectedBasis(ShapeBasis):
             V = self._hub_coupled_modes(Kb, Mb, k)
         self.V = V
         self.U = _modes(parent.axial_stiffness(1.0), parent.axial_mass(1.0), m)
+        self.foreshortening = bool(foreshortening)
+        if self.foreshortening:
+            self.U = self._with_foreshortening(self.U, V)
         for phi in (self.V, self.U):             # sign: tip deflection / stretch >= 0
             if phi.size:
                 end = (parent.transverse if phi is self.V else parent.axial)(np.array([self.length])) @ phi
@@ -121,6 +132,30 @@ class ProjectedBasis(ShapeBasis):
         L = np.linalg.cholesky(V.T @ Mb @ V)
         return np.linalg.solve(L, V.T).T
 
+    def _with_foreshortening(self, U: np.ndarray, V: np.ndarray) -> np.ndarray:
+        """``U`` and the foreshortening shapes of the modes ``V``, mass-orthonormal."""
+        p = self.parent
+        edges = p.breakpoints
+        deg = 2 * p.degree if p.degree is not None else 0
+        g, gw = np.polynomial.legendre.leggauss(p.points_per_cell(deg))
+        pairs = [(i, j) for i in range(V.shape[1]) for j in range(i, V.shape[1])]
+
+        def integrals(a, b):                      # int_a^b phi_i' phi_j' for every pair
+            xs = 0.5 * (a + b)[:, None] + 0.5 * (b - a)[:, None] * g
+            S = (p.transverse(xs.ravel(), 1) @ V).reshape(len(a), len(g), -1)
+            ws = 0.5 * (b - a)[:, None] * gw
+            return np.stack([(ws * S[:, :, i] * S[:, :, j]).sum(axis=1) for i, j in pairs], axis=1)
+
+        x, w, cell = p.quadrature(deg + 2)
+        before = np.vstack([np.zeros(len(pairs)), np.cumsum(integrals(edges[:-1], edges[1:]), axis=0)])
+        shapes = -0.5 * (before[cell] + integrals(edges[cell], x))      # (points, pairs)
+        Ma = p.axial_mass(1.0)
+        C = np.linalg.solve(Ma, p.axial(x).T @ (w[:, None] * shapes))    # L2 projection
+        Q = np.hstack([U, C])
+        lam, R = np.linalg.eigh(Q.T @ Ma @ Q)
+        keep = lam > 1e-10 * lam.max()                                   # drop dependent shapes
+        return Q @ R[:, keep] / np.sqrt(lam[keep])
+
     # --- the interface ------------------------------------------------------------
     @property
     def breakpoints(self) -> np.ndarray:
@@ -140,7 +175,8 @@ class ProjectedBasis(ShapeBasis):
 
     @property
     def axial_labels(self) -> list[str]:
-        return [f"axial mode {i + 1}" for i in range(self.U.shape[1])]
+        name = "axial function" if self.foreshortening else "axial mode"
+        return [f"{name} {i + 1}" for i in range(self.U.shape[1])]
 
     def transverse(self, x, d: int = 0) -> np.ndarray:
         return self.parent.transverse(x, d) @ self.V
@@ -164,9 +200,11 @@ class ProjectedBasis(ShapeBasis):
 
     def for_coupling(self, coupling: str) -> "ProjectedBasis":
         parent = self.parent.for_coupling(coupling)
-        if parent is self.parent:
+        foreshortening = self.foreshortening or coupling == "exact"
+        if parent is self.parent and foreshortening == self.foreshortening:
             return self
-        return ProjectedBasis(parent, *self._counts, hub_inertia=self.hub_inertia, hub_radius=self.hub_radius)
+        return ProjectedBasis(parent, *self._counts, hub_inertia=self.hub_inertia, hub_radius=self.hub_radius,
+                              foreshortening=foreshortening)
 
     def describe(self) -> str:
         hub = "clamped modes" if self.hub_inertia is None else \

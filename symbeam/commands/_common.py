@@ -7,7 +7,7 @@ import argparse
 from ..bases import BASES
 from ..beam import Beam
 from ..cases import PAPER_SIZES
-from ..energies import COUPLINGS
+from ..energies import COUPLINGS, DEFAULT_COUPLING, PAPER_COUPLING
 from ..model import HubBeamModel
 from ..simulate import SOLVERS, simulate
 
@@ -19,7 +19,8 @@ def add_simulation_arguments(p: argparse.ArgumentParser) -> None:
     g.add_argument("--nodes", type=int, help=f"NS-PIM nodes (default {PAPER_SIZES['nspim']})")
     g.add_argument("--elements", type=int, help=f"FEM elements (default {PAPER_SIZES['fem']})")
     g.add_argument("--modes", type=int, help=f"AMM modes (default {PAPER_SIZES['amm']})")
-    g.add_argument("--model", default="full", choices=COUPLINGS, help="coupling model (default full)")
+    g.add_argument("--model", default=DEFAULT_COUPLING, choices=COUPLINGS,
+                   help=f"model of the hierarchy (default {DEFAULT_COUPLING}; the paper's: {PAPER_COUPLING})")
     b = p.add_argument_group("beam (Wu & Haug by default)")
     b.add_argument("--E", type=float, help="Young's modulus in Pa (default 68.952e9)")
     b.add_argument("--jh", type=float, help="hub inertia J_h in kg m^2 (default 1)")

@@ -18,7 +18,7 @@ from pathlib import Path
 from ..bases import BASES
 from ..cases import CASES, PAPER_SIZES, get
 from ..codegen import FORMS, compile_library, find_compiler, functions, write_sources
-from ..energies import COUPLINGS
+from ..energies import COUPLINGS, DEFAULT_COUPLING, PAPER_COUPLING
 from ..model import HubBeamModel
 
 _SIZE_FLAG = {"nspim": "nodes", "fem": "elements", "amm": "modes"}
@@ -34,7 +34,8 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     p.add_argument("--nodes", type=int, help=f"NS-PIM nodes (default {PAPER_SIZES['nspim']})")
     p.add_argument("--elements", type=int, help=f"FEM elements (default {PAPER_SIZES['fem']})")
     p.add_argument("--modes", type=int, help=f"AMM modes (default {PAPER_SIZES['amm']})")
-    p.add_argument("--model", default="full", choices=COUPLINGS, help="coupling model (default full)")
+    p.add_argument("--model", default=DEFAULT_COUPLING, choices=COUPLINGS,
+                   help=f"model of the hierarchy (default {DEFAULT_COUPLING}; the paper's: {PAPER_COUPLING})")
     p.add_argument("--form", default="explicit", choices=FORMS,
                    help="explicit: x' = F(t, x, p) with the mass-matrix solve inside (CVODES, plain C); "
                         "implicit: x' = ode, 0 = M a - f (IDAS)")

@@ -25,7 +25,7 @@ import numpy as np
 
 from ..bases import BASES
 from ..beam import NAMED_BEAMS, Beam
-from ..energies import COUPLINGS
+from ..energies import COUPLINGS, DEFAULT_COUPLING, PAPER_COUPLING
 from ..errors import bad_value
 from ..modal import campbell
 from ..sweep import ModelSpec, process_pool
@@ -46,7 +46,8 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     g.add_argument("--nodes", type=int, help="NS-PIM nodes (default 41)")
     g.add_argument("--elements", type=int, help="FEM elements (default 20)")
     g.add_argument("--modes-basis", type=int, help="assumed modes of the AMM basis (default 10)")
-    g.add_argument("--coupling", choices=COUPLINGS, default="full", help="coupling model (default full)")
+    g.add_argument("--model", "--coupling", dest="coupling", choices=COUPLINGS, default=DEFAULT_COUPLING,
+                   help=f"model of the hierarchy (default {DEFAULT_COUPLING}; the paper's: {PAPER_COUPLING})")
     b = p.add_argument_group("beam and spin")
     b.add_argument("--beam", choices=sorted(NAMED_BEAMS), default="wu-haug", help="beam (default wu-haug)")
     b.add_argument("--E", type=float, help="Young's modulus in Pa (default: the beam's)")

@@ -11,6 +11,7 @@ from typing import Sequence
 import numpy as np
 
 from ..beam import Beam
+from ..energies import DEFAULT_COUPLING
 from ..errors import bad_value
 from ..sweep import ModelSpec, SweepResult, grid, model_for, sweep
 from .eigen import modal_analysis
@@ -75,7 +76,7 @@ class CampbellDiagram:
 
     def table(self) -> str:
         k = self.omega_bar.shape[1]
-        coupling = "" if self.spec.coupling == "full" else f", coupling {self.spec.coupling}"
+        coupling = f", model {self.spec.coupling}"
         head = [f"# Campbell diagram, {self.label}{coupling}, delta = {self.spec.delta:g}, "
                 + ("gyroscopic" if self.gyroscopic else "without gyroscopic matrix")
                 + f"; omega_bar = omega / {self.omega_ref:.6g} rad/s",
@@ -177,7 +178,7 @@ class ConvergenceStudy:
 
 
 def convergence_study(basis: str, sizes: Sequence[int], gamma: Sequence[float] = (0.0,), modes: int = 3, *,
-                      beam: Beam | str = "wu-haug", delta: float | None = None, coupling: str = "full",
+                      beam: Beam | str = "wu-haug", delta: float | None = None, coupling: str = DEFAULT_COUPLING,
                       gyroscopic: bool = True, executor=None) -> ConvergenceStudy:
     """Frequencies of ``basis`` for every size and spin rate, one sweep over the grid ``size x gamma``."""
     beam = Beam.named(beam) if isinstance(beam, str) else beam

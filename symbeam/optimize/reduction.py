@@ -7,6 +7,7 @@ import dataclasses
 import weakref
 
 from ..bases.projected import ProjectedBasis
+from ..energies import PAPER_COUPLING
 from ..errors import bad_value
 from ..model import HubBeamModel
 
@@ -22,6 +23,14 @@ class Reduction:
     (``hub="clamped"``). The verification still simulates the given, full model.
 
     ``transverse_modes`` larger than the basis has are capped at what it has.
+
+    Of an ``exact`` model the reduction is the ``first-order`` model of the reduced basis (the
+    paper's; within 1 % of the exact one at small deformation, and what the verification on
+    the full, exact model then measures): the exact strain energy needs axial functions that
+    carry the foreshortening (:class:`~symbeam.bases.projected.ProjectedBasis` with
+    ``foreshortening=True``), and their axial stiffness makes the collocation problem stiff
+    (2 modes with their 3 foreshortening shapes: IPOPT did not converge in 300 iterations
+    where the first-order reduction converges in a few seconds).
     """
 
     transverse_modes: int = 3
@@ -45,7 +54,8 @@ class Reduction:
             basis = ProjectedBasis(b, min(self.transverse_modes, b.n_transverse),
                                    min(self.axial_modes, b.n_axial), hub_inertia=hub,
                                    hub_radius=beam.hub_radius)
-            cache[self] = HubBeamModel(beam, basis, model.coupling)
+            coupling = PAPER_COUPLING if model.coupling == "exact" else model.coupling
+            cache[self] = HubBeamModel(beam, basis, coupling)
         return cache[self]
 
     def describe(self) -> str:
