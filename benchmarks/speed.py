@@ -11,7 +11,8 @@ state as symbeam's ``atol / x_scale``; the model's explicit right-hand side and 
 through CasADi) as the baseline, with the ratio to our best time. Prints a table and writes
 ``benchmarks/results.json``.
 
-    python benchmarks/speed.py                              # the issue's set (about 45 min)
+    python benchmarks/speed.py                              # the full set (about 45 min)
+    python benchmarks/speed.py --models exact,full --nspim 21 --fem --amm   # the models side by side
     python benchmarks/speed.py --nspim 21 --fem --amm --no-scipy --t-end 5
     python benchmarks/speed.py --naive-t 2                  # also the naive IDAS setup, 0-2 s
 
@@ -70,10 +71,10 @@ def timed_runs(case, model, repeats, **kw):
     return first, best
 
 
-def bench(basis, size, args):
+def bench(basis, size, coupling, args):
     case = cases.get("spinup-slow")
-    row = {"basis": basis, "size": size}
-    model = HubBeamModel.build(basis, size, case.beam)
+    row = {"basis": basis, "size": size, "model": coupling}
+    model = HubBeamModel.build(basis, size, case.beam, coupling)
     row.update(dofs=model.dofs, derive_s=model.derive_s)
     kw = dict(t_end=args.t_end, dt=0.01, progress=False)
     first, vm = timed_runs(case, model, args.repeats, **kw)
@@ -116,7 +117,7 @@ def naive_setup(args):
     """The setup the issue starts from: IDAS at its default BDF order (up to 5), scalar
     ``atol = 1e-9``, NS-PIM 21; integrated over ``--naive-t`` seconds only (it is that slow)."""
     case = cases.get("spinup-slow")
-    model = HubBeamModel.build("nspim", 21, case.beam)
+    model = HubBeamModel.build("nspim", 21, case.beam, "full")
     opts = {"max_order": 5, "max_num_steps": 10**7}
     res = case.run(model, t_end=args.naive_t, dt=0.01, atol=1e-9, progress=False, options=opts)
     ours = case.run(model, t_end=args.naive_t, dt=0.01, progress=False)
@@ -129,7 +130,7 @@ def fmt(v, spec):
     return f"{v:{spec}}" if v is not None else "-"
 
 
-COLUMNS = (("basis", "basis", "<6"), ("size", "size", ">5"), ("dofs", "DOFs", ">5"), ("derive_s", "derive", "8.3f"),
+COLUMNS = (("basis", "basis", "<6"), ("model", "model", ">12"), ("size", "size", ">5"), ("dofs", "DOFs", ">5"), ("derive_s", "derive", "8.3f"),
            ("codegen_s", "codegen", "8.1f"), ("simulate_vm_first_s", "VM 1st", "8.3f"),
            ("simulate_vm_s", "VM", "7.3f"), ("simulate_vm_dense_s", "VMdense", "8.3f"),
            ("simulate_c_first_s", "C 1st", "7.3f"), ("simulate_c_s", "C", "7.3f"), ("steps", "steps", ">6"),
@@ -152,6 +153,8 @@ def main(argv=None):
     p.add_argument("--nspim", type=int, nargs="*", default=[11, 21, 41, 81, 161])
     p.add_argument("--fem", type=int, nargs="*", default=[5, 10, 20, 40, 80])
     p.add_argument("--amm", type=int, nargs="*", default=[3, 5, 7])
+    p.add_argument("--models", default="full",
+                   help="comma list of models of the hierarchy (exact, full, first-order, zero; default full)")
     p.add_argument("--t-end", type=float, default=20.0)
     p.add_argument("--repeats", type=int, default=2, help="runs after the first; the best is reported")
     p.add_argument("--compile-max-dofs", type=int, default=10**9, help="no generated C above this many DOFs")
@@ -173,7 +176,8 @@ def main(argv=None):
     print(table([]).splitlines()[0], flush=True)
     for basis, sizes in (("nspim", args.nspim), ("fem", args.fem), ("amm", args.amm)):
         for size in sizes:
-            rows.append(bench(basis, size, args))
+            for coupling in args.models.split(","):
+                rows.append(bench(basis, size, coupling, args))
             print(table(rows[-1:]).splitlines()[-1], flush=True)
             write()                      # after every row: a long run stopped early keeps its rows
     naive = naive_setup(args) if args.naive_t > 0 else None

@@ -166,3 +166,19 @@ def test_exact_model_agrees_with_an_independent_chain_of_rigid_links():
     exact = c81 + (c81 - c41) / 3
     assert -exact.min() == pytest.approx(-chain.min(), rel=1e-3)
     assert np.abs(exact - chain).max() < 5e-3 * -chain.min()
+
+
+def test_large_deflection_example(tmp_path):
+    import importlib.util
+    from pathlib import Path
+    path = Path(__file__).resolve().parents[1] / "examples" / "large_deflection.py"
+    spec = importlib.util.spec_from_file_location("large_deflection", path)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    rows = module.main(["--nspim", "11,21", "--fem", "4,8", "--out", str(tmp_path)])
+    assert len(rows) == 10
+    # NS-PIM of order 2; FEM's cubics faster (order 4-5 on fine meshes, less on these coarse ones,
+    # where the stiff axial strain locks them a little)
+    for r in rows:
+        assert r["errors"][1] < r["errors"][0] and r["order"] > (1.8 if r["basis"] == "nspim" else 2.2), r
+    assert (tmp_path / "large_deflection.png").stat().st_size > 10_000

@@ -31,6 +31,28 @@ def test_spinup_tables_example(tmp_path, case):
     assert list(tmp_path.glob("fig*.png"))
 
 
+def test_model_hierarchy_example(tmp_path, capsys):
+    """At 20 rad/s (E = 50 GPa) the models part in the order of the hierarchy: zero runs away,
+    full is the softest of the coupled models, first-order next to exact."""
+    rows = load("model_hierarchy").main(["--nodes", "7,11", "--t-end", "6", "--cases", "spinup-fast",
+                                         "--out", str(tmp_path)])
+    peak = {r["model"]: r["peak_uy"] for r in rows if r["nodes"] == 11}
+    assert set(peak) == {"zero", "first-order", "full", "exact"} and len(rows) == 8
+    assert peak["zero"] > 8.0 > peak["full"] > peak["first-order"] > peak["exact"]
+    assert peak["first-order"] / peak["exact"] - 1 < 0.05 < peak["full"] / peak["exact"] - 1
+    assert all(r["d_peak"] is not None for r in rows if r["nodes"] == 11)
+    for name in ("model_hierarchy.txt", "model_hierarchy.json", "model_hierarchy.png"):
+        assert (tmp_path / name).stat().st_size > 100
+
+
+def test_paper_examples_say_which_model_they_run(tmp_path, capsys):
+    load("spinup_tables").main(["--case", "spinup-slow", "--t-end", "0.5", "--methods", "three", "--out", str(tmp_path)])
+    assert "first-order model (the paper's model)" in capsys.readouterr().out
+    load("torque_manoeuvre").main(["--case", "torque-10", "--t-end", "0.5", "--model", "exact", "--out", str(tmp_path)])
+    out = capsys.readouterr().out
+    assert "exact model" in out and "the paper's model" not in out
+
+
 @pytest.mark.parametrize("case", ["torque-10", "torque-50"])
 def test_torque_example(tmp_path, case):
     rows = load("torque_manoeuvre").main(["--case", case, "--t-end", "2", "--out", str(tmp_path)])
