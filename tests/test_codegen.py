@@ -35,12 +35,13 @@ def _rel(a, b) -> float:
 
 
 @needs_cc
-@pytest.mark.parametrize("basis,form,drive", [
-    ("nspim", "implicit", SpinUp(4.0, 15.0)), ("fem", "implicit", SpinUp(4.0, 15.0)),
-    ("amm", "implicit", SpinUp(4.0, 15.0)), ("nspim", "explicit", SpinUp(4.0, 15.0)),
-    ("fem", "explicit", SineTorque(10.0, 10.0))])
-def test_compiled_rhs_and_jacobian_match_the_virtual_machine(basis, form, drive):
-    model = HubBeamModel.build(basis, SMALL[basis])
+@pytest.mark.parametrize("basis,form,drive,coupling", [
+    ("nspim", "implicit", SpinUp(4.0, 15.0), "exact"), ("fem", "implicit", SpinUp(4.0, 15.0), "exact"),
+    ("amm", "implicit", SpinUp(4.0, 15.0), "exact"), ("nspim", "explicit", SpinUp(4.0, 15.0), "exact"),
+    ("fem", "explicit", SineTorque(10.0, 10.0), "exact"), ("nspim", "implicit", SpinUp(4.0, 15.0), "full"),
+    ("fem", "explicit", SineTorque(10.0, 10.0), "full")])
+def test_compiled_rhs_and_jacobian_match_the_virtual_machine(basis, form, drive, coupling):
+    model = HubBeamModel.build(basis, SMALL[basis], coupling=coupling)
     gen = functions(model, drive, form)
     lib = compiled_dae(model, drive, form, sys_dae=gen.sys_dae)
     jac_c = ca.external("jac_dae", str(lib.library))

@@ -8,11 +8,12 @@ import pytest
 from symbeam import HubBeamModel, SpinUp, simulate
 
 
-@pytest.mark.parametrize("basis, size, solver", [("nspim", 11, "idas"), ("nspim", 11, "cvodes"),
-                                                 ("fem", 5, "idas"), ("amm", 3, "idas")])
-def test_default_tolerances_meet_1e_4_m_on_the_spinup(basis, size, solver):
+@pytest.mark.parametrize("basis, size, solver, coupling", [
+    ("nspim", 11, "idas", "exact"), ("nspim", 11, "cvodes", "exact"), ("fem", 5, "idas", "exact"),
+    ("amm", 3, "idas", "exact"), ("nspim", 11, "idas", "full"), ("fem", 5, "idas", "full")])
+def test_default_tolerances_meet_1e_4_m_on_the_spinup(basis, size, solver, coupling):
     # atol is in metres whatever the coordinates (nodal values, Hermite slopes, modal amplitudes)
-    model = HubBeamModel.build(basis, size)
+    model = HubBeamModel.build(basis, size, coupling=coupling)
     drive = SpinUp(4.0, 15.0)
     default = simulate(model, drive, t_end=6.0, dt=0.01, solver=solver, progress=False)
     tight = simulate(model, drive, t_end=6.0, dt=0.01, solver=solver, rtol=1e-10, atol=1e-12, progress=False)
