@@ -1,19 +1,32 @@
-"""The ``symbeam`` command line: one module a subcommand in :mod:`symbeam.commands`."""
+"""The ``symbeam`` command line: one module a subcommand in :mod:`symbeam.commands`.
+
+Every failure ends in one line on stderr, ``symbeam COMMAND: ...`` (what failed, where, what to
+try), and an exit status: 0 done, 1 the computation failed, 2 bad input, 130 interrupted
+(Ctrl-C). ``--debug`` adds the traceback.
+"""
 
 from __future__ import annotations
 
 import argparse
 import importlib
 import sys
+import traceback
+import warnings
+
+from .errors import SymbeamError, watch_interrupts
 
 #: Subcommands, each a module of symbeam.commands with ``add_parser(subparsers)``
 #: (which sets ``func`` to the function that runs it).
 COMMANDS = ["static", "spinup", "torque", "codegen", "modes", "optimize"]
+#: Exit statuses.
+OK, FAILED, BAD_INPUT, INTERRUPTED = 0, 1, 2, 130
 
 
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
-        prog="symbeam", description="Symbolic dynamics of rotating flexible beams (NS-PIM, FEM, AMM).")
+        prog="symbeam", description="Symbolic dynamics of rotating flexible beams (NS-PIM, FEM, AMM).",
+        epilog="Exit status: 0 done, 1 the computation failed, 2 bad input, 130 interrupted.")
+    parser.add_argument("--debug", action="store_true", help="show the traceback of a failure")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     for name in COMMANDS:
         try:
@@ -23,7 +36,34 @@ def build_parser() -> argparse.ArgumentParser:
                 raise
             continue
         module.add_parser(sub)
+    for p in sub.choices.values():
+        p.add_argument("--debug", action="store_true", default=argparse.SUPPRESS,
+                       help="show the traceback of a failure")
     return parser
+
+
+def failure(err: BaseException) -> tuple[int, str]:
+    """Exit status and one-line message of an error ended in a command."""
+    if isinstance(err, KeyboardInterrupt):
+        where = getattr(err, "where", "")
+        return INTERRUPTED, f"interrupted{' at ' + where if where else ''} (Ctrl-C)"
+    if isinstance(err, ValueError):
+        return BAD_INPUT, f"error: {err}"
+    if isinstance(err, SymbeamError):
+        return FAILED, f"failed: {err}"
+    if isinstance(err, MemoryError):
+        return FAILED, ("failed: out of memory; try a smaller model (fewer nodes, elements or modes), "
+                        "a larger --dt or fewer points")
+    if isinstance(err, ArithmeticError):
+        return FAILED, (f"failed: {type(err).__name__} ({err}): an input is too large or too small for "
+                        "the computation; try values of a physical size")
+    if isinstance(err, OSError):
+        where = f" ({err.filename})" if getattr(err, "filename", None) else ""
+        return FAILED, f"failed: {err.strerror or err}{where}; check the path, the permissions and free space"
+    if isinstance(err, RuntimeError):
+        last = (str(err).strip().splitlines() or [type(err).__name__])[-1]
+        return FAILED, f"failed in CasADi: {last}; try other tolerances, a smaller model or --debug"
+    return FAILED, f"failed: internal error {type(err).__name__}: {err}; run with --debug for the traceback"
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -31,13 +71,26 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     if not getattr(args, "func", None):
         parser.print_help()
-        return 2
-    try:
-        return int(args.func(args) or 0)
-    except ValueError as err:
-        print(f"symbeam {args.command}: error: {err}", file=sys.stderr)
-        return 2
+        return BAD_INPUT
+    def show(message, category, *rest, **kw):
+        text = " ".join(str(message).split()).removeprefix("symbeam: ")
+        print(f"symbeam {args.command}: warning: {text}", file=sys.stderr)
 
+    try:
+        with watch_interrupts(), warnings.catch_warnings():
+            warnings.showwarning = show
+            return int(args.func(args) or 0)
+    except (Exception, KeyboardInterrupt) as err:
+        if args.debug:
+            traceback.print_exc()
+        status, message = failure(err)
+        written = getattr(err, "written", None)
+        if written:
+            message += f" (partial results written to {', '.join(written)})"
+        elif status in (FAILED, INTERRUPTED) and getattr(err, "partial", None) is not None:
+            message += " (no output file was asked for)"
+        print(f"symbeam {args.command}: {' '.join(message.split())}", file=sys.stderr)
+        return status
 
 if __name__ == "__main__":
     sys.exit(main())

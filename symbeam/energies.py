@@ -22,9 +22,9 @@ from .lagrange import Cumulative
 COUPLINGS = ("full", "first-order", "zero")
 
 
-def sparse_dm(a: np.ndarray) -> ca.DM:
-    """A numpy matrix as a CasADi DM that keeps only its non-zeros."""
-    a = sp.csc_matrix(np.where(np.abs(a) > 0, a, 0.0))
+def sparse_dm(a) -> ca.DM:
+    """A numpy or scipy.sparse matrix as a CasADi DM that keeps only its non-zeros."""
+    a = sp.csc_matrix(a if sp.issparse(a) else np.where(np.abs(a) > 0, a, 0.0))
     a.eliminate_zeros()
     return ca.DM(a)
 
@@ -97,7 +97,7 @@ def quadrature(basis: ShapeBasis) -> Quadrature:
                                                n_cells * n_sub + np.arange(n_pts * n_sub))),
                             shape=(n_pts, n_cells * n_sub + n_pts * n_sub))
     x_sub = np.concatenate([xs_tot.ravel(), np.clip(xs_part.ravel(), 0.0, basis.length)])
-    fs = Foreshortening(slope=sparse_dm(basis.transverse(x_sub, 1)), total=ca.DM(total),
+    fs = Foreshortening(slope=sparse_dm(basis.transverse_sparse(x_sub, 1)), total=ca.DM(total),
                         partial=ca.DM(partial), cell=cell)
     return Quadrature(x=x, w=w, cell=cell, foreshortening=fs)
 
@@ -165,12 +165,12 @@ def _energies(beam, basis, quad, q, qd, with_wc: bool):
     nA = basis.n_axial
     A, B = q[1:1 + nA], q[1 + nA:]
     thd, Ad, Bd = qd[0], qd[1:1 + nA], qd[1 + nA:]
-    phi1, phi2 = sparse_dm(basis.axial(quad.x)), sparse_dm(basis.transverse(quad.x))
+    phi1, phi2 = sparse_dm(basis.axial_sparse(quad.x)), sparse_dm(basis.transverse_sparse(quad.x))
     w1, w2 = ca.mtimes(phi1, A), ca.mtimes(phi2, B)
     end = np.array([basis.length])
-    w1_tip = ca.mtimes(sparse_dm(basis.axial(end)), A)
-    w2_tip = ca.mtimes(sparse_dm(basis.transverse(end)), B)
-    vy_tip = ca.mtimes(sparse_dm(basis.transverse(end)), Bd)
+    w1_tip = ca.mtimes(sparse_dm(basis.axial_sparse(end)), A)
+    w2_tip = ca.mtimes(sparse_dm(basis.transverse_sparse(end)), B)
+    vy_tip = ca.mtimes(sparse_dm(basis.transverse_sparse(end)), Bd)
     fs = quad.foreshortening
     n_cells = fs.total.size1()
     c, cd = ca.SX.sym("c", n_cells), ca.SX.sym("cd", n_cells)

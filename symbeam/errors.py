@@ -2,6 +2,10 @@
 
 from __future__ import annotations
 
+import contextlib
+import signal
+import threading
+
 
 class SymbeamError(Exception):
     """Base class of symbeam's own errors."""
@@ -30,3 +34,57 @@ class SimulationError(SymbeamError, RuntimeError):
 def bad_value(name: str, value, allowed: str) -> ValueError:
     """A ``ValueError`` naming the argument, its value and what is allowed."""
     return ValueError(f"{name}={value!r} is not allowed: {allowed}")
+
+
+class Interrupted(KeyboardInterrupt):
+    """Ctrl-C during a computation: a ``KeyboardInterrupt`` that carries what was computed.
+
+    Attributes
+    ----------
+    partial : object or None
+        The result up to the interrupt (a ``SimulationResult``, a ``SweepResult``, ...).
+    where : str
+        Where it stopped, e.g. ``"t = 4.2 s"``.
+    """
+
+    def __init__(self, where: str = "", partial=None):
+        super().__init__(f"interrupted at {where}" if where else "interrupted")
+        self.partial, self.where = partial, where
+
+
+_SIGINT_SEEN = threading.Event()
+
+
+@contextlib.contextmanager
+def watch_interrupts():
+    """Within this block a SIGINT still raises ``KeyboardInterrupt`` but is also recorded, so that
+    :func:`reraise_interrupt` recognises an interrupt that CasADi turned into a ``RuntimeError``.
+    Outside the main thread, or when another handler than Python's default is installed, it does
+    nothing beyond the check of the message."""
+    if threading.current_thread() is not threading.main_thread() or \
+            signal.getsignal(signal.SIGINT) is not signal.default_int_handler:
+        yield
+        return
+
+    def handler(signum, frame):
+        _SIGINT_SEEN.set()
+        raise KeyboardInterrupt
+
+    _SIGINT_SEEN.clear()
+    signal.signal(signal.SIGINT, handler)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, signal.default_int_handler)
+
+
+def raise_if_interrupted(where: str = "") -> None:
+    """Raise :class:`Interrupted` when a SIGINT was seen inside :func:`watch_interrupts` (for a
+    solver that stops on Ctrl-C with a status instead of an exception, as IPOPT does)."""
+    if _SIGINT_SEEN.is_set():
+        raise Interrupted(where)
+
+
+def is_interrupt(err: BaseException) -> bool:
+    """Whether ``err`` is (CasADi's rendering of) a Ctrl-C."""
+    return isinstance(err, KeyboardInterrupt) or _SIGINT_SEEN.is_set() or "KeyboardInterrupt" in str(err)

@@ -64,7 +64,7 @@ import scipy.linalg
 
 from .bases import ShapeBasis
 from .beam import Beam
-from .errors import SymbeamError, bad_value
+from .errors import Interrupted, SymbeamError, bad_value
 from .model import HubBeamModel
 from .sweep import ModelSpec, SweepResult, grid, model_for, sweep
 
@@ -656,6 +656,7 @@ class CampbellDiagram:
     first_axial: np.ndarray
     stable: np.ndarray
     sweep: SweepResult
+    errors: tuple = ()      # None, or why the point at that gamma has no frequencies (NaN)
 
     @property
     def omega_ref(self) -> float:
@@ -693,7 +694,8 @@ class CampbellDiagram:
                 "omega_ref": self.omega_ref, "stable": self.stable.tolist(),
                 "first_axial_omega_bar": [None if np.isnan(v) else float(v) for v in self.first_axial],
                 "sweep": {"executor": self.sweep.executor, "seconds": self.sweep.seconds,
-                          "workers": len(self.sweep.workers)}}
+                          "workers": len(self.sweep.workers)},
+                "errors": [None if e is None else str(e) for e in self.errors]}
 
     def save_json(self, path) -> Path:
         path = Path(path)
@@ -730,14 +732,26 @@ def campbell(spec: ModelSpec, gamma: Sequence[float], modes: int = 3, *, gyrosco
     gamma = np.atleast_1d(np.asarray(gamma, dtype=float))
     if gamma.ndim != 1 or gamma.size == 0 or not np.all(np.isfinite(gamma)):
         raise bad_value("gamma", gamma, "a non-empty sequence of finite spin rates")
-    res = sweep(_campbell_point, grid(gamma=gamma.tolist()),
-                fixed={"spec": spec, "modes": int(modes), "gyroscopic": bool(gyroscopic)}, executor=executor)
-    values = res.values
+    try:     # a failing gamma keeps the others: NaN frequencies there, the reason in .errors
+        res = sweep(_campbell_point, grid(gamma=gamma.tolist()), on_error="keep", executor=executor,
+                    fixed={"spec": spec, "modes": int(modes), "gyroscopic": bool(gyroscopic)})
+    except Interrupted as err:
+        err.partial = _diagram(spec, gamma, modes, gyroscopic, err.partial)
+        raise
+    return _diagram(spec, gamma, modes, gyroscopic, res)
+
+
+def _diagram(spec, gamma, modes, gyroscopic, res: SweepResult) -> CampbellDiagram:
+    if len(res.failed) == len(res.points) and not isinstance(res.errors[0], KeyboardInterrupt):
+        res.raise_errors()
+    gap = {"omega_bar": [np.nan] * modes, "first_axial": None, "stable": False, "dofs": 0, "raw_dofs": 0}
+    values = [gap if v is None else v for v in res.values]
+    some = next((v for v in values if v is not gap), gap)
     return CampbellDiagram(
-        gamma=gamma, omega_bar=np.array([v["omega_bar"] for v in values]), spec=spec, dofs=values[0]["dofs"],
-        raw_dofs=values[0]["raw_dofs"], gyroscopic=bool(gyroscopic),
+        gamma=gamma, omega_bar=np.array([v["omega_bar"] for v in values]), spec=spec, dofs=some["dofs"],
+        raw_dofs=some["raw_dofs"], gyroscopic=bool(gyroscopic),
         first_axial=np.array([np.nan if v["first_axial"] is None else v["first_axial"] for v in values]),
-        stable=np.array([v["stable"] for v in values]), sweep=res)
+        stable=np.array([v["stable"] for v in values]), sweep=res, errors=res.errors)
 
 
 def plot_campbell(diagrams: Sequence[CampbellDiagram], path=None, labels: Sequence[str] | None = None,

@@ -13,6 +13,7 @@ from .beam import Beam
 from .energies import hub_beam_energies
 from .errors import bad_value
 from .lagrange import EquationsOfMotion, derive
+from .limits import MAX_AMM_MODES, check_memory, model_bytes
 
 
 class HubBeamModel:
@@ -42,6 +43,7 @@ class HubBeamModel:
     def __init__(self, beam: Beam, basis: ShapeBasis, coupling: str = "full"):
         if basis.bc[0] is not End.CLAMPED:
             raise bad_value("basis.bc", basis.bc, "a basis clamped at x = 0 (the hub rim)")
+        _check_size(basis)
         self.beam, self.basis, self.coupling = beam, basis, coupling
         start = time.perf_counter()
         e = hub_beam_energies(beam, basis, coupling)
@@ -83,6 +85,18 @@ class HubBeamModel:
 
     def __repr__(self) -> str:
         return f"<HubBeamModel {self.basis.name} {self.dofs} DOFs coupling={self.coupling}>"
+
+
+def _check_size(basis: ShapeBasis) -> None:
+    """Refuse up front a model too large to derive and integrate (see :mod:`symbeam.limits`)."""
+    dofs = basis.n_axial + basis.n_transverse
+    if basis.degree is None and basis.n_transverse > MAX_AMM_MODES:
+        raise bad_value("modes", basis.n_transverse,
+                        f"at most {MAX_AMM_MODES} global functions (the equations couple every pair at "
+                        f"every point: about {0.0125 * basis.n_transverse**2:.0f} s to derive, more to "
+                        "integrate); for more DOFs use nspim or fem")
+    check_memory(f"size of {basis.name}", f"{basis.raw_dofs} raw DOFs ({dofs} coordinates)", model_bytes(dofs),
+                 "use fewer nodes, elements or modes")
 
 
 def rigid_state(model: HubBeamModel, theta: float = 0.0, omega: float = 0.0) -> tuple[np.ndarray, np.ndarray]:

@@ -61,7 +61,7 @@ import numpy as np
 
 from .bases.projected import ProjectedBasis
 from .drive import AppliedTorque, SineTorque
-from .errors import SymbeamError, bad_value
+from .errors import SymbeamError, bad_value, raise_if_interrupted, watch_interrupts
 from .model import HubBeamModel
 from .result import SimulationResult
 from .simulate import simulate
@@ -563,10 +563,12 @@ class Slew:
         solver = tr.solver(opts)
         build_s = time.perf_counter() - start - guess_s
         t0 = time.perf_counter()
-        out = solver(x0=tr.pack(X0, np.clip(u0, tr.lbx[tr.nX:], tr.ubx[tr.nX:])),
-                     lbx=tr.lbx, ubx=tr.ubx, lbg=tr.lbg, ubg=tr.ubg)
-        solve_s = time.perf_counter() - t0
-        st = solver.stats()
+        with watch_interrupts():                 # IPOPT ends on Ctrl-C with a status: raise it
+            out = solver(x0=tr.pack(X0, np.clip(u0, tr.lbx[tr.nX:], tr.ubx[tr.nX:])),
+                         lbx=tr.lbx, ubx=tr.ubx, lbg=tr.lbg, ubg=tr.ubg)
+            solve_s = time.perf_counter() - t0
+            st = solver.stats()
+            raise_if_interrupted(f"IPOPT iteration {st.get('iter_count', '?')}")
         stats = {"status": st.get("return_status", "unknown"), "success": bool(st.get("success", False)),
                  "iterations": int(st.get("iter_count", -1)), "solve_s": solve_s, "build_s": build_s,
                  "guess_s": guess_s, "guess": guess, "variables": tr.nw, "constraints": tr.ng,

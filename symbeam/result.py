@@ -79,16 +79,30 @@ class SimulationResult:
         path.write_text(json.dumps(self.to_dict()))
         return path
 
+    @property
+    def status(self) -> str:
+        """``"complete"``, or ``"failed"`` / ``"interrupted"`` for the part of a run kept by an error."""
+        return self.meta.get("status", "complete")
+
+    def marked(self, status: str, error: str) -> "SimulationResult":
+        """A copy whose ``meta`` says it is partial: ``status`` and the ``error`` that ended it."""
+        return dataclasses.replace(self, meta={**self.meta, "status": status, "error": error})
+
     def save_npz(self, path) -> Path:
+        """Everything as ``.npz`` at exactly ``path`` (no suffix added)."""
         path = Path(path)
         path.parent.mkdir(parents=True, exist_ok=True)
-        np.savez(path, t=self.t, q=self.q, qd=self.qd, meta=json.dumps(self.meta), **self.channels)
+        with path.open("wb") as fh:
+            np.savez(fh, t=self.t, q=self.q, qd=self.qd, meta=json.dumps(self.meta), **self.channels)
         return path
 
     def save_csv(self, path) -> Path:
+        """The scalar channels, one row a time; a partial result starts with a ``# status`` line."""
         path = Path(path)
         path.parent.mkdir(parents=True, exist_ok=True)
         with path.open("w", newline="") as fh:
+            if self.status != "complete":
+                fh.write(f"# status: {self.status}: {self.meta.get('error', '')}".replace("\n", " ") + "\n")
             w = csv.writer(fh)
             w.writerow(("t",) + CHANNELS)
             for i, ti in enumerate(self.t):
@@ -97,14 +111,17 @@ class SimulationResult:
 
     @classmethod
     def load_npz(cls, path) -> "SimulationResult":
-        data = np.load(path)
+        with open(path, "rb") as fh:
+            data = dict(np.load(fh))
         return cls(t=data["t"], q=data["q"], qd=data["qd"],
                    channels={k: data[k] for k in CHANNELS}, meta=json.loads(str(data["meta"])))
 
     def plot_tip(self, path=None, ax=None, label: str | None = None):
         """Tip response (``u_x``, ``u_y``, ``du_y/dt`` and hub angle) on four panels; saved if ``path``."""
         from .plotting import tip_figure
-        return tip_figure([self], [label or self.meta.get("label", self.meta.get("basis", ""))], path)
+        title = None if self.status == "complete" else f"{self.status}: {self.meta.get('error', '')}"[:120]
+        return tip_figure([self], [label or self.meta.get("label", self.meta.get("basis", ""))], path,
+                          title=title)
 
     def __repr__(self) -> str:
         return (f"<SimulationResult {self.meta.get('basis')} {len(self.t)} points "

@@ -19,6 +19,7 @@ import math
 import re
 import sys
 import time
+import warnings
 import weakref
 
 import casadi as ca
@@ -26,13 +27,22 @@ import numpy as np
 import scipy.sparse
 from scipy.sparse.csgraph import reverse_cuthill_mckee
 
-from .errors import SimulationError, bad_value
+from .errors import Interrupted, SimulationError, bad_value, is_interrupt, watch_interrupts
+from .limits import MAX_OUTPUT_TIMES
 from .model import HubBeamModel
 from .result import SimulationResult
 
 SOLVERS = ("idas", "cvodes")
 #: Least absolute tolerance of IDAS's algebraic variables (see :func:`simulate`).
 ALGEBRAIC_ATOL = 1e-8
+#: Largest ``rtol`` and ``atol / L`` accepted, and above which a result is flagged as loose.
+RTOL_MAX, RTOL_WARN = 1e-2, 1e-4
+ATOL_MAX, ATOL_WARN = 1e-2, 1e-5
+#: A small-slope model is flagged once ``max |tip u_y|`` exceeds this fraction of ``L``; a hub
+#: radius beyond ``HUB_RADIUS_WARN L`` is flagged as far from the beam's scale.
+DEFLECTION_WARN, HUB_RADIUS_WARN = 0.1, 100.0
+#: Reason of a run stopped by Ctrl-C (``_integrate``).
+INTERRUPTED = "interrupted (Ctrl-C)"
 
 
 @dataclasses.dataclass(frozen=True)
@@ -232,6 +242,7 @@ def _initial_acceleration(model: HubBeamModel, sys_dae: SystemDAE, q0, qd0, t0: 
                           cache=sys_dae.cache)[0].T
     u = 0.0 if sys_dae.kind == "prescribed" else drv
     f = np.array(eom.forcing(q0, qd0, u)).ravel()
+    _check_mass(model, M if sys_dae.kind == "torque" else M[1:, 1:])
     if sys_dae.kind == "prescribed":
         a = np.linalg.solve(M[1:, 1:], f[1:] - M[1:, 0] * alpha)
         qdd = np.r_[alpha, a]
@@ -247,6 +258,26 @@ def _initial_acceleration(model: HubBeamModel, sys_dae: SystemDAE, q0, qd0, t0: 
     return np.concatenate([a, c, cd, cdd, np.cumsum(Ec[::-1])[::-1]])[sys_dae.z_order]
 
 
+def _check_mass(model: HubBeamModel, M: np.ndarray) -> None:
+    """Refuse a start whose mass matrix is singular (no consistent accelerations).
+
+    The case met in practice: a torque-driven hub with ``J_h = 0`` and ``a = 0`` on NS-PIM. Its
+    clamp acts on the curvature only, so the hub can turn while the beam's nodes counter-rotate
+    by ``v = -x dtheta``: the beam does not move, that motion has no kinetic energy (FEM and AMM
+    keep ``v'(0) = 0`` and have no such motion)."""
+    w = np.linalg.eigvalsh(0.5 * (M + M.T))
+    if w[0] > 1e-12 * w[-1]:
+        return
+    beam = model.beam
+    if M.shape[0] == model.n and beam.hub_inertia < 1e-9 * beam.beam_inertia:
+        raise bad_value("hub_inertia", beam.hub_inertia,
+                        f"J_h > 0 for a torque-driven hub on {model.basis.name} (a hub radius of 0): the "
+                        "mass matrix is singular, the hub can turn against a rigid counter-rotation of the "
+                        "beam's nodes that has no inertia (the basis does not hold v'(0) = 0)")
+    raise bad_value("model", model, f"a model with a regular mass matrix (its eigenvalues span "
+                                    f"{w[0]:.3g} to {w[-1]:.3g} at the start)")
+
+
 def _time_grid(t_end, dt, t) -> np.ndarray:
     if t is not None:
         grid = np.asarray(t, dtype=float)
@@ -256,6 +287,10 @@ def _time_grid(t_end, dt, t) -> np.ndarray:
     for name, value in (("t_end", t_end), ("dt", dt)):
         if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
             raise bad_value(name, value, "a finite number > 0")
+    if t_end / dt > MAX_OUTPUT_TIMES:
+        raise bad_value("t_end/dt", f"{t_end:g}/{dt:g}", f"a step giving at most {MAX_OUTPUT_TIMES} output times (t_end / dt = "
+                                  f"{t_end / dt:.3g}; {8 * t_end / dt / 2**30:.3g} GiB a state): a larger "
+                                  "dt, a shorter t_end, or an explicit grid t")
     n = int(round(t_end / dt))
     if n < 1 or abs(n * dt - t_end) > 1e-9 * t_end:
         raise bad_value("dt", dt, f"a step that divides t_end={t_end} into whole intervals")
@@ -285,7 +320,7 @@ class _Progress:
 def simulate(model: HubBeamModel, drive, t_end: float = 20.0, dt: float = 0.01, t=None,
              solver: str = "idas", rtol: float = 1e-6, atol: float = 1e-8, q0=None, qd0=None,
              progress: bool | None = None, options: dict | None = None, label: str | None = None,
-             compiled: bool = False, running_sums: bool = True) -> SimulationResult:
+             compiled: bool = False, running_sums: bool = True, chunks: int | None = None) -> SimulationResult:
     """Integrate the hub-beam equations and collect the named outputs.
 
     Parameters
@@ -323,6 +358,10 @@ def simulate(model: HubBeamModel, drive, t_end: float = 20.0, dt: float = 0.01, 
         IDAS with the running foreshortening integrals as algebraic variables (sparse Newton
         matrix, the default; see :func:`build_dae`), or ``False`` for the accelerations alone.
         The same equations: the trajectories agree to the integrator's tolerance.
+    chunks : int, optional
+        Integrator calls the run is split into (one integrator, its clock shifted; the same
+        results to the tolerance). Default: 10 when progress may be shown, else 1. After a
+        failure or a Ctrl-C the result holds the chunks completed, so more chunks lose less.
 
     Returns
     -------
@@ -333,6 +372,17 @@ def simulate(model: HubBeamModel, drive, t_end: float = 20.0, dt: float = 0.01, 
     SimulationError
         When the integrator fails or the solution stops being finite; its ``partial``
         attribute holds the trajectory up to that time.
+    symbeam.errors.Interrupted
+        On Ctrl-C (a ``KeyboardInterrupt``), with the trajectory up to then in ``partial``.
+    ValueError
+        A bad argument, tolerances beyond ``rtol <= 1e-2``, ``atol <= 1e-2 L``, a drive that is
+        not finite on the grid, or a start with a singular mass matrix (``J_h = 0`` on NS-PIM).
+
+    Warns
+    -----
+    RuntimeWarning
+        Loose tolerances, or a result far outside the model's validity (tip deflection over
+        ``0.1 L`` in a small-slope model, a hub radius over 100 L); also in ``meta["warnings"]``.
 
     Notes
     -----
@@ -344,9 +394,7 @@ def simulate(model: HubBeamModel, drive, t_end: float = 20.0, dt: float = 0.01, 
     start = time.perf_counter()
     if solver not in SOLVERS:
         raise bad_value("solver", solver, f"one of {SOLVERS}")
-    for name, value in (("rtol", rtol), ("atol", atol)):
-        if not (isinstance(value, (int, float)) and 0 < value < 1):
-            raise bad_value(name, value, "a number in (0, 1)")
+    notes = _check_tolerances(rtol, atol, model.beam.length)
     grid = _time_grid(t_end, dt, t)
     q0 = np.zeros(model.n) if q0 is None else np.asarray(q0, dtype=float).copy()
     qd0 = np.zeros(model.n) if qd0 is None else np.asarray(qd0, dtype=float).copy()
@@ -354,6 +402,7 @@ def simulate(model: HubBeamModel, drive, t_end: float = 20.0, dt: float = 0.01, 
         if v.shape != (model.n,) or not np.all(np.isfinite(v)):
             raise bad_value(name, v, f"{model.n} finite numbers, ordered as {model.eom.labels}")
     sys_dae = system(model, drive, "implicit" if solver == "idas" else "explicit", running_sums)
+    _check_drive(drive, sys_dae, grid)
     oracle, readout, codegen_s = sys_dae.dae, sys_dae.readout, 0.0
     if compiled:
         from .codegen import compiled_dae
@@ -391,12 +440,19 @@ def simulate(model: HubBeamModel, drive, t_end: float = 20.0, dt: float = 0.01, 
     opts.update(options or {})
     label = label or f"{model.basis.name} {solver}"
     # a deformation coordinate beyond 1000 beam lengths has left any meaning: stop as a failure
-    X, Z, W, err, steps = _integrate(sys_dae, oracle, solver, grid, x0, z0, opts,
-                                     _Progress(label, grid[-1], progress), n_q=model.n,
-                                     diverged=1e3 * model.beam.length)
+    with watch_interrupts():
+        X, Z, W, err, steps = _integrate(sys_dae, oracle, solver, grid, x0, z0, opts,
+                                         _Progress(label, grid[-1], progress), n_q=model.n,
+                                         diverged=1e3 * model.beam.length, chunks=chunks)
     res = _collect(model, sys_dae, readout, grid[:len(X)], X, Z, W, solver, rtol, atol)
     res.meta.update(codegen_s=codegen_s, compiled=oracle is not sys_dae.dae, steps=steps,
-                    simulate_s=time.perf_counter() - start - codegen_s)
+                    simulate_s=time.perf_counter() - start - codegen_s,
+                    warnings=notes + _validity(model, res), status="complete" if err is None else "failed")
+    for note in res.meta["warnings"]:
+        warnings.warn(f"symbeam: {note}", RuntimeWarning, stacklevel=2)
+    if err is not None and err[1] == INTERRUPTED:
+        res.meta.update(status="interrupted", error=f"interrupted at t = {err[0]:.6g} s")
+        raise Interrupted(f"t = {err[0]:.6g} s of {grid[-1]:g} s", partial=res)
     if err is not None:
         t_fail, why = err
         raise SimulationError(
@@ -408,8 +464,48 @@ def simulate(model: HubBeamModel, drive, t_end: float = 20.0, dt: float = 0.01, 
     return res
 
 
+def _check_tolerances(rtol, atol, length: float) -> list[str]:
+    """Refuse tolerances that leave no accuracy; the notes of loose ones."""
+    for name, value, top, unit in (("rtol", rtol, RTOL_MAX, ""), ("atol", atol, ATOL_MAX * length, " m")):
+        if not (isinstance(value, (int, float)) and math.isfinite(value) and 0 < value <= top):
+            extra = f" ({ATOL_MAX:g} of the beam length {length:g} m; atol is in metres)" if name == "atol" else ""
+            raise bad_value(name, value, f"a number in (0, {top:g}]{extra}")
+    notes = []
+    if rtol > RTOL_WARN:
+        notes.append(f"rtol={rtol:g} is loose (above {RTOL_WARN:g}): expect errors of that order")
+    if atol > ATOL_WARN * length:
+        notes.append(f"atol={atol:g} m is loose against the beam length {length:g} m (above {ATOL_WARN:g} L)")
+    return notes
+
+
+def _check_drive(drive, sys_dae: SystemDAE, grid: np.ndarray) -> None:
+    """The drive's value (hub rate or torque) finite at every output time, its start finite."""
+    for name in ("theta0", "rate0"):
+        value = getattr(drive, name, 0.0)
+        if not (isinstance(value, (int, float)) and math.isfinite(value)):
+            raise bad_value(f"drive.{name}", value, "a finite number")
+    values = np.vstack([np.asarray(v, dtype=float).ravel() for v in sys_dae.drive_terms.map(len(grid))(grid)])
+    bad = ~np.all(np.isfinite(values), axis=0)
+    if bad.any():
+        what = "hub rate" if sys_dae.kind == "prescribed" else "hub torque"
+        raise bad_value("drive", drive, f"a drive whose {what} (and its rate) is finite: it is "
+                                        f"{values[0, np.argmax(bad)]!r} at t = {grid[np.argmax(bad)]:g} s")
+
+
+def _validity(model: HubBeamModel, res: SimulationResult) -> list[str]:
+    """Notes on a result far outside the model's range of validity."""
+    L, notes = model.beam.length, []
+    peak = float(np.max(np.abs(res["tip_uy"]))) if len(res.t) else 0.0
+    if model.coupling != "exact" and peak > DEFLECTION_WARN * L:
+        notes.append(f"max |tip u_y| = {peak:.3g} m is {peak / L:.2g} of the beam length: beyond the "
+                     f"small-slope kinematics of the '{model.coupling}' model")
+    if model.beam.hub_radius > HUB_RADIUS_WARN * L:
+        notes.append(f"hub radius {model.beam.hub_radius:g} m is over {HUB_RADIUS_WARN:g} beam lengths")
+    return notes
+
+
 def _integrate(sys_dae: SystemDAE, oracle, solver, grid, x0, z0, opts, progress, n_q: int = 1,
-               diverged: float = np.inf):
+               diverged: float = np.inf, chunks: int | None = None):
     """Integrate chunk by chunk; returns states, accelerations (IDAS), work, ``None`` or
     ``(t_fail, reason)``, and the number of steps.
 
@@ -422,7 +518,11 @@ def _integrate(sys_dae: SystemDAE, oracle, solver, grid, x0, z0, opts, progress,
     n_int = len(grid) - 1
     steps = np.diff(grid)
     uniform = np.allclose(steps, steps[0], rtol=1e-9, atol=0)
-    chunk = max(1, math.ceil(n_int / 10)) if uniform and n_int > 40 and progress.enabled is not False else n_int
+    if chunks is None:
+        chunks = 10 if uniform and n_int > 40 and progress.enabled is not False else 1
+    elif not (isinstance(chunks, int) and chunks >= 1):
+        raise bad_value("chunks", chunks, "an integer >= 1 or None")
+    chunk = max(1, math.ceil(n_int / chunks))
     n_steps = [0]
     if sys_dae.n_z:
         opts = {"calc_ic": False, **opts}
@@ -462,7 +562,10 @@ def _integrate(sys_dae: SystemDAE, oracle, solver, grid, x0, z0, opts, progress,
         k = min(size, end - i)
         try:
             xs, zs, ws = run(k, i)
-        except RuntimeError as err:
+        except (RuntimeError, KeyboardInterrupt) as err:
+            if is_interrupt(err):               # CasADi turns Ctrl-C into a RuntimeError: never retried
+                progress.close()
+                return X, Z, W, (grid[i], INTERRUPTED), n_steps[0]
             if k == 1:
                 progress.close()
                 return X, Z, W, (grid[i], _reason(err)), n_steps[0]

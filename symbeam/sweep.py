@@ -46,7 +46,8 @@ import numpy as np
 
 from .bases import BASES
 from .beam import Beam
-from .errors import bad_value
+from .errors import Interrupted, bad_value
+from .limits import MAX_SWEEP_POINTS
 from .model import HubBeamModel
 
 
@@ -177,6 +178,10 @@ class SweepResult:
         Wall-clock time of the whole sweep (submission to last result).
     executor : str
         What ran it (``"in-process"`` or the executor's class name).
+    errors : tuple
+        ``None`` for a point that gave its value, else the exception it raised (its value and
+        run are then ``None``): a point that failed, whose worker crashed, or that an interrupt
+        kept from running.
     """
 
     points: tuple
@@ -184,6 +189,21 @@ class SweepResult:
     runs: tuple
     seconds: float
     executor: str
+    errors: tuple = ()
+
+    @property
+    def failed(self) -> list[int]:
+        """Indices of the points without a value."""
+        return [i for i, e in enumerate(self.errors) if e is not None]
+
+    def raise_errors(self) -> "SweepResult":
+        """Raise the first point's error (in point order) with this result as its ``sweep``
+        attribute, so that the other points' values stay at hand; else return ``self``."""
+        for i in self.failed:
+            err = self.errors[i]
+            err.sweep = self
+            raise err
+        return self
 
     def __len__(self) -> int:
         return len(self.points)
@@ -201,20 +221,20 @@ class SweepResult:
     @property
     def workers(self) -> set:
         """The distinct ``(host, pid)`` that ran points."""
-        return {(r.host, r.pid) for r in self.runs}
+        return {(r.host, r.pid) for r in self.runs if r is not None}
 
     @property
     def models_built(self) -> dict:
         """Models derived by each worker ``(host, pid)`` through :func:`model_for` (cumulative per process)."""
         out: dict = {}
-        for r in self.runs:
+        for r in filter(None, self.runs):
             out[(r.host, r.pid)] = max(out.get((r.host, r.pid), 0), r.models_built)
         return out
 
     @property
     def busy_seconds(self) -> float:
         """Sum of the points' own run times (the serial cost)."""
-        return float(sum(r.seconds for r in self.runs))
+        return float(sum(r.seconds for r in self.runs if r is not None))
 
 
 def _run_point(fn: Callable, kwargs: dict) -> tuple[Any, PointRun]:
@@ -226,7 +246,7 @@ def _run_point(fn: Callable, kwargs: dict) -> tuple[Any, PointRun]:
 
 def sweep(fn: Callable, points: Sequence[Mapping] | Mapping[str, Iterable], *,
           fixed: Mapping | None = None,
-          executor: concurrent.futures.Executor | None = None) -> SweepResult:
+          executor: concurrent.futures.Executor | None = None, on_error: str = "raise") -> SweepResult:
     """Evaluate ``fn(**fixed, **point)`` at every point and collect the results in order.
 
     Parameters
@@ -242,6 +262,11 @@ def sweep(fn: Callable, points: Sequence[Mapping] | Mapping[str, Iterable], *,
         Anything with ``submit`` returning futures: ``None`` (default) runs in this process,
         one point after the other; :func:`process_pool` gives local processes;
         ``distributed.Client(...).get_executor()`` a Dask cluster.
+    on_error : {"raise", "keep"}
+        Every point runs whatever the others do; a point that raises (or whose worker dies)
+        is recorded in :attr:`SweepResult.errors`. ``"raise"`` then raises the first error
+        (see :meth:`SweepResult.raise_errors`: the result is its ``sweep`` attribute);
+        ``"keep"`` returns the result for the caller to look at.
 
     Returns
     -------
@@ -250,7 +275,10 @@ def sweep(fn: Callable, points: Sequence[Mapping] | Mapping[str, Iterable], *,
     Raises
     ------
     Exception
-        The first exception raised by ``fn`` (in point order), re-raised as is.
+        With ``on_error="raise"``, the first exception raised by ``fn`` (in point order).
+    symbeam.errors.Interrupted
+        On Ctrl-C: the pending points are cancelled and ``partial`` holds the result with the
+        points done so far (the others have an ``Interrupted`` error).
     """
     if not callable(fn):
         raise bad_value("fn", fn, "a callable of keyword arguments")
@@ -265,17 +293,38 @@ def sweep(fn: Callable, points: Sequence[Mapping] | Mapping[str, Iterable], *,
         raise bad_value("fixed", sorted(fixed), f"names that are not also point parameters ({clash})")
     if executor is not None and not callable(getattr(executor, "submit", None)):
         raise bad_value("executor", executor, "None or a concurrent.futures.Executor (anything with submit)")
+    if on_error not in ("raise", "keep"):
+        raise bad_value("on_error", on_error, "'raise' or 'keep'")
+    if len(points) > MAX_SWEEP_POINTS:
+        raise bad_value("points", f"{len(points)} points", f"at most {MAX_SWEEP_POINTS} points a sweep")
     start = time.perf_counter()
-    if executor is None:
-        outs = [_run_point(fn, {**fixed, **p}) for p in points]
-        name = "in-process"
-    else:
-        futures = [executor.submit(_run_point, fn, {**fixed, **p}) for p in points]
-        outs = [f.result() for f in futures]
-        name = type(executor).__name__
-    seconds = time.perf_counter() - start
-    return SweepResult(points=tuple(points), values=tuple(v for v, _ in outs),
-                       runs=tuple(r for _, r in outs), seconds=seconds, executor=name)
+    name = "in-process" if executor is None else type(executor).__name__
+    outs: list = [None] * len(points)
+    futures = None
+    try:
+        if executor is not None:
+            futures = [executor.submit(_run_point, fn, {**fixed, **p}) for p in points]
+        for i, p in enumerate(points):
+            try:
+                outs[i] = futures[i].result() if futures else _run_point(fn, {**fixed, **p})
+            except Exception as err:     # a failing point, or a crashed worker (BrokenProcessPool)
+                outs[i] = err
+    except KeyboardInterrupt:
+        for f in futures or ():
+            f.cancel()
+        done = sum(o is not None for o in outs)
+        result = _result(points, outs, start, name, Interrupted())
+        raise Interrupted(f"{done} of {len(points)} points", partial=result) from None
+    result = _result(points, outs, start, name)
+    return result.raise_errors() if on_error == "raise" else result
+
+
+def _result(points, outs, start, name, missing=None) -> SweepResult:
+    errors = tuple(o if isinstance(o, BaseException) else (missing if o is None else None) for o in outs)
+    ok = [None if e is not None else o for o, e in zip(outs, errors)]
+    return SweepResult(points=tuple(points), values=tuple(o and o[0] for o in ok),
+                       runs=tuple(o and o[1] for o in ok), seconds=time.perf_counter() - start,
+                       executor=name, errors=errors)
 
 
 def process_pool(workers: int | None = None, start_method: str = "spawn") -> concurrent.futures.ProcessPoolExecutor:
@@ -294,5 +343,20 @@ def process_pool(workers: int | None = None, start_method: str = "spawn") -> con
     methods = multiprocessing.get_all_start_methods()
     if start_method not in methods:
         raise bad_value("start_method", start_method, f"one of {methods}")
-    return concurrent.futures.ProcessPoolExecutor(
-        max_workers=workers, mp_context=multiprocessing.get_context(start_method))
+    return ProcessPoolExecutor(max_workers=workers, mp_context=multiprocessing.get_context(start_method))
+
+
+class ProcessPoolExecutor(concurrent.futures.ProcessPoolExecutor):
+    """A process pool that, left by an exception (Ctrl-C), cancels what is pending and
+    terminates its workers instead of waiting for them: no orphan keeps computing."""
+
+    def __exit__(self, exc_type, exc, tb):
+        if exc_type is None:
+            return super().__exit__(exc_type, exc, tb)
+        processes = list((getattr(self, "_processes", None) or {}).values())
+        self.shutdown(wait=False, cancel_futures=True)
+        for proc in processes:
+            proc.terminate()
+        for proc in processes:
+            proc.join(timeout=5)
+        return False

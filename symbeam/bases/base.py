@@ -6,6 +6,7 @@ import abc
 from typing import ClassVar
 
 import numpy as np
+import scipy.sparse as sp
 
 from ..bc import End, parse_bc
 from ..errors import bad_value
@@ -71,6 +72,16 @@ class ShapeBasis(abc.ABC):
     def raw_dofs(self) -> int:
         """Transverse DOFs before boundary conditions (the paper's DOF count; modes for AMM)."""
 
+    def transverse_sparse(self, x, d: int = 0) -> sp.csr_matrix:
+        """:meth:`transverse` stored sparsely (a point sees only the functions that do not vanish
+        there), so that memory grows with the points, not points x functions. This default
+        evaluates the dense functions a block of points at a time; a local basis overrides it."""
+        return _blocked(self.transverse, self._check_x(x), d, self.n_transverse)
+
+    def axial_sparse(self, x, d: int = 0) -> sp.csr_matrix:
+        """:meth:`axial` stored sparsely (see :meth:`transverse_sparse`)."""
+        return _blocked(self.axial, self._check_x(x), d, self.n_axial)
+
     # --- shared ---------------------------------------------------------------------
     @property
     def n_transverse(self) -> int:
@@ -120,16 +131,17 @@ class ShapeBasis(abc.ABC):
         """
         a, b = self.breakpoints[:-1, None], self.breakpoints[1:, None]
         x = (a + (b - a) * np.linspace(0.0, 1.0, 33)).ravel()      # 33 even points a cell
-        scales = np.concatenate([np.abs(self.axial(x)).max(axis=0), np.abs(self.transverse(x)).max(axis=0)])
+        scales = np.concatenate([abs(f(x)).max(axis=0).toarray().ravel()
+                                 for f in (self.axial_sparse, self.transverse_sparse)])
         return np.where(scales > 0, scales, 1.0)
 
     def gram(self, field: str, d: int = 0) -> np.ndarray:
         """``int Phi^(d)T Phi^(d) dx`` for ``field`` ``"transverse"`` or ``"axial"``."""
-        fun = {"transverse": self.transverse, "axial": self.axial}[field]
+        fun = {"transverse": self.transverse_sparse, "axial": self.axial_sparse}[field]
         p = self.degree if self.degree is not None else 0
         x, w, _ = self.quadrature(2 * p)
         phi = fun(x, d)
-        return phi.T @ (w[:, None] * phi)
+        return (phi.T @ phi.multiply(w[:, None])).toarray()
 
     def bending_stiffness(self, EI: float = 1.0) -> np.ndarray:
         """Stiffness of ``1/2 int EI (w2'')^2 dx``."""
@@ -150,7 +162,7 @@ class ShapeBasis(abc.ABC):
         """Generalised force of a uniform transverse load ``q`` (N/m)."""
         p = self.degree if self.degree is not None else 0
         x, w, _ = self.quadrature(p)
-        return q * (w @ self.transverse(x))
+        return q * (self.transverse_sparse(x).T @ w)
 
     def point_load(self, x0: float, force: float = 1.0) -> np.ndarray:
         """Generalised force of a transverse point force at ``x0``."""
@@ -196,24 +208,45 @@ def check_nodes(nodes, length: float | None, minimum: int, name: str = "nodes") 
     return nodes
 
 
-def linear_hats(nodes: np.ndarray, x: np.ndarray, d: int) -> np.ndarray:
-    """Hat functions of ``nodes`` (``d = 0``) or their slopes (``d = 1``) at ``x``.
+#: Entries of the dense block in which :meth:`ShapeBasis.transverse_sparse` evaluates a basis.
+BLOCK_ENTRIES = 1 << 20
+
+
+def _blocked(fun, x: np.ndarray, d: int, n: int) -> sp.csr_matrix:
+    rows = max(1, BLOCK_ENTRIES // max(n, 1))
+    blocks = [sp.csr_matrix(fun(x[i:i + rows], d)) for i in range(0, len(x), rows)]
+    return sp.vstack(blocks, format="csr") if blocks else sp.csr_matrix((0, n))
+
+
+def local_matrix(cells: np.ndarray, values: np.ndarray, n: int) -> sp.csr_matrix:
+    """``(len(cells), n)`` sparse matrix whose row ``k`` holds ``values[k]`` in the columns
+    ``cells[k] + (0, 1, ..., m-1)`` (``values`` of shape ``(len(cells), m)``)."""
+    m = values.shape[1]
+    cols = cells[:, None] + np.arange(m)
+    return sp.csr_matrix((values.ravel(), cols.ravel(), np.arange(0, values.size + 1, m)), shape=(len(cells), n))
+
+
+def linear_hats_sparse(nodes: np.ndarray, x: np.ndarray, d: int) -> sp.csr_matrix:
+    """Hat functions of ``nodes`` (``d = 0``) or their slopes (``d = 1``) at ``x``, sparse.
 
     A point on an interior node belongs to the cell on its right; x = L to the last cell.
     """
     n = len(nodes)
     cell = np.clip(np.searchsorted(nodes, x, side="right") - 1, 0, n - 2)
     h = nodes[cell + 1] - nodes[cell]
-    out = np.zeros((len(x), n))
-    rows = np.arange(len(x))
     if d == 0:
         s = (x - nodes[cell]) / h
-        out[rows, cell] = 1.0 - s
-        out[rows, cell + 1] = s
+        values = np.stack([1.0 - s, s], axis=1)
     elif d == 1:
-        out[rows, cell] = -1.0 / h
-        out[rows, cell + 1] = 1.0 / h
-    return out
+        values = np.stack([-1.0 / h, 1.0 / h], axis=1)
+    else:
+        values = np.zeros((len(x), 2))
+    return local_matrix(cell, values, n)
+
+
+def linear_hats(nodes: np.ndarray, x: np.ndarray, d: int) -> np.ndarray:
+    """:func:`linear_hats_sparse` as a dense array."""
+    return linear_hats_sparse(nodes, x, d).toarray()
 
 
 def free_columns(n: int, fixed_first: bool, fixed_last: bool) -> np.ndarray:

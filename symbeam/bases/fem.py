@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..errors import bad_value
-from .base import ShapeBasis, check_nodes, free_columns, linear_hats
+from .base import ShapeBasis, check_nodes, free_columns, linear_hats_sparse, local_matrix
 
 
 def _hermite(s: np.ndarray, h: np.ndarray, d: int) -> np.ndarray:
@@ -89,15 +89,17 @@ class HermiteFEM(ShapeBasis):
         return [f"u[{i}]" for i in self._free_axial]
 
     def transverse(self, x, d: int = 0) -> np.ndarray:
+        return self.transverse_sparse(x, d).toarray()
+
+    def axial(self, x, d: int = 0) -> np.ndarray:
+        return self.axial_sparse(x, d).toarray()
+
+    def transverse_sparse(self, x, d: int = 0):
         x = self._check_x(x)
         nodes = self.nodes
         e = np.clip(np.searchsorted(nodes, x, side="right") - 1, 0, len(nodes) - 2)
         h = nodes[e + 1] - nodes[e]
-        local = _hermite((x - nodes[e]) / h, h, d)
-        out = np.zeros((len(x), 2 * len(nodes)))
-        rows = np.arange(len(x))[:, None]
-        out[rows, 2 * e[:, None] + np.arange(4)] = local
-        return out[:, self._free]
+        return local_matrix(2 * e, _hermite((x - nodes[e]) / h, h, d), 2 * len(nodes))[:, self._free]
 
-    def axial(self, x, d: int = 0) -> np.ndarray:
-        return linear_hats(self.nodes, self._check_x(x), d)[:, self._free_axial]
+    def axial_sparse(self, x, d: int = 0):
+        return linear_hats_sparse(self.nodes, self._check_x(x), d)[:, self._free_axial]

@@ -6,7 +6,7 @@ import numpy as np
 
 from ..bc import End
 from ..errors import bad_value
-from .base import ShapeBasis, check_nodes, free_columns, linear_hats
+from .base import ShapeBasis, check_nodes, free_columns, linear_hats_sparse
 
 
 class NSPIM(ShapeBasis):
@@ -77,13 +77,19 @@ class NSPIM(ShapeBasis):
         return [f"u[{i}]" for i in self._free_axial]
 
     def transverse(self, x, d: int = 0) -> np.ndarray:
+        return self.transverse_sparse(x, d).toarray()
+
+    def axial(self, x, d: int = 0) -> np.ndarray:
+        return self.axial_sparse(x, d).toarray()
+
+    def transverse_sparse(self, x, d: int = 0):
         if d >= 2:
             raise bad_value("d", d, "0 or 1: NS-PIM functions are piecewise linear; its curvature is "
                             "the smoothed one of bending_stiffness()/curvature_operator()")
-        return linear_hats(self.nodes, self._check_x(x), d)[:, self._free]
+        return linear_hats_sparse(self.nodes, self._check_x(x), d)[:, self._free]
 
-    def axial(self, x, d: int = 0) -> np.ndarray:
-        return linear_hats(self.nodes, self._check_x(x), d)[:, self._free_axial]
+    def axial_sparse(self, x, d: int = 0):
+        return linear_hats_sparse(self.nodes, self._check_x(x), d)[:, self._free_axial]
 
     def curvature_operator(self) -> tuple[np.ndarray, np.ndarray]:
         """Rows ``B_n`` giving the smoothed curvatures from the free DOFs, and the lengths ``l_s,n``."""

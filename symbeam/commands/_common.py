@@ -3,13 +3,82 @@
 from __future__ import annotations
 
 import argparse
+import os
+from pathlib import Path
 
 from ..bases import BASES
 from ..beam import Beam
 from ..cases import PAPER_SIZES
 from ..energies import COUPLINGS
+from ..errors import Interrupted, SimulationError, bad_value
 from ..model import HubBeamModel
 from ..simulate import SOLVERS, simulate
+
+#: The flag that sets each basis's size.
+SIZE_FLAGS = {"nspim": "nodes", "fem": "elements", "amm": "modes"}
+#: Integrator calls of a CLI run: what a failure or Ctrl-C keeps is the chunks completed.
+CHUNKS = 20
+
+
+def output_path(flag: str, value, suffixes: tuple[str, ...] = ()) -> Path | None:
+    """``value`` as an output path, checked before any computation: not empty, not a directory,
+    in a writable folder (missing folders are made), its suffix one of ``suffixes`` (when given)."""
+    if value is None:
+        return None
+    if str(value).strip() == "":
+        raise bad_value(flag, str(value), "a file name (not empty)")
+    path = Path(value)
+    if path.is_dir():
+        raise bad_value(flag, str(value), "a file name, not a directory")
+    if suffixes and path.suffix.lower() not in suffixes:
+        raise bad_value(flag, str(value), f"a file name ending in one of {', '.join(suffixes)}")
+    folder = path.absolute().parent            # missing folders are made: the nearest existing one counts
+    while not folder.exists():
+        folder = folder.parent
+    if not folder.is_dir():
+        raise bad_value(flag, str(value), f"a path whose folders can be made ({folder} is a file)")
+    if not os.access(folder, os.W_OK | os.X_OK) or (path.exists() and not os.access(path, os.W_OK)):
+        raise bad_value(flag, str(value), f"a path that can be written (permission denied in {folder})")
+    return path
+
+
+def output_paths(args, flags: dict[str, tuple[str, ...]]) -> dict[str, Path]:
+    """The requested outputs among ``flags`` (attribute -> allowed suffixes), each checked by
+    :func:`output_path`; the same file twice is refused."""
+    out = {}
+    for name, suffixes in flags.items():
+        path = output_path(f"--{name.replace('_', '-')}", getattr(args, name, None), suffixes)
+        if path is not None:
+            if path.resolve() in {p.resolve() for p in out.values()}:
+                raise bad_value(f"--{name}", str(path), "a file not also given to another output")
+            out[name] = path
+    return out
+
+
+def plot_suffixes() -> tuple[str, ...]:
+    """The figure formats matplotlib writes (``.png``, ``.pdf``, ``.svg``, ...)."""
+    from matplotlib.figure import Figure
+    return tuple(f".{k}" for k in Figure().canvas.get_supported_filetypes())
+
+
+def write_all(outputs: dict, writers: dict) -> list[str]:
+    """Call ``writers[name](path)`` for every output; returns the paths written."""
+    written = []
+    for name, path in outputs.items():
+        writers[name](path)
+        written.append(str(path))
+    return written
+
+
+def keep_partial(err: BaseException, outputs: dict, writers_of) -> None:
+    """Write the ``partial`` result an error carries to every requested output, marked as
+    partial, and note the files on the error (``err.written``) for the CLI's message."""
+    partial = getattr(err, "partial", None)
+    if partial is None or not outputs:
+        return
+    status = "interrupted" if isinstance(err, KeyboardInterrupt) else "failed"
+    partial = partial.marked(status, " ".join(str(err).split())) if hasattr(partial, "marked") else partial
+    err.written = write_all(outputs, writers_of(partial))
 
 
 def add_simulation_arguments(p: argparse.ArgumentParser) -> None:
@@ -42,9 +111,13 @@ def add_simulation_arguments(p: argparse.ArgumentParser) -> None:
 
 
 def basis_size(args) -> int:
-    """The size flag that belongs to ``args.basis``, or the paper's size."""
-    flag = {"nspim": "nodes", "fem": "elements", "amm": "modes"}.get(args.basis, "nodes")
-    value = getattr(args, flag)
+    """The size flag that belongs to ``args.basis``, or the paper's size; a size flag of
+    another basis is an error."""
+    for basis, other in SIZE_FLAGS.items():
+        if basis != args.basis and getattr(args, other, None) is not None:
+            raise bad_value(f"--{other}", getattr(args, other),
+                            f"only with --basis {basis} (this run uses --basis {args.basis})")
+    value = getattr(args, SIZE_FLAGS.get(args.basis, "nodes"))
     return PAPER_SIZES.get(args.basis, 11) if value is None else value
 
 
@@ -55,11 +128,17 @@ def beam_from(args) -> Beam:
 
 
 def run_and_report(args, drive, window: tuple[float, float]) -> int:
-    """Derive, simulate, print a summary and write the requested files."""
+    """Derive, simulate, print a summary and write the requested files (the part computed
+    when the run fails or is interrupted, marked as partial)."""
+    outputs = output_paths(args, {"json": (), "csv": (), "npz": (), "plot": plot_suffixes()})
     model = HubBeamModel.build(args.basis, basis_size(args), beam_from(args), args.model)
-    res = simulate(model, drive, t_end=args.t_end, dt=args.dt, solver=args.solver, rtol=args.rtol,
-                   atol=args.atol, progress=False if args.quiet else None,
-                   compiled=getattr(args, "compiled", False))
+    try:
+        res = simulate(model, drive, t_end=args.t_end, dt=args.dt, solver=args.solver, rtol=args.rtol,
+                       atol=args.atol, progress=False if args.quiet else None,
+                       compiled=getattr(args, "compiled", False), chunks=CHUNKS)
+    except (SimulationError, Interrupted) as err:
+        keep_partial(err, outputs, _writers)
+        raise
     t0, t1 = window
     inside = res.window(t0, t1).any()
     print(f"{model.describe().splitlines()[0]}")
@@ -75,9 +154,10 @@ def run_and_report(args, drive, window: tuple[float, float]) -> int:
     width = max(len(k) for k, _ in rows)
     for k, v in rows:
         print(f"  {k:<{width}}  {v}")
-    for path, save in ((args.json, res.save_json), (args.csv, res.save_csv), (args.npz, res.save_npz),
-                       (args.plot, res.plot_tip)):
-        if path:
-            save(path)
-            print(f"wrote {path}")
+    for path in write_all(outputs, _writers(res)):
+        print(f"wrote {path}")
     return 0
+
+
+def _writers(res) -> dict:
+    return {"json": res.save_json, "csv": res.save_csv, "npz": res.save_npz, "plot": res.plot_tip}

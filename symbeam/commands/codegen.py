@@ -19,9 +19,9 @@ from ..bases import BASES
 from ..cases import CASES, PAPER_SIZES, get
 from ..codegen import FORMS, compile_library, find_compiler, functions, write_sources
 from ..energies import COUPLINGS
+from ..errors import bad_value
 from ..model import HubBeamModel
-
-_SIZE_FLAG = {"nspim": "nodes", "fem": "elements", "amm": "modes"}
+from ._common import basis_size, output_path
 
 
 def add_parser(subparsers) -> argparse.ArgumentParser:
@@ -48,9 +48,10 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
 
 def run(args: argparse.Namespace) -> int:
     case = get(args.case)
-    flag = _SIZE_FLAG.get(args.basis, "nodes")
-    size = getattr(args, flag)
-    size = PAPER_SIZES.get(args.basis, 11) if size is None else size
+    size = basis_size(args)
+    if args.out.name == "" or args.out.exists() and not args.out.is_dir():
+        raise bad_value("--out", str(args.out), "a folder to write the sources into (its last part names them)")
+    output_path("--out", args.out / "x.c" if args.out.is_dir() else args.out)
     start = time.perf_counter()
     model = HubBeamModel.build(args.basis, size, case.beam, args.model)
     gen = functions(model, case.drive, args.form)

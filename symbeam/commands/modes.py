@@ -26,9 +26,11 @@ import numpy as np
 from ..bases import BASES
 from ..beam import NAMED_BEAMS, Beam
 from ..energies import COUPLINGS
-from ..errors import bad_value
+from ..errors import Interrupted, SymbeamError, bad_value
+from ..limits import MAX_SWEEP_POINTS
 from ..modal import campbell
 from ..sweep import ModelSpec, process_pool
+from ._common import keep_partial, output_paths, plot_suffixes, write_all
 
 #: Default size of each basis and the flag that sets it.
 SIZES = {"nspim": ("nodes", 41), "fem": ("elements", 20), "amm": ("modes_basis", 10)}
@@ -72,11 +74,17 @@ def parse_gamma(text: str) -> np.ndarray:
             start, stop, step = (float(v) for v in text.split(":"))
             if not (step > 0 and stop >= start and math.isfinite(stop - start)):
                 raise ValueError
-            n = int(math.floor((stop - start) / step + 1e-9))
+            n = (stop - start) / step
+            if n >= MAX_SWEEP_POINTS:
+                raise bad_value("--gamma", text, f"at most {MAX_SWEEP_POINTS} spin rates (this gives "
+                                                 f"{n + 1:.3g}): a larger STEP or a shorter range")
+            n = int(math.floor(n + 1e-9))
             values = start + step * np.arange(n + 1)
         else:
             values = np.array([float(v) for v in text.split(",")])
-    except ValueError:
+    except ValueError as err:
+        if "spin rates" in str(err):
+            raise
         raise bad_value("--gamma", text, "START:STOP:STEP with STEP > 0 and STOP >= START, or a comma list") from None
     if values.size == 0 or not np.all(np.isfinite(values)):
         raise bad_value("--gamma", text, "finite spin rates")
@@ -109,7 +117,12 @@ def _executor(args: argparse.Namespace):
         except ImportError:
             raise bad_value("--scheduler", args.scheduler,
                             "an address used with Dask installed (pip install 'symbeam[distributed]')") from None
-        return _dask_executor(Client(args.scheduler))
+        try:
+            client = Client(args.scheduler, timeout=10)
+        except (OSError, TimeoutError) as err:
+            raise bad_value("--scheduler", args.scheduler, f"the address of a running Dask scheduler "
+                                                           f"(connecting failed: {err})") from None
+        return _dask_executor(client)
     if args.workers < 1:
         raise bad_value("--workers", args.workers, "an integer >= 1")
     return process_pool(args.workers) if args.workers > 1 else contextlib.nullcontext()
@@ -124,18 +137,30 @@ def _dask_executor(client):
 
 
 def run(args: argparse.Namespace) -> int:
+    outputs = output_paths(args, {"json": (), "plot": plot_suffixes()})
     spec = spec_from(args)
     gamma = parse_gamma(args.gamma)
-    with _executor(args) as executor:
-        diagram = campbell(spec, gamma, args.modes, gyroscopic=not args.no_gyroscopic, executor=executor)
+    try:
+        with _executor(args) as executor:
+            diagram = campbell(spec, gamma, args.modes, gyroscopic=not args.no_gyroscopic, executor=executor)
+    except Interrupted as err:
+        keep_partial(err, outputs, _writers)
+        raise
     print(diagram.table())
-    if not diagram.stable.all():
-        print(f"# unstable (growing) modes at gamma = {diagram.gamma[~diagram.stable].tolist()}")
+    failed = np.array([e is not None for e in diagram.errors], dtype=bool)
+    if not (diagram.stable | failed).all():
+        print(f"# unstable (growing) modes at gamma = {diagram.gamma[~diagram.stable & ~failed].tolist()}")
     print(f"# {len(gamma)} points in {diagram.sweep.seconds:.2f} s ({diagram.sweep.executor}, "
           f"{len(diagram.sweep.workers)} worker process(es))")
-    if args.json:
-        print(f"# wrote {diagram.save_json(args.json)}")
-    if args.plot:
-        diagram.plot(args.plot)
-        print(f"# wrote {args.plot}")
+    for path in write_all(outputs, _writers(diagram)):
+        print(f"# wrote {path}")
+    if failed.any():
+        first = int(np.argmax(failed))
+        raise SymbeamError(f"{failed.sum()} of {len(gamma)} spin rates failed (gamma = "
+                           f"{diagram.gamma[failed].tolist()}), the first: {diagram.errors[first]}; "
+                           "the others are in the table and outputs (NaN where failed)")
     return 0
+
+
+def _writers(diagram) -> dict:
+    return {"json": diagram.save_json, "plot": diagram.plot}

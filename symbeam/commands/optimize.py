@@ -16,14 +16,13 @@ from __future__ import annotations
 
 import argparse
 import json
-import sys
 from pathlib import Path
 
 from ..bases import BASES
 from ..beam import Beam
-from ..errors import SymbeamError
 from ..model import HubBeamModel
 from ..optimize import OBJECTIVES, PROFILES, Collocation, Reduction, Slew, compare
+from ._common import output_paths, plot_suffixes, write_all
 
 
 def add_parser(subparsers) -> argparse.ArgumentParser:
@@ -70,26 +69,24 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
 
 
 def run(args: argparse.Namespace) -> int:
+    outputs = output_paths(args, {"json": (), "plot": plot_suffixes()})
     beam = Beam.named("wu-haug").replace(hub_inertia=args.hub_inertia)
     model = HubBeamModel.build(args.basis, args.nodes, beam)
-    try:
-        reduction = None if args.full_model else Reduction(args.modes, args.axial_modes)
-        problem = Slew(model, args.angle, args.time, profile=args.control, intervals=args.intervals,
-                       tau_max=args.tau_max, rate_max=args.rate_max, objective=args.objective,
-                       weight=args.weight, smoothing=args.smoothing,
-                       rest_deformation=False if args.free_end else "all", rest_torque=not args.free_end,
-                       reduction=reduction, scheme=Collocation(args.degree, args.substeps, points=args.points))
-        solution = problem.solve(verbose=args.verbose, max_time=args.max_time, accept_unconverged=True)
-        report = compare(solution, after=args.after)
-    except (SymbeamError, ValueError) as err:
-        print(f"symbeam optimize: error: {err}", file=sys.stderr)
-        return 2
+    reduction = None if args.full_model else Reduction(args.modes, args.axial_modes)
+    problem = Slew(model, args.angle, args.time, profile=args.control, intervals=args.intervals,
+                   tau_max=args.tau_max, rate_max=args.rate_max, objective=args.objective,
+                   weight=args.weight, smoothing=args.smoothing,
+                   rest_deformation=False if args.free_end else "all", rest_torque=not args.free_end,
+                   reduction=reduction, scheme=Collocation(args.degree, args.substeps, points=args.points))
+    solution = problem.solve(verbose=args.verbose, max_time=args.max_time, accept_unconverged=True)
+    report = compare(solution, after=args.after)
     print(report.summary())
-    if args.json is not None:
-        args.json.parent.mkdir(parents=True, exist_ok=True)
-        args.json.write_text(json.dumps(report.to_dict()))
-        print(f"# wrote {args.json}")
-    if args.plot is not None:
-        report.plot(args.plot)
-        print(f"# wrote {args.plot}")
+    writers = {"json": lambda path: _write_text(path, json.dumps(report.to_dict())), "plot": report.plot}
+    for path in write_all(outputs, writers):
+        print(f"# wrote {path}")
     return 0 if solution.stats["success"] else 1
+
+
+def _write_text(path: Path, text: str) -> None:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(text)

@@ -16,6 +16,7 @@ import numpy as np
 from ..bases import BASES, make_basis, size_from_dofs
 from ..exact import exact_deflection
 from ..static import LOAD_KINDS, Load, StaticSolution, solve_static
+from ._common import output_paths
 
 #: End conditions offered on the command line (those with an exact reference).
 BCS = ("cantilever", "simply-simply", "clamped-simply")
@@ -54,15 +55,16 @@ def solve(args: argparse.Namespace) -> tuple[StaticSolution, np.ndarray | None]:
 
 
 def run(args: argparse.Namespace) -> int:
+    outputs = output_paths(args, {"json": ()})
     sol, exact = solve(args)
     print(f"# {sol.basis.describe()}; load {args.load}")
     print(f"{'x':>10} {'v':>14} {'v_exact':>14} {'error':>11}")
     for i, (x, v) in enumerate(zip(sol.x, sol.v)):
         ref = "" if exact is None else f"{exact[i]:14.6e} {v - exact[i]:11.2e}"
         print(f"{x:10.5f} {v:14.6e} {ref}")
-    if args.json is not None:
-        args.json.parent.mkdir(parents=True, exist_ok=True)
-        args.json.write_text(json.dumps({
+    if outputs:
+        outputs["json"].parent.mkdir(parents=True, exist_ok=True)
+        outputs["json"].write_text(json.dumps({
             "x": sol.x.tolist(), "v": sol.v.tolist(),
             "v_exact": None if exact is None else exact.tolist(),
             "basis": args.basis, "dofs": args.dofs, "bc": args.bc, "load": args.load,
