@@ -294,21 +294,62 @@ def compiled_dae(model: HubBeamModel, drive, form: str = "implicit", directory: 
     if key in _LOADED:
         return dataclasses.replace(_LOADED[key], codegen_s=0.0, cached=True)
     directory = Path(directory) if directory is not None else cache_dir()
-    directory.mkdir(parents=True, exist_ok=True)
     lib = directory / f"symbeam_{key}.so"
-    cached = lib.exists()
-    if not cached:
-        with tempfile.TemporaryDirectory(dir=directory) as tmp:
-            try:
-                gen = functions(model, drive, form, sys_dae)
-                sources = write_sources(model, drive, Path(tmp) / f"m{key[:8]}", form, gen)
-                compile_library(sources, lib, compiler)
-            except (subprocess.CalledProcessError, OSError) as err:
-                detail = getattr(err, "stderr", "") or str(err)
-                warnings.warn(f"symbeam: compiling the generated C failed ({detail.strip()[:300]}); "
+    for attempt in range(2):          # a library that fails its digest or its load is rebuilt once
+        cached = attempt == 0 and _verified(lib)
+        try:
+            if not cached:
+                _build(model, drive, form, sys_dae, directory, lib, key, compiler)
+            dae, readout = ca.external("dae", str(lib)), ca.external("readout", str(lib))
+            _check_layout(dae, sys_dae)
+            break
+        except (subprocess.CalledProcessError, OSError) as err:
+            detail = getattr(err, "stderr", "") or str(err)
+            warnings.warn(f"symbeam: compiling the generated C in {directory} failed ({detail.strip()[:300]}); "
+                          "running on the CasADi virtual machine", RuntimeWarning, stacklevel=2)
+            return None
+        except RuntimeError as err:              # CasADi could not load it, or its layout is not this model's
+            if attempt == 1:
+                warnings.warn(f"symbeam: the compiled library {lib} cannot be used ({str(err).strip()[-200:]}); "
                               "running on the CasADi virtual machine", RuntimeWarning, stacklevel=2)
                 return None
-    result = CompiledDAE(dae=ca.external("dae", str(lib)), readout=ca.external("readout", str(lib)),
-                         library=lib, codegen_s=0.0 if cached else time.perf_counter() - start, cached=cached)
+    result = CompiledDAE(dae=dae, readout=readout, library=lib,
+                         codegen_s=0.0 if cached else time.perf_counter() - start, cached=cached)
     _LOADED[key] = result
     return result
+
+
+def _digest(path: Path) -> str:
+    return hashlib.sha256(path.read_bytes()).hexdigest()
+
+
+def _verified(lib: Path) -> bool:
+    """Whether ``lib`` exists and matches the digest written beside it when it was built (a
+    truncated library, or another model's copied over the name, does not)."""
+    try:
+        return lib.exists() and lib.with_suffix(".sha256").read_text().strip() == _digest(lib)
+    except OSError:
+        return False
+
+
+def _build(model, drive, form, sys_dae, directory: Path, lib: Path, key: str, compiler: str) -> None:
+    """Generate and compile ``lib`` (moved into place atomically), then its digest beside it."""
+    directory.mkdir(parents=True, exist_ok=True)
+    with tempfile.TemporaryDirectory(dir=directory) as tmp:
+        gen = functions(model, drive, form, sys_dae)
+        sources = write_sources(model, drive, Path(tmp) / f"m{key[:8]}", form, gen)
+        compile_library(sources, lib, compiler)
+    digest = lib.with_suffix(f".{os.getpid()}.sha256")
+    digest.write_text(_digest(lib))
+    os.replace(digest, lib.with_suffix(".sha256"))
+
+
+def _check_layout(dae: ca.Function, sys_dae: SystemDAE) -> None:
+    """The loaded ``dae`` takes and gives what this model's DAE does (else RuntimeError)."""
+    ref = sys_dae.function()
+    for i in range(ref.n_in()):
+        if dae.sparsity_in(i) != ref.sparsity_in(i):
+            raise RuntimeError(f"input {ref.name_in(i)} of the library has another layout")
+    for i in range(ref.n_out()):
+        if dae.size_out(i) != ref.size_out(i):
+            raise RuntimeError(f"output {ref.name_out(i)} of the library has another size")

@@ -1,0 +1,263 @@
+"""Reliability: one error path in the CLI, nothing computed lost, Ctrl-C honoured, sizes
+bounded, inputs checked where they enter, a compiled-library cache that cannot hurt, sweeps
+that keep every point."""
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import threading
+import warnings
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from symbeam import Beam, HubBeamModel, NSPIM, simulate
+from symbeam.bases import HermiteFEM
+from symbeam.cli import main as cli_main
+from symbeam.drive import AppliedTorque, PrescribedSpin, SineTorque, SpinUp
+from symbeam.errors import Interrupted, SimulationError
+from symbeam.sweep import ModelSpec, process_pool, sweep
+
+ROOT = Path(__file__).resolve().parents[1]
+BEAM = Beam.named("wu-haug")
+
+
+def run_cli(*args, cwd=None):
+    """The CLI in a subprocess: exit status, stdout, stderr."""
+    env = {**os.environ, "PYTHONPATH": str(ROOT)}
+    p = subprocess.run([sys.executable, "-m", "symbeam.cli", *args], capture_output=True, text=True,
+                       env=env, cwd=cwd, timeout=120)
+    return p.returncode, p.stdout, p.stderr
+
+
+# --- 1. one error path ---------------------------------------------------------------
+@pytest.mark.parametrize("args, status, words", [
+    (["torque", "--jh", "0", "--nodes", "5", "--t-end", "0.1"], 2, "hub_inertia"),
+    (["spinup", "--t-end", "1e308"], 2, "t_end/dt"),
+    (["spinup", "--rtol", "0.999"], 2, "rtol"),
+    (["spinup", "--atol", "0.5"], 2, "atol"),
+    (["spinup", "--basis", "nspim", "--modes", "7"], 2, "--modes"),
+    (["codegen", "--basis", "fem", "--nodes", "7", "--out", "x"], 2, "--nodes"),
+    (["spinup", "--nodes", "100000"], 2, "GiB"),
+    (["spinup", "--basis", "amm", "--modes", "100"], 2, "modes"),
+    (["modes", "--gamma", "0:1e7:1"], 2, "--gamma"),
+    (["spinup", "--json", ""], 2, "--json"),
+    (["spinup", "--plot", "x.txt"], 2, "--plot"),
+])
+def test_cli_bad_input_is_one_line_naming_the_argument(args, status, words, capsys):
+    assert cli_main(args) == status
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and words in err and "Traceback" not in err
+
+
+def test_cli_failure_is_status_1_with_partial_outputs_marked(tmp_path):
+    out = tmp_path / "a"
+    status, _, err = run_cli("spinup", "--omega0", "20", "--model", "zero", "--nodes", "5", "--t-end", "8",
+                             "--dt", "0.1", "--quiet", "--json", f"{out}.json", "--csv", f"{out}.csv")
+    lines = [ln for ln in err.strip().splitlines() if "warning" not in ln]
+    assert status == 1 and len(lines) == 1 and "failed at t =" in lines[0] and "partial results" in lines[0]
+    data = json.loads(Path(f"{out}.json").read_text())
+    assert data["status"] == "failed" and "failed at t" in data["error"] and 0 < data["t"][-1] < 8
+    csv = Path(f"{out}.csv").read_text().splitlines()
+    assert csv[0].startswith("# status: failed") and len(csv) == len(data["t"]) + 2
+
+
+def test_cli_checks_outputs_before_computing_and_debug_shows_the_traceback(tmp_path):
+    blocker = tmp_path / "file"
+    blocker.write_text("")
+    status, out, err = run_cli("spinup", "--csv", str(tmp_path / "ok.csv"), "--json", str(blocker / "x.json"))
+    assert status == 2 and "--json" in err and out == "" and not (tmp_path / "ok.csv").exists()
+    status, _, err = run_cli("spinup", "--json", str(tmp_path), "--debug")
+    assert status == 2 and "Traceback" in err and "not a directory" in err.splitlines()[-1]
+    status, _, err = run_cli("spinup", "--npz", str(tmp_path / "r"), "--t-end", "0.05", "--nodes", "3")
+    assert status == 0 and (tmp_path / "r").exists()          # written where asked, not r.npz
+
+
+# --- 3. interrupts ----------------------------------------------------------------------
+def _interrupt_after(seconds):
+    timer = threading.Timer(seconds, lambda: os.kill(os.getpid(), signal.SIGINT))
+    timer.start()
+    return timer
+
+
+def test_ctrl_c_stops_a_simulation_with_its_partial_trajectory():
+    model = HubBeamModel.build("nspim", 11)
+    simulate(model, SineTorque(), t_end=1.0, dt=0.1, progress=False)      # its integrator, built once
+    timer = _interrupt_after(1.0)
+    try:
+        with pytest.raises(KeyboardInterrupt) as info:
+            simulate(model, SineTorque(), t_end=2000.0, dt=0.1, progress=False, chunks=2000)
+    finally:
+        timer.cancel()
+    err = info.value
+    assert isinstance(err, Interrupted) and err.partial.status == "interrupted"
+    assert 0 < err.partial.t[-1] < 2000 and np.all(np.isfinite(err.partial["theta"]))
+
+
+def test_ctrl_c_in_the_cli_writes_partial_output_and_exits_130(tmp_path):
+    env = {**os.environ, "PYTHONPATH": str(ROOT)}
+    p = subprocess.Popen([sys.executable, "-m", "symbeam.cli", "torque", "--nodes", "11", "--t-end", "2000",
+                          "--dt", "0.1", "--quiet", "--json", str(tmp_path / "t.json")],
+                         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env)
+    for _ in range(200):                  # until the run is integrating
+        if p.poll() is not None:
+            break
+        try:
+            p.wait(timeout=0.1)
+        except subprocess.TimeoutExpired:
+            pass
+        if _ in (60,):
+            p.send_signal(signal.SIGINT)
+    _, err = p.communicate(timeout=60)
+    assert p.returncode == 130 and "interrupted at t =" in err and "Traceback" not in err
+    assert json.loads((tmp_path / "t.json").read_text())["status"] == "interrupted"
+
+
+def _interrupts(x):
+    if x == 2:
+        raise KeyboardInterrupt
+    return x
+
+
+def _dies(x):
+    if x == 2:
+        os._exit(3)
+    return x
+
+
+# --- 7. sweeps keep results -------------------------------------------------------------
+def _fails(x):
+    if x == 2:
+        raise ArithmeticError("point 2")
+    return 10 * x
+
+
+def test_sweeps_keep_every_point_and_the_caller_chooses_to_raise():
+    res = sweep(_fails, {"x": [1, 2, 3]}, on_error="keep")
+    assert res.values == (10, None, 30) and res.failed == [1] and isinstance(res.errors[1], ArithmeticError)
+    with pytest.raises(ArithmeticError) as info:
+        sweep(_fails, {"x": [1, 2, 3]})
+    assert info.value.sweep.values == (10, None, 30)
+    with pytest.raises(Interrupted) as info:
+        sweep(_interrupts, {"x": [1, 2, 3]})
+    assert info.value.partial.values[0] == 1 and info.value.partial.failed == [1, 2]
+
+
+def test_a_crashed_worker_loses_only_its_points():
+    with process_pool(1) as ex:
+        first = ex.submit(_dies, 1).result()          # the worker is up
+        res = sweep(_dies, {"x": [1]}, executor=ex, on_error="keep")
+    assert first == 1 and res.values == (1,)
+    with process_pool(1) as ex:
+        res = sweep(_dies, {"x": [1, 2]}, executor=ex, on_error="keep")
+    assert res.failed and all(type(e).__name__ == "BrokenProcessPool" for e in res.errors if e is not None)
+
+
+def test_a_campbell_diagram_keeps_the_good_spin_rates():
+    from symbeam.modal import campbell
+    d = campbell(ModelSpec("fem", 4), [0.0, 1e308, 2.0], 2)
+    assert np.all(np.isfinite(d.omega_bar[[0, 2]])) and np.all(np.isnan(d.omega_bar[1]))
+    assert d.errors[1] is not None and d.to_dict()["errors"][1]
+
+
+# --- 4. sizes -----------------------------------------------------------------------------
+@pytest.mark.parametrize("basis", [NSPIM(2001, 8.0), HermiteFEM(2000, 8.0)])
+def test_shape_functions_are_stored_sparsely(basis):
+    x = np.linspace(0, 8.0, 50001)
+    for f in (basis.transverse_sparse, basis.axial_sparse):
+        S = f(x)
+        assert S.shape[0] == len(x) and S.nnz <= 4 * len(x)
+    small = type(basis)(7, 8.0)
+    xs = np.linspace(0, 8.0, 41)
+    for d in (0, 1):
+        assert np.array_equal(small.transverse_sparse(xs, d).toarray(), small.transverse(xs, d))
+
+
+def test_impossible_sizes_are_refused_up_front_with_an_estimate(monkeypatch):
+    monkeypatch.setenv("SYMBEAM_MEMORY_GIB", "1")
+    with pytest.raises(ValueError, match=r"GiB needed"):
+        HubBeamModel.build("nspim", 3000)
+    with pytest.raises(ValueError, match="t_end/dt"):
+        simulate(HubBeamModel.build("nspim", 3), SpinUp(), t_end=20.0, dt=1e-7)
+
+
+# --- 5. validation ----------------------------------------------------------------------------
+def test_inputs_are_checked_where_they_enter():
+    model = HubBeamModel.build("nspim", 5)
+    for kw, name in (({"rtol": 0.5}, "rtol"), ({"atol": 0.1}, "atol"), ({"rtol": float("nan")}, "rtol")):
+        with pytest.raises(ValueError, match=name):
+            simulate(model, SpinUp(), t_end=0.1, **kw)
+    with pytest.raises(ValueError, match="drive"):
+        simulate(model, PrescribedSpin(float("nan")), t_end=0.1)
+    with pytest.raises(ValueError, match="drive.theta0"):
+        simulate(model, AppliedTorque(1.0, theta0=float("inf")), t_end=0.1)
+    with pytest.raises(ValueError, match="t = 0.05"):
+        import casadi as ca
+        simulate(model, AppliedTorque(lambda t: ca.if_else(t > 0.04, ca.inf, 0.0)), t_end=0.1)
+
+
+def test_zero_hub_inertia_works_on_fem_and_is_refused_with_the_reason_on_nspim():
+    beam = BEAM.replace(hub_inertia=0.0)
+    res = simulate(HubBeamModel.build("fem", 3, beam), SineTorque(), t_end=0.2, progress=False)
+    assert res["theta"][-1] > 0
+    with pytest.raises(ValueError, match="counter-rotation"):
+        simulate(HubBeamModel.build("nspim", 5, beam), SineTorque(), t_end=0.2)
+    # with a hub radius the counter-rotation moves the beam: NS-PIM runs
+    res = simulate(HubBeamModel.build("nspim", 5, beam.replace(hub_radius=0.5)), SineTorque(), t_end=0.2,
+                   progress=False)
+    assert res["theta"][-1] > 0
+
+
+def test_results_outside_the_model_validity_are_flagged():
+    model = HubBeamModel.build("nspim", 5, BEAM.replace(E=1e8))
+    with pytest.warns(RuntimeWarning, match="small-slope"):
+        res = simulate(model, SpinUp(4.0, 15.0), t_end=3.0, dt=0.1, progress=False)
+    assert any("beam length" in w for w in res.meta["warnings"])
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        assert simulate(HubBeamModel.build("nspim", 5), SpinUp(), t_end=0.5).meta["warnings"] == []
+
+
+# --- 6. the compiled-library cache -------------------------------------------------------------
+CACHED_RUN = """
+import json, sys, warnings
+from symbeam import HubBeamModel, SpinUp, simulate
+with warnings.catch_warnings(record=True) as caught:
+    warnings.simplefilter("always")
+    res = simulate(HubBeamModel.build("nspim", int(sys.argv[1])), SpinUp(), t_end=0.5, compiled=True)
+print(json.dumps({"compiled": res.meta["compiled"], "tip": res["tip_uy"].tolist(),
+                  "warnings": [str(w.message) for w in caught]}))
+"""
+
+
+def _cached_run(nodes, cache):
+    env = {**os.environ, "PYTHONPATH": str(ROOT), "SYMBEAM_CACHE": str(cache)}
+    p = subprocess.run([sys.executable, "-c", CACHED_RUN, str(nodes)], capture_output=True, text=True,
+                       env=env, timeout=300)
+    assert p.returncode == 0, p.stderr[-2000:]
+    return json.loads(p.stdout)
+
+
+def test_a_damaged_or_foreign_library_is_rebuilt_and_an_unusable_cache_falls_back(tmp_path):
+    """Each run in a fresh process, as a user's next run would load the cache."""
+    from symbeam import codegen
+    if codegen.find_compiler() is None:
+        pytest.skip("no C compiler")
+    ref = simulate(HubBeamModel.build("nspim", 3), SpinUp(), t_end=0.5)["tip_uy"]
+    assert _cached_run(3, tmp_path)["compiled"] and _cached_run(4, tmp_path)["compiled"]
+    assert all(p.with_suffix(".sha256").exists() for p in tmp_path.glob("symbeam_*.so"))
+    lib3, lib4 = sorted(tmp_path.glob("symbeam_*.so"), key=lambda p: p.stat().st_mtime)[:2]
+    for damaged in (lib3.read_bytes()[:100], lib4.read_bytes()):       # truncated; another model's
+        tmp = tmp_path / "damaged"
+        tmp.write_bytes(damaged)
+        os.replace(tmp, lib3)
+        run = _cached_run(3, tmp_path)
+        assert run["compiled"] and np.allclose(run["tip"], ref, atol=1e-9)
+    blocker = tmp_path / "file"
+    blocker.write_text("")
+    run = _cached_run(3, blocker / "cache")
+    assert not run["compiled"] and any("virtual machine" in w for w in run["warnings"])
+    assert np.allclose(run["tip"], ref, atol=1e-12)
