@@ -191,6 +191,10 @@ class ShapeBasis(abc.ABC):
 # ------------------------------------------------------------------------------------
 # Piecewise-linear functions on a node set, shared by NS-PIM (both fields) and by the
 # axial bar elements of FEM.
+#: Shortest cell accepted, as a fraction of the beam length.
+MIN_CELL = 1e-9
+
+
 def check_nodes(nodes, length: float | None, minimum: int, name: str = "nodes") -> np.ndarray:
     """Validate a node coordinate array (sorted, distinct, starting at 0)."""
     nodes = np.asarray(nodes, dtype=float)
@@ -201,6 +205,9 @@ def check_nodes(nodes, length: float | None, minimum: int, name: str = "nodes") 
         raise bad_value(name, nodes, "finite coordinates")
     if np.any(np.diff(nodes) <= 0):
         raise bad_value(name, nodes, "strictly increasing coordinates (no duplicates, sorted)")
+    if np.diff(nodes).min() < MIN_CELL * (nodes[-1] - nodes[0]):
+        raise bad_value(name, nodes, f"cells at least {MIN_CELL:g} of the beam long (shorter ones make "
+                                     "the stiffness overflow or singular)")
     if abs(nodes[0]) > 1e-12 * max(1.0, abs(nodes[-1])):
         raise bad_value(name, nodes, "a first node at x = 0")
     if length is not None and abs(nodes[-1] - length) > 1e-9 * length:
