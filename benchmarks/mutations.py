@@ -1,0 +1,102 @@
+"""Mutation check, run by hand: inject plausible bugs one at a time and see whether the tests fail.
+
+    python benchmarks/mutations.py              # the fast subset with the channel/property tests
+    python benchmarks/mutations.py --old        # the same subset without them (tests before issue 12)
+
+Each mutation is a text replacement in a copy of the package (the worktree is never touched);
+the tests run on the copy (``pytest -x -q``, PYTHONPATH set to it). A mutation is *killed* when
+the tests fail. Prints a table and writes ``benchmarks/mutations.json``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import shutil
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+
+#: (name, file, text, replacement)
+MUTATIONS = [
+    ("coriolis sign", "symbeam/energies.py", "2 * thd * (px * pyd - py * pxd)", "2 * thd * (py * pxd - px * pyd)"),
+    ("tip rate from the deflection", "symbeam/energies.py",
+     "vy_tip = ca.mtimes(sparse_dm(basis.transverse_sparse(end)), Bd)",
+     "vy_tip = ca.mtimes(sparse_dm(basis.transverse_sparse(end)), B)"),
+    ("tip u_x foreshortening sign", "symbeam/energies.py", "tip_ux = w1_tip - 0.5 * c[-1]", "tip_ux = w1_tip + 0.5 * c[-1]"),
+    ("hub radius dropped", "symbeam/energies.py", "px = beam.hub_radius + quad.x + w1 + wc", "px = quad.x + w1 + wc"),
+    ("prescribed hub torque sign", "symbeam/simulate.py", 'tau = res[0] if kind == "prescribed" else drv',
+     'tau = -res[0] if kind == "prescribed" else drv'),
+    ("work of the torque on the wrong rate", "symbeam/simulate.py", '"ode": ca.vertcat(qd, a, tau * qd[0])}',
+     '"ode": ca.vertcat(qd, a, tau * qd[-1])}'),
+    ("chunk clock shift dropped", "symbeam/simulate.py", 'given = {"x0": X[-1], "p": [grid[i0]], "z0": Z[-1]}',
+     'given = {"x0": X[-1], "p": [0.0], "z0": Z[-1]}'),
+    ("angular momentum from q", "symbeam/model.py", "momentum = ca.gradient(e.T, qd)[0]", "momentum = ca.gradient(e.T, q)[0]"),
+    ("point load at x0 / L", "symbeam/bases/base.py", "return force * self.transverse(np.array([x0]))[0]",
+     "return force * self.transverse(np.array([x0 / self.length]))[0]"),
+    ("NS-PIM end smoothing domain a full cell", "symbeam/bases/nspim.py",
+     "ls = np.concatenate([[h[0] / 2], (h[:-1] + h[1:]) / 2, [h[-1] / 2]])",
+     "ls = np.concatenate([[h[0]], (h[:-1] + h[1:]) / 2, [h[-1] / 2]])"),
+    ("optimiser torque-rate bound dropped", "symbeam/optimize.py", "        if p.rate_max is not None:\n",
+     "        if False:\n"),
+    ("strain channel without the axial energy", "symbeam/energies.py",
+     "V = 0.5 * ca.dot(A, ca.mtimes(K1, A)) + 0.5 * ca.dot(B, ca.mtimes(K2, B))",
+     "V = 0.5 * ca.dot(A, ca.mtimes(K1, A)) * 0 + 0.5 * ca.dot(B, ca.mtimes(K2, B))"),
+    ("Hermite slope functions not scaled by h", "symbeam/bases/fem.py",
+     "cols = [(-6 * s + 6 * s**2) / h, 1 - 4 * s + 3 * s**2, (6 * s - 6 * s**2) / h, 3 * s**2 - 2 * s]",
+     "cols = [(-6 * s + 6 * s**2), 1 - 4 * s + 3 * s**2, (6 * s - 6 * s**2), 3 * s**2 - 2 * s]"),
+    ("reference frequency with L^2", "symbeam/beam.py", "self.mass_per_length * self.length**4",
+     "self.mass_per_length * self.length**2"),
+]
+
+#: The fast subset (no code generation, no examples of the paper's long runs, no pools).
+OLD = ["tests/test_dynamics.py", "tests/test_static.py", "tests/test_bases.py", "tests/test_modal.py",
+       "tests/test_optimize.py"]
+NEW = OLD + ["tests/test_channels.py", "tests/test_properties.py"]
+
+
+def run(tests: list[str], mutation) -> tuple[bool, float]:
+    name, rel, old, new = mutation
+    with tempfile.TemporaryDirectory() as tmp:
+        copy = Path(tmp)
+        for part in ("symbeam", "tests", "examples"):
+            shutil.copytree(ROOT / part, copy / part)
+        target = copy / rel
+        text = target.read_text()
+        if text.count(old) != 1:
+            raise SystemExit(f"mutation {name!r}: the text to replace occurs {text.count(old)} times in {rel}")
+        target.write_text(text.replace(old, new))
+        env = {**os.environ, "PYTHONPATH": str(copy), "SYMBEAM_CACHE": str(copy / "cache")}
+        start = time.perf_counter()
+        p = subprocess.run([sys.executable, "-m", "pytest", "-x", "-q", "-p", "no:cacheprovider", *tests],
+                           cwd=copy, env=env, capture_output=True, text=True)
+        return p.returncode != 0, time.perf_counter() - start
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--old", action="store_true", help="only the tests that predate the channel tests")
+    ap.add_argument("--only", help="run the mutations whose name contains this text")
+    args = ap.parse_args(argv)
+    tests = OLD if args.old else NEW
+    rows = []
+    for m in MUTATIONS:
+        if args.only and args.only not in m[0]:
+            continue
+        killed, seconds = run(tests, m)
+        rows.append({"mutation": m[0], "file": m[1], "killed": killed, "seconds": round(seconds, 1)})
+        print(f"{'killed ' if killed else 'SURVIVED'} {seconds:6.1f} s  {m[0]}", flush=True)
+    n = sum(r["killed"] for r in rows)
+    print(f"{n}/{len(rows)} killed ({'old' if args.old else 'new'} subset: {' '.join(tests)})")
+    out = ROOT / "benchmarks" / f"mutations{'_old' if args.old else ''}.json"
+    out.write_text(json.dumps({"tests": tests, "rows": rows, "killed": n, "total": len(rows)}, indent=1))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
