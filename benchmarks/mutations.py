@@ -60,22 +60,26 @@ OLD = ["tests/test_dynamics.py", "tests/test_static.py", "tests/test_bases.py", 
 NEW = OLD + ["tests/test_channels.py", "tests/test_properties.py"]
 
 
-def run(tests: list[str], mutation) -> tuple[bool, float]:
-    name, rel, old, new = mutation
+def run(tests: list[str], mutation=None) -> tuple[bool, float, str]:
+    """Whether the tests fail on a copy with ``mutation`` applied, how long they took, and the
+    first failing test."""
     with tempfile.TemporaryDirectory() as tmp:
         copy = Path(tmp)
         for part in ("symbeam", "tests", "examples"):
             shutil.copytree(ROOT / part, copy / part)
-        target = copy / rel
-        text = target.read_text()
-        if text.count(old) != 1:
-            raise SystemExit(f"mutation {name!r}: the text to replace occurs {text.count(old)} times in {rel}")
-        target.write_text(text.replace(old, new))
+        if mutation is not None:
+            name, rel, old, new = mutation
+            target = copy / rel
+            text = target.read_text()
+            if text.count(old) != 1:
+                raise SystemExit(f"mutation {name!r}: the text to replace occurs {text.count(old)} times in {rel}")
+            target.write_text(text.replace(old, new))
         env = {**os.environ, "PYTHONPATH": str(copy), "SYMBEAM_CACHE": str(copy / "cache")}
         start = time.perf_counter()
         p = subprocess.run([sys.executable, "-m", "pytest", "-x", "-q", "-p", "no:cacheprovider", *tests],
                            cwd=copy, env=env, capture_output=True, text=True)
-        return p.returncode != 0, time.perf_counter() - start
+        first = next((ln.split()[1] for ln in p.stdout.splitlines() if ln.startswith(("FAILED", "ERROR"))), "")
+        return p.returncode != 0, time.perf_counter() - start, first
 
 
 def main(argv=None) -> int:
@@ -84,13 +88,18 @@ def main(argv=None) -> int:
     ap.add_argument("--only", help="run the mutations whose name contains this text")
     args = ap.parse_args(argv)
     tests = OLD if args.old else NEW
+    failed, seconds, first = run(tests)
+    if failed:
+        raise SystemExit(f"the tests fail without a mutation ({first}): fix that first")
+    print(f"control  {seconds:6.1f} s  (no mutation: the tests pass)", flush=True)
     rows = []
     for m in MUTATIONS:
         if args.only and args.only not in m[0]:
             continue
-        killed, seconds = run(tests, m)
-        rows.append({"mutation": m[0], "file": m[1], "killed": killed, "seconds": round(seconds, 1)})
-        print(f"{'killed ' if killed else 'SURVIVED'} {seconds:6.1f} s  {m[0]}", flush=True)
+        killed, seconds, first = run(tests, m)
+        rows.append({"mutation": m[0], "file": m[1], "killed": killed, "seconds": round(seconds, 1),
+                     "caught_by": first})
+        print(f"{'killed ' if killed else 'SURVIVED'} {seconds:6.1f} s  {m[0]:42s} {first}", flush=True)
     n = sum(r["killed"] for r in rows)
     print(f"{n}/{len(rows)} killed ({'old' if args.old else 'new'} subset: {' '.join(tests)})")
     out = ROOT / "benchmarks" / f"mutations{'_old' if args.old else ''}.json"

@@ -577,7 +577,8 @@ class Slew:
         limits = ("Maximum_Iterations_Exceeded", "Maximum_WallTime_Exceeded", "Maximum_CpuTime_Exceeded")
         if not stats["success"] and not (accept_unconverged and status in limits):
             if status == "Infeasible_Problem_Detected" or (
-                    status in ("Restoration_Failed", "Error_In_Step_Computation") and self._near_reach_limit()):
+                    status in ("Restoration_Failed", "Error_In_Step_Computation", "Maximum_Iterations_Exceeded")
+                    and self._near_reach_limit()):
                 raise InfeasibleSlewError(
                     f"IPOPT found no torque that makes the slew ({status} after {stats['iterations']} "
                     f"iterations): {self.describe()}. A rigid system reaches at most "
