@@ -1,0 +1,102 @@
+"""Checks of a simulation's inputs and results: the output grid, the tolerances, the drive,
+the start's mass matrix, and notes on results far outside a model's range of validity."""
+
+from __future__ import annotations
+
+import math
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from .errors import bad_value
+from .limits import MAX_OUTPUT_TIMES
+
+if TYPE_CHECKING:
+    from .dae import SystemDAE
+    from .model import HubBeamModel
+    from .result import SimulationResult
+
+#: Largest ``rtol`` and ``atol / L`` accepted, and above which a result is flagged as loose.
+RTOL_MAX, RTOL_WARN = 1e-2, 1e-4
+ATOL_MAX, ATOL_WARN = 1e-2, 1e-5
+#: A small-slope model is flagged once ``max |tip u_y|`` exceeds this fraction of ``L``; a hub
+#: radius beyond ``HUB_RADIUS_WARN L`` is flagged as far from the beam's scale.
+DEFLECTION_WARN, HUB_RADIUS_WARN = 0.1, 100.0
+
+def check_mass(model: HubBeamModel, M: np.ndarray) -> None:
+    """Refuse a start whose mass matrix is singular (no consistent accelerations).
+
+    The case met in practice: a torque-driven hub with ``J_h = 0`` and ``a = 0`` on NS-PIM. Its
+    clamp acts on the curvature only, so the hub can turn while the beam's nodes counter-rotate
+    by ``v = -x dtheta``: the beam does not move, that motion has no kinetic energy (FEM and AMM
+    keep ``v'(0) = 0`` and have no such motion)."""
+    w = np.linalg.eigvalsh(0.5 * (M + M.T))
+    if w[0] > 1e-12 * w[-1]:
+        return
+    beam = model.beam
+    if M.shape[0] == model.n and beam.hub_inertia < 1e-9 * beam.beam_inertia:
+        raise bad_value("hub_inertia", beam.hub_inertia,
+                        f"J_h > 0 for a torque-driven hub on {model.basis.name} (a hub radius of 0): the "
+                        "mass matrix is singular, the hub can turn against a rigid counter-rotation of the "
+                        "beam's nodes that has no inertia (the basis does not hold v'(0) = 0)")
+    raise bad_value("model", model, f"a model with a regular mass matrix (its eigenvalues span "
+                                    f"{w[0]:.3g} to {w[-1]:.3g} at the start)")
+
+
+def time_grid(t_end, dt, t) -> np.ndarray:
+    if t is not None:
+        grid = np.asarray(t, dtype=float)
+        if grid.ndim != 1 or grid.size < 2 or np.any(np.diff(grid) <= 0) or not np.all(np.isfinite(grid)):
+            raise bad_value("t", t if grid.size < 6 else "array", "an increasing array of at least 2 finite times")
+        return grid
+    for name, value in (("t_end", t_end), ("dt", dt)):
+        if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
+            raise bad_value(name, value, "a finite number > 0")
+    if t_end / dt > MAX_OUTPUT_TIMES:
+        raise bad_value("t_end/dt", f"{t_end:g}/{dt:g}", f"a step giving at most {MAX_OUTPUT_TIMES} output times (t_end / dt = "
+                                  f"{t_end / dt:.3g}; {8 * t_end / dt / 2**30:.3g} GiB a state): a larger "
+                                  "dt, a shorter t_end, or an explicit grid t")
+    n = int(round(t_end / dt))
+    if n < 1 or abs(n * dt - t_end) > 1e-9 * t_end:
+        raise bad_value("dt", dt, f"a step that divides t_end={t_end} into whole intervals")
+    return np.linspace(0.0, t_end, n + 1)
+
+
+def check_tolerances(rtol, atol, length: float) -> list[str]:
+    """Refuse tolerances that leave no accuracy; the notes of loose ones."""
+    for name, value, top, unit in (("rtol", rtol, RTOL_MAX, ""), ("atol", atol, ATOL_MAX * length, " m")):
+        if not (isinstance(value, (int, float)) and math.isfinite(value) and 0 < value <= top):
+            extra = f" ({ATOL_MAX:g} of the beam length {length:g} m; atol is in metres)" if name == "atol" else ""
+            raise bad_value(name, value, f"a number in (0, {top:g}]{extra}")
+    notes = []
+    if rtol > RTOL_WARN:
+        notes.append(f"rtol={rtol:g} is loose (above {RTOL_WARN:g}): expect errors of that order")
+    if atol > ATOL_WARN * length:
+        notes.append(f"atol={atol:g} m is loose against the beam length {length:g} m (above {ATOL_WARN:g} L)")
+    return notes
+
+
+def check_drive(drive, sys_dae: SystemDAE, grid: np.ndarray) -> None:
+    """The drive's value (hub rate or torque) finite at every output time, its start finite."""
+    for name in ("theta0", "rate0"):
+        value = getattr(drive, name, 0.0)
+        if not (isinstance(value, (int, float)) and math.isfinite(value)):
+            raise bad_value(f"drive.{name}", value, "a finite number")
+    values = np.vstack([np.asarray(v, dtype=float).ravel() for v in sys_dae.drive_terms.map(len(grid))(grid)])
+    bad = ~np.all(np.isfinite(values), axis=0)
+    if bad.any():
+        what = "hub rate" if sys_dae.kind == "prescribed" else "hub torque"
+        raise bad_value("drive", drive, f"a drive whose {what} (and its rate) is finite: it is "
+                                        f"{values[0, np.argmax(bad)]!r} at t = {grid[np.argmax(bad)]:g} s")
+
+
+def validity_notes(model: HubBeamModel, res: SimulationResult) -> list[str]:
+    """Notes on a result far outside the model's range of validity."""
+    L, notes = model.beam.length, []
+    peak = float(np.max(np.abs(res["tip_uy"]))) if len(res.t) else 0.0
+    if model.coupling != "exact" and peak > DEFLECTION_WARN * L:
+        notes.append(f"max |tip u_y| = {peak:.3g} m is {peak / L:.2g} of the beam length: beyond the "
+                     f"small-slope kinematics of the '{model.coupling}' model")
+    if model.beam.hub_radius > HUB_RADIUS_WARN * L:
+        notes.append(f"hub radius {model.beam.hub_radius:g} m is over {HUB_RADIUS_WARN:g} beam lengths")
+    return notes
