@@ -115,8 +115,8 @@ def main(argv=None) -> list[dict]:
         ax.set(title=f"{case.description}, NS-PIM {meshes[-1]} nodes", xlabel="t (s)", ylabel="tip u_y (m)")
         ax.title.set_fontsize(8)
         ax.grid(True, alpha=0.3)
-        length = case.beam.length
-        ax.set_ylim(max(ax.get_ylim()[0], -1.5 * length), min(ax.get_ylim()[1], 1.5 * length))
+        span = 1.6 * max(abs(finest[case.name, "exact"]["tip_uy"]).max(), 1e-3)   # runaways leave the frame
+        ax.set_ylim(-span, span)
     axes[0, 0].legend(fontsize=7, ncol=4)
     save_figure(fig, out / "model_hierarchy.png")
     print(f"wrote {out / 'model_hierarchy.txt'}, {out / 'model_hierarchy.json'}, {out / 'model_hierarchy.png'}")
