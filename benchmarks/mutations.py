@@ -30,9 +30,9 @@ MUTATIONS = [
      "vy_tip = ca.mtimes(sparse_dm(basis.transverse_sparse(end)), B)"),
     ("tip u_x foreshortening sign", "symbeam/energies.py", "tip_ux = w1_tip - 0.5 * c[-1]", "tip_ux = w1_tip + 0.5 * c[-1]"),
     ("hub radius dropped", "symbeam/energies.py", "px = beam.hub_radius + quad.x + w1 + wc", "px = quad.x + w1 + wc"),
-    ("prescribed hub torque sign", "symbeam/simulate.py", 'tau = res[0] if kind == "prescribed" else drv',
+    ("prescribed hub torque sign", "symbeam/dae.py", 'tau = res[0] if kind == "prescribed" else drv',
      'tau = -res[0] if kind == "prescribed" else drv'),
-    ("work of the torque on the wrong rate", "symbeam/simulate.py", '"ode": ca.vertcat(qd, a, tau * qd[0])}',
+    ("work of the torque on the wrong rate", "symbeam/dae.py", '"ode": ca.vertcat(qd, a, tau * qd[0])}',
      '"ode": ca.vertcat(qd, a, tau * qd[-1])}'),
     ("chunk clock shift dropped", "symbeam/simulate.py", 'given = {"x0": X[-1], "p": [grid[i0]], "z0": Z[-1]}',
      'given = {"x0": X[-1], "p": [0.0], "z0": Z[-1]}'),
@@ -42,7 +42,7 @@ MUTATIONS = [
     ("NS-PIM end smoothing domain a full cell", "symbeam/bases/nspim.py",
      "ls = np.concatenate([[h[0] / 2], (h[:-1] + h[1:]) / 2, [h[-1] / 2]])",
      "ls = np.concatenate([[h[0]], (h[:-1] + h[1:]) / 2, [h[-1] / 2]])"),
-    ("optimiser torque-rate bound dropped", "symbeam/optimize.py", "        if p.rate_max is not None:\n",
+    ("optimiser torque-rate bound dropped", "symbeam/optimize/transcription.py", "        if p.rate_max is not None:\n",
      "        if False:\n"),
     ("strain channel without the axial energy", "symbeam/energies.py",
      "V = 0.5 * ca.dot(A, ca.mtimes(K1, A)) + 0.5 * ca.dot(B, ca.mtimes(K2, B))",
@@ -52,12 +52,32 @@ MUTATIONS = [
      "cols = [(-6 * s + 6 * s**2), 1 - 4 * s + 3 * s**2, (6 * s - 6 * s**2), 3 * s**2 - 2 * s]"),
     ("reference frequency with L^2", "symbeam/beam.py", "self.mass_per_length * self.length**4",
      "self.mass_per_length * self.length**2"),
+    # the geometrically exact model
+    ("exact: curvature cross product sign", "symbeam/bases/base.py", "kappa=(px * u2pp - py * u1pp) / stretch2",
+     "kappa=(px * u2pp + py * u1pp) / stretch2"),
+    ("exact: NS-PIM strain without the slope", "symbeam/bases/nspim.py", "eps = ca.sqrt(tx**2 + ty**2) - 1",
+     "eps = tx - 1"),
+    ("exact: NS-PIM clamp tangent tilted", "symbeam/bases/nspim.py", "ly = ca.vertcat(0 if fixed(0) else ty[0], ty)",
+     "ly = ca.vertcat(0.01 if fixed(0) else ty[0], ty)"),
+    ("exact: the linear strain energy", "symbeam/energies.py",
+     "V = basis.centreline_strains(q[1:1 + nA], q[1 + nA:]).energy(beam.ES, beam.EI)", "pass"),
+    ("exact: FEM keeps its linear bars", "symbeam/bases/fem.py",
+     'return HermiteFEM(self.nodes, self.length, self.bc, axial="hermite")', "return self"),
+    ("exact: AMM without the uniform strain", "symbeam/bases/amm.py",
+     'return AssumedModes(self.modes, self.length, self.bc, self._n_axial, axial="complete")', "return self"),
+    ("exact: end moment on the reversed rotation", "symbeam/static.py",
+     "theta_end = psi + ca.atan2(ca.cos(psi) * ty - ca.sin(psi) * tx,", "theta_end = psi - ca.atan2(ca.cos(psi) * ty - ca.sin(psi) * tx,"),
+    ("axial rate tolerance on the wrong states", "symbeam/simulate.py",
+     "tol[first:first + model.basis.n_axial] *= AXIAL_RATE_TOLERANCE", "tol[1:1 + model.basis.n_axial] *= AXIAL_RATE_TOLERANCE"),
+    ("reduction without the foreshortening shapes", "symbeam/bases/projected.py",
+     "self.U = self._with_foreshortening(self.U, V)", "pass"),
 ]
 
 #: The fast subset (no code generation, no examples of the paper's long runs, no pools).
 OLD = ["tests/test_dynamics.py", "tests/test_static.py", "tests/test_bases.py", "tests/test_modal.py",
        "tests/test_optimize.py"]
-NEW = OLD + ["tests/test_channels.py", "tests/test_properties.py"]
+NEW = OLD + ["tests/test_channels.py", "tests/test_properties.py", "tests/test_exact.py",
+             "tests/test_solver_accuracy.py"]
 
 
 def run(tests: list[str], mutation=None) -> tuple[bool, float, str]:

@@ -166,14 +166,14 @@ def build_dae(model: HubBeamModel, drive, form: str = "implicit", running_sums: 
         a = X.sym("a", n_a)
         qdd = ca.vertcat(alpha, a) if kind == "prescribed" else a
         u = 0 if kind == "prescribed" else drv
-        order = None
         if eom.chained is None or not running_sums:
             z, res = a, eom.residual(q, qd, qdd, u)
             alg = res[n - n_a:]
         else:
             z, res, alg = _chained_equations(eom, q, qd, qdd, a, u, n - n_a, X)
-            order = _banded_order(alg, z, ca.vertcat(q[n - n_a:], qd[n - n_a:]), n_a)
-            z, alg = z[order], alg[order]
+        # the basis orders its coordinates field by field (A, then B): banded once interleaved
+        order = _banded_order(alg, z, ca.vertcat(q[n - n_a:], qd[n - n_a:]), n_a)
+        z, alg = z[order], alg[order]
         tau = res[0] if kind == "prescribed" else drv
         work = X.sym("work")
         xw = ca.vertcat(x, work)
@@ -257,7 +257,7 @@ def initial_algebraic(model: HubBeamModel, sys_dae: SystemDAE, q0, qd0, t0: floa
     else:
         a = qdd = np.linalg.solve(M, f)
     if sys_dae.n_z == a.size:
-        return a
+        return a[sys_dae.z_order]
     m = eom.chained.size1_in("c")
     zero = np.zeros(m)
     _, _, inc, dinc, ddinc = (np.array(v).ravel() for v in eom.chained(q0, qd0, qdd, zero, zero, zero, zero, u))

@@ -126,9 +126,10 @@ def test_chunked_and_unchunked_runs_agree(solver):
     one = simulate(model, SpinUp(1.0, 2.0), **kw)
     many = simulate(model, SpinUp(1.0, 2.0), chunks=7, **kw)
     for name in ("theta", "tip_uy", "torque", "work"):
-        # a restart costs the step history: agreement to the tolerance the runs are held to, not to
-        # the last digit; the chunks' clock shift matters by O(1)
-        assert np.allclose(one[name], many[name], rtol=1e-4, atol=1e-5 * np.abs(one[name]).max()), name
+        # a restart costs the step history: agreement to what the runs are held to, not to the last
+        # digit (measured: at most 4e-6 of each channel's range, IDAS on the exact model); the
+        # chunks' clock shift matters by O(1)
+        assert np.abs(one[name] - many[name]).max() < 2e-5 * np.abs(one[name]).max(), name
 
 
 @pytest.mark.parametrize("make", [lambda L: NSPIM(41, L), lambda L: HermiteFEM(8, L), lambda L: AssumedModes(8, L)],
