@@ -21,7 +21,6 @@ import numpy as np
 
 from ..bases import BASES, make_basis, size_from_dofs
 from ..bc import parse_bc
-from ..errors import bad_value
 from ..exact import circular_arc, elastica, exact_deflection
 from ..static import LOAD_KINDS, STATIC_MODELS, Load, StaticSolution, solve_static
 from ._common import output_paths
@@ -72,9 +71,10 @@ def solve(args: argparse.Namespace) -> tuple[StaticSolution, np.ndarray | None, 
         return sol, None, None                    # no closed form of the exact model
     if args.load == "tip-moment":
         return sol, *circular_arc(sol.x, args.moment, args.EI)
-    if args.force <= 0:
-        raise bad_value("--force", args.force, "a force > 0 for the elastica reference (the sign only mirrors it)")
-    return sol, *elastica(sol.x, args.force, args.EI, args.length)
+    if args.force == 0:
+        return sol, np.zeros_like(sol.x), np.zeros_like(sol.x)
+    u, v = elastica(sol.x, abs(args.force), args.EI, args.length)      # a negative force mirrors it
+    return sol, u, np.sign(args.force) * v
 
 
 def run(args: argparse.Namespace) -> int:
