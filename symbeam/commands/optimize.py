@@ -20,6 +20,7 @@ from pathlib import Path
 
 from ..bases import BASES
 from ..beam import Beam
+from ..energies import COUPLINGS, DEFAULT_COUPLING, PAPER_COUPLING
 from ..model import HubBeamModel
 from ..optimize import OBJECTIVES, PROFILES, Collocation, Reduction, Slew, compare
 from ._common import output_paths, plot_suffixes, write_all
@@ -38,6 +39,9 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     p.add_argument("--tau-max", type=float, default=None, help="torque bound |tau| <= tau_max (N m)")
     p.add_argument("--rate-max", type=float, default=None, help="torque rate bound (N m/s)")
     p.add_argument("--basis", choices=sorted(BASES), default="nspim")
+    p.add_argument("--model", default=DEFAULT_COUPLING, choices=COUPLINGS,
+                   help=f"model of the hierarchy, verified on (default {DEFAULT_COUPLING}; an exact model is "
+                        f"optimised on its {PAPER_COUPLING} reduction)")
     p.add_argument("--nodes", type=int, default=11, help="basis size (NS-PIM nodes, FEM elements, AMM modes)")
     p.add_argument("--intervals", type=int, default=50, help="control intervals N (default 50)")
     p.add_argument("--control", choices=PROFILES, default="linear",
@@ -71,7 +75,7 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
 def run(args: argparse.Namespace) -> int:
     outputs = output_paths(args, {"json": (), "plot": plot_suffixes()})
     beam = Beam.named("wu-haug").replace(hub_inertia=args.hub_inertia)
-    model = HubBeamModel.build(args.basis, args.nodes, beam)
+    model = HubBeamModel.build(args.basis, args.nodes, beam, args.model)
     reduction = None if args.full_model else Reduction(args.modes, args.axial_modes)
     problem = Slew(model, args.angle, args.time, profile=args.control, intervals=args.intervals,
                    tau_max=args.tau_max, rate_max=args.rate_max, objective=args.objective,

@@ -32,7 +32,7 @@ BCS = ("cantilever", "simply-simply", "clamped-simply")
 def add_parser(subparsers) -> argparse.ArgumentParser:
     """Register ``static`` on the CLI's subparsers."""
     p = subparsers.add_parser(
-        "static", help="static deflection under a uniform load or an end moment",
+        "static", help="static deflection (linear or geometrically exact) under a uniform load, an end moment or an end force",
         description="Static deflection of a non-rotating Euler-Bernoulli beam with one basis, "
                     "tabulated against the exact solution (unit beam L = EI = q = Me = 1 by default).")
     p.add_argument("--bc", choices=BCS, default="cantilever", help="end conditions (x=0 - x=L)")
