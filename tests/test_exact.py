@@ -12,7 +12,7 @@ import pytest
 
 from chain_reference import chain_spinup
 from test_dynamics import Legendre
-from symbeam import (AssumedModes, Beam, HermiteFEM, HubBeamModel, NSPIM, SineTorque, cases,
+from symbeam import (AssumedModes, Beam, HermiteFEM, HubBeamModel, NSPIM, SineTorque, SpinUp, cases,
                      simulate)
 from symbeam import End
 from symbeam.bases import base as base_module
@@ -182,3 +182,17 @@ def test_large_deflection_example(tmp_path):
     for r in rows:
         assert r["errors"][1] < r["errors"][0] and r["order"] > (1.8 if r["basis"] == "nspim" else 2.2), r
     assert (tmp_path / "large_deflection.png").stat().st_size > 10_000
+
+
+def test_a_reduced_exact_model_carries_the_foreshortening_of_its_modes():
+    """3 modes of NS-PIM 11 under the exact model: with the 6 foreshortening shapes of the modes
+    as axial functions the reduction follows the full model (measured 1.4e-4 of the peak over
+    0-10 s of the 4 rad/s spin-up); the bar's own modes cannot carry it and lock the beam
+    (without any axial function it deflects 0.07 m instead of 0.54 m)."""
+    from symbeam.bases.projected import ProjectedBasis
+    kw = dict(t_end=10.0, dt=0.05, progress=False)
+    full = simulate(HubBeamModel.build("nspim", 11, WU_HAUG, "exact"), SpinUp(4.0, 15.0), **kw)["tip_uy"]
+    reduced = HubBeamModel(WU_HAUG, ProjectedBasis(NSPIM(11, WU_HAUG.length), 3, 0), "exact")
+    assert reduced.basis.foreshortening and reduced.basis.n_axial == 6
+    res = simulate(reduced, SpinUp(4.0, 15.0), **kw)["tip_uy"]
+    assert np.abs(res - full).max() < 1e-3 * np.abs(full).max()
