@@ -127,9 +127,14 @@ class NSPIM(ShapeBasis):
         ly = ca.vertcat(0 if fixed(0) else ty[0], ty)
         rx = ca.vertcat(tx, 1 if fixed(1) else tx[-1])
         ry = ca.vertcat(ty, 0 if fixed(1) else ty[-1])
-        ls = np.concatenate([[h[0] / 2], (h[:-1] + h[1:]) / 2, [h[-1] / 2]])
+        ls = self.smoothing_lengths()
         turn = ca.atan2(lx * ry - ly * rx, lx * rx + ly * ry)
         return CentrelineStrains(eps=eps, eps_weights=h, kappa=turn / ls, kappa_weights=ls)
+
+    def smoothing_lengths(self) -> np.ndarray:
+        """``l_s,n``: each node's smoothing domain, the nearer halves of its cells."""
+        h = np.diff(self.nodes)
+        return np.concatenate([[h[0] / 2], (h[:-1] + h[1:]) / 2, [h[-1] / 2]])
 
     def curvature_operator(self) -> tuple[np.ndarray, np.ndarray]:
         """Rows ``B_n`` giving the smoothed curvatures from the free DOFs, and the lengths ``l_s,n``."""
@@ -141,7 +146,7 @@ class NSPIM(ShapeBasis):
         slope[np.arange(n - 1), np.arange(1, n)] = 1.0 / h
         left_edge = np.vstack([np.zeros(n) if self.bc[0].fixes_slope else slope[0], slope])
         right_edge = np.vstack([slope, np.zeros(n) if self.bc[1].fixes_slope else slope[-1]])
-        ls = np.concatenate([[h[0] / 2], (h[:-1] + h[1:]) / 2, [h[-1] / 2]])
+        ls = self.smoothing_lengths()
         B = (right_edge - left_edge) / ls[:, None]
         return B[:, self._free], ls
 
