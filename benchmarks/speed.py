@@ -81,7 +81,7 @@ def bench(basis, size, args):
                steps=vm.meta["steps"])
     row.update(codegen_s=None, simulate_c_first_s=None, simulate_c_s=None, c_vs_vm_m=None, accuracy_m=None,
                simulate_vm_dense_s=None, scipy_s=None, speedup_vs_scipy=None, scipy_vs_ours_m=None)
-    if model.dofs <= args.dense_max_dofs and model.eom.chained is not None:
+    if model.dofs <= args.dense_max_dofs and model.equations.chained is not None:
         _, dense = timed_runs(case, model, 1, running_sums=False, **kw)
         row["simulate_vm_dense_s"] = dense.meta["simulate_s"]
     compiled = model.dofs <= args.compile_max_dofs

@@ -82,6 +82,10 @@ class Beam:
         """``sqrt(EI/(rho S L^4))`` (rad/s): the unit of the dimensionless frequencies."""
         return math.sqrt(self.EI / (self.mass_per_length * self.length**4))
 
+    def parameter_values(self) -> tuple[float, ...]:
+        """The values of :data:`PARAMETERS`, in that order."""
+        return tuple(float(getattr(self, field)) for field in PARAMETERS.values())
+
     def replace(self, **changes) -> "Beam":
         """A copy with some parameters changed (validated again)."""
         return dataclasses.replace(self, **changes)
@@ -93,6 +97,35 @@ class Beam:
             return cls(**NAMED_BEAMS[name])
         except KeyError:
             raise bad_value("name", name, f"one of {sorted(NAMED_BEAMS)}") from None
+
+
+#: The parameters of a beam that enter a derived model as symbols (the inputs ``p`` of its
+#: equations), in their documented order, with the :class:`Beam` field each one reads. The
+#: length is structural: it fixes the mesh, so another length is another model.
+PARAMETERS = {"E": "E", "rho": "rho", "S": "S", "I": "I", "J_h": "hub_inertia", "a": "hub_radius"}
+
+
+@dataclasses.dataclass(frozen=True)
+class BeamSymbols:
+    """The parameters of a beam as CasADi symbols, with the derived quantities :class:`Beam` has
+    (``EI``, ``ES``, ``mass_per_length``), so that the energies are written once for both."""
+
+    length: float
+    E: object
+    rho: object
+    S: object
+    I: object
+    hub_inertia: object
+    hub_radius: object
+
+    @classmethod
+    def of(cls, length: float, p) -> "BeamSymbols":
+        """Symbols ``p`` (ordered as :data:`PARAMETERS`) for a beam of ``length``."""
+        return cls(length, *(p[i] for i in range(len(PARAMETERS))))
+
+    EI = property(lambda self: self.E * self.I)
+    ES = property(lambda self: self.E * self.S)
+    mass_per_length = property(lambda self: self.rho * self.S)
 
 
 #: The paper's beams. ``unit``: L = 1 m, EI = 1 N m^2 (S, rho of unit value);

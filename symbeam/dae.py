@@ -18,7 +18,6 @@ With a prescribed hub rate the states are ``x = (theta, A, B, dA, dB)`` and ``th
 from __future__ import annotations
 
 import dataclasses
-import weakref
 
 import casadi as ca
 import numpy as np
@@ -34,8 +33,13 @@ class SystemDAE:
     """The DAE handed to ``casadi.integrator`` and the functions to read its states.
 
     ``dae`` has the keys ``x``, ``z`` (IDAS only), ``p``, ``t``, ``ode``, ``alg`` and, in the
-    explicit form, ``quad``; ``p = (t_shift,)``: the integrator runs on local time ``t`` and
-    the drive sees ``t + t_shift``, so one integrator serves every chunk of a long run.
+    explicit form, ``quad``. The parameters ``p`` (named by :attr:`p_names`) are
+    ``(t_shift, *model parameters, *drive parameters)``: the integrator runs on local time
+    ``t`` and the drive sees ``t + t_shift``, so one integrator serves every chunk of a long
+    run; then the beam's ``E, rho, S, I, J_h, a`` (:data:`symbeam.beam.PARAMETERS`, for a
+    parametric model) and the drive's (``omega0, ts`` of a spin-up, ``tau0, tt`` of the sine
+    torque, the values of a torque profile), so that one DAE, one integrator and one compiled
+    library serve every value of them (:meth:`parameters` gives them for a model and a drive).
 
     The implicit form is built entirely of ``SX`` (the integrator's Jacobians are then plain
     scalar expression graphs) and carries the work of the hub torque as its last state (one
@@ -57,6 +61,22 @@ class SystemDAE:
     n_z: int = 0
     z_order: np.ndarray | None = None   # how the algebraic variables are ordered (see _banded_order)
     cache: dict = dataclasses.field(default_factory=dict, compare=False, repr=False)
+    p_names: tuple[str, ...] = ("t_shift",)
+    n_model_p: int = 0
+
+    def parameters(self, model: HubBeamModel, drive, t_shift: float = 0.0) -> np.ndarray:
+        """The values of ``p`` for ``model`` moved by ``drive`` (which must have the structure of
+        the drive the DAE was built for)."""
+        values = np.r_[t_shift, model.parameter_values[:self.n_model_p],
+                       drive.parameter_values() if len(self.p_names) > 1 + self.n_model_p else []]
+        if values.size != len(self.p_names):
+            raise bad_value("drive", drive, f"a drive with the parameters {self.p_names[1 + self.n_model_p:]}")
+        return values
+
+    def describe(self) -> str:
+        """The layout of the states, algebraic variables and parameters."""
+        return (f"{self.form} DAE ({self.kind} hub): x[{self.n_x}] = ({', '.join(self.x_names)}); "
+                f"z[{self.n_z}]; p[{len(self.p_names)}] = ({', '.join(self.p_names)})")
 
     @property
     def work_in_state(self) -> bool:
@@ -94,9 +114,12 @@ def coordinates(model: HubBeamModel, drive, X):
 
     Returns
     -------
-    x, t, t_shift
+    x, t, p
         The states (``(theta, q_f, v_f)`` prescribed, ``(q, qd)`` under a torque), the local
-        time and the clock shift of the drive (it sees ``t + t_shift``).
+        time and the parameters ``(t_shift, *model parameters, *drive parameters)`` (the drive
+        sees ``t + t_shift``; its parameters are symbols when the model is parametric).
+    pm
+        The model's parameters, ``p[1:1 + len(model.parameter_names)]``.
     drv
         The drive's expression at ``t + t_shift``: the hub rate or the torque.
     q, qd
@@ -105,8 +128,11 @@ def coordinates(model: HubBeamModel, drive, X):
         The prescribed hub acceleration ``d drv / dt``; ``None`` under a torque.
     """
     n = model.n
-    t, shift = X.sym("t"), X.sym("t_shift")
-    drv = drive.expression(t + shift)
+    names = parameter_names(model, drive)
+    t, p = X.sym("t"), X.sym("p", len(names))
+    nm = len(model.parameter_names)
+    pm, pd = p[1:1 + nm], p[1 + nm:]
+    drv = drive.symbolic(t + p[0], pd) if len(names) > 1 + nm else drive.expression(t + p[0])
     if drive.kind == "prescribed":
         theta, qf, vf = X.sym("theta"), X.sym("qf", n - 1), X.sym("vf", n - 1)
         x = ca.vertcat(theta, qf, vf)
@@ -115,18 +141,28 @@ def coordinates(model: HubBeamModel, drive, X):
     else:
         q, qd = X.sym("q", n), X.sym("qd", n)
         x, alpha = ca.vertcat(q, qd), None
-    return x, t, shift, drv, q, qd, alpha
+    return x, t, p, pm, drv, q, qd, alpha
 
 
-_SYSTEMS: "weakref.WeakKeyDictionary[HubBeamModel, dict]" = weakref.WeakKeyDictionary()
+def parameter_names(model: HubBeamModel, drive) -> tuple[str, ...]:
+    """Names of the DAE's parameters: ``t_shift``, the model's, and the drive's when the model
+    is parametric (a model with baked numbers gets a drive with baked numbers too)."""
+    own = tuple(getattr(drive, "parameters", ())) if model.parametric else ()
+    return ("t_shift",) + tuple(model.parameter_names) + own
+
+
+def structure(model: HubBeamModel, drive):
+    """What the DAE of ``model`` under ``drive`` depends on besides the values of its parameters."""
+    return drive.structure() if model.parametric and hasattr(drive, "structure") else drive
 
 
 def system(model: HubBeamModel, drive, form: str = "implicit", running_sums: bool = True) -> SystemDAE:
-    """:func:`build_dae`, kept with the model: a model simulated again under the same drive
-    reuses its DAE, its integrators and (``compiled=True``) its library."""
-    per_model = _SYSTEMS.setdefault(model, {})
+    """:func:`build_dae`, kept with the model's derivation: a model simulated again under a drive
+    of the same structure (any parameter values) reuses its DAE, its integrators and
+    (``compiled=True``) its library; so do the models of :meth:`HubBeamModel.with_beam`."""
+    per_model = model.cache.setdefault("systems", {})
     try:
-        key = (drive, form, running_sums)
+        key = (structure(model, drive), form, running_sums)
         hash(key)
     except TypeError:                      # a drive that cannot be hashed is built anew
         return build_dae(model, drive, form, running_sums)
@@ -148,7 +184,7 @@ def build_dae(model: HubBeamModel, drive, form: str = "implicit", running_sums: 
     kind = getattr(drive, "kind", None)
     if kind not in ("prescribed", "torque"):
         raise bad_value("drive", drive, "a drive from symbeam.drive (PrescribedSpin, SpinUp, AppliedTorque, SineTorque)")
-    eom, n = model.eom, model.n
+    n, eom = model.n, model.equations
     labels = (("theta",) + eom.labels[1:] + tuple("d" + s for s in eom.labels[1:]) if kind == "prescribed"
               else eom.labels + tuple("d" + s for s in eom.labels))
     scale = np.r_[1.0, model.basis.coordinate_scales()]
@@ -156,9 +192,10 @@ def build_dae(model: HubBeamModel, drive, form: str = "implicit", running_sums: 
     # a drive written with MX operations cannot enter an SX graph
     probe = drive.expression(ca.SX.sym("t"))
     X = ca.SX if isinstance(probe, ca.SX) else ca.MX
-    x, t, shift, drv, q, qd, alpha = coordinates(model, drive, X)
-    drive_terms = ca.Function("drive_terms", [t], [ca.substitute(e, shift, 0) for e in
-                                                    (drv, alpha if alpha is not None else X(0))])
+    x, t, P, pm, drv, q, qd, alpha = coordinates(model, drive, X)
+    drive_terms = ca.Function("drive_terms", [t, P], [drv, alpha if alpha is not None else X(0)], ["t", "p"],
+                              ["drive", "alpha"])
+    layout = dict(p_names=parameter_names(model, drive), n_model_p=pm.numel())
     n_a = n - 1 if kind == "prescribed" else n          # accelerations solved for
     if form == "implicit":
         a = X.sym("a", n_a)
@@ -166,43 +203,43 @@ def build_dae(model: HubBeamModel, drive, form: str = "implicit", running_sums: 
         u = 0 if kind == "prescribed" else drv
         order = None
         if eom.chained is None or not running_sums:
-            z, res = a, eom.residual(q, qd, qdd, u)
+            z, res = a, eom.residual(q, qd, qdd, u, pm)
             alg = res[n - n_a:]
         else:
-            z, res, alg = _chained_equations(eom, q, qd, qdd, a, u, n - n_a, X)
+            z, res, alg = _chained_equations(eom, q, qd, qdd, a, u, pm, n - n_a, X)
             order = _banded_order(alg, z, ca.vertcat(q[n - n_a:], qd[n - n_a:]), n_a)
             z, alg = z[order], alg[order]
         tau = res[0] if kind == "prescribed" else drv
         work = X.sym("work")
         xw = ca.vertcat(x, work)
-        dae = {"x": xw, "z": z, "p": shift, "t": t, "alg": alg,
+        dae = {"x": xw, "z": z, "p": P, "t": t, "alg": alg,
                "ode": ca.vertcat(qd, a, tau * qd[0])}
-        readout = ca.Function("readout", [t, xw, z, shift], [q, qd, tau, *model.outputs(q, qd)],
+        readout = ca.Function("readout", [t, xw, z, P], [q, qd, tau, *model.output_function(q, qd, pm)],
                               ["t", "x", "z", "p"], ["q", "qd", *READOUT])
         return SystemDAE(dae=dae, form=form, kind=kind, n_x=xw.numel(), readout=readout,
                          drive_terms=drive_terms, x_names=labels + ("work",), n_z=z.numel(), z_order=order,
-                         x_scale=np.r_[x_scale, 1.0])
+                         x_scale=np.r_[x_scale, 1.0], **layout)
     # the explicit form needs M^-1: MX around a sparse LDL solve of the SX mass matrix
-    M, f = eom.mass_matrix(q, qd), eom.forcing(q, qd, 0 if kind == "prescribed" else drv)
+    M, f = eom.mass_matrix(q, qd, pm), eom.forcing(q, qd, 0 if kind == "prescribed" else drv, pm)
     if kind == "prescribed":
-        mats = ca.Function("mf", [x, t, shift], [M[1:, 1:], f[1:] - M[1:, 0] * alpha, alpha])
+        mats = ca.Function("mf", [x, t, P], [M[1:, 1:], f[1:] - M[1:, 0] * alpha, alpha])
     else:
-        mats = ca.Function("mf", [x, t, shift], [M, f, X(0, 1)])
-    xm, tm, sm = ca.MX.sym("x", x.numel()), ca.MX.sym("t"), ca.MX.sym("t_shift")
+        mats = ca.Function("mf", [x, t, P], [M, f, X(0, 1)])
+    xm, tm, sm = ca.MX.sym("x", x.numel()), ca.MX.sym("t"), ca.MX.sym("p", P.numel())
     Mm, fm, am = mats(xm, tm, sm)
     acc = ca.solve(Mm, fm, "ldl")
-    qm, qdm, drvm = ca.Function("state", [x, t, shift], [q, qd, drv])(xm, tm, sm)
+    qm, qdm, drvm, pmm = ca.Function("state", [x, t, P], [q, qd, drv, pm])(xm, tm, sm)
     qddm = ca.vertcat(am, acc)
-    torque = eom.residual(qm, qdm, qddm, 0)[0] if kind == "prescribed" else drvm
+    torque = eom.residual(qm, qdm, qddm, 0, pmm)[0] if kind == "prescribed" else drvm
     dae = {"x": xm, "p": sm, "t": tm, "ode": ca.vertcat(qdm, acc), "quad": torque * qdm[0]}
     zm = ca.MX(0, 1)
-    readout = ca.Function("readout", [tm, xm, zm, sm], [qm, qdm, torque, *model.outputs(qm, qdm)],
+    readout = ca.Function("readout", [tm, xm, zm, sm], [qm, qdm, torque, *model.output_function(qm, qdm, pmm)],
                           ["t", "x", "z", "p"], ["q", "qd", *READOUT])
     return SystemDAE(dae=dae, form=form, kind=kind, n_x=xm.numel(), readout=readout,
-                     drive_terms=drive_terms, x_names=labels, x_scale=x_scale)
+                     drive_terms=drive_terms, x_names=labels, x_scale=x_scale, **layout)
 
 
-def _chained_equations(eom, q, qd, qdd, a, u, skip: int, X):
+def _chained_equations(eom, q, qd, qdd, a, u, pm, skip: int, X):
     """Algebraic variables and equations of the implicit form in running sums.
 
     ``z = (a, c, c', c'', sigma)``: the accelerations, the running sums of the increments, their
@@ -212,7 +249,7 @@ def _chained_equations(eom, q, qd, qdd, a, u, skip: int, X):
     """
     m = eom.chained.size1_in("c")
     c, cd, cdd, sigma = (X.sym(name, m) for name in ("c", "cd", "cdd", "sigma"))
-    res, Ec, inc, dinc, ddinc = eom.chained(q, qd, qdd, c, cd, cdd, sigma, u)
+    res, Ec, inc, dinc, ddinc = eom.chained(q, qd, qdd, c, cd, cdd, sigma, u, pm)
     shift = ca.DM(scipy.sparse.eye(m, k=-1, format="csc"))     # (shift v)_j = v_{j-1}, 0 for j = 0
     before, after = (lambda v: ca.mtimes(shift, v)), (lambda v: ca.mtimes(shift.T, v))
     alg = ca.vertcat(res[skip:], c - before(c) - inc, cd - before(cd) - dinc, cdd - before(cdd) - ddinc,

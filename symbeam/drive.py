@@ -3,13 +3,19 @@
 A drive gives a CasADi expression of time ``t`` (an ``SX`` symbol). User profiles are
 callables of ``t`` written with CasADi operations (``casadi.sin``, ``casadi.if_else``,
 ...) so that they can be differentiated, compiled and generated as C.
+
+The paper's drives have *parameters* (``SpinUp``: ``omega0, ts``; ``SineTorque``:
+``tau0, tt``): ``parameters`` names them, ``parameter_values()`` gives their values and
+``symbolic(t, p)`` the expression with symbols ``p`` in their place, so that one DAE (and one
+compiled library) serves every value (:mod:`symbeam.dae`). ``structure()`` is what the DAE
+depends on besides those values (the drive itself for a drive without parameters).
 """
 
 from __future__ import annotations
 
 import dataclasses
 import math
-from typing import Callable
+from typing import Callable, ClassVar
 
 import casadi as ca
 
@@ -64,9 +70,19 @@ class PrescribedSpin:
     omega: Callable | float
     theta0: float = 0.0
     kind = "prescribed"
+    parameters: ClassVar[tuple[str, ...]] = ()
 
     def expression(self, t: ca.SX) -> ca.SX:
         return _expression(self.omega, "omega")(t)
+
+    def parameter_values(self) -> tuple[float, ...]:
+        return ()
+
+    def symbolic(self, t, p):
+        return self.expression(t)
+
+    def structure(self):
+        return self
 
     def describe(self) -> str:
         return "prescribed hub angular velocity"
@@ -83,14 +99,25 @@ class SpinUp:
     ts: float = 15.0
     theta0: float = 0.0
     kind = "prescribed"
+    parameters: ClassVar[tuple[str, ...]] = ("omega0", "ts")
 
     def __post_init__(self):
         _checked(self.omega0, "omega0", "a finite number >= 0", strict=False)
         _checked(self.ts, "ts")
 
     def expression(self, t):
-        w0, ts = self.omega0, self.ts
+        return self.symbolic(t, self.parameter_values())
+
+    def parameter_values(self) -> tuple[float, ...]:
+        return (float(self.omega0), float(self.ts))
+
+    def symbolic(self, t, p):
+        """The law with ``p = (omega0, ts)`` (numbers or symbols)."""
+        w0, ts = p[0], p[1]
         return ca.if_else(t < ts, w0 / ts * (t - ts / (2 * math.pi) * ca.sin(2 * math.pi * t / ts)), w0)
+
+    def structure(self):
+        return (type(self).__name__,)
 
     def describe(self) -> str:
         return f"spin-up to {self.omega0} rad/s in {self.ts} s"
@@ -112,9 +139,19 @@ class AppliedTorque:
     theta0: float = 0.0
     rate0: float = 0.0
     kind = "torque"
+    parameters: ClassVar[tuple[str, ...]] = ()
 
     def expression(self, t):
         return _expression(self.torque, "torque")(t)
+
+    def parameter_values(self) -> tuple[float, ...]:
+        return ()
+
+    def symbolic(self, t, p):
+        return self.expression(t)
+
+    def structure(self):
+        return self
 
     def describe(self) -> str:
         return "applied hub torque"
@@ -132,13 +169,25 @@ class SineTorque:
     theta0: float = 0.0
     rate0: float = 0.0
     kind = "torque"
+    parameters: ClassVar[tuple[str, ...]] = ("tau0", "tt")
 
     def __post_init__(self):
         _checked(self.tau0, "tau0", "a finite number", minimum=-math.inf)
         _checked(self.tt, "tt")
 
     def expression(self, t):
-        return ca.if_else(t <= self.tt, self.tau0 * ca.sin(2 * math.pi * t / self.tt), 0.0)
+        return self.symbolic(t, self.parameter_values())
+
+    def parameter_values(self) -> tuple[float, ...]:
+        return (float(self.tau0), float(self.tt))
+
+    def symbolic(self, t, p):
+        """The torque with ``p = (tau0, tt)`` (numbers or symbols)."""
+        tau0, tt = p[0], p[1]
+        return ca.if_else(t <= tt, tau0 * ca.sin(2 * math.pi * t / tt), 0.0)
+
+    def structure(self):
+        return (type(self).__name__,)
 
     def describe(self) -> str:
         return f"sine torque {self.tau0} N m for {self.tt} s"

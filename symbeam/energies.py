@@ -38,7 +38,7 @@ import numpy as np
 import scipy.sparse as sp
 
 from .bases.base import ShapeBasis, sparse_dm
-from .beam import Beam
+from .beam import PARAMETERS, Beam, BeamSymbols
 from .errors import bad_value
 from .lagrange import Cumulative
 
@@ -122,7 +122,9 @@ def quadrature(basis: ShapeBasis, with_wc: bool = True) -> Quadrature:
 class HubBeamEnergies:
     """Symbols and symbolic energies of the hub-beam system.
 
-    Coordinates ``q = (theta, A, B)``: hub angle, axial and transverse basis coordinates.
+    Coordinates ``q = (theta, A, B)``: hub angle, axial and transverse basis coordinates;
+    ``p`` the beam's parameters as symbols, ordered as :data:`symbeam.beam.PARAMETERS`
+    (``E, rho, S, I, J_h, a``), or empty when the numbers are baked in.
     """
 
     q: ca.SX
@@ -138,9 +140,15 @@ class HubBeamEnergies:
     n_axial: int
     n_transverse: int
     cumulative: Cumulative | None = None
+    p: ca.SX = dataclasses.field(default_factory=lambda: ca.SX(0, 1))
+
+    @property
+    def parameter_names(self) -> tuple[str, ...]:
+        return tuple(PARAMETERS)[:self.p.numel()]
 
 
-def hub_beam_energies(beam: Beam, basis: ShapeBasis, coupling: str = "full") -> HubBeamEnergies:
+def hub_beam_energies(beam: Beam, basis: ShapeBasis, coupling: str = "full",
+                      parametric: bool = False) -> HubBeamEnergies:
     """Kinetic and strain energy of a hub with a beam clamped to its rim.
 
     Parameters
@@ -159,6 +167,10 @@ def hub_beam_energies(beam: Beam, basis: ShapeBasis, coupling: str = "full") -> 
     With ``full`` coupling the energies also come written in the running foreshortening
     integrals ``c`` (``cumulative``): the only long-range dependence of ``T`` on ``B``, which
     :func:`symbeam.lagrange.derive` turns into equations local in the cells.
+
+    ``parametric``: the beam's parameters (:data:`symbeam.beam.PARAMETERS`) enter as the
+    symbols ``p`` instead of numbers (``beam`` gives only the length); one derivation then
+    serves every value of them.
     """
     if coupling not in COUPLINGS:
         raise bad_value("coupling", coupling, f"one of {COUPLINGS}")
@@ -167,6 +179,8 @@ def hub_beam_energies(beam: Beam, basis: ShapeBasis, coupling: str = "full") -> 
     nA, nB = basis.n_axial, basis.n_transverse
     q, qd = ca.SX.sym("q", 1 + nA + nB), ca.SX.sym("qd", 1 + nA + nB)
     tau = ca.SX.sym("tau")
+    p = ca.SX.sym("p", len(PARAMETERS)) if parametric else ca.SX(0, 1)
+    beam = BeamSymbols.of(beam.length, p) if parametric else beam
     with_wc = coupling in ("full", "first-order")
     quad = quadrature(basis, with_wc)
     T, V, tips, cumulative = _energies(beam, basis, quad, q, qd, with_wc)
@@ -179,7 +193,7 @@ def hub_beam_energies(beam: Beam, basis: ShapeBasis, coupling: str = "full") -> 
     Q = ca.vertcat(tau, ca.SX.zeros(nA + nB))
     return HubBeamEnergies(q=q, qd=qd, tau=tau, T=T, V=V, Q=Q, tip_ux=tips[0], tip_uy=tips[1],
                            tip_vy=tips[2], labels=labels, n_axial=nA, n_transverse=nB,
-                           cumulative=cumulative)
+                           cumulative=cumulative, p=p)
 
 
 def _energies(beam, basis, quad, q, qd, with_wc: bool):
@@ -203,8 +217,10 @@ def _energies(beam, basis, quad, q, qd, with_wc: bool):
     pyd = ca.mtimes(phi2, Bd)
     speed2 = thd**2 * (px**2 + py**2) + 2 * thd * (px * pyd - py * pxd) + pxd**2 + pyd**2
     T_aux = 0.5 * beam.hub_inertia * thd**2 + 0.5 * beam.mass_per_length * ca.dot(ca.DM(quad.w), speed2)
-    K1 = sparse_dm(basis.axial_stiffness(beam.ES))
-    K2 = sparse_dm(basis.bending_stiffness(beam.EI))
+    # a number goes into the matrix as before; a symbol multiplies the unit-stiffness matrix
+    stiffness = lambda K, c: sparse_dm(K(c)) if isinstance(c, (int, float)) else c * sparse_dm(K(1.0))
+    K1 = stiffness(basis.axial_stiffness, beam.ES)
+    K2 = stiffness(basis.bending_stiffness, beam.EI)
     V = 0.5 * ca.dot(A, ca.mtimes(K1, A)) + 0.5 * ca.dot(B, ca.mtimes(K2, B))
     tip_ux = w1_tip - 0.5 * c[-1] if with_wc else w1_tip
     if not with_wc:

@@ -39,7 +39,8 @@ class EquationsOfMotion:
     """``M(q, qd) qdd = f(q, qd, u)`` derived from ``T(q, qd)``, ``V(q)`` and ``Q(q, qd, u)``.
 
     Every Function has named inputs ``q``, ``qd`` (``qdd``) and ``u`` (the inputs of
-    the generalised forces, e.g. the hub torque) and named outputs.
+    the generalised forces, e.g. the hub torque), then ``p`` (the parameters of the energies)
+    when the derivation was given parameter symbols, and named outputs.
 
     Attributes
     ----------
@@ -75,11 +76,15 @@ class EquationsOfMotion:
     forcing: ca.Function
     residual: ca.Function
     chained: ca.Function | None = None
+    p: ca.SX | None = None
 
     @functools.cached_property
     def mass_matrix(self) -> ca.Function:
         M = ca.jacobian(self.momenta, self.qd)
-        return ca.Function("mass_matrix", [self.q, self.qd], [M], ["q", "qd"], ["M"])
+        ins, names = [self.q, self.qd], ["q", "qd"]
+        if self.p is not None:
+            ins, names = ins + [self.p], names + ["p"]
+        return ca.Function("mass_matrix", ins, [M], names, ["M"])
 
     @property
     def n(self) -> int:
@@ -90,7 +95,7 @@ class EquationsOfMotion:
 
 
 def derive(T: ca.SX, V: ca.SX, q: ca.SX, qd: ca.SX, Q: ca.SX | None = None, u: ca.SX | None = None,
-           labels=None, cumulative: Cumulative | None = None) -> EquationsOfMotion:
+           labels=None, cumulative: Cumulative | None = None, p: ca.SX | None = None) -> EquationsOfMotion:
     """Lagrange's equations ``d/dt(dT/dqd) - dT/dq + dV/dq = Q`` by automatic differentiation.
 
     Parameters
@@ -105,12 +110,14 @@ def derive(T: ca.SX, V: ca.SX, q: ca.SX, qd: ca.SX, Q: ca.SX | None = None, u: c
         Symbols of the external inputs in ``Q``.
     cumulative : Cumulative, optional
         ``T`` written in running sums as well: adds :attr:`EquationsOfMotion.chained`.
+    p : casadi.SX, optional
+        Parameter symbols of ``T``, ``V`` and ``Q``: the last input ``p`` of every Function.
 
     Returns
     -------
     EquationsOfMotion
     """
-    n = q.numel()
+    n, params = q.numel(), p
     u = ca.SX(0, 1) if u is None else u
     Q = ca.SX.zeros(n) if Q is None else Q
     labels = tuple(labels) if labels is not None else tuple(f"q{i}" for i in range(n))
@@ -121,8 +128,9 @@ def derive(T: ca.SX, V: ca.SX, q: ca.SX, qd: ca.SX, Q: ca.SX | None = None, u: c
     velocity_terms = ca.jtimes(p, q, qd)           # (d p / d q) qd
     f = Q + dLdq - velocity_terms
     res = ca.jtimes(p, ca.vertcat(q, qd), ca.vertcat(qd, qdd)) - dLdq - Q
+    extra = [] if params is None else [("p", params)]
     fun = lambda name, ins, outs: ca.Function(
-        name, [v for _, v in ins], outs[1], [k for k, _ in ins], outs[0])
+        name, [v for _, v in ins + extra], outs[1], [k for k, _ in ins + extra], outs[0])
     chained = None
     if cumulative is not None:
         chained = fun("chained", *_chained(cumulative, V, q, qd, qdd, Q, u))
@@ -131,7 +139,7 @@ def derive(T: ca.SX, V: ca.SX, q: ca.SX, qd: ca.SX, Q: ca.SX | None = None, u: c
         momenta=p, mass_times=fun("mass_times", [("q", q), ("qd", qd), ("v", v)], (["Mv"], [ca.jtimes(p, qd, v)])),
         forcing=fun("forcing", [("q", q), ("qd", qd), ("u", u)], (["f"], [f])),
         residual=fun("residual", [("q", q), ("qd", qd), ("qdd", qdd), ("u", u)], (["res"], [res])),
-        chained=chained,
+        chained=chained, p=params,
     )
 
 

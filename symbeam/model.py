@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import copy
+import functools
 import time
 
 import casadi as ca
@@ -32,6 +34,20 @@ class HubBeamModel:
     coupling : {"exact", "full", "first-order", "zero"}
         The model of the hierarchy (see :mod:`symbeam.energies`): ``exact`` kinematics and
         strains, ``full`` and ``first-order`` (the paper's) foreshortening, or ``zero``.
+    parametric : bool
+        ``True`` (default): the beam's parameters ``E, rho, S, I, J_h, a``
+        (:data:`symbeam.beam.PARAMETERS`) are symbols, the inputs ``p`` of
+        :attr:`equations`; ``beam`` gives their values (:attr:`parameter_values`), and
+        :meth:`with_beam` gives the model of another beam of the same length without deriving
+        again. ``False``: the numbers are baked into the expressions (as a reference).
+
+    Attributes
+    ----------
+    equations : EquationsOfMotion
+        The derivation, every Function with the parameters as its last input ``p``.
+    eom : EquationsOfMotion
+        The same equations at this model's parameter values, without ``p`` (derived on first
+        use; what :mod:`symbeam.modal`, :mod:`symbeam.optimize` and :mod:`symbeam.static` use).
 
     Examples
     --------
@@ -42,28 +58,70 @@ class HubBeamModel:
     9
     """
 
-    def __init__(self, beam: Beam, basis: ShapeBasis, coupling: str = "full"):
+    def __init__(self, beam: Beam, basis: ShapeBasis, coupling: str = "full", parametric: bool = True):
         if basis.bc[0] is not End.CLAMPED:
             raise bad_value("basis.bc", basis.bc, "a basis clamped at x = 0 (the hub rim)")
         basis = basis.for_coupling(coupling)
-        self.beam, self.basis, self.coupling = beam, basis, coupling
+        self.beam, self.basis, self.coupling, self.parametric = beam, basis, coupling, bool(parametric)
         start = time.perf_counter()
-        e = hub_beam_energies(beam, basis, coupling)
-        self.energies = e
-        self.eom: EquationsOfMotion = derive(e.T, e.V, e.q, e.qd, e.Q, e.tau, e.labels,
-                                             cumulative=e.cumulative)
-        q, qd = e.q, e.qd
-        momentum = ca.gradient(e.T, qd)[0]        # angular momentum about the hub axis
-        self.outputs = ca.Function(
-            "outputs", [q, qd], [e.tip_ux, e.tip_uy, e.tip_vy, e.T, e.V, momentum],
-            ["q", "qd"], ["tip_ux", "tip_uy", "tip_vy", "kinetic", "strain", "angular_momentum"])
+        e = hub_beam_energies(beam, basis, coupling, parametric)
+        self.symbolic = e
+        self.equations: EquationsOfMotion = derive(e.T, e.V, e.q, e.qd, e.Q, e.tau, e.labels,
+                                                   cumulative=e.cumulative, p=e.p)
+        self.output_function = _outputs(e, [e.p])
         self.derive_s = time.perf_counter() - start
+        #: what is built from the derivation (DAEs, integrators, libraries): shared by :meth:`with_beam`
+        self.cache: dict = {}
+
+    @property
+    def parameter_names(self) -> tuple[str, ...]:
+        """Names of the inputs ``p`` of :attr:`equations`, in order (empty if not parametric)."""
+        return self.symbolic.parameter_names
+
+    @property
+    def parameter_values(self) -> np.ndarray:
+        """This model's values of :attr:`parameter_names`."""
+        return np.array(self.beam.parameter_values()[:len(self.parameter_names)])
+
+    def with_beam(self, beam: Beam) -> "HubBeamModel":
+        """This model for another beam of the same length: the same derivation (and the same
+        DAEs, integrators and compiled libraries), other parameter values."""
+        if not isinstance(beam, Beam):
+            raise bad_value("beam", beam, "a symbeam.Beam")
+        if not self.parametric and beam != self.beam:
+            raise bad_value("beam", beam, "this model's beam (its numbers are baked in: build it with parametric=True)")
+        if abs(beam.length - self.beam.length) > 1e-12 * self.beam.length:
+            raise bad_value("beam.length", beam.length, f"{self.beam.length} (the length is structural: "
+                            "another length needs another model)")
+        other = copy.copy(self)
+        other.beam = beam
+        for name in ("energies", "eom", "outputs"):
+            other.__dict__.pop(name, None)
+        return other
+
+    @functools.cached_property
+    def energies(self):
+        """The energies with this model's parameter values as numbers (no symbols ``p``; derived
+        anew, so that everything built on them is what a model with baked numbers gives)."""
+        return self.symbolic if not self.parametric else hub_beam_energies(self.beam, self.basis, self.coupling)
+
+    @functools.cached_property
+    def eom(self) -> EquationsOfMotion:
+        e = self.energies
+        return derive(e.T, e.V, e.q, e.qd, e.Q, e.tau, e.labels)
+
+    @functools.cached_property
+    def outputs(self) -> ca.Function:
+        """``(q, qd) -> tip_ux, tip_uy, tip_vy, kinetic, strain, angular_momentum`` at this
+        model's parameter values (:attr:`output_function` takes them as a third input ``p``)."""
+        return _outputs(self.energies, [])
 
     @classmethod
-    def build(cls, basis: str, size, beam: Beam | str = "wu-haug", coupling: str = "full") -> "HubBeamModel":
+    def build(cls, basis: str, size, beam: Beam | str = "wu-haug", coupling: str = "full",
+              parametric: bool = True) -> "HubBeamModel":
         """Model of a named basis on a clamped-free beam: ``HubBeamModel.build("nspim", 21)``."""
         beam = Beam.named(beam) if isinstance(beam, str) else beam
-        return cls(beam, make_basis(basis, size, beam.length, "cantilever"), coupling)
+        return cls(beam, make_basis(basis, size, beam.length, "cantilever"), coupling, parametric)
 
     @property
     def n(self) -> int:
@@ -81,12 +139,20 @@ class HubBeamModel:
         return self.n - 1
 
     def describe(self) -> str:
+        names = ", ".join(self.parameter_names) or "none (numbers baked in)"
         return (f"hub-beam model, coupling {self.coupling}, {self.basis.describe()}\n"
-                f"q = (theta, A[{self.energies.n_axial}], B[{self.energies.n_transverse}]): "
-                + ", ".join(self.eom.labels))
+                f"q = (theta, A[{self.symbolic.n_axial}], B[{self.symbolic.n_transverse}]): "
+                + ", ".join(self.equations.labels) + f"\np = ({names})")
 
     def __repr__(self) -> str:
         return f"<HubBeamModel {self.basis.name} {self.dofs} DOFs coupling={self.coupling}>"
+
+
+def _outputs(e, p: list) -> ca.Function:
+    momentum = ca.gradient(e.T, e.qd)[0]        # angular momentum about the hub axis
+    return ca.Function("outputs", [e.q, e.qd, *p], [e.tip_ux, e.tip_uy, e.tip_vy, e.T, e.V, momentum],
+                       ["q", "qd", *(["p"] if p else [])],
+                       ["tip_ux", "tip_uy", "tip_vy", "kinetic", "strain", "angular_momentum"])
 
 
 def rigid_state(model: HubBeamModel, theta: float = 0.0, omega: float = 0.0) -> tuple[np.ndarray, np.ndarray]:

@@ -38,16 +38,17 @@ ALGEBRAIC_ATOL = 1e-8
 AXIAL_RATE_TOLERANCE = 100.0
 
 
-def _initial_acceleration(model: HubBeamModel, sys_dae: SystemDAE, q0, qd0, t0: float) -> np.ndarray:
+def _initial_acceleration(model: HubBeamModel, sys_dae: SystemDAE, q0, qd0, t0: float, P) -> np.ndarray:
     """The algebraic variables consistent with ``(q0, qd0)`` at ``t0``: the accelerations from
-    ``M a = f`` (solved once), then the running sums (implicit form in running sums)."""
-    drv, alpha = (float(v) for v in sys_dae.drive_terms(t0))
-    eom = model.eom
+    ``M a = f`` (solved once), then the running sums (implicit form in running sums); ``P`` the
+    DAE's parameters."""
+    drv, alpha = (float(v) for v in sys_dae.drive_terms(t0, P))
+    eom, pm = model.equations, P[1:1 + sys_dae.n_model_p]
     n = eom.n
     M = _evaluate_columns(eom.mass_times, np.tile(q0, (n, 1)), np.tile(qd0, (n, 1)), np.eye(n),
-                          cache=sys_dae.cache)[0].T
+                          np.tile(pm, (n, 1)), cache=sys_dae.cache)[0].T
     u = 0.0 if sys_dae.kind == "prescribed" else drv
-    f = np.array(eom.forcing(q0, qd0, u)).ravel()
+    f = np.array(eom.forcing(q0, qd0, u, pm)).ravel()
     if sys_dae.kind == "prescribed":
         a = np.linalg.solve(M[1:, 1:], f[1:] - M[1:, 0] * alpha)
         qdd = np.r_[alpha, a]
@@ -57,9 +58,9 @@ def _initial_acceleration(model: HubBeamModel, sys_dae: SystemDAE, q0, qd0, t0: 
         return a
     m = eom.chained.size1_in("c")
     zero = np.zeros(m)
-    _, _, inc, dinc, ddinc = (np.array(v).ravel() for v in eom.chained(q0, qd0, qdd, zero, zero, zero, zero, u))
+    _, _, inc, dinc, ddinc = (np.array(v).ravel() for v in eom.chained(q0, qd0, qdd, zero, zero, zero, zero, u, pm))
     c, cd, cdd = np.cumsum(inc), np.cumsum(dinc), np.cumsum(ddinc)
-    Ec = np.array(eom.chained(q0, qd0, qdd, c, cd, cdd, zero, u)[1]).ravel()
+    Ec = np.array(eom.chained(q0, qd0, qdd, c, cd, cdd, zero, u, pm)[1]).ravel()
     return np.concatenate([a, c, cd, cdd, np.cumsum(Ec[::-1])[::-1]])[sys_dae.z_order]
 
 
@@ -170,6 +171,7 @@ def simulate(model: HubBeamModel, drive, t_end: float = 20.0, dt: float = 0.01, 
         if v.shape != (model.n,) or not np.all(np.isfinite(v)):
             raise bad_value(name, v, f"{model.n} finite numbers, ordered as {model.eom.labels}")
     sys_dae = system(model, drive, "implicit" if solver == "idas" else "explicit", running_sums)
+    P = sys_dae.parameters(model, drive)
     oracle, readout, codegen_s = sys_dae.dae, sys_dae.readout, 0.0
     if compiled:
         lib = compiled_dae(model, drive, sys_dae.form, sys_dae=sys_dae)
@@ -179,9 +181,9 @@ def simulate(model: HubBeamModel, drive, t_end: float = 20.0, dt: float = 0.01, 
         q0[0], qd0[0] = drive.theta0, drive.rate0
     elif sys_dae.kind == "prescribed":
         q0[0] = drive.theta0 if q0[0] == 0 else q0[0]
-        qd0[0] = float(sys_dae.drive_terms(grid[0])[0])
+        qd0[0] = float(sys_dae.drive_terms(grid[0], P)[0])
     x0 = sys_dae.initial_state(q0, qd0)
-    z0 = _initial_acceleration(model, sys_dae, q0, qd0, grid[0]) if sys_dae.n_z else None
+    z0 = _initial_acceleration(model, sys_dae, q0, qd0, grid[0], P) if sys_dae.n_z else None
     # BDF orders 3-5 are not A-stable: the undamped axial and high bending modes (eigenvalues
     # near the imaginary axis, up to ~1e4 rad/s) make them collapse the step; BDF2 is A-stable.
     # The Newton matrix of IDAS, [[-cj I, 0, 0], [0, -cj I, I], [dr/dq, dr/dv, M]], is solved
@@ -214,9 +216,9 @@ def simulate(model: HubBeamModel, drive, t_end: float = 20.0, dt: float = 0.01, 
     label = label or f"{model.basis.name} {solver}"
     # a deformation coordinate beyond 1000 beam lengths has left any meaning: stop as a failure
     X, Z, W, err, steps = _integrate(sys_dae, oracle, solver, grid, x0, z0, opts,
-                                     _Progress(label, grid[-1], progress), n_q=model.n,
+                                     _Progress(label, grid[-1], progress), P, n_q=model.n,
                                      diverged=1e3 * model.beam.length)
-    res = _collect(model, sys_dae, readout, grid[:len(X)], X, Z, W, solver, rtol, atol)
+    res = _collect(model, sys_dae, readout, grid[:len(X)], X, Z, W, solver, rtol, atol, P)
     res.meta.update(codegen_s=codegen_s, compiled=oracle is not sys_dae.dae, steps=steps,
                     simulate_s=time.perf_counter() - start - codegen_s)
     if err is not None:
@@ -230,7 +232,7 @@ def simulate(model: HubBeamModel, drive, t_end: float = 20.0, dt: float = 0.01, 
     return res
 
 
-def _integrate(sys_dae: SystemDAE, oracle, solver, grid, x0, z0, opts, progress, n_q: int = 1,
+def _integrate(sys_dae: SystemDAE, oracle, solver, grid, x0, z0, opts, progress, P, n_q: int = 1,
                diverged: float = np.inf):
     """Integrate chunk by chunk; returns states, accelerations (IDAS), work, ``None`` or
     ``(t_fail, reason)``, and the number of steps.
@@ -267,7 +269,7 @@ def _integrate(sys_dae: SystemDAE, oracle, solver, grid, x0, z0, opts, progress,
 
     def run(k: int, i0: int):
         F = integrator(k, i0)
-        given = {"x0": X[-1], "p": [grid[i0]], "z0": Z[-1]}
+        given = {"x0": X[-1], "p": np.r_[grid[i0], P[1:]], "z0": Z[-1]}
         stats: dict = {}
         try:
             out = _evaluate(F, *(given.get(nm, np.zeros(F.nnz_in(nm))) for nm in F.name_in()), stats=stats)
@@ -351,7 +353,7 @@ def _evaluate_columns(fn: ca.Function, *args, cache: dict) -> list[np.ndarray]:
     next call), the last block padded with copies of the last point.
     """
     N = len(args[0])
-    rows = [np.asarray(a, dtype=float).reshape(N, -1) for a in args]
+    rows = [np.asarray(a, dtype=float).reshape(N, np.size(a) // N) for a in args]
     B = min(MAP_BLOCK, N)
     key = ("map", fn.__hash__(), B)
     if key not in cache:
@@ -375,11 +377,11 @@ def _reason(err: Exception) -> str:
     return text.strip().splitlines()[-1][:300] if text.strip() else type(err).__name__
 
 
-def _collect(model, sys_dae, readout, grid, X, Z, W, solver, rtol, atol) -> SimulationResult:
+def _collect(model, sys_dae, readout, grid, X, Z, W, solver, rtol, atol, P) -> SimulationResult:
     """The named channels at the output times, from mapped calls of ``readout``."""
     N = len(grid)
     X, Z = np.array(X), np.array(Z).reshape(N, sys_dae.n_z)
-    q, qd, *channels = _evaluate_columns(readout, grid, X, Z, np.zeros(N), cache=sys_dae.cache)
+    q, qd, *channels = _evaluate_columns(readout, grid, X, Z, np.tile(P, (N, 1)), cache=sys_dae.cache)
     named = dict(zip(READOUT, (c.ravel() for c in channels)))
     named = {"theta": q[:, 0], "omega": qd[:, 0], "torque": named.pop("torque"), **named,
              "work": np.asarray(W, dtype=float)}

@@ -69,8 +69,8 @@ def test_explicit_jacobian_is_the_derivative_of_the_rhs():
 
 @needs_cc
 def test_compiled_spinup_matches_the_virtual_machine():
-    model = HubBeamModel.build("nspim", 5)
-    drive = SpinUp(3.0, 15.0)           # not compiled by the tests above
+    model = HubBeamModel.build("nspim", 6)       # a size not compiled by the tests above
+    drive = SpinUp(3.0, 15.0)
     vm = simulate(model, drive, t_end=3.0, dt=0.05, progress=False)
     first = simulate(model, drive, t_end=3.0, dt=0.05, progress=False, compiled=True)
     again = simulate(model, drive, t_end=3.0, dt=0.05, progress=False, compiled=True)
@@ -107,8 +107,10 @@ def test_standalone_c_example_matches_python(tmp_path):
 
 
 def test_library_key_names_the_model():
-    """The cheap key of symbeam's own models: equal for equal models, different for another
-    beam, drive or form; a drive holding a callable falls back to the serialised equations."""
+    """The cheap key of symbeam's own models: equal for equal models and for other parameter
+    values (beam or drive: inputs of the library), different for another length, basis, drive
+    law or form, and for baked numbers; a drive holding a callable falls back to the
+    serialised equations."""
     from symbeam import PrescribedSpin
     from symbeam.codegen import model_key
     from symbeam.dae import system
@@ -116,7 +118,12 @@ def test_library_key_names_the_model():
     key = lambda m, d=drive, form="implicit": model_key(m, d, system(m, d, form))
     a, b = HubBeamModel.build("nspim", 5), HubBeamModel.build("nspim", 5)
     assert key(a) is not None and key(a) == key(b)
-    stiffer = HubBeamModel.build("nspim", 5, a.beam.replace(E=1e11))
-    assert len({key(a), key(stiffer), key(a, SpinUp(5.0, 15.0)), key(a, form="explicit"),
-                key(HubBeamModel.build("fem", 2))}) == 5
+    stiffer = HubBeamModel.build("nspim", 5, a.beam.replace(E=1e11, rho=3000.0))
+    assert key(a) == key(stiffer) == key(a, SpinUp(5.0, 12.0)) == key(a.with_beam(stiffer.beam))
+    longer = HubBeamModel.build("nspim", 5, a.beam.replace(length=9.0))
+    baked = HubBeamModel.build("nspim", 5, parametric=False)
+    baked_stiffer = HubBeamModel.build("nspim", 5, stiffer.beam, parametric=False)
+    assert len({key(a), key(longer), key(a, SineTorque(1.0, 10.0)), key(a, form="explicit"),
+                key(HubBeamModel.build("fem", 2)), key(baked), key(baked_stiffer),
+                key(baked, SpinUp(5.0, 15.0))}) == 8
     assert key(a, PrescribedSpin(lambda t: 2 * t)) is None

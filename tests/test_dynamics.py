@@ -335,17 +335,18 @@ def test_first_order_model_is_the_second_order_taylor_polynomial_of_T():
 def test_running_sum_equations_are_the_lagrange_equations(basis, size):
     """The equations in running sums give the residual of the dense derivation once the sums
     and the reverse sum of E_c are those of the state (random state, all bases)."""
-    eom = HubBeamModel.build(basis, size).eom
+    model = HubBeamModel.build(basis, size)
+    eom, pv = model.equations, model.parameter_values
     rng = np.random.default_rng(3)
     q, qd, qdd = rng.normal(0, 0.05, eom.n), rng.normal(0, 0.5, eom.n), rng.normal(0, 1, eom.n)
     zero = np.zeros(eom.chained.size1_in("c"))
-    _, _, inc, dinc, ddinc = (np.array(v).ravel() for v in eom.chained(q, qd, qdd, zero, zero, zero, zero, 0.3))
+    _, _, inc, dinc, ddinc = (np.array(v).ravel() for v in eom.chained(q, qd, qdd, zero, zero, zero, zero, 0.3, pv))
     c, cd, cdd = np.cumsum(inc), np.cumsum(dinc), np.cumsum(ddinc)
-    Ec = np.array(eom.chained(q, qd, qdd, c, cd, cdd, zero, 0.3)[1]).ravel()
-    res = np.array(eom.chained(q, qd, qdd, c, cd, cdd, np.cumsum(Ec[::-1])[::-1], 0.3)[0]).ravel()
-    dense = np.array(eom.residual(q, qd, qdd, 0.3)).ravel()
+    Ec = np.array(eom.chained(q, qd, qdd, c, cd, cdd, zero, 0.3, pv)[1]).ravel()
+    res = np.array(eom.chained(q, qd, qdd, c, cd, cdd, np.cumsum(Ec[::-1])[::-1], 0.3, pv)[0]).ravel()
+    dense = np.array(eom.residual(q, qd, qdd, 0.3, pv)).ravel()
     assert np.max(np.abs(res - dense)) < 1e-12 * np.max(np.abs(dense))
-    wrong = np.array(eom.chained(q, qd, qdd, c, cd, cdd, zero, 0.3)[0]).ravel()   # sigma matters
+    wrong = np.array(eom.chained(q, qd, qdd, c, cd, cdd, zero, 0.3, pv)[0]).ravel()   # sigma matters
     assert np.max(np.abs(wrong - dense)) > 1e3 * max(np.max(np.abs(res - dense)), 1e-300)
 
 

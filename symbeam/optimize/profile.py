@@ -8,7 +8,6 @@ import dataclasses
 import casadi as ca
 import numpy as np
 
-from ..drive import AppliedTorque
 from ..errors import bad_value
 
 PROFILES = ("constant", "linear")
@@ -70,23 +69,25 @@ class TorqueProfile:
         out = self.basis(self.kind, self.intervals, index, s) @ self.values
         return np.where(inside.ravel(), out, 0.0).reshape(t.shape)
 
-    def expression(self, t):
+    def expression(self, t, values=None):
         """The torque as a CasADi expression of ``t`` (``SX`` or ``MX``): a sum of interval
-        indicators, so it enters the integrator's graph exactly (no interpolant)."""
-        edges, v, h = self.edges, self.values, self.T_f / self.intervals
+        indicators, so it enters the integrator's graph exactly (no interpolant). ``values``:
+        symbols (or numbers) in place of :attr:`values`, e.g. the parameters of a DAE."""
+        edges, h = self.edges, self.T_f / self.intervals
+        v = self.values if values is None else values
         terms = []
         for i in range(self.intervals):
             a = v[i]
             b = (v[i + 1] - v[i]) / h if self.kind == "linear" else 0.0
-            if a == 0.0 and b == 0.0:
+            if values is None and a == 0.0 and b == 0.0:
                 continue
-            piece = a + b * (t - edges[i]) if b != 0.0 else a
+            piece = a + b * (t - edges[i]) if values is not None or b != 0.0 else a
             terms.append(((t >= edges[i]) * (t < edges[i + 1])) * piece)
         return sum(terms[1:], terms[0]) if terms else 0.0 * t
 
-    def drive(self) -> AppliedTorque:
-        """This torque as a drive for :func:`symbeam.simulate.simulate`."""
-        return AppliedTorque(self.expression)
+    def drive(self) -> "ProfileTorque":
+        """This torque as a drive for :func:`symbeam.simulate.simulate`, its values parameters."""
+        return ProfileTorque(self)
 
     def effort(self) -> float:
         """``int_0^T_f tau^2 dt`` (N^2 m^2 s)."""
@@ -102,6 +103,36 @@ class TorqueProfile:
         if values.size != self.values.size:
             raise bad_value("values", values.size, f"{self.values.size} values")
         return dataclasses.replace(self, values=values)
+
+
+class ProfileTorque:
+    """A :class:`TorqueProfile` as the hub torque (an applied-torque drive), its values the
+    drive's parameters ``tau[0], tau[1], ...``: one DAE serves every profile of the same kind,
+    ``T_f`` and size."""
+
+    kind = "torque"
+
+    def __init__(self, profile: TorqueProfile, theta0: float = 0.0, rate0: float = 0.0):
+        self.torque, self.theta0, self.rate0 = profile, float(theta0), float(rate0)
+
+    @property
+    def parameters(self) -> tuple[str, ...]:
+        return tuple(f"tau[{i}]" for i in range(self.torque.values.size))
+
+    def parameter_values(self) -> tuple[float, ...]:
+        return tuple(float(v) for v in self.torque.values)
+
+    def expression(self, t):
+        return self.torque.expression(t)
+
+    def symbolic(self, t, p):
+        return self.torque.expression(t, p)
+
+    def structure(self):
+        return ("profile", self.torque.kind, self.torque.T_f, self.torque.values.size)
+
+    def describe(self) -> str:
+        return f"{self.torque.kind} torque profile on {self.torque.intervals} intervals of [0, {self.torque.T_f}] s"
 
 
 def effort_integral(kind, v, h):
