@@ -68,6 +68,13 @@ class Load:
         ``Me theta(L)``, the rotation of the end tangent (exact model).
     end_force : float
         Transverse force ``P`` (N) at ``x = L``, a dead load (its direction stays +v).
+
+    Examples
+    --------
+    >>> Load(q=1.0, end_moment=0.5)
+    Load(q=1.0, point=None, end_moment=0.5, end_force=0.0)
+    >>> Load.named("tip-moment").end_moment
+    1.0
     """
 
     q: float = 0.0
@@ -222,9 +229,16 @@ def solve_static(basis: ShapeBasis, EI: float = 1.0, load: Load | None = None, m
 
     Examples
     --------
+    The cantilever under a unit end moment bends into ``v = x^2 / 2``: FEM's cubics are
+    exact there. Under the exact model a moment ``pi EI / (2 L)`` bends it into a quarter
+    circle, its tip at ``(2/pi, 2/pi) L``:
+
     >>> from symbeam import HermiteFEM
+    >>> sol = solve_static(HermiteFEM(10, length=1.0), EI=1.0, load=Load(end_moment=1.0))
+    >>> round(float(sol(1.0)[0]), 10)
+    0.5
     >>> sol = solve_static(HermiteFEM(10, 1.0), load=Load(end_moment=math.pi / 2), model="exact")
-    >>> [round(float(v), 4) for v in (1 + sol.u[-1], sol.v[-1])]     # arc: (2/pi, 2/pi)
+    >>> [round(float(v), 4) for v in (1 + sol.u[-1], sol.v[-1])]
     [0.6366, 0.6366]
     """
     load = Load(q=1.0) if load is None else load
@@ -298,6 +312,17 @@ def natural_frequencies(basis: ShapeBasis, beam: Beam | tuple[float, float] = (1
         ``sqrt(EI / (rho S))``; for ``L = 1`` these are the coefficients ``c_i``.
     count : int, optional
         How many; default all (``basis.n_transverse``).
+
+    Examples
+    --------
+    The clamped-free coefficients ``c = 3.5160, 22.0345, 61.6972`` (``L = 1``): FEM from
+    above, NS-PIM from below.
+
+    >>> from symbeam import NSPIM, HermiteFEM
+    >>> natural_frequencies(HermiteFEM(10, length=1.0), count=3).round(4)
+    array([ 3.516 , 22.0352, 61.7129])
+    >>> natural_frequencies(NSPIM(41, length=1.0), count=3).round(4)
+    array([ 3.515 , 22.0126, 61.5965])
     """
     if isinstance(beam, Beam):
         if not math.isclose(beam.length, basis.length, rel_tol=1e-12):

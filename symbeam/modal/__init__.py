@@ -48,6 +48,7 @@ name is importable from ``symbeam.modal``.
 
 Examples
 --------
+>>> import numpy as np
 >>> from symbeam.sweep import ModelSpec, model_for
 >>> m = modal_analysis(model_for(ModelSpec("fem", 10)), gamma=0.0)
 >>> np.round(m.frequencies(3), 3)
