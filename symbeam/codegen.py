@@ -44,6 +44,7 @@ import warnings
 from pathlib import Path
 
 import casadi as ca
+import numpy as np
 
 from .dae import SystemDAE, build_dae, coordinates, structure, system
 from .errors import bad_value
@@ -130,9 +131,28 @@ def functions(model: HubBeamModel, drive, form: str = "implicit", sys_dae: Syste
     sys_dae = sys_dae if sys_dae is not None and sys_dae.form == form else build_dae(model, drive, form)
     dae = sys_dae.function()
     if form == "implicit":
-        return GeneratedFunctions(form, dae, dae.jacobian(), (sys_dae.readout,), sys_dae)
+        jac = dae.jacobian() if sys_dae.jacobian is None else _jacobian_blocks(dae, sys_dae.jacobian)
+        return GeneratedFunctions(form, dae, jac, (sys_dae.readout,), sys_dae)
     jac, helpers = _explicit_jacobian(model, drive, dae, sys_dae)
     return GeneratedFunctions(form, dae, jac, helpers, sys_dae)
+
+
+def _jacobian_blocks(dae: ca.Function, jacobian: ca.Function) -> ca.Function:
+    """``jac_dae`` (the signature CasADi looks for) from a Jacobian ``(t, x, z, p) -> d(ode, alg)/d(t, x, z, p)``."""
+    ins = [ca.MX.sym(nm, dae.sparsity_in(nm)) for nm in dae.name_in()]
+    J = jacobian(*ins[:4])
+    rows = np.cumsum([0] + [dae.nnz_out(o) for o in ("ode", "alg")])
+    cols = np.cumsum([0] + [dae.nnz_in(i) for i in ("t", "x", "z", "p")])
+    outs, names = [], []
+    for o in dae.name_out():
+        for k, i in enumerate(dae.name_in()):
+            r = {"ode": 0, "alg": 1}.get(o)
+            block = (J[int(rows[r]):int(rows[r + 1]), int(cols[k]):int(cols[k + 1])] if r is not None and k < 4
+                     else ca.MX(dae.nnz_out(o), dae.nnz_in(i)))
+            outs.append(block)
+            names.append(f"jac_{o}_{i}")
+    nom = [ca.MX.sym(f"out_{o}", dae.sparsity_out(o)) for o in dae.name_out()]
+    return ca.Function("jac_dae", ins + nom, outs, dae.name_in() + [f"out_{o}" for o in dae.name_out()], names)
 
 
 def _explicit_jacobian(model, drive, dae, sys_dae):

@@ -24,6 +24,7 @@ import numpy as np
 import scipy.sparse
 from scipy.sparse.csgraph import reverse_cuthill_mckee
 
+from .compact import COMPACT_COUPLINGS, compact_equations
 from .errors import bad_value
 from .model import HubBeamModel
 
@@ -63,6 +64,8 @@ class SystemDAE:
     cache: dict = dataclasses.field(default_factory=dict, compare=False, repr=False)
     p_names: tuple[str, ...] = ("t_shift",)
     n_model_p: int = 0
+    #: assembled from cells (``compact``): ``(t, x, z, p) -> d(ode, alg)/d(t, x, z, p)``
+    jacobian: ca.Function | None = None
 
     def parameters(self, model: HubBeamModel, drive, t_shift: float = 0.0) -> np.ndarray:
         """The values of ``p`` for ``model`` moved by ``drive`` (which must have the structure of
@@ -94,7 +97,8 @@ class SystemDAE:
         z = d.get("z", X(0, 1))
         return ca.Function("dae", [d["t"], d["x"], z, d["p"], X(0, 1)],
                            [d["ode"], d.get("alg", X(0, 1)), d.get("quad", X(0, 1)), X(0, 1)],
-                           ["t", "x", "z", "p", "u"], ["ode", "alg", "quad", "zero"])
+                           ["t", "x", "z", "p", "u"], ["ode", "alg", "quad", "zero"],
+                           {"max_num_dir": int(__import__("os").environ.get("MAXDIR", "64"))} if X is ca.MX else {})
 
 
 #: Channels computed from the states by :attr:`SystemDAE.readout` (after ``q`` and ``qd``).
@@ -156,35 +160,42 @@ def structure(model: HubBeamModel, drive):
     return drive.structure() if model.parametric and hasattr(drive, "structure") else drive
 
 
-def system(model: HubBeamModel, drive, form: str = "implicit", running_sums: bool = True) -> SystemDAE:
+def system(model: HubBeamModel, drive, form: str = "implicit", running_sums: bool = True,
+           compact: bool = False) -> SystemDAE:
     """:func:`build_dae`, kept with the model's derivation: a model simulated again under a drive
     of the same structure (any parameter values) reuses its DAE, its integrators and
     (``compiled=True``) its library; so do the models of :meth:`HubBeamModel.with_beam`."""
     per_model = model.cache.setdefault("systems", {})
     try:
-        key = (structure(model, drive), form, running_sums)
+        key = (structure(model, drive), form, running_sums, compact)
         hash(key)
     except TypeError:                      # a drive that cannot be hashed is built anew
-        return build_dae(model, drive, form, running_sums)
+        return build_dae(model, drive, form, running_sums, compact)
     if key not in per_model:
-        per_model[key] = build_dae(model, drive, form, running_sums)
+        per_model[key] = build_dae(model, drive, form, running_sums, compact)
     return per_model[key]
 
 
-def build_dae(model: HubBeamModel, drive, form: str = "implicit", running_sums: bool = True) -> SystemDAE:
+def build_dae(model: HubBeamModel, drive, form: str = "implicit", running_sums: bool = True,
+              compact: bool = False) -> SystemDAE:
     """The integrator's DAE for ``model`` moved by ``drive``; ``form`` is ``"implicit"`` or ``"explicit"``.
 
     ``running_sums``: the implicit form of a model whose equations come in running sums
     (:attr:`symbeam.lagrange.EquationsOfMotion.chained`; full coupling) takes the running
     foreshortening integrals as algebraic variables: a sparse, banded Newton matrix whose
     work grows linearly with the DOFs. ``False``: the accelerations alone (dense Jacobian).
+
+    ``compact``: the implicit form's equations assembled from cells by one cell function mapped
+    over them (:mod:`symbeam.compact`; ``MX``), for a parametric model of a coupling in
+    :data:`~symbeam.compact.COMPACT_COUPLINGS` (in running sums when it has the
+    foreshortening); otherwise the flat ``SX`` expressions. The same equations to roundoff.
     """
     if form not in ("implicit", "explicit"):
         raise bad_value("form", form, "'implicit' (IDAS) or 'explicit' (CVODES)")
     kind = getattr(drive, "kind", None)
     if kind not in ("prescribed", "torque"):
         raise bad_value("drive", drive, "a drive from symbeam.drive (PrescribedSpin, SpinUp, AppliedTorque, SineTorque)")
-    n, eom = model.n, model.equations
+    n, eom, outputs = model.n, model.equations, model.output_function
     labels = (("theta",) + eom.labels[1:] + tuple("d" + s for s in eom.labels[1:]) if kind == "prescribed"
               else eom.labels + tuple("d" + s for s in eom.labels))
     scale = np.r_[1.0, model.basis.coordinate_scales()]
@@ -192,6 +203,11 @@ def build_dae(model: HubBeamModel, drive, form: str = "implicit", running_sums: 
     # a drive written with MX operations cannot enter an SX graph
     probe = drive.expression(ca.SX.sym("t"))
     X = ca.SX if isinstance(probe, ca.SX) else ca.MX
+    ce = None
+    if compact and compactable(model, form, running_sums):
+        ce = compact_equations(model.basis, model.beam.length, model.coupling)
+        eom = dataclasses.replace(eom, residual=ce.residual, chained=ce.chained)
+        outputs, X = ce.outputs, ca.MX
     x, t, P, pm, drv, q, qd, alpha = coordinates(model, drive, X)
     drive_terms = ca.Function("drive_terms", [t, P], [drv, alpha if alpha is not None else X(0)], ["t", "p"],
                               ["drive", "alpha"])
@@ -201,24 +217,41 @@ def build_dae(model: HubBeamModel, drive, form: str = "implicit", running_sums: 
         a = X.sym("a", n_a)
         qdd = ca.vertcat(alpha, a) if kind == "prescribed" else a
         u = 0 if kind == "prescribed" else drv
-        order = None
+        order, CO, CI = None, None, None
+        if ce is not None:                 # the cells' outputs as symbols CO, their inputs CI
+            CO = X.sym("co", ce.given_cells.sparsity_in("co"))
+            given = _GivenCells(ce.given_cells, CO)
+            eom = dataclasses.replace(eom, residual=given if ce.residual is not None else None,
+                                      chained=given if ce.chained is not None else None)
         if eom.chained is None or not running_sums:
             z, res = a, eom.residual(q, qd, qdd, u, pm)
+            syms = [a]
             alg = res[n - n_a:]
         else:
-            z, res, alg = _chained_equations(eom, q, qd, qdd, a, u, pm, n - n_a, X)
+            z, res, alg, syms = _chained_equations(eom, q, qd, qdd, a, u, pm, n - n_a, X)
             order = _banded_order(alg, z, ca.vertcat(q[n - n_a:], qd[n - n_a:]), n_a)
             z, alg = z[order], alg[order]
+        if ce is not None:
+            CI = given.ci
+        if X is ca.MX and order is not None:   # an MX input must be one symbol: the permuted z
+            zs = X.sym("z", z.numel())
+            sizes = np.cumsum([0] + [v.numel() for v in syms]).tolist()
+            res, alg, a, *CI = ca.substitute([res, alg, a] + ([CI] if CI is not None else []), syms,
+                                             ca.vertsplit(zs[np.argsort(order)], sizes))
+            CI, z = (CI[0] if CI else None), zs
         tau = res[0] if kind == "prescribed" else drv
         work = X.sym("work")
         xw = ca.vertcat(x, work)
         dae = {"x": xw, "z": z, "p": P, "t": t, "alg": alg,
                "ode": ca.vertcat(qd, a, tau * qd[0])}
-        readout = ca.Function("readout", [t, xw, z, P], [q, qd, tau, *model.output_function(q, qd, pm)],
+        jacobian = None
+        if ce is not None:
+            dae, jacobian, tau = _assembled(dae, ce, CO, CI, tau)
+        readout = ca.Function("readout", [t, xw, z, P], [q, qd, tau, *outputs(q, qd, pm)],
                               ["t", "x", "z", "p"], ["q", "qd", *READOUT])
         return SystemDAE(dae=dae, form=form, kind=kind, n_x=xw.numel(), readout=readout,
                          drive_terms=drive_terms, x_names=labels + ("work",), n_z=z.numel(), z_order=order,
-                         x_scale=np.r_[x_scale, 1.0], **layout)
+                         x_scale=np.r_[x_scale, 1.0], jacobian=jacobian, **layout)
     # the explicit form needs M^-1: MX around a sparse LDL solve of the SX mass matrix
     M, f = eom.mass_matrix(q, qd, pm), eom.forcing(q, qd, 0 if kind == "prescribed" else drv, pm)
     if kind == "prescribed":
@@ -239,6 +272,53 @@ def build_dae(model: HubBeamModel, drive, form: str = "implicit", running_sums: 
                      drive_terms=drive_terms, x_names=labels, x_scale=x_scale, **layout)
 
 
+class _GivenCells:
+    """:attr:`symbeam.compact.CompactEquations.given_cells` called as ``eom.residual`` or
+    ``eom.chained`` are, the cells' outputs the symbols ``CO``; keeps the cells' inputs ``ci``."""
+
+    def __init__(self, given: ca.Function, CO):
+        self.given, self.CO, self.ci = given, CO, None
+
+    def size1_in(self, name: str) -> int:
+        return self.given.size1_in(name)
+
+    def __call__(self, *args):
+        *outs, _ = self.given(*args, self.CO)
+        self.ci = self.given(*args, ca.DM.zeros(self.CO.sparsity()))[-1]     # not a function of CO
+        return outs[0] if len(outs) == 1 else outs
+
+
+def _assembled(dae: dict, ce, CO, CI, tau):
+    """The DAE with the cells evaluated, and its Jacobian assembled as a finite-element code
+    assembles a stiffness matrix: ``dF/dy = dF/dy|_co + dF/dco blockdiag(d co_j/d ci_j) dci/dy``
+    (``y = (t, x, z, p)``; the glue's derivatives by AD, the cells' from one mapped Function).
+    Also returns the hub torque ``tau`` with the cells evaluated."""
+    ins = [dae["t"], dae["x"], dae["z"], dae["p"]]
+    glue = ca.Function("glue", ins + [CO], [dae["ode"], dae["alg"], ca.vec(CI), tau])
+    sizes = np.cumsum([0] + [v.numel() for v in ins]).tolist()
+    # the glue (gathers, sums, recurrences, drive, parameters) as scalar expressions: its
+    # Jacobians are sparse, with a few operations a non-zero
+    y, co = ca.SX.sym("y", sizes[-1]), ca.SX.sym("co", CO.sparsity())
+    ode, alg, ci, _ = glue.expand()(*ca.vertsplit(y, sizes), co)
+    F = ca.vertcat(ode, alg)
+    parts = ca.Function("glue_jacobians", [y, co], [ca.jacobian(F, y), ca.jacobian(F, co), ca.jacobian(ci, y), ci])
+    ym = ca.vertcat(*ins)
+    cells = ce.cells(CI, ce.data)
+    Fy, Fco, ciy, ci = parts(ym, cells)
+    blocks = ca.MX(ce.blocks, ca.vec(ce.cell_jacobian(ca.reshape(ci, CI.shape), ce.data)))
+    J = Fy + ca.mtimes(Fco, ca.mtimes(blocks, ciy))
+    cells = ce.cells(CI, ce.data)
+    ode, alg, _, tau = glue(*ins, cells)
+    jac = ca.Function("jacobian", ins, [J], ["t", "x", "z", "p"], ["J"])
+    return {**dae, "ode": ode, "alg": alg}, jac, tau
+
+
+def compactable(model: HubBeamModel, form: str = "implicit", running_sums: bool = True) -> bool:
+    """Whether :func:`build_dae` can assemble this DAE from cells (``compact=True``)."""
+    return (form == "implicit" and model.parametric and model.coupling in COMPACT_COUPLINGS
+            and (model.equations.chained is None or running_sums))
+
+
 def _chained_equations(eom, q, qd, qdd, a, u, pm, skip: int, X):
     """Algebraic variables and equations of the implicit form in running sums.
 
@@ -254,7 +334,7 @@ def _chained_equations(eom, q, qd, qdd, a, u, pm, skip: int, X):
     before, after = (lambda v: ca.mtimes(shift, v)), (lambda v: ca.mtimes(shift.T, v))
     alg = ca.vertcat(res[skip:], c - before(c) - inc, cd - before(cd) - dinc, cdd - before(cdd) - ddinc,
                      sigma - after(sigma) - Ec)
-    return ca.vertcat(a, c, cd, cdd, sigma), res, alg
+    return ca.vertcat(a, c, cd, cdd, sigma), res, alg, [a, c, cd, cdd, sigma]
 
 
 def _banded_order(alg, z, qv, n_a: int) -> np.ndarray:

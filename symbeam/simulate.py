@@ -26,7 +26,7 @@ import casadi as ca
 import numpy as np
 
 from .codegen import compiled_dae
-from .dae import READOUT, SystemDAE, build_dae, system  # noqa: F401 (build_dae: importable from here, as before)
+from .dae import READOUT, SystemDAE, build_dae, compactable, system  # noqa: F401 (build_dae: importable from here, as before)
 from .errors import SimulationError, bad_value
 from .evaluation import evaluate, evaluate_columns
 from .model import HubBeamModel
@@ -37,6 +37,8 @@ SOLVERS = ("idas", "cvodes")
 ALGEBRAIC_ATOL = 1e-8
 #: Factor on ``atol`` for the rates of the axial coordinates (see :func:`simulate`).
 AXIAL_RATE_TOLERANCE = 100.0
+#: Generate C from the equations assembled from cells (:mod:`symbeam.compact`)
+COMPACT_C = False
 
 
 def _initial_acceleration(model: HubBeamModel, sys_dae: SystemDAE, q0, qd0, t0: float, P) -> np.ndarray:
@@ -183,7 +185,8 @@ def simulate(model: HubBeamModel, drive, t_end: float = 20.0, dt: float = 0.01, 
     for name, v in (("q0", q0), ("qd0", qd0)):
         if v.shape != (model.n,) or not np.all(np.isfinite(v)):
             raise bad_value(name, v, f"{model.n} finite numbers, ordered as {model.eom.labels}")
-    sys_dae = system(model, drive, "implicit" if solver == "idas" else "explicit", running_sums)
+    form = "implicit" if solver == "idas" else "explicit"
+    sys_dae = system(model, drive, form, running_sums, compact=compiled and COMPACT_C and compactable(model, form, running_sums))
     P = sys_dae.parameters(model, drive)
     oracle, readout, codegen_s = sys_dae.dae, sys_dae.readout, 0.0
     if compiled:

@@ -1,0 +1,271 @@
+"""The equations of motion assembled from cells, as a finite-element code assembles elements.
+
+The kinetic energy of the beam is a sum over the basis's cells, ``T = 1/2 J_h theta'^2 +
+sum_j T_j``, and each ``T_j`` depends on the hub rate, on the few coordinates whose functions
+do not vanish on cell ``j`` and (with the foreshortening, in running sums) on the running
+integral ``c_{j-1}`` up to the cell's start. So Lagrange's equations are sums of the
+equations of one cell, ``res = sum_j G_j^T r(y_j, d_j)``: ``r`` is derived once, by AD, for a
+*generic* cell whose geometry (points, weights, the values of the shape functions there) is
+the data ``d_j``; one small ``SX`` Function mapped over the cells evaluates all of them, and
+constant sparse matrices gather the cells' coordinates ``y_j = G_j q`` and add their
+equations up. The generated C holds that one cell function, not one expression a cell: its
+size does not grow with the mesh.
+
+The strain energy is quadratic (``dV/dq = K q``, a sparse product) except in the exact model,
+whose strains (:meth:`~symbeam.bases.ShapeBasis.centreline_strains`) enter as one ``SX``
+Function of their gradient. :func:`compact_equations` gives the residual and the running-sum
+equations with the signatures of :class:`~symbeam.lagrange.EquationsOfMotion`'s ``residual``
+and ``chained`` (``MX`` Functions; the same equations to roundoff).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import casadi as ca
+import numpy as np
+import scipy.sparse as sp
+
+from .bases.base import ShapeBasis, sparse_dm
+from .beam import PARAMETERS, BeamSymbols
+from .energies import quadrature
+
+
+@dataclasses.dataclass(frozen=True)
+class CompactEquations:
+    """``residual(q, qd, qdd, u, p)`` or, with the foreshortening (in running sums only),
+    ``chained(q, qd, qdd, c, cd, cdd, sigma, u, p)``, as
+    :class:`~symbeam.lagrange.EquationsOfMotion` has them (``MX``)."""
+
+    residual: ca.Function | None
+    chained: ca.Function | None
+    #: ``(q, qd, p) -> tip_ux, tip_uy, tip_vy, kinetic, strain, angular_momentum``, as
+    #: :attr:`HubBeamModel.output_function <symbeam.model.HubBeamModel.output_function>`
+    outputs: ca.Function
+    #: the equations given the cells' outputs ``co`` (``(n_out x n_cells)``, an extra last input),
+    #: and the cells' inputs ``ci`` (an extra last output), for the assembly of the Jacobian
+    given_cells: ca.Function
+    #: ``(ci, data) -> co``: the cell function mapped over the cells
+    cells: ca.Function
+    #: ``(ci, data) -> nz``: the non-zeros of every cell's Jacobian ``d co_j / d ci_j``
+    cell_jacobian: ca.Function
+    #: the block-diagonal pattern of ``d co / d ci`` (cell by cell) those non-zeros fill
+    blocks: ca.Sparsity
+    data: ca.DM
+
+
+def _local_dofs(mats: list[np.ndarray], rows: list[np.ndarray]) -> list[np.ndarray]:
+    """For each cell, the columns (coordinates) that are non-zero on any of its rows."""
+    return [np.flatnonzero(np.any(np.vstack([np.abs(m[r]) for m, r in zip(mats, rr)]) > 0, axis=0))
+            for rr in rows]
+
+
+def _gather(cols: list[np.ndarray], n_loc: int, n: int) -> sp.csc_matrix:
+    """``G`` with ``G q`` the local coordinates of every cell, stacked (``n_loc`` a cell, padded)."""
+    r, c = [], []
+    for j, cc in enumerate(cols):
+        r += list(j * n_loc + np.arange(len(cc)))
+        c += list(cc)
+    return sp.csc_matrix((np.ones(len(r)), (r, c)), shape=(n_loc * len(cols), n))
+
+
+def _local(mat: np.ndarray, rows: np.ndarray, cols: np.ndarray, n_loc: int) -> np.ndarray:
+    out = np.zeros((len(rows), n_loc))
+    out[:, :len(cols)] = mat[np.ix_(rows, cols)]
+    return out.ravel(order="F")
+
+
+#: The couplings whose equations can be assembled from cells (``first-order``'s Taylor
+#: truncation of ``T`` is formed on the whole expression).
+COMPACT_COUPLINGS = ("exact", "full", "zero")
+
+
+def compact_equations(basis: ShapeBasis, length: float, coupling: str) -> CompactEquations:
+    """The equations of a parametric hub-beam model of ``coupling`` (one of
+    :data:`COMPACT_COUPLINGS`) on ``basis`` assembled from cells; their last input ``p`` the
+    parameters ordered as :data:`symbeam.beam.PARAMETERS`."""
+    with_wc = coupling == "full"
+    quad = quadrature(basis, with_wc)
+    fs = quad.foreshortening
+    nA, nB = basis.n_axial, basis.n_transverse
+    n = 1 + nA + nB
+    n_cells = len(basis.breakpoints) - 1
+    npc = len(quad.x) // n_cells
+    phi1, phi2 = basis.axial(quad.x), basis.transverse(quad.x)
+    slope = np.array(fs.slope)
+    total, partial = sp.csr_matrix(np.array(fs.total)), sp.csr_matrix(np.array(fs.partial))
+    ns = total[0].nnz
+    pts = [np.arange(j * npc, (j + 1) * npc) for j in range(n_cells)]
+    tot_subs = [total[j].indices for j in range(n_cells)]
+    part_subs = [np.concatenate([partial[k].indices for k in r]) for r in pts]
+    cols1 = _local_dofs([phi1], [[r] for r in pts])
+    cols2 = _local_dofs([phi2, slope, slope], [[r, t, s] for r, t, s in zip(pts, tot_subs, part_subs)])
+    la, lb = max(len(c) for c in cols1), max(len(c) for c in cols2)
+    data = [np.stack([quad.x[r] for r in pts], 1), np.stack([quad.w[r] for r in pts], 1),
+            np.stack([_local(phi1, r, c, la) for r, c in zip(pts, cols1)], 1),
+            np.stack([_local(phi2, r, c, lb) for r, c in zip(pts, cols2)], 1)]
+    if with_wc:
+        data += [np.stack([_local(slope, s, c, lb) for s, c in zip(part_subs, cols2)], 1),
+                 np.stack([np.concatenate([partial[k].data for k in r]) for r in pts], 1),
+                 np.stack([_local(slope, s, c, lb) for s, c in zip(tot_subs, cols2)], 1),
+                 np.stack([total[j].data for j in range(n_cells)], 1)]
+    cell, cell_jac, cell_jac_sp, energy = _cell_function(npc, ns, la, lb, with_wc)
+    G1, G2 = sparse_dm(_gather(cols1, la, nA)), sparse_dm(_gather(cols2, lb, nB))
+
+    X = ca.MX
+    q, qd, qdd, u = X.sym("q", n), X.sym("qd", n), X.sym("qdd", n), X.sym("u", 1)
+    P = X.sym("p", len(PARAMETERS))
+    beam = BeamSymbols.of(length, P)
+    local = lambda G, v, m: ca.reshape(ca.mtimes(G, v), m, n_cells)
+    A, B = q[1:1 + nA], q[1 + nA:]
+    ins = [qd[0], local(G1, A, la), local(G2, B, lb), local(G1, qd[1:1 + nA], la), local(G2, qd[1 + nA:], lb),
+           qdd[0], local(G1, qdd[1:1 + nA], la), local(G2, qdd[1 + nA:], lb)]
+    params = ca.vertcat(beam.mass_per_length, beam.hub_radius)
+    args = [q, qd, qdd]
+    if with_wc:
+        c, cd, cdd, sigma = (X.sym(s, n_cells) for s in ("c", "cd", "cdd", "sigma"))
+        before = lambda v: ca.vertcat(0, v[:-1]).T
+        ins += [before(c), before(cd), before(cdd), sigma.T]
+        args += [c, cd, cdd, sigma]
+    args += [u, P]
+    names = ["q", "qd", "qdd"] + (["c", "cd", "cdd", "sigma"] if with_wc else []) + ["u", "p"]
+    CI = ca.vertcat(*[v if v.size2() == n_cells else ca.repmat(v, 1, n_cells) for v in ins + [params]])
+    DATA = ca.DM(np.vstack(data))
+    CO = X.sym("co", cell.nnz_out(0), n_cells)
+    rq = CO[:1 + la + lb, :]
+    res = ca.vertcat(ca.sum2(rq[0, :]), ca.mtimes(G1.T, ca.vec(rq[1:1 + la, :])),
+                     ca.mtimes(G2.T, ca.vec(rq[1 + la:, :])))
+    res[0] += beam.hub_inertia * qdd[0]
+    res = res + _strain_gradient(basis, coupling, A, B, beam) - ca.vertcat(u, X(nA + nB, 1))
+    outs, out_names = [res], ["res"]
+    if with_wc:
+        k = 1 + la + lb
+        outs += [ca.vertcat(CO[k, 1:].T, 0), CO[k + 1, :].T, CO[k + 2, :].T, CO[k + 3, :].T]   # cell j's E_c is c_{j-1}'s
+        out_names += ["Ec", "inc", "dinc", "ddinc"]
+    given = ca.Function("given_cells", args + [CO], outs + [CI], names + ["co"], out_names + ["ci"])
+    cells = cell.map(n_cells)
+    closed = given.call(args + [cells(CI, DATA)])[:-1]
+    equations = ca.Function("chained" if with_wc else "residual", args, closed, names, out_names)
+    outputs = _outputs(basis, coupling, energy, q, qd, P, beam, local, (G1, G2, la, lb, n_cells), data)
+    return CompactEquations(residual=None if with_wc else equations, chained=equations if with_wc else None,
+                            outputs=outputs, given_cells=given, cells=cells, cell_jacobian=cell_jac.map(n_cells),
+                            blocks=ca.diagcat(*[cell_jac_sp] * n_cells), data=DATA)
+
+
+def _outputs(basis, coupling, energy, q, qd, P, beam, local, layout, data) -> ca.Function:
+    """The readout channels from cells: ``T`` and the angular momentum summed over the cells
+    (the running integrals from the cells' increments), ``V`` and the tip motion."""
+    G1, G2, la, lb, n_cells = layout
+    nA = basis.n_axial
+    A, B, Ad, Bd = q[1:1 + nA], q[1 + nA:], qd[1:1 + nA], qd[1 + nA:]
+    ins = [qd[0], local(G1, A, la), local(G2, B, lb), local(G1, Ad, la), local(G2, Bd, lb)]
+    params = ca.vertcat(beam.mass_per_length, beam.hub_radius)
+    dm = [ca.DM(d) for d in data]
+    end = np.array([basis.length])
+    tip_ux = ca.mtimes(sparse_dm(basis.axial(end)), A)
+    if coupling == "full":
+        inc, dinc = energy[1].map(n_cells).call([ins[2], ins[4], *dm[-2:]])
+        c, cd = ca.cumsum(inc.T), ca.cumsum(dinc.T)
+        ins += [ca.vertcat(0, c[:-1]).T, ca.vertcat(0, cd[:-1]).T]
+        tip_ux = tip_ux - 0.5 * c[-1]
+    T, H = energy[0].map(n_cells).call(ins + [params] + dm)
+    kinetic = 0.5 * beam.hub_inertia * qd[0] ** 2 + ca.sum2(T)
+    momentum = beam.hub_inertia * qd[0] + ca.sum2(H)
+    tip = sparse_dm(basis.transverse(end))
+    strain = _strain_energy(basis, coupling, A, B, beam)
+    return ca.Function("outputs", [q, qd, P], [tip_ux, ca.mtimes(tip, B), ca.mtimes(tip, Bd), kinetic, strain, momentum],
+                       ["q", "qd", "p"], ["tip_ux", "tip_uy", "tip_vy", "kinetic", "strain", "angular_momentum"])
+
+
+def _exact_strain(basis: ShapeBasis) -> ca.Function:
+    """``(A, B, p) -> (V, dV/dq)`` of the exact model's strains, one ``SX`` Function."""
+    a, b, ps = ca.SX.sym("A", basis.n_axial), ca.SX.sym("B", basis.n_transverse), ca.SX.sym("p", len(PARAMETERS))
+    sym = BeamSymbols.of(basis.length, ps)
+    V = basis.centreline_strains(a, b).energy(sym.ES, sym.EI)
+    return ca.Function("exact_strain", [a, b, ps], [V, ca.vertcat(0, ca.gradient(V, ca.vertcat(a, b)))],
+                       ["A", "B", "p"], ["V", "dVdq"])
+
+
+def _stiffness(basis: ShapeBasis):
+    return sparse_dm(basis.axial_stiffness(1.0)), sparse_dm(basis.bending_stiffness(1.0))
+
+
+def _strain_gradient(basis: ShapeBasis, coupling: str, A, B, beam):
+    """``dV/dq``: sparse products for the linear strains, one ``SX`` Function for the exact ones."""
+    if coupling == "exact":
+        return _exact_strain(basis)(A, B, ca.vertcat(beam.E, beam.rho, beam.S, beam.I, beam.hub_inertia,
+                                                     beam.hub_radius))[1]
+    K1, K2 = _stiffness(basis)
+    return ca.vertcat(0, beam.ES * ca.mtimes(K1, A), beam.EI * ca.mtimes(K2, B))
+
+
+def _strain_energy(basis: ShapeBasis, coupling: str, A, B, beam):
+    if coupling == "exact":
+        return _exact_strain(basis)(A, B, ca.vertcat(beam.E, beam.rho, beam.S, beam.I, beam.hub_inertia,
+                                                     beam.hub_radius))[0]
+    K1, K2 = _stiffness(basis)
+    return 0.5 * beam.ES * ca.dot(A, ca.mtimes(K1, A)) + 0.5 * beam.EI * ca.dot(B, ca.mtimes(K2, B))
+
+
+def _cell_function(npc: int, ns: int, la: int, lb: int, with_wc: bool) -> tuple:
+    """Lagrange's equations of one generic cell (its kinetic energy ``T_j``), by AD.
+
+    Inputs: the hub rate and acceleration, the cell's local coordinates, rates and
+    accelerations, (with ``wc``) the running integral at the cell's start with its two rates
+    and the cell's ``sigma``, the parameters ``(rho S, a)`` and the cell's data (points,
+    weights, axial and transverse functions there, and the Gauss rules of the foreshortening).
+    Outputs: ``E_(theta, a, b)[T_j]`` (plus ``d(sigma inc_j)/d(a, b)``) and, with ``wc``,
+    ``E_c[T_j]``, the increment ``inc_j`` and its two rates. Also returns the readout's cell
+    functions: ``T_j`` with ``dT_j/dtheta'`` and (with ``wc``) ``inc_j`` with its rate.
+    """
+    S = ca.SX.sym
+    thd, a, b, ad, bd, thdd, add, bdd = (S("thd"), S("a", la), S("b", lb), S("ad", la), S("bd", lb), S("thdd"),
+                                         S("add", la), S("bdd", lb))
+    params, x, w, P1, P2 = S("params", 2), S("x", npc), S("w", npc), S("P1", npc * la), S("P2", npc * lb)
+    rhoS, hub = params[0], params[1]
+    w1 = ca.mtimes(ca.reshape(P1, npc, la), a)
+    w2 = ca.mtimes(ca.reshape(P2, npc, lb), b)
+    theta = S("theta")
+    Q, Qd, Qdd = ca.vertcat(theta, a, b), ca.vertcat(thd, ad, bd), ca.vertcat(thdd, add, bdd)
+    ins = [thd, a, b, ad, bd, thdd, add, bdd]
+    names = ["thd", "a", "b", "ad", "bd", "thdd", "add", "bdd"]
+    if with_wc:
+        cb, cbd, cbdd, sig = S("c"), S("cd"), S("cdd"), S("sigma")
+        Sp, Wp, St, Wt = S("Sp", npc * ns * lb), S("Wp", npc * ns), S("St", ns * lb), S("Wt", ns)
+        part = ca.mtimes(ca.reshape(Wp * ca.mtimes(ca.reshape(Sp, npc * ns, lb), b) ** 2, ns, npc).T, ca.DM.ones(ns))
+        inc = ca.dot(Wt, ca.mtimes(ca.reshape(St, ns, lb), b) ** 2)
+        wc = -0.5 * (cb + part)
+        Z, Zd = ca.vertcat(Q, cb, Qd, cbd), ca.vertcat(Qd, cbd, Qdd, cbdd)
+        ins += [cb, cbd, cbdd, sig]
+        names += ["c", "cd", "cdd", "sigma"]
+        data, data_names = [x, w, P1, P2, Sp, Wp, St, Wt], ["x", "w", "P1", "P2", "Sp", "Wp", "St", "Wt"]
+    else:
+        wc, Z, Zd = 0, ca.vertcat(Q, Qd), ca.vertcat(Qd, Qdd)
+        data, data_names = [x, w, P1, P2], ["x", "w", "P1", "P2"]
+    px, py = hub + x + w1 + wc, w2
+    vel = ca.vertcat(ad, bd, cbd) if with_wc else ca.vertcat(ad, bd)
+    pos = ca.vertcat(a, b, cb) if with_wc else ca.vertcat(a, b)
+    pxd = ca.jtimes(px, pos, vel)
+    pyd = ca.mtimes(ca.reshape(P2, npc, lb), bd)
+    speed2 = thd**2 * (px**2 + py**2) + 2 * thd * (px * pyd - py * pxd) + pxd**2 + pyd**2
+    T = 0.5 * rhoS * ca.dot(w, speed2)
+    rq = ca.jtimes(ca.gradient(T, Qd), Z, Zd) - ca.gradient(T, Q)
+    outs, out_names = [], ["rq"]
+    if with_wc:
+        rq = rq + ca.gradient(sig * inc, Q)
+        Ec = ca.jtimes(ca.gradient(T, cbd), Z, Zd) - ca.gradient(T, cb)
+        dinc = ca.jtimes(inc, b, bd)
+        ddinc = ca.jtimes(dinc, ca.vertcat(b, bd), ca.vertcat(bd, bdd))
+        outs, out_names = [Ec, inc, dinc, ddinc], ["rq", "Ec", "inc", "dinc", "ddinc"]
+    ci, d, co = ca.vertcat(*ins, params), ca.vertcat(*data), ca.vertcat(rq, *outs)
+    cell = ca.Function("cell", [ci, d], [co], ["ci", "data"], ["co"])
+    J = ca.jacobian(co, ci)
+    jac = ca.Function("cell_jacobian", [ci, d], [ca.vertcat(*J.nonzeros())], ["ci", "data"], ["nz"])
+    # the readout's cell: T_j and its share of the angular momentum, dT_j/dtheta'
+    e_ins = ins[:5] + (ins[8:10] if with_wc else [])
+    energy = [ca.Function("cell_energy", e_ins + [params] + data, [T, ca.gradient(T, thd)],
+                          names[:5] + (names[8:10] if with_wc else []) + ["params"] + data_names, ["T", "H"])]
+    if with_wc:
+        energy.append(ca.Function("cell_increment", [b, bd, St, Wt], [inc, dinc], ["b", "bd", "St", "Wt"],
+                                  ["inc", "dinc"]))
+    return cell, jac, J.sparsity(), energy
