@@ -1,6 +1,7 @@
 """Speed and accuracy of the spin-up (Omega0 = 4 rad/s, 0-20 s, output every 0.01 s), run by hand.
 
-For each basis and size: derivation time, code generation + compile time, simulate time on
+For each basis and size: derivation time, code generation + compile time, the lines of the
+generated C (equations, Jacobian, readout: assembled from cells, see symbeam.compact), simulate time on
 the CasADi virtual machine and on generated C (the first run of a derived model, which also
 builds the DAE and the integrator, and the best of ``--repeats`` further runs), the same on
 the dense Newton matrix (``running_sums=False``, the setup before the running sums),
@@ -25,6 +26,7 @@ import argparse
 import json
 import os
 import platform
+import tempfile
 import time
 from pathlib import Path
 
@@ -32,8 +34,8 @@ import casadi as ca
 import numpy as np
 
 from symbeam import cases
-from symbeam.codegen import functions
-from symbeam.dae import system
+from symbeam.codegen import functions, write_sources
+from symbeam.dae import compactable, system
 from symbeam.model import HubBeamModel
 
 HERE = Path(__file__).resolve().parent
@@ -70,16 +72,24 @@ def timed_runs(case, model, repeats, **kw):
     return first, best
 
 
+def source_lines(model, drive) -> int:
+    """Lines of the generated C (equations, Jacobian and readout) that ``compiled=True`` compiles."""
+    sys_dae = system(model, drive, compact=compactable(model))
+    with tempfile.TemporaryDirectory() as tmp:
+        paths = write_sources(model, drive, Path(tmp) / "model", gen=functions(model, drive, sys_dae=sys_dae))
+        return sum(len(p.read_text().splitlines()) for p in paths if p.suffix == ".c")
+
+
 def bench(basis, size, args):
     case = cases.get("spinup-slow")
     row = {"basis": basis, "size": size}
-    model = HubBeamModel.build(basis, size, case.beam)
+    model = HubBeamModel.build(basis, size, case.beam, args.coupling)
     row.update(dofs=model.dofs, derive_s=model.derive_s)
     kw = dict(t_end=args.t_end, dt=0.01, progress=False)
     first, vm = timed_runs(case, model, args.repeats, **kw)
     row.update(simulate_vm_first_s=first.meta["simulate_s"], simulate_vm_s=vm.meta["simulate_s"],
                steps=vm.meta["steps"])
-    row.update(codegen_s=None, simulate_c_first_s=None, simulate_c_s=None, c_vs_vm_m=None, accuracy_m=None,
+    row.update(codegen_s=None, source_lines=None, simulate_c_first_s=None, simulate_c_s=None, c_vs_vm_m=None, accuracy_m=None,
                simulate_vm_dense_s=None, scipy_s=None, speedup_vs_scipy=None, scipy_vs_ours_m=None)
     if model.dofs <= args.dense_max_dofs and model.equations.chained is not None:
         _, dense = timed_runs(case, model, 1, running_sums=False, **kw)
@@ -88,7 +98,8 @@ def bench(basis, size, args):
     if compiled:
         first_c, c = timed_runs(case, model, args.repeats, compiled=True, **kw)
         row.update(codegen_s=first_c.meta["codegen_s"], simulate_c_first_s=first_c.meta["simulate_s"],
-                   simulate_c_s=c.meta["simulate_s"], c_vs_vm_m=float(np.abs(c["tip_uy"] - vm["tip_uy"]).max()))
+                   simulate_c_s=c.meta["simulate_s"], c_vs_vm_m=float(np.abs(c["tip_uy"] - vm["tip_uy"]).max()),
+                   source_lines=source_lines(model, case.drive))
     if model.dofs <= args.ref_max_dofs:
         # rtol 1e-10 and atol 1e-12 on the coordinates, with two floors: the algebraic
         # variables are outside the error test, and at 161 nodes their roundoff stalls IDAS's
@@ -130,7 +141,7 @@ def fmt(v, spec):
 
 
 COLUMNS = (("basis", "basis", "<6"), ("size", "size", ">5"), ("dofs", "DOFs", ">5"), ("derive_s", "derive", "8.3f"),
-           ("codegen_s", "codegen", "8.1f"), ("simulate_vm_first_s", "VM 1st", "8.3f"),
+           ("codegen_s", "codegen", "8.1f"), ("source_lines", "lines", ">8"), ("simulate_vm_first_s", "VM 1st", "8.3f"),
            ("simulate_vm_s", "VM", "7.3f"), ("simulate_vm_dense_s", "VMdense", "8.3f"),
            ("simulate_c_first_s", "C 1st", "7.3f"), ("simulate_c_s", "C", "7.3f"), ("steps", "steps", ">6"),
            ("accuracy_m", "accuracy", "10.2e"), ("scipy_s", "scipy", "8.2f"), ("speedup_vs_scipy", "speedup", "8.1f"))
@@ -153,6 +164,7 @@ def main(argv=None):
     p.add_argument("--fem", type=int, nargs="*", default=[5, 10, 20, 40, 80])
     p.add_argument("--amm", type=int, nargs="*", default=[3, 5, 7])
     p.add_argument("--t-end", type=float, default=20.0)
+    p.add_argument("--coupling", default="full", help="the model (default full, as the README's table)")
     p.add_argument("--repeats", type=int, default=2, help="runs after the first; the best is reported")
     p.add_argument("--compile-max-dofs", type=int, default=10**9, help="no generated C above this many DOFs")
     p.add_argument("--ref-max-dofs", type=int, default=10**9, help="no rtol 1e-10 reference above this many DOFs")
@@ -168,7 +180,7 @@ def main(argv=None):
                "cpus": os.cpu_count(), "python": platform.python_version(), "casadi": ca.__version__}
     rows = []
     write = lambda naive=None: args.out.write_text(json.dumps(
-        {"case": "spinup-slow", "t_end": args.t_end, "machine": machine,
+        {"case": "spinup-slow", "coupling": args.coupling, "t_end": args.t_end, "machine": machine,
          "columns": {k: t for k, t, _ in COLUMNS}, "rows": rows, "naive": naive}, indent=1))
     print(table([]).splitlines()[0], flush=True)
     for basis, sizes in (("nspim", args.nspim), ("fem", args.fem), ("amm", args.amm)):

@@ -47,11 +47,52 @@ class CompactEquations:
     given_cells: ca.Function
     #: ``(ci, data) -> co``: the cell function mapped over the cells
     cells: ca.Function
+    cell: ca.Function
     #: ``(ci, data) -> nz``: the non-zeros of every cell's Jacobian ``d co_j / d ci_j``
     cell_jacobian: ca.Function
     #: the block-diagonal pattern of ``d co / d ci`` (cell by cell) those non-zeros fill
     blocks: ca.Sparsity
     data: ca.DM
+    #: ``(q, qd, p, stages) -> outputs`` with the cells of the readout staged (:class:`Stages`)
+    staged_outputs: object = None
+
+
+class Stages:
+    """Cell evaluations inside scalar expressions: :meth:`apply` stands for one Function mapped
+    over the cells by symbols (its outputs, one column a cell), :meth:`lower` turns the
+    expressions into an ``MX`` Function that evaluates, stage by stage, the stages' inputs
+    (one ``SX`` Function), the map, and finally the outputs (one ``SX`` Function): a few
+    ``MX`` nodes around scalar code without the cells in it."""
+
+    def __init__(self, n_cells: int):
+        self.n_cells, self.calls, self.arguments = n_cells, [], {}
+
+    def add(self, fun: ca.Function, args: list, outs: list) -> list:
+        self.calls.append((fun, args, outs))
+        return outs
+
+    def apply(self, fun: ca.Function, args: list) -> list:
+        k = len(self.calls)
+        outs = [ca.SX.sym(f"{fun.name()}{k}_{i}", fun.size1_out(i), self.n_cells) for i in range(fun.n_out())]
+        return self.add(fun, args, outs)
+
+    def lower(self, name: str, inputs: list, outputs: list, names_in: list, names_out: list) -> ca.Function:
+        insm = [ca.MX.sym(nm, v.sparsity()) for nm, v in zip(names_in, inputs)]
+        known, values = [], []
+        for k, (fun, args, outs) in enumerate(self.calls):
+            if not any(ca.depends_on(ca.vec(o), ca.vec(s)) for o in outputs if o.numel() for s in outs):
+                continue
+            key = (k, len(known))               # one Function a stage's inputs, shared by every lowering
+            if key not in self.arguments:
+                expr = [a for a in args if not isinstance(a, ca.DM)]
+                shared = [a if a.size2() == self.n_cells else ca.repmat(a, 1, self.n_cells) for a in expr]
+                self.arguments[key] = ca.Function(f"cell_inputs{k}", inputs + known, shared)
+            gathered = self.arguments[key].call(insm + values)
+            it = iter(gathered)
+            vals = fun.map(self.n_cells).call([a if isinstance(a, ca.DM) else next(it) for a in args])
+            known, values = known + outs, values + vals
+        glue = ca.Function(f"{name}_glue", inputs + known, outputs)
+        return ca.Function(name, insm, glue.call(insm + values), names_in, names_out)
 
 
 def _local_dofs(mats: list[np.ndarray], rows: list[np.ndarray]) -> list[np.ndarray]:
@@ -112,7 +153,7 @@ def compact_equations(basis: ShapeBasis, length: float, coupling: str) -> Compac
     cell, cell_jac, cell_jac_sp, energy = _cell_function(npc, ns, la, lb, with_wc)
     G1, G2 = sparse_dm(_gather(cols1, la, nA)), sparse_dm(_gather(cols2, lb, nB))
 
-    X = ca.MX
+    X = ca.SX
     q, qd, qdd, u = X.sym("q", n), X.sym("qd", n), X.sym("qdd", n), X.sym("u", 1)
     P = X.sym("p", len(PARAMETERS))
     beam = BeamSymbols.of(length, P)
@@ -144,18 +185,31 @@ def compact_equations(basis: ShapeBasis, length: float, coupling: str) -> Compac
         out_names += ["Ec", "inc", "dinc", "ddinc"]
     given = ca.Function("given_cells", args + [CO], outs + [CI], names + ["co"], out_names + ["ci"])
     cells = cell.map(n_cells)
-    closed = given.call(args + [cells(CI, DATA)])[:-1]
+    closed = given.call(args + [_each(cell, [CI, DATA], n_cells)[0]])[:-1]
     equations = ca.Function("chained" if with_wc else "residual", args, closed, names, out_names)
     outputs = _outputs(basis, coupling, energy, q, qd, P, beam, local, (G1, G2, la, lb, n_cells), data)
-    return CompactEquations(residual=None if with_wc else equations, chained=equations if with_wc else None,
-                            outputs=outputs, given_cells=given, cells=cells, cell_jacobian=cell_jac.map(n_cells),
+    staged = lambda q, qd, P, stages: _outputs(basis, coupling, energy, q, qd, P, BeamSymbols.of(length, P), local,
+                                               (G1, G2, la, lb, n_cells), data, stages)
+    return CompactEquations(staged_outputs=staged, residual=None if with_wc else equations, chained=equations if with_wc else None,
+                            outputs=outputs, given_cells=given, cells=cells, cell=cell, cell_jacobian=cell_jac.map(n_cells),
                             blocks=ca.diagcat(*[cell_jac_sp] * n_cells), data=DATA)
 
 
-def _outputs(basis, coupling, energy, q, qd, P, beam, local, layout, data) -> ca.Function:
+def _each(fun: ca.Function, args: list, n_cells: int) -> list:
+    """``fun`` on every cell: the columns of ``args`` (a single column is shared by all cells),
+    outputs side by side; by one call node a cell in an ``SX`` graph (the cell's code is
+    written once)."""
+    col = lambda a, j: a[:, j] if a.shape[1] == n_cells else a
+    outs = [fun.call([col(a, j) for a in args]) for j in range(n_cells)]
+    return [ca.horzcat(*[o[k] for o in outs]) for k in range(fun.n_out())]
+
+
+def _outputs(basis, coupling, energy, q, qd, P, beam, local, layout, data, stages=None):
     """The readout channels from cells: ``T`` and the angular momentum summed over the cells
-    (the running integrals from the cells' increments), ``V`` and the tip motion."""
+    (the running integrals from the cells' increments), ``V`` and the tip motion; as a
+    Function (cells by call nodes), or with ``stages`` the expressions with the cells staged."""
     G1, G2, la, lb, n_cells = layout
+    each = (lambda f, args, n: stages.apply(f, args)) if stages is not None else _each
     nA = basis.n_axial
     A, B, Ad, Bd = q[1:1 + nA], q[1 + nA:], qd[1:1 + nA], qd[1 + nA:]
     ins = [qd[0], local(G1, A, la), local(G2, B, lb), local(G1, Ad, la), local(G2, Bd, lb)]
@@ -164,16 +218,19 @@ def _outputs(basis, coupling, energy, q, qd, P, beam, local, layout, data) -> ca
     end = np.array([basis.length])
     tip_ux = ca.mtimes(sparse_dm(basis.axial(end)), A)
     if coupling == "full":
-        inc, dinc = energy[1].map(n_cells).call([ins[2], ins[4], *dm[-2:]])
+        inc, dinc = each(energy[1], [ins[2], ins[4], *dm[-2:]], n_cells)
         c, cd = ca.cumsum(inc.T), ca.cumsum(dinc.T)
         ins += [ca.vertcat(0, c[:-1]).T, ca.vertcat(0, cd[:-1]).T]
         tip_ux = tip_ux - 0.5 * c[-1]
-    T, H = energy[0].map(n_cells).call(ins + [params] + dm)
+    T, H = each(energy[0], ins + [params] + dm, n_cells)
     kinetic = 0.5 * beam.hub_inertia * qd[0] ** 2 + ca.sum2(T)
     momentum = beam.hub_inertia * qd[0] + ca.sum2(H)
     tip = sparse_dm(basis.transverse(end))
     strain = _strain_energy(basis, coupling, A, B, beam)
-    return ca.Function("outputs", [q, qd, P], [tip_ux, ca.mtimes(tip, B), ca.mtimes(tip, Bd), kinetic, strain, momentum],
+    outs = [tip_ux, ca.mtimes(tip, B), ca.mtimes(tip, Bd), kinetic, strain, momentum]
+    if stages is not None:
+        return outs
+    return ca.Function("outputs", [q, qd, P], outs,
                        ["q", "qd", "p"], ["tip_ux", "tip_uy", "tip_vy", "kinetic", "strain", "angular_momentum"])
 
 
@@ -258,14 +315,15 @@ def _cell_function(npc: int, ns: int, la: int, lb: int, with_wc: bool) -> tuple:
         ddinc = ca.jtimes(dinc, ca.vertcat(b, bd), ca.vertcat(bd, bdd))
         outs, out_names = [Ec, inc, dinc, ddinc], ["rq", "Ec", "inc", "dinc", "ddinc"]
     ci, d, co = ca.vertcat(*ins, params), ca.vertcat(*data), ca.vertcat(rq, *outs)
-    cell = ca.Function("cell", [ci, d], [co], ["ci", "data"], ["co"])
+    opts = {"never_inline": True}
+    cell = ca.Function("cell", [ci, d], [co], ["ci", "data"], ["co"], opts)
     J = ca.jacobian(co, ci)
     jac = ca.Function("cell_jacobian", [ci, d], [ca.vertcat(*J.nonzeros())], ["ci", "data"], ["nz"])
     # the readout's cell: T_j and its share of the angular momentum, dT_j/dtheta'
     e_ins = ins[:5] + (ins[8:10] if with_wc else [])
     energy = [ca.Function("cell_energy", e_ins + [params] + data, [T, ca.gradient(T, thd)],
-                          names[:5] + (names[8:10] if with_wc else []) + ["params"] + data_names, ["T", "H"])]
+                          names[:5] + (names[8:10] if with_wc else []) + ["params"] + data_names, ["T", "H"], opts)]
     if with_wc:
         energy.append(ca.Function("cell_increment", [b, bd, St, Wt], [inc, dinc], ["b", "bd", "St", "Wt"],
-                                  ["inc", "dinc"]))
+                                  ["inc", "dinc"], opts))
     return cell, jac, J.sparsity(), energy

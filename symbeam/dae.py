@@ -24,7 +24,7 @@ import numpy as np
 import scipy.sparse
 from scipy.sparse.csgraph import reverse_cuthill_mckee
 
-from .compact import COMPACT_COUPLINGS, compact_equations
+from .compact import COMPACT_COUPLINGS, Stages, compact_equations
 from .errors import bad_value
 from .model import HubBeamModel
 
@@ -206,8 +206,7 @@ def build_dae(model: HubBeamModel, drive, form: str = "implicit", running_sums: 
     ce = None
     if compact and compactable(model, form, running_sums):
         ce = compact_equations(model.basis, model.beam.length, model.coupling)
-        eom = dataclasses.replace(eom, residual=ce.residual, chained=ce.chained)
-        outputs, X = ce.outputs, ca.MX
+        outputs = ce.outputs
     x, t, P, pm, drv, q, qd, alpha = coordinates(model, drive, X)
     drive_terms = ca.Function("drive_terms", [t, P], [drv, alpha if alpha is not None else X(0)], ["t", "p"],
                               ["drive", "alpha"])
@@ -229,7 +228,8 @@ def build_dae(model: HubBeamModel, drive, form: str = "implicit", running_sums: 
             alg = res[n - n_a:]
         else:
             z, res, alg, syms = _chained_equations(eom, q, qd, qdd, a, u, pm, n - n_a, X)
-            order = _banded_order(alg, z, ca.vertcat(q[n - n_a:], qd[n - n_a:]), n_a)
+            cells = (CO, given.ci, ce.blocks) if ce is not None else None
+            order = _banded_order(alg, z, ca.vertcat(q[n - n_a:], qd[n - n_a:]), n_a, cells)
             z, alg = z[order], alg[order]
         if ce is not None:
             CI = given.ci
@@ -245,10 +245,11 @@ def build_dae(model: HubBeamModel, drive, form: str = "implicit", running_sums: 
         dae = {"x": xw, "z": z, "p": P, "t": t, "alg": alg,
                "ode": ca.vertcat(qd, a, tau * qd[0])}
         jacobian = None
-        if ce is not None:
-            dae, jacobian, tau = _assembled(dae, ce, CO, CI, tau)
-        readout = ca.Function("readout", [t, xw, z, P], [q, qd, tau, *outputs(q, qd, pm)],
-                              ["t", "x", "z", "p"], ["q", "qd", *READOUT])
+        if ce is None:
+            readout = ca.Function("readout", [t, xw, z, P], [q, qd, tau, *outputs(q, qd, pm)],
+                                  ["t", "x", "z", "p"], ["q", "qd", *READOUT])
+        else:
+            dae, jacobian, readout = _assembled(dae, ce, CO, CI, [q, qd, tau], (q, qd, pm))
         return SystemDAE(dae=dae, form=form, kind=kind, n_x=xw.numel(), readout=readout,
                          drive_terms=drive_terms, x_names=labels + ("work",), n_z=z.numel(), z_order=order,
                          x_scale=np.r_[x_scale, 1.0], jacobian=jacobian, **layout)
@@ -288,29 +289,28 @@ class _GivenCells:
         return outs[0] if len(outs) == 1 else outs
 
 
-def _assembled(dae: dict, ce, CO, CI, tau):
-    """The DAE with the cells evaluated, and its Jacobian assembled as a finite-element code
-    assembles a stiffness matrix: ``dF/dy = dF/dy|_co + dF/dco blockdiag(d co_j/d ci_j) dci/dy``
-    (``y = (t, x, z, p)``; the glue's derivatives by AD, the cells' from one mapped Function).
-    Also returns the hub torque ``tau`` with the cells evaluated."""
-    ins = [dae["t"], dae["x"], dae["z"], dae["p"]]
-    glue = ca.Function("glue", ins + [CO], [dae["ode"], dae["alg"], ca.vec(CI), tau])
-    sizes = np.cumsum([0] + [v.numel() for v in ins]).tolist()
-    # the glue (gathers, sums, recurrences, drive, parameters) as scalar expressions: its
-    # Jacobians are sparse, with a few operations a non-zero
-    y, co = ca.SX.sym("y", sizes[-1]), ca.SX.sym("co", CO.sparsity())
-    ode, alg, ci, _ = glue.expand()(*ca.vertsplit(y, sizes), co)
-    F = ca.vertcat(ode, alg)
-    parts = ca.Function("glue_jacobians", [y, co], [ca.jacobian(F, y), ca.jacobian(F, co), ca.jacobian(ci, y), ci])
-    ym = ca.vertcat(*ins)
-    cells = ce.cells(CI, ce.data)
-    Fy, Fco, ciy, ci = parts(ym, cells)
-    blocks = ca.MX(ce.blocks, ca.vec(ce.cell_jacobian(ca.reshape(ci, CI.shape), ce.data)))
-    J = Fy + ca.mtimes(Fco, ca.mtimes(blocks, ciy))
-    cells = ce.cells(CI, ce.data)
-    ode, alg, _, tau = glue(*ins, cells)
-    jac = ca.Function("jacobian", ins, [J], ["t", "x", "z", "p"], ["J"])
-    return {**dae, "ode": ode, "alg": alg}, jac, tau
+def _assembled(dae: dict, ce, CO, CI, read: list, qqp):
+    """The DAE, its Jacobian and its readout with the cells evaluated by one mapped Function
+    (:class:`symbeam.compact.Stages`). The Jacobian is assembled as a finite-element code
+    assembles a stiffness matrix, ``dF/dy = dF/dy|_co + dF/dco blockdiag(d co_j/d ci_j) dci/dy``
+    (``y = (t, x, z, p)``; the glue's derivatives by AD on its scalar expressions, the cells'
+    from one mapped Function). ``read``: ``q``, ``qd`` and the hub torque; ``qqp = (q, qd, p)``
+    for the readout's channels."""
+    ins, names = [dae["t"], dae["x"], dae["z"], dae["p"]], ["t", "x", "z", "p"]
+    stages = Stages(ce.data.shape[1])
+    stages.add(ce.cell, [CI, ce.data], [CO])
+    closed = stages.lower("dae_cells", ins, [dae["ode"], dae["alg"]], names, ["ode", "alg"])
+    channels = ce.staged_outputs(*qqp, stages)
+    readout = stages.lower("readout", ins, read + channels, names, ["q", "qd", *READOUT])
+    y, F, ci = ca.vertcat(*ins), ca.vertcat(dae["ode"], dae["alg"]), ca.vec(CI)
+    glue = ca.Function("glue_jacobians", ins + [CO], [ca.jacobian(F, y), ca.jacobian(F, CO), ca.jacobian(ci, y)])
+    insm = [ca.MX.sym(nm, v.sparsity()) for nm, v in zip(names, ins)]
+    cim = stages.arguments[0, 0](*insm)
+    Fy, Fco, ciy = glue(*insm, ce.cells(cim, ce.data))
+    blocks = ca.MX(ce.blocks, ca.vec(ce.cell_jacobian(cim, ce.data)))
+    jac = ca.Function("jacobian", insm, [Fy + ca.mtimes(Fco, ca.mtimes(blocks, ciy))], names, ["J"])
+    ode, alg = closed(*insm)
+    return {"t": insm[0], "x": insm[1], "z": insm[2], "p": insm[3], "ode": ode, "alg": alg}, jac, readout
 
 
 def compactable(model: HubBeamModel, form: str = "implicit", running_sums: bool = True) -> bool:
@@ -337,13 +337,21 @@ def _chained_equations(eom, q, qd, qdd, a, u, pm, skip: int, X):
     return ca.vertcat(a, c, cd, cdd, sigma), res, alg, [a, c, cd, cdd, sigma]
 
 
-def _banded_order(alg, z, qv, n_a: int) -> np.ndarray:
+def _banded_order(alg, z, qv, n_a: int, cells=None) -> np.ndarray:
     """A permutation of the algebraic variables (and their equations) that keeps the LU factors
     of the integrator's Newton matrix narrow: reverse Cuthill-McKee on the pattern the matrix
     has once the states are eliminated (``dalg/dz``, with ``dalg/dq`` and ``dalg/dq'`` folded
-    onto the accelerations)."""
-    S = _pattern(ca.jacobian_sparsity(alg, z))
-    Sqv = _pattern(ca.jacobian_sparsity(alg, qv))
+    onto the accelerations). ``cells = (CO, CI, blocks)`` when ``alg`` sees the cells through
+    the symbols ``CO`` of their outputs: their inputs ``CI`` and the pattern of ``dCO/dCI``."""
+    def pattern(v):
+        S = _pattern(ca.jacobian_sparsity(alg, v))
+        if cells is not None:
+            CO, CI, blocks = cells
+            through = _pattern(ca.jacobian_sparsity(alg, CO)).tocsr() @ _pattern(blocks).tocsr() \
+                @ _pattern(ca.jacobian_sparsity(ca.vec(CI), v)).tocsr()
+            S = (S.tocsr() + through).tolil()
+        return S
+    S, Sqv = pattern(z), pattern(qv)
     S[:, :n_a] = S[:, :n_a] + Sqv[:, :n_a] + Sqv[:, n_a:]
     S = (S + S.T).tocsr()
     return np.asarray(reverse_cuthill_mckee(S, symmetric_mode=True), dtype=int)

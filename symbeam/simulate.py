@@ -37,8 +37,6 @@ SOLVERS = ("idas", "cvodes")
 ALGEBRAIC_ATOL = 1e-8
 #: Factor on ``atol`` for the rates of the axial coordinates (see :func:`simulate`).
 AXIAL_RATE_TOLERANCE = 100.0
-#: Generate C from the equations assembled from cells (:mod:`symbeam.compact`)
-COMPACT_C = False
 
 
 def _initial_acceleration(model: HubBeamModel, sys_dae: SystemDAE, q0, qd0, t0: float, P) -> np.ndarray:
@@ -186,7 +184,9 @@ def simulate(model: HubBeamModel, drive, t_end: float = 20.0, dt: float = 0.01, 
         if v.shape != (model.n,) or not np.all(np.isfinite(v)):
             raise bad_value(name, v, f"{model.n} finite numbers, ordered as {model.eom.labels}")
     form = "implicit" if solver == "idas" else "explicit"
-    sys_dae = system(model, drive, form, running_sums, compact=compiled and COMPACT_C and compactable(model, form, running_sums))
+    # generated C: the equations assembled from cells (compact code, quick to compile); the
+    # virtual machine runs the flat scalar expressions, faster there
+    sys_dae = system(model, drive, form, running_sums, compact=compiled and compactable(model, form, running_sums))
     P = sys_dae.parameters(model, drive)
     oracle, readout, codegen_s = sys_dae.dae, sys_dae.readout, 0.0
     if compiled:

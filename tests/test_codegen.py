@@ -12,6 +12,7 @@ import pytest
 
 from symbeam import HubBeamModel, SpinUp, SineTorque, cases, simulate
 from symbeam.codegen import compiled_dae, find_compiler, functions
+from symbeam.dae import system
 
 needs_cc = pytest.mark.skipif(find_compiler() is None, reason="no C compiler")
 GENERATED = Path(__file__).resolve().parent.parent / "generated"
@@ -40,20 +41,26 @@ def _rel(a, b) -> float:
     ("amm", "implicit", SpinUp(4.0, 15.0)), ("nspim", "explicit", SpinUp(4.0, 15.0)),
     ("fem", "explicit", SineTorque(10.0, 10.0))])
 def test_compiled_rhs_and_jacobian_match_the_virtual_machine(basis, form, drive):
+    """The library (for the implicit form: of the equations assembled from cells, as
+    simulate(compiled=True) builds it) and its Jacobian against the flat expressions on the VM."""
     model = HubBeamModel.build(basis, SMALL[basis])
     gen = functions(model, drive, form)
-    lib = compiled_dae(model, drive, form, sys_dae=gen.sys_dae)
+    lib = compiled_dae(model, drive, form, sys_dae=system(model, drive, form, compact=form == "implicit"))
     jac_c = ca.external("jac_dae", str(lib.library))
     rng = np.random.default_rng(1)
     for _ in range(3):
+        p = gen.sys_dae.parameters(model, drive) * rng.uniform(0.5, 1.5, len(gen.sys_dae.p_names))
         args = [rng.uniform(0, 15), rng.normal(0, 1e-2, gen.sys_dae.n_x), rng.normal(0, 1.0, gen.sys_dae.n_z),
-                rng.uniform(0, 2), []]
+                np.r_[rng.uniform(0, 2), p[1:]], []]
         for vm, cc in zip(gen.dae(*args), lib.dae(*args)):
             assert _rel(cc, vm) < 1e-12
         outs = gen.dae(*args)
         for vm, cc in zip(gen.jac(*args, *outs), jac_c(*args, *outs)):
             if vm.nnz():
                 assert _rel(cc, vm) < 1e-12
+        readout = ca.external("readout", str(lib.library))
+        for vm, cc in zip(gen.sys_dae.readout(*args[:4]), readout(*args[:4])):
+            assert _rel(cc, vm) < 1e-12
 
 
 def test_explicit_jacobian_is_the_derivative_of_the_rhs():

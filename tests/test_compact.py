@@ -1,0 +1,58 @@
+"""Equations assembled from cells are the flat derivation's, with its sparse Jacobian."""
+
+from __future__ import annotations
+
+import casadi as ca
+import numpy as np
+import pytest
+
+from symbeam import HubBeamModel, SineTorque, SpinUp
+from symbeam.compact import compact_equations
+from symbeam.dae import system
+
+
+def _rel(a, b) -> float:
+    a, b = ca.densify(ca.DM(a)).full(), ca.densify(ca.DM(b)).full()
+    return float(np.abs(a - b).max() / max(np.abs(b).max(), 1e-300)) if b.size else 0.0
+
+
+@pytest.mark.parametrize("basis,size,coupling", [("nspim", 6, "full"), ("fem", 3, "full"), ("amm", 3, "full"),
+                                                 ("nspim", 6, "exact"), ("fem", 3, "exact"), ("amm", 3, "zero")])
+def test_cells_give_the_lagrange_equations_of_the_whole_beam(basis, size, coupling):
+    """Residual (or the equations in running sums) and readout channels at random states, the
+    cells' against the derivation on the whole kinetic energy."""
+    model = HubBeamModel.build(basis, size, coupling=coupling)
+    ce = compact_equations(model.basis, model.beam.length, coupling)
+    eq, p = model.equations, model.parameter_values * np.r_[1.3, 0.8, 1.1, 0.9, 1.5, 1.0] + np.r_[0, 0, 0, 0, 0, 0.3]
+    rng = np.random.default_rng(5)
+    q, qd, qdd = (rng.normal(0, 0.05, model.n) for _ in range(3))
+    if ce.chained is not None:
+        m = eq.chained.size1_in("c")
+        args = (q, qd, qdd, *(rng.normal(0, 0.01, m) for _ in range(4)), 0.3, p)
+        assert max(_rel(a, b) for a, b in zip(ce.chained(*args), eq.chained(*args))) < 1e-13
+    else:
+        assert _rel(ce.residual(q, qd, qdd, 0.3, p), eq.residual(q, qd, qdd, 0.3, p)) < 1e-13
+    assert max(_rel(a, b) for a, b in zip(ce.outputs(q, qd, p), model.output_function(q, qd, p))) < 1e-13
+
+
+@pytest.mark.parametrize("basis,size", [("nspim", 11), ("fem", 4), ("amm", 2)])
+@pytest.mark.parametrize("drive", [SpinUp(4.0, 15.0), SineTorque(10.0, 10.0)], ids=["spinup", "torque"])
+def test_the_assembled_jacobian_is_the_flat_one(basis, size, drive):
+    """The Jacobian assembled from the cells' Jacobians equals AD of the flat DAE, on the same
+    sparsity (the banded Newton matrix of the running sums), and so does the DAE."""
+    model = HubBeamModel.build(basis, size)
+    flat, cells = system(model, drive), system(model, drive, compact=True)
+    assert cells.jacobian is not None and np.array_equal(flat.z_order, cells.z_order)
+    f, g = flat.function(), cells.function()
+    rng = np.random.default_rng(6)
+    args = [1.7, rng.normal(0, 1e-2, flat.n_x), rng.normal(0, 1.0, flat.n_z), flat.parameters(model, drive)]
+    for a, b in zip(g(*args, []), f(*args, [])):
+        assert _rel(a, b) < 1e-13
+    d = flat.dae
+    y = ca.vertcat(d["t"], d["x"], d["z"], d["p"])
+    J_flat = ca.Function("J", [d["t"], d["x"], d["z"], d["p"]], [ca.jacobian(ca.vertcat(d["ode"], d["alg"]), y)])
+    a, b = cells.jacobian(*args), J_flat(*args)
+    assert _rel(a, b) < 1e-12
+    nnz_flat = ca.jacobian_sparsity(d["alg"], ca.vertcat(d["x"], d["z"])).nnz()
+    cols = slice(1, 1 + flat.n_x + flat.n_z)
+    assert a[flat.n_x:, cols].nnz() <= 1.2 * nnz_flat
