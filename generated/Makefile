@@ -1,5 +1,6 @@
 # Standalone example: the generated 21-node NS-PIM spin-up, integrated for 1 s in plain C.
 # Regenerate the sources with:  symbeam codegen --basis nspim --nodes 21 --form explicit --out generated/nspim21
+# Run with other parameter values (no regeneration): ./spinup 1.0 1e-3 omega0=6 E=50e9  (names in nspim21/nspim21.h)
 MODEL ?= nspim21
 CC ?= cc
 

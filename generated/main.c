@@ -9,6 +9,11 @@
  *
  * with J = dF/dx from the generated rhs_jac and a dense LU with partial pivoting, h = 1e-3 s.
  *
+ * The parameters (beam, hub, drive: p[] in MODEL.h) default to SYMBEAM_P_DEFAULTS, the values
+ * the sources were generated with; name=value arguments override them, e.g.
+ *     ./spinup 1.0 1e-3 omega0=6 E=50e9
+ * (one library for every value: the beam's length and the mesh are the only structural inputs).
+ *
  * Build: make            (or: cc -O2 main.c MODEL_dae.c MODEL_jac.c -lm -o spinup)
  */
 #include <math.h>
@@ -67,23 +72,32 @@ int main(int argc, char** argv) {
   double t_end = argc > 1 ? atof(argv[1]) : 1.0;
   double h = argc > 2 ? atof(argv[2]) : 1e-3;
   static double x[NX], f[NX], J[NX * NX], A[NX * NX];
-  double t = 0.0, p = 0.0, th, ux, uy, vy;
+  double t = 0.0, th, ux, uy, vy;
+  double p[SYMBEAM_NP] = SYMBEAM_P_DEFAULTS;
+  static const char* names[SYMBEAM_NP] = SYMBEAM_P_NAMES;
+  for (int a = 3; a < argc; ++a) {                   /* name=value: a parameter */
+    const char* eq = strchr(argv[a], '=');
+    int k = 0;
+    while (eq && k < SYMBEAM_NP && (strncmp(argv[a], names[k], eq - argv[a]) || names[k][eq - argv[a]])) ++k;
+    if (!eq || k == SYMBEAM_NP) { fprintf(stderr, "unknown parameter %s (name=value; see %s)\n", argv[a], MODEL_HEADER); return 1; }
+    p[k] = atof(eq + 1);
+  }
   call_t rhs_c = make_call(rhs, rhs_work), jac_c = make_call(rhs_jac, rhs_jac_work), tip_c = make_call(tip, tip_work);
   int steps = (int)floor(t_end / h + 0.5), every = (int)floor(0.1 / h + 0.5);
   memset(x, 0, sizeof x);                            /* at rest, hub angle 0 */
   printf("# t  tip_uy  tip_ux  (m)\n");
   for (int n = 0; n <= steps; ++n) {
     if (n % every == 0) {
-      tip_c.arg[0] = &t; tip_c.arg[1] = x; tip_c.arg[2] = &p;
+      tip_c.arg[0] = &t; tip_c.arg[1] = x; tip_c.arg[2] = p;
       tip_c.res[0] = &ux; tip_c.res[1] = &uy; tip_c.res[2] = &vy;
       tip_c.f(tip_c.arg, tip_c.res, tip_c.iw, tip_c.w, 0);
       printf("%.4f %.12e %.12e\n", t, uy, ux);
     }
     if (n == steps) break;
     th = t + 0.5 * h;                                /* F at the midpoint time */
-    rhs_c.arg[0] = &th; rhs_c.arg[1] = x; rhs_c.arg[2] = &p; rhs_c.res[0] = f;
+    rhs_c.arg[0] = &th; rhs_c.arg[1] = x; rhs_c.arg[2] = p; rhs_c.res[0] = f;
     if (rhs_c.f(rhs_c.arg, rhs_c.res, rhs_c.iw, rhs_c.w, 0)) return 2;
-    jac_c.arg[0] = &t; jac_c.arg[1] = x; jac_c.arg[2] = &p; jac_c.res[0] = J;
+    jac_c.arg[0] = &t; jac_c.arg[1] = x; jac_c.arg[2] = p; jac_c.res[0] = J;
     if (jac_c.f(jac_c.arg, jac_c.res, jac_c.iw, jac_c.w, 0)) return 2;
     /* J is column-major (CasADi); A = I - h/2 J row-major */
     for (int i = 0; i < NX; ++i)

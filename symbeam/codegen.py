@@ -228,6 +228,7 @@ def _layout_header(model: HubBeamModel, drive, gen: GeneratedFunctions, name: st
                      " (d/dt of the rates)")
     lines += [" */", f"#define SYMBEAM_NX {s.n_x}", f"#define SYMBEAM_NZ {s.n_z}",
               f"#define SYMBEAM_NP {len(s.p_names)}", f"#define SYMBEAM_P_DEFAULTS {{{defaults}}}",
+              "#define SYMBEAM_P_NAMES {" + ", ".join(f'"{nm}"' for nm in s.p_names) + "}",
               *(f"#define SYMBEAM_P_{nm.upper().replace('[', '_').replace(']', '')} {i}"
                 for i, nm in enumerate(s.p_names)), ""]
     return "\n".join(lines)

@@ -31,10 +31,10 @@ const casadi_int* dae_sparsity_in(casadi_int i);
 const casadi_int* dae_sparsity_out(casadi_int i);
 int dae_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 int dae_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-#define dae_SZ_ARG 9
-#define dae_SZ_RES 7
+#define dae_SZ_ARG 10
+#define dae_SZ_RES 8
 #define dae_SZ_IW 0
-#define dae_SZ_W 2152
+#define dae_SZ_W 2193
 int rhs(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
 int rhs_checkout(void);
 void rhs_release(int mem);
@@ -49,10 +49,10 @@ const casadi_int* rhs_sparsity_in(casadi_int i);
 const casadi_int* rhs_sparsity_out(casadi_int i);
 int rhs_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 int rhs_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-#define rhs_SZ_ARG 12
-#define rhs_SZ_RES 8
+#define rhs_SZ_ARG 13
+#define rhs_SZ_RES 9
 #define rhs_SZ_IW 0
-#define rhs_SZ_W 2317
+#define rhs_SZ_W 2366
 int tip(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
 int tip_checkout(void);
 void tip_release(int mem);
@@ -67,10 +67,10 @@ const casadi_int* tip_sparsity_in(casadi_int i);
 const casadi_int* tip_sparsity_out(casadi_int i);
 int tip_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 int tip_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-#define tip_SZ_ARG 11
+#define tip_SZ_ARG 12
 #define tip_SZ_RES 18
 #define tip_SZ_IW 0
-#define tip_SZ_W 2239
+#define tip_SZ_W 2289
 int work_rate(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
 int work_rate_checkout(void);
 void work_rate_release(int mem);
@@ -85,10 +85,10 @@ const casadi_int* work_rate_sparsity_in(casadi_int i);
 const casadi_int* work_rate_sparsity_out(casadi_int i);
 int work_rate_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 int work_rate_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-#define work_rate_SZ_ARG 12
-#define work_rate_SZ_RES 8
+#define work_rate_SZ_ARG 13
+#define work_rate_SZ_RES 9
 #define work_rate_SZ_IW 0
-#define work_rate_SZ_W 2236
+#define work_rate_SZ_W 2285
 int readout(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
 int readout_checkout(void);
 void readout_release(int mem);
@@ -103,10 +103,10 @@ const casadi_int* readout_sparsity_in(casadi_int i);
 const casadi_int* readout_sparsity_out(casadi_int i);
 int readout_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 int readout_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-#define readout_SZ_ARG 8
+#define readout_SZ_ARG 9
 #define readout_SZ_RES 15
 #define readout_SZ_IW 0
-#define readout_SZ_W 2152
+#define readout_SZ_W 2193
 void nspim21_dae__casadi_version(int* major, int* minor, int* patch);
 int nspim21_dae__casadi_int_size(void);
 int nspim21_dae__casadi_real_size(void);

@@ -31,10 +31,10 @@ const casadi_int* jac_dae_sparsity_in(casadi_int i);
 const casadi_int* jac_dae_sparsity_out(casadi_int i);
 int jac_dae_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 int jac_dae_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-#define jac_dae_SZ_ARG 18
-#define jac_dae_SZ_RES 27
+#define jac_dae_SZ_ARG 19
+#define jac_dae_SZ_RES 28
 #define jac_dae_SZ_IW 82
-#define jac_dae_SZ_W 18167
+#define jac_dae_SZ_W 19968
 int rhs_jac(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
 int rhs_jac_checkout(void);
 void rhs_jac_release(int mem);
@@ -49,10 +49,10 @@ const casadi_int* rhs_jac_sparsity_in(casadi_int i);
 const casadi_int* rhs_jac_sparsity_out(casadi_int i);
 int rhs_jac_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 int rhs_jac_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-#define rhs_jac_SZ_ARG 12
-#define rhs_jac_SZ_RES 8
+#define rhs_jac_SZ_ARG 13
+#define rhs_jac_SZ_RES 9
 #define rhs_jac_SZ_IW 82
-#define rhs_jac_SZ_W 24688
+#define rhs_jac_SZ_W 24737
 void nspim21_jac__casadi_version(int* major, int* minor, int* patch);
 int nspim21_jac__casadi_int_size(void);
 int nspim21_jac__casadi_real_size(void);
