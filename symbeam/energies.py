@@ -44,6 +44,10 @@ from .errors import bad_value
 from .lagrange import Cumulative
 
 COUPLINGS = ("exact", "full", "first-order", "zero")
+#: The library's default: the model to trust at large deflection, and as fast as ``full``.
+DEFAULT_COUPLING = "exact"
+#: The paper's model (Du et al. 2018), on which :mod:`symbeam.cases` reproduces its tables.
+PAPER_COUPLING = "first-order"
 
 
 @dataclasses.dataclass(frozen=True)
@@ -114,7 +118,7 @@ def quadrature(basis: ShapeBasis, with_wc: bool = True) -> Quadrature:
                                                n_cells * n_sub + np.arange(n_pts * n_sub))),
                             shape=(n_pts, n_cells * n_sub + n_pts * n_sub))
     x_sub = np.concatenate([xs_tot.ravel(), np.clip(xs_part.ravel(), 0.0, basis.length)])
-    fs = Foreshortening(slope=sparse_dm(basis.transverse(x_sub, 1)), total=ca.DM(total),
+    fs = Foreshortening(slope=sparse_dm(basis.transverse_sparse(x_sub, 1)), total=ca.DM(total),
                         partial=ca.DM(partial), cell=cell)
     return Quadrature(x=x, w=w, cell=cell, foreshortening=fs)
 
@@ -148,7 +152,7 @@ class HubBeamEnergies:
         return tuple(PARAMETERS)[:self.p.numel()]
 
 
-def hub_beam_energies(beam: Beam, basis: ShapeBasis, coupling: str = "full",
+def hub_beam_energies(beam: Beam, basis: ShapeBasis, coupling: str = DEFAULT_COUPLING,
                       parametric: bool = False) -> HubBeamEnergies:
     """Kinetic and strain energy of a hub with a beam clamped to its rim.
 
@@ -202,12 +206,12 @@ def _energies(beam, basis, quad, q, qd, with_wc: bool):
     nA = basis.n_axial
     A, B = q[1:1 + nA], q[1 + nA:]
     thd, Ad, Bd = qd[0], qd[1:1 + nA], qd[1 + nA:]
-    phi1, phi2 = sparse_dm(basis.axial(quad.x)), sparse_dm(basis.transverse(quad.x))
+    phi1, phi2 = sparse_dm(basis.axial_sparse(quad.x)), sparse_dm(basis.transverse_sparse(quad.x))
     w1, w2 = ca.mtimes(phi1, A), ca.mtimes(phi2, B)
     end = np.array([basis.length])
-    w1_tip = ca.mtimes(sparse_dm(basis.axial(end)), A)
-    w2_tip = ca.mtimes(sparse_dm(basis.transverse(end)), B)
-    vy_tip = ca.mtimes(sparse_dm(basis.transverse(end)), Bd)
+    w1_tip = ca.mtimes(sparse_dm(basis.axial_sparse(end)), A)
+    w2_tip = ca.mtimes(sparse_dm(basis.transverse_sparse(end)), B)
+    vy_tip = ca.mtimes(sparse_dm(basis.transverse_sparse(end)), Bd)
     fs = quad.foreshortening
     n_cells = fs.total.size1()
     c, cd = ca.SX.sym("c", n_cells), ca.SX.sym("cd", n_cells)

@@ -12,9 +12,10 @@ import numpy as np
 from .bases import ShapeBasis, make_basis
 from .bc import End
 from .beam import Beam
-from .energies import hub_beam_energies
+from .energies import DEFAULT_COUPLING, hub_beam_energies
 from .errors import bad_value
 from .lagrange import EquationsOfMotion, derive
+from .limits import MAX_AMM_MODES, check_memory, model_bytes
 
 
 class HubBeamModel:
@@ -33,7 +34,8 @@ class HubBeamModel:
         ``"exact"``).
     coupling : {"exact", "full", "first-order", "zero"}
         The model of the hierarchy (see :mod:`symbeam.energies`): ``exact`` kinematics and
-        strains, ``full`` and ``first-order`` (the paper's) foreshortening, or ``zero``.
+        strains (the default), ``full`` and ``first-order`` (the paper's) foreshortening, or
+        ``zero``.
     parametric : bool
         ``True`` (default): the beam's parameters ``E, rho, S, I, J_h, a``
         (:data:`symbeam.beam.PARAMETERS`) are symbols, the inputs ``p`` of
@@ -58,10 +60,11 @@ class HubBeamModel:
     9
     """
 
-    def __init__(self, beam: Beam, basis: ShapeBasis, coupling: str = "full", parametric: bool = True):
+    def __init__(self, beam: Beam, basis: ShapeBasis, coupling: str = DEFAULT_COUPLING, parametric: bool = True):
         if basis.bc[0] is not End.CLAMPED:
             raise bad_value("basis.bc", basis.bc, "a basis clamped at x = 0 (the hub rim)")
         basis = basis.for_coupling(coupling)
+        _check_size(basis)
         self.beam, self.basis, self.coupling, self.parametric = beam, basis, coupling, bool(parametric)
         start = time.perf_counter()
         e = hub_beam_energies(beam, basis, coupling, parametric)
@@ -117,7 +120,7 @@ class HubBeamModel:
         return _outputs(self.energies, [])
 
     @classmethod
-    def build(cls, basis: str, size, beam: Beam | str = "wu-haug", coupling: str = "full",
+    def build(cls, basis: str, size, beam: Beam | str = "wu-haug", coupling: str = DEFAULT_COUPLING,
               parametric: bool = True) -> "HubBeamModel":
         """Model of a named basis on a clamped-free beam: ``HubBeamModel.build("nspim", 21)``."""
         beam = Beam.named(beam) if isinstance(beam, str) else beam
@@ -153,6 +156,18 @@ def _outputs(e, p: list) -> ca.Function:
     return ca.Function("outputs", [e.q, e.qd, *p], [e.tip_ux, e.tip_uy, e.tip_vy, e.T, e.V, momentum],
                        ["q", "qd", *(["p"] if p else [])],
                        ["tip_ux", "tip_uy", "tip_vy", "kinetic", "strain", "angular_momentum"])
+
+
+def _check_size(basis: ShapeBasis) -> None:
+    """Refuse up front a model too large to derive and integrate (see :mod:`symbeam.limits`)."""
+    dofs = basis.n_axial + basis.n_transverse
+    if basis.degree is None and basis.n_transverse > MAX_AMM_MODES:
+        raise bad_value("modes", basis.n_transverse,
+                        f"at most {MAX_AMM_MODES} global functions (the equations couple every pair at "
+                        f"every point: about {0.0125 * basis.n_transverse**2:.0f} s to derive, more to "
+                        "integrate); for more DOFs use nspim or fem")
+    check_memory(f"size of {basis.name}", f"{basis.raw_dofs} raw DOFs ({dofs} coordinates)", model_bytes(dofs),
+                 "use fewer nodes, elements or modes")
 
 
 def rigid_state(model: HubBeamModel, theta: float = 0.0, omega: float = 0.0) -> tuple[np.ndarray, np.ndarray]:

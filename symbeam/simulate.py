@@ -21,13 +21,15 @@ import math
 import re
 import sys
 import time
+import warnings
 
 import casadi as ca
 import numpy as np
 
 from .codegen import compiled_dae
-from .dae import READOUT, SystemDAE, build_dae, compactable, system  # noqa: F401 (build_dae: importable from here, as before)
-from .errors import SimulationError, bad_value
+from .dae import READOUT, SystemDAE, build_dae, compactable, initial_algebraic, system  # noqa: F401 (build_dae: importable from here, as before)
+from .errors import Interrupted, SimulationError, bad_value, is_interrupt, watch_interrupts
+from .checks import check_drive, check_tolerances, time_grid, validity_notes
 from .evaluation import evaluate, evaluate_columns
 from .model import HubBeamModel
 from .result import SimulationResult
@@ -37,47 +39,8 @@ SOLVERS = ("idas", "cvodes")
 ALGEBRAIC_ATOL = 1e-8
 #: Factor on ``atol`` for the rates of the axial coordinates (see :func:`simulate`).
 AXIAL_RATE_TOLERANCE = 100.0
-
-
-def _initial_acceleration(model: HubBeamModel, sys_dae: SystemDAE, q0, qd0, t0: float, P) -> np.ndarray:
-    """The algebraic variables consistent with ``(q0, qd0)`` at ``t0``: the accelerations from
-    ``M a = f`` (solved once), then the running sums (implicit form in running sums); ``P`` the
-    DAE's parameters."""
-    drv, alpha = (float(v) for v in sys_dae.drive_terms(t0, P))
-    eom, pm = model.equations, P[1:1 + sys_dae.n_model_p]
-    n = eom.n
-    M = evaluate_columns(eom.mass_times, np.tile(q0, (n, 1)), np.tile(qd0, (n, 1)), np.eye(n),
-                         np.tile(pm, (n, 1)), cache=sys_dae.cache)[0].T
-    u = 0.0 if sys_dae.kind == "prescribed" else drv
-    f = np.array(eom.forcing(q0, qd0, u, pm)).ravel()
-    if sys_dae.kind == "prescribed":
-        a = np.linalg.solve(M[1:, 1:], f[1:] - M[1:, 0] * alpha)
-        qdd = np.r_[alpha, a]
-    else:
-        a = qdd = np.linalg.solve(M, f)
-    if sys_dae.n_z == a.size:
-        return a
-    m = eom.chained.size1_in("c")
-    zero = np.zeros(m)
-    _, _, inc, dinc, ddinc = (np.array(v).ravel() for v in eom.chained(q0, qd0, qdd, zero, zero, zero, zero, u, pm))
-    c, cd, cdd = np.cumsum(inc), np.cumsum(dinc), np.cumsum(ddinc)
-    Ec = np.array(eom.chained(q0, qd0, qdd, c, cd, cdd, zero, u, pm)[1]).ravel()
-    return np.concatenate([a, c, cd, cdd, np.cumsum(Ec[::-1])[::-1]])[sys_dae.z_order]
-
-
-def _time_grid(t_end, dt, t) -> np.ndarray:
-    if t is not None:
-        grid = np.asarray(t, dtype=float)
-        if grid.ndim != 1 or grid.size < 2 or np.any(np.diff(grid) <= 0) or not np.all(np.isfinite(grid)):
-            raise bad_value("t", t if grid.size < 6 else "array", "an increasing array of at least 2 finite times")
-        return grid
-    for name, value in (("t_end", t_end), ("dt", dt)):
-        if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
-            raise bad_value(name, value, "a finite number > 0")
-    n = int(round(t_end / dt))
-    if n < 1 or abs(n * dt - t_end) > 1e-9 * t_end:
-        raise bad_value("dt", dt, f"a step that divides t_end={t_end} into whole intervals")
-    return np.linspace(0.0, t_end, n + 1)
+#: Reason of a run stopped by Ctrl-C (``_integrate``).
+INTERRUPTED = "interrupted (Ctrl-C)"
 
 
 class _Progress:
@@ -103,7 +66,7 @@ class _Progress:
 def simulate(model: HubBeamModel, drive, t_end: float = 20.0, dt: float = 0.01, t=None,
              solver: str = "idas", rtol: float = 1e-6, atol: float = 1e-8, q0=None, qd0=None,
              progress: bool | None = None, options: dict | None = None, label: str | None = None,
-             compiled: bool = False, running_sums: bool = True) -> SimulationResult:
+             compiled: bool = False, running_sums: bool = True, chunks: int | None = None) -> SimulationResult:
     """Integrate the hub-beam equations and collect the named outputs.
 
     Parameters
@@ -141,6 +104,10 @@ def simulate(model: HubBeamModel, drive, t_end: float = 20.0, dt: float = 0.01, 
         IDAS with the running foreshortening integrals as algebraic variables (sparse Newton
         matrix, the default; see :func:`symbeam.dae.build_dae`), or ``False`` for the accelerations alone.
         The same equations: the trajectories agree to the integrator's tolerance.
+    chunks : int, optional
+        Integrator calls the run is split into (one integrator, its clock shifted; the same
+        results to the tolerance). Default: 10 when progress may be shown, else 1. After a
+        failure or a Ctrl-C the result holds the chunks completed, so more chunks lose less.
 
     Returns
     -------
@@ -151,6 +118,17 @@ def simulate(model: HubBeamModel, drive, t_end: float = 20.0, dt: float = 0.01, 
     SimulationError
         When the integrator fails or the solution stops being finite; its ``partial``
         attribute holds the trajectory up to that time.
+    symbeam.errors.Interrupted
+        On Ctrl-C (a ``KeyboardInterrupt``), with the trajectory up to then in ``partial``.
+    ValueError
+        A bad argument, tolerances beyond ``rtol <= 1e-2``, ``atol <= 1e-2 L``, a drive that is
+        not finite on the grid, or a start with a singular mass matrix (``J_h = 0`` on NS-PIM).
+
+    Warns
+    -----
+    RuntimeWarning
+        Loose tolerances, or a result far outside the model's validity (tip deflection over
+        ``0.1 L`` in a small-slope model, a hub radius over 100 L); also in ``meta["warnings"]``.
 
     Notes
     -----
@@ -174,10 +152,8 @@ def simulate(model: HubBeamModel, drive, t_end: float = 20.0, dt: float = 0.01, 
     start = time.perf_counter()
     if solver not in SOLVERS:
         raise bad_value("solver", solver, f"one of {SOLVERS}")
-    for name, value in (("rtol", rtol), ("atol", atol)):
-        if not (isinstance(value, (int, float)) and 0 < value < 1):
-            raise bad_value(name, value, "a number in (0, 1)")
-    grid = _time_grid(t_end, dt, t)
+    notes = check_tolerances(rtol, atol, model.beam.length)
+    grid = time_grid(t_end, dt, t)
     q0 = np.zeros(model.n) if q0 is None else np.asarray(q0, dtype=float).copy()
     qd0 = np.zeros(model.n) if qd0 is None else np.asarray(qd0, dtype=float).copy()
     for name, v in (("q0", q0), ("qd0", qd0)):
@@ -188,6 +164,7 @@ def simulate(model: HubBeamModel, drive, t_end: float = 20.0, dt: float = 0.01, 
     # virtual machine runs the flat scalar expressions, faster there
     sys_dae = system(model, drive, form, running_sums, compact=compiled and compactable(model, form, running_sums))
     P = sys_dae.parameters(model, drive)
+    check_drive(drive, sys_dae, grid, P)
     oracle, readout, codegen_s = sys_dae.dae, sys_dae.readout, 0.0
     if compiled:
         lib = compiled_dae(model, drive, sys_dae.form, sys_dae=sys_dae)
@@ -199,7 +176,7 @@ def simulate(model: HubBeamModel, drive, t_end: float = 20.0, dt: float = 0.01, 
         q0[0] = drive.theta0 if q0[0] == 0 else q0[0]
         qd0[0] = float(sys_dae.drive_terms(grid[0], P)[0])
     x0 = sys_dae.initial_state(q0, qd0)
-    z0 = _initial_acceleration(model, sys_dae, q0, qd0, grid[0], P) if sys_dae.n_z else None
+    z0 = initial_algebraic(model, sys_dae, q0, qd0, grid[0], P) if sys_dae.n_z else None
     # BDF orders 3-5 are not A-stable: the undamped axial and high bending modes (eigenvalues
     # near the imaginary axis, up to ~1e4 rad/s) make them collapse the step; BDF2 is A-stable.
     # The Newton matrix of IDAS, [[-cj I, 0, 0], [0, -cj I, I], [dr/dq, dr/dv, M]], is solved
@@ -231,12 +208,19 @@ def simulate(model: HubBeamModel, drive, t_end: float = 20.0, dt: float = 0.01, 
     opts.update(options or {})
     label = label or f"{model.basis.name} {solver}"
     # a deformation coordinate beyond 1000 beam lengths has left any meaning: stop as a failure
-    X, Z, W, err, steps = _integrate(sys_dae, oracle, solver, grid, x0, z0, opts,
-                                     _Progress(label, grid[-1], progress), P, n_q=model.n,
-                                     diverged=1e3 * model.beam.length)
+    with watch_interrupts():
+        X, Z, W, err, steps = _integrate(sys_dae, oracle, solver, grid, x0, z0, opts,
+                                         _Progress(label, grid[-1], progress), P, n_q=model.n,
+                                         diverged=1e3 * model.beam.length, chunks=chunks)
     res = _collect(model, sys_dae, readout, grid[:len(X)], X, Z, W, solver, rtol, atol, P)
     res.meta.update(codegen_s=codegen_s, compiled=oracle is not sys_dae.dae, steps=steps,
-                    simulate_s=time.perf_counter() - start - codegen_s)
+                    simulate_s=time.perf_counter() - start - codegen_s,
+                    warnings=notes + validity_notes(model, res), status="complete" if err is None else "failed")
+    for note in res.meta["warnings"]:
+        warnings.warn(f"symbeam: {note}", RuntimeWarning, stacklevel=2)
+    if err is not None and err[1] == INTERRUPTED:
+        res.meta.update(status="interrupted", error=f"interrupted at t = {err[0]:.6g} s")
+        raise Interrupted(f"t = {err[0]:.6g} s of {grid[-1]:g} s", partial=res)
     if err is not None:
         t_fail, why = err
         raise SimulationError(
@@ -249,7 +233,7 @@ def simulate(model: HubBeamModel, drive, t_end: float = 20.0, dt: float = 0.01, 
 
 
 def _integrate(sys_dae: SystemDAE, oracle, solver, grid, x0, z0, opts, progress, P, n_q: int = 1,
-               diverged: float = np.inf):
+               diverged: float = np.inf, chunks: int | None = None):
     """Integrate chunk by chunk; returns states, accelerations (IDAS), work, ``None`` or
     ``(t_fail, reason)``, and the number of steps.
 
@@ -262,7 +246,11 @@ def _integrate(sys_dae: SystemDAE, oracle, solver, grid, x0, z0, opts, progress,
     n_int = len(grid) - 1
     steps = np.diff(grid)
     uniform = np.allclose(steps, steps[0], rtol=1e-9, atol=0)
-    chunk = max(1, math.ceil(n_int / 10)) if uniform and n_int > 40 and progress.enabled is not False else n_int
+    if chunks is None:
+        chunks = 10 if uniform and n_int > 40 and progress.enabled is not False else 1
+    elif not (isinstance(chunks, int) and chunks >= 1):
+        raise bad_value("chunks", chunks, "an integer >= 1 or None")
+    chunk = max(1, math.ceil(n_int / chunks))
     n_steps = [0]
     if sys_dae.n_z:
         opts = {"calc_ic": False, **opts}
@@ -302,7 +290,10 @@ def _integrate(sys_dae: SystemDAE, oracle, solver, grid, x0, z0, opts, progress,
         k = min(size, end - i)
         try:
             xs, zs, ws = run(k, i)
-        except RuntimeError as err:
+        except (RuntimeError, KeyboardInterrupt) as err:
+            if is_interrupt(err):               # CasADi turns Ctrl-C into a RuntimeError: never retried
+                progress.close()
+                return X, Z, W, (grid[i], INTERRUPTED), n_steps[0]
             if k == 1:
                 progress.close()
                 return X, Z, W, (grid[i], _reason(err)), n_steps[0]

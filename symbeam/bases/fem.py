@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..errors import bad_value
-from .base import ShapeBasis, check_nodes, free_columns, linear_hats
+from .base import ShapeBasis, check_nodes, free_columns, linear_hats_sparse, local_matrix
 
 
 #: Functions of the axial field.
@@ -117,21 +117,24 @@ class HermiteFEM(ShapeBasis):
     def describe(self) -> str:
         return super().describe() + ("" if self.axial_kind == "linear" else ", Hermite axial")
 
-    def _hermite_columns(self, x, d: int) -> np.ndarray:
+    def transverse(self, x, d: int = 0) -> np.ndarray:
+        return self.transverse_sparse(x, d).toarray()
+
+    def axial(self, x, d: int = 0) -> np.ndarray:
+        return self.axial_sparse(x, d).toarray()
+
+    def _hermite_columns(self, x, d: int):
+        """All Hermite functions (before boundary conditions) at ``x``, sparse."""
         x = self._check_x(x)
         nodes = self.nodes
         e = np.clip(np.searchsorted(nodes, x, side="right") - 1, 0, len(nodes) - 2)
         h = nodes[e + 1] - nodes[e]
-        local = _hermite((x - nodes[e]) / h, h, d)
-        out = np.zeros((len(x), 2 * len(nodes)))
-        rows = np.arange(len(x))[:, None]
-        out[rows, 2 * e[:, None] + np.arange(4)] = local
-        return out
+        return local_matrix(2 * e, _hermite((x - nodes[e]) / h, h, d), 2 * len(nodes))
 
-    def transverse(self, x, d: int = 0) -> np.ndarray:
+    def transverse_sparse(self, x, d: int = 0):
         return self._hermite_columns(x, d)[:, self._free]
 
-    def axial(self, x, d: int = 0) -> np.ndarray:
+    def axial_sparse(self, x, d: int = 0):
         if self.axial_kind == "hermite":
             return self._hermite_columns(x, d)[:, self._free_axial]
-        return linear_hats(self.nodes, self._check_x(x), d)[:, self._free_axial]
+        return linear_hats_sparse(self.nodes, self._check_x(x), d)[:, self._free_axial]

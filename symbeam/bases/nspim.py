@@ -8,7 +8,7 @@ from ..bc import End
 from ..errors import bad_value
 import casadi as ca
 
-from .base import CentrelineStrains, ShapeBasis, check_nodes, free_columns, linear_hats, sparse_dm
+from .base import CentrelineStrains, ShapeBasis, check_nodes, free_columns, linear_hats_sparse, sparse_dm
 
 
 class NSPIM(ShapeBasis):
@@ -79,13 +79,19 @@ class NSPIM(ShapeBasis):
         return [f"u[{i}]" for i in self._free_axial]
 
     def transverse(self, x, d: int = 0) -> np.ndarray:
+        return self.transverse_sparse(x, d).toarray()
+
+    def axial(self, x, d: int = 0) -> np.ndarray:
+        return self.axial_sparse(x, d).toarray()
+
+    def transverse_sparse(self, x, d: int = 0):
         if d >= 2:
             raise bad_value("d", d, "0 or 1: NS-PIM functions are piecewise linear; its curvature is "
                             "the smoothed one of bending_stiffness()/curvature_operator()")
-        return linear_hats(self.nodes, self._check_x(x), d)[:, self._free]
+        return linear_hats_sparse(self.nodes, self._check_x(x), d)[:, self._free]
 
-    def axial(self, x, d: int = 0) -> np.ndarray:
-        return linear_hats(self.nodes, self._check_x(x), d)[:, self._free_axial]
+    def axial_sparse(self, x, d: int = 0):
+        return linear_hats_sparse(self.nodes, self._check_x(x), d)[:, self._free_axial]
 
     def centreline_strains(self, A, B) -> CentrelineStrains:
         """The exact model's strains on NS-PIM's linear pieces, curvature smoothed node by node.

@@ -24,6 +24,7 @@ from ..bc import parse_bc
 from ..errors import bad_value
 from ..exact import circular_arc, elastica, exact_deflection
 from ..static import LOAD_KINDS, STATIC_MODELS, Load, StaticSolution, solve_static
+from ._common import output_paths
 
 #: End conditions offered on the command line (those with an exact reference).
 BCS = ("cantilever", "simply-simply", "clamped-simply")
@@ -77,6 +78,7 @@ def solve(args: argparse.Namespace) -> tuple[StaticSolution, np.ndarray | None, 
 
 
 def run(args: argparse.Namespace) -> int:
+    outputs = output_paths(args, {"json": ()})
     sol, u_exact, v_exact = solve(args)
     print(f"# {sol.basis.describe()}; load {args.load}; model {args.model}")
     exact = args.model == "exact"
@@ -90,10 +92,10 @@ def run(args: argparse.Namespace) -> int:
             err = np.hypot(sol.u[i] - u_exact[i], sol.v[i] - v_exact[i])
             row += (f" {u_exact[i]:14.6e}" if exact else "") + f" {v_exact[i]:14.6e} {err:11.2e}"
         print(f"{x:10.5f} {row}")
-    if args.json is not None:
-        args.json.parent.mkdir(parents=True, exist_ok=True)
+    if outputs:
+        outputs["json"].parent.mkdir(parents=True, exist_ok=True)
         listed = lambda a: None if a is None else a.tolist()
-        args.json.write_text(json.dumps({
+        outputs["json"].write_text(json.dumps({
             "x": sol.x.tolist(), "u": sol.u.tolist(), "v": sol.v.tolist(),
             "u_exact": listed(u_exact), "v_exact": listed(v_exact), "model": args.model,
             "basis": args.basis, "dofs": args.dofs, "bc": args.bc, "load": args.load,

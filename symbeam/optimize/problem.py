@@ -9,7 +9,7 @@ import time
 
 import numpy as np
 
-from ..errors import SymbeamError, bad_value, finite_number
+from ..errors import SymbeamError, bad_value, finite_number, raise_if_interrupted, watch_interrupts
 from ..model import HubBeamModel
 from .collocation import Collocation
 from .measures import rigid_inertia
@@ -282,10 +282,12 @@ class Slew:
         solver = tr.solver(opts)
         build_s = time.perf_counter() - start - guess_s
         t0 = time.perf_counter()
-        out = solver(x0=tr.pack(X0, np.clip(u0, tr.lbx[tr.nX:], tr.ubx[tr.nX:])),
-                     lbx=tr.lbx, ubx=tr.ubx, lbg=tr.lbg, ubg=tr.ubg)
-        solve_s = time.perf_counter() - t0
-        st = solver.stats()
+        with watch_interrupts():                 # IPOPT ends on Ctrl-C with a status: raise it
+            out = solver(x0=tr.pack(X0, np.clip(u0, tr.lbx[tr.nX:], tr.ubx[tr.nX:])),
+                         lbx=tr.lbx, ubx=tr.ubx, lbg=tr.lbg, ubg=tr.ubg)
+            solve_s = time.perf_counter() - t0
+            st = solver.stats()
+            raise_if_interrupted(f"IPOPT iteration {st.get('iter_count', '?')}")
         stats = {"status": st.get("return_status", "unknown"), "success": bool(st.get("success", False)),
                  "iterations": int(st.get("iter_count", -1)), "solve_s": solve_s, "build_s": build_s,
                  "guess_s": guess_s, "guess": guess, "variables": tr.nw, "constraints": tr.ng,
@@ -294,7 +296,8 @@ class Slew:
         limits = ("Maximum_Iterations_Exceeded", "Maximum_WallTime_Exceeded", "Maximum_CpuTime_Exceeded")
         if not stats["success"] and not (accept_unconverged and status in limits):
             if status == "Infeasible_Problem_Detected" or (
-                    status in ("Restoration_Failed", "Error_In_Step_Computation") and self._near_reach_limit()):
+                    status in ("Restoration_Failed", "Error_In_Step_Computation", "Maximum_Iterations_Exceeded")
+                    and self._near_reach_limit()):
                 raise InfeasibleSlewError(
                     f"IPOPT found no torque that makes the slew ({status} after {stats['iterations']} "
                     f"iterations): {self.describe()}. A rigid system reaches at most "
