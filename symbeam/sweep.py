@@ -117,12 +117,23 @@ class ModelSpec:
 
 
 @functools.lru_cache(maxsize=32)
+def _derivation(basis: str, size, length: float, coupling: str) -> HubBeamModel:
+    """One derivation for every beam of this length (the parameters are symbols)."""
+    beam = Beam(length=length, E=1.0, S=1.0, I=1.0, rho=1.0)
+    return ModelSpec(basis, size, beam, coupling).build()
+
+
+@functools.lru_cache(maxsize=256)
 def _cached_model(spec: ModelSpec) -> HubBeamModel:
-    return spec.build()
+    return _derivation(spec.basis, spec.size, spec.beam.length, spec.coupling).with_beam(spec.beam)
 
 
 def model_for(spec: ModelSpec) -> HubBeamModel:
-    """The model of ``spec``, derived at most once in this process (an LRU cache of 32 models)."""
+    """The model of ``spec``: derived at most once in this process for every beam of the same
+    length (the beam's other parameters are symbols, :meth:`HubBeamModel.with_beam
+    <symbeam.model.HubBeamModel.with_beam>`), so that the models of a sweep over ``E`` or the
+    hub share one derivation, one DAE per drive and one compiled library (LRU caches of 32
+    derivations and 256 models)."""
     if not isinstance(spec, ModelSpec):
         raise bad_value("spec", spec, "a symbeam.sweep.ModelSpec")
     return _cached_model(spec)
@@ -130,14 +141,15 @@ def model_for(spec: ModelSpec) -> HubBeamModel:
 
 def cache_stats() -> dict:
     """This process's model cache: ``{"pid", "host", "builds", "hits", "models"}``."""
-    info = _cached_model.cache_info()
-    return {"pid": os.getpid(), "host": socket.gethostname(), "builds": info.misses,
+    info, derived = _cached_model.cache_info(), _derivation.cache_info()
+    return {"pid": os.getpid(), "host": socket.gethostname(), "builds": derived.misses,
             "hits": info.hits, "models": info.currsize}
 
 
 def clear_model_cache() -> None:
     """Forget this process's models (and their counters)."""
     _cached_model.cache_clear()
+    _derivation.cache_clear()
 
 
 def grid(**axes: Iterable) -> list[dict]:
@@ -243,7 +255,7 @@ def _run_point(fn: Callable, kwargs: dict) -> tuple[Any, PointRun]:
     start = time.perf_counter()
     value = fn(**kwargs)
     return value, PointRun(os.getpid(), socket.gethostname(), time.perf_counter() - start,
-                           _cached_model.cache_info().misses)
+                           _derivation.cache_info().misses)
 
 
 def sweep(fn: Callable, points: Sequence[Mapping] | Mapping[str, Iterable], *,

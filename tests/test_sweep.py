@@ -91,3 +91,29 @@ def test_sweep_is_identical_on_a_dask_local_cluster(serial):
         diagram = campbell(SPEC, GAMMA, 3, executor=ex)
         study = convergence_study("nspim", (6, 11), gamma=(0.0, 10.0), modes=2, executor=ex)
     _check_identical(serial, diagram, study)
+
+
+def _tip_history(spec, E, compiled):
+    from symbeam import SpinUp, simulate
+    model = model_for(ModelSpec(spec.basis, spec.size, spec.beam.replace(E=E), spec.coupling))
+    res = simulate(model, SpinUp(4.0, 15.0), t_end=1.0, dt=0.05, rtol=1e-8, atol=1e-10, progress=False,
+                   compiled=compiled)
+    return res["tip_uy"], res.meta["compiled"]
+
+
+def test_a_sweep_over_E_derives_and_compiles_once(tmp_path, monkeypatch):
+    """Five values of E: one derivation, one compiled library, and the trajectories of models
+    with each E baked into their expressions (1e-10 m)."""
+    from symbeam import HubBeamModel, SpinUp, simulate
+    from symbeam.codegen import find_compiler
+    monkeypatch.setenv("SYMBEAM_CACHE", str(tmp_path))
+    spec, values = ModelSpec("nspim", 5, coupling="full"), [30e9, 45e9, 60e9, 68.952e9, 80e9]
+    before = cache_stats()["builds"]
+    res = sweep(_tip_history, {"E": values}, fixed={"spec": spec, "compiled": find_compiler() is not None})
+    assert cache_stats()["builds"] - before <= 1
+    if find_compiler() is not None:
+        assert all(c for _, c in res.values) and len(list(tmp_path.glob("symbeam_*.so"))) == 1
+    for E, (tip, _) in zip(values, res.values):
+        baked = HubBeamModel.build("nspim", 5, spec.beam.replace(E=E), "full", parametric=False)
+        ref = simulate(baked, SpinUp(4.0, 15.0), t_end=1.0, dt=0.05, rtol=1e-8, atol=1e-10, progress=False)
+        assert np.abs(tip - ref["tip_uy"]).max() < 1e-10
