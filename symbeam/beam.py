@@ -129,9 +129,12 @@ class BeamSymbols:
 
 
 #: The paper's beams. ``unit``: L = 1 m, EI = 1 N m^2 (S, rho of unit value);
-#: ``wu-haug``: the rotating beam of Wu & Haug (1988), with J_h = 1 kg m^2.
+#: ``wu-haug``: the rotating beam of Wu & Haug (1988), with J_h = 1 kg m^2; ``kane``: the
+#: spin-up beam of Kane, Ryan & Banerjee (1987), L = 10 m, EI = 14 kN m^2.
 NAMED_BEAMS = {
     "unit": dict(length=1.0, E=1.0, S=1.0, I=1.0, rho=1.0),
     "wu-haug": dict(length=8.0, E=68.952e9, S=7.2968e-5, I=8.2189e-9, rho=2766.7,
                     hub_radius=0.0, hub_inertia=1.0),
+    # the classic spin-up beam of Kane, Ryan & Banerjee, J. Guid. Control Dyn. 10 (1987)
+    "kane": dict(length=10.0, E=7e10, S=4e-4, I=2e-7, rho=3000.0, hub_radius=0.0, hub_inertia=1.0),
 }

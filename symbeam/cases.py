@@ -72,6 +72,8 @@ CASES = {
              "sine hub torque 10 N m for 10 s, J_h = 1 kg m^2 (Fig 12)"),
         Case("torque-50", _WU_HAUG, SineTorque(50.0, 10.0), 20.0, (10.0, 20.0),
              "sine hub torque 50 N m for 10 s, J_h = 1 kg m^2 (Fig 13)"),
+        Case("kane", Beam.named("kane"), SpinUp(6.0, 15.0), 20.0, (15.0, 20.0),
+             "Kane, Ryan & Banerjee (1987): spin-up to 6 rad/s in 15 s, L = 10 m"),
     )
 }
 
