@@ -22,8 +22,9 @@ grows linearly with the DOFs. The explicit library also exports ``rhs(t, x, p) -
 ``rhs_jac(t, x, p) -> J`` (dense) and ``tip(t, x, p) -> (tip_ux, tip_uy, tip_vy)`` for use
 from plain C (see ``generated/``).
 
-``dae`` is compiled with ``-O2``; the Jacobian, large and evaluated only when the
-integrator refreshes its Newton matrix, with ``-O0`` so that compiling stays quick.
+``dae`` is compiled with ``-O1`` (as fast as ``-O2`` on the equations assembled from cells,
+measured, and half the compile time); the Jacobian, evaluated only when the integrator
+refreshes its Newton matrix, with ``-O0``.
 
 Compiled libraries are cached under ``$SYMBEAM_CACHE`` (default ``~/.cache/symbeam``) by a
 hash of the serialised equations, the compiler and its flags.
@@ -46,14 +47,14 @@ from pathlib import Path
 import casadi as ca
 import numpy as np
 
-from .dae import SystemDAE, build_dae, coordinates, structure, system
+from .dae import SystemDAE, build_dae, compactable, coordinates, structure, system
 from .errors import bad_value
 from .model import HubBeamModel
 from .version import __version__
 
 FORMS = ("explicit", "implicit")
 #: Optimisation flags of the two translation units (equations, Jacobian).
-FLAGS = {"dae": "-O2", "jac": "-O0"}
+FLAGS = {"dae": "-O1", "jac": "-O0"}
 
 
 def cache_dir() -> Path:
@@ -90,11 +91,12 @@ def library_key(dae: ca.Function, form: str, compiler: str = "") -> str:
     return h.hexdigest()[:20]
 
 
-def model_key(model: HubBeamModel, drive, sys_dae: SystemDAE, compiler: str = "") -> str | None:
+def model_key(model: HubBeamModel, drive, sys_dae: SystemDAE, compiler: str = "", cells: bool = False) -> str | None:
     """A cheaper :func:`library_key` when the model is symbeam's own: the package's source,
     the pickled beam length, basis, coupling and drive structure (for a parametric model: not
     the values of the parameters, which are inputs of the library; the whole beam and drive
-    for one with baked numbers), the DAE's layout, CasADi and the compiler.
+    for one with baked numbers), the DAE's layout, whether the code is assembled from cells
+    (``cells``, :mod:`symbeam.compact`), CasADi and the compiler.
 
     ``None`` (use the serialised equations) for a basis or drive defined outside symbeam, whose
     code the source hash would not cover, and for drives holding a callable.
@@ -110,7 +112,8 @@ def model_key(model: HubBeamModel, drive, sys_dae: SystemDAE, compiler: str = ""
         return None
     h = hashlib.sha256(_source_digest())
     h.update(state)
-    h.update(f"{sys_dae.form}|{sys_dae.n_x}|{sys_dae.n_z}|{sys_dae.p_names}|{ca.__version__}|{compiler}|{FLAGS}".encode())
+    h.update(f"{sys_dae.form}|{cells}|{sys_dae.n_x}|{sys_dae.n_z}|{sys_dae.p_names}|{ca.__version__}|{compiler}|"
+             f"{FLAGS}".encode())
     return "m" + h.hexdigest()[:19]
 
 
@@ -303,8 +306,13 @@ _LOADED: dict[str, CompiledDAE] = {}
 
 
 def compiled_dae(model: HubBeamModel, drive, form: str = "implicit", directory: str | Path | None = None,
-                 sys_dae: SystemDAE | None = None) -> CompiledDAE | None:
+                 sys_dae: SystemDAE | None = None, cells: bool = True) -> CompiledDAE | None:
     """The DAE of ``model`` as compiled C, generated and compiled unless cached.
+
+    ``cells``: generate the C from the equations assembled from cells (:mod:`symbeam.compact`;
+    compact code, quick to compile) where the model allows it, else from the flat expressions
+    of ``sys_dae``; the library computes the same DAE, on the same layout, either way. A
+    ``sys_dae`` built with ``compact=True`` is generated as it is.
 
     Returns ``None`` (with a warning) when no C compiler is found or compiling fails; the
     caller then uses the CasADi virtual machine.
@@ -316,10 +324,13 @@ def compiled_dae(model: HubBeamModel, drive, form: str = "implicit", directory: 
         return None
     start = time.perf_counter()
     sys_dae = sys_dae if sys_dae is not None and sys_dae.form == form else system(model, drive, form)
-    key = sys_dae.cache.get(("library_key", compiler))
+    running_sums = sys_dae.z_order is not None or model.equations.chained is None
+    cells = sys_dae.jacobian is not None or (cells and compactable(model, form, running_sums))
+    key = sys_dae.cache.get(("library_key", compiler, cells))
     if key is None:
-        key = model_key(model, drive, sys_dae, compiler) or library_key(sys_dae.function(), form, compiler)
-        sys_dae.cache[("library_key", compiler)] = key
+        key = (model_key(model, drive, sys_dae, compiler, cells)
+               or library_key(sys_dae.function(), form + ("|cells" if cells else ""), compiler))
+        sys_dae.cache[("library_key", compiler, cells)] = key
     if key in _LOADED:
         return dataclasses.replace(_LOADED[key], codegen_s=0.0, cached=True)
     directory = Path(directory) if directory is not None else cache_dir()
@@ -328,7 +339,9 @@ def compiled_dae(model: HubBeamModel, drive, form: str = "implicit", directory: 
         cached = attempt == 0 and _verified(lib)
         try:
             if not cached:
-                _build(model, drive, form, sys_dae, directory, lib, key, compiler)
+                source = sys_dae if sys_dae.jacobian is not None or not cells else \
+                    system(model, drive, form, running_sums, compact=True)
+                _build(model, drive, form, source, directory, lib, key, compiler)
             dae, readout = ca.external("dae", str(lib)), ca.external("readout", str(lib))
             _check_layout(dae, sys_dae)
             break

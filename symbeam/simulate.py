@@ -27,7 +27,7 @@ import casadi as ca
 import numpy as np
 
 from .codegen import compiled_dae
-from .dae import READOUT, SystemDAE, build_dae, compactable, initial_algebraic, system  # noqa: F401 (build_dae: importable from here, as before)
+from .dae import READOUT, SystemDAE, build_dae, initial_algebraic, system  # noqa: F401 (build_dae: importable from here, as before)
 from .errors import Interrupted, SimulationError, bad_value, is_interrupt, watch_interrupts
 from .checks import check_drive, check_tolerances, time_grid, validity_notes
 from .evaluation import evaluate, evaluate_columns
@@ -160,9 +160,9 @@ def simulate(model: HubBeamModel, drive, t_end: float = 20.0, dt: float = 0.01, 
         if v.shape != (model.n,) or not np.all(np.isfinite(v)):
             raise bad_value(name, v, f"{model.n} finite numbers, ordered as {model.eom.labels}")
     form = "implicit" if solver == "idas" else "explicit"
-    # generated C: the equations assembled from cells (compact code, quick to compile); the
-    # virtual machine runs the flat scalar expressions, faster there
-    sys_dae = system(model, drive, form, running_sums, compact=compiled and compactable(model, form, running_sums))
+    # the virtual machine runs the flat scalar expressions (faster there); generated C comes
+    # from the equations assembled from cells (compact code, quick to compile; compiled_dae)
+    sys_dae = system(model, drive, form, running_sums)
     P = sys_dae.parameters(model, drive)
     check_drive(drive, sys_dae, grid, P)
     oracle, readout, codegen_s = sys_dae.dae, sys_dae.readout, 0.0

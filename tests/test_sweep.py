@@ -107,13 +107,13 @@ def test_a_sweep_over_E_derives_and_compiles_once(tmp_path, monkeypatch):
     from symbeam import HubBeamModel, SpinUp, simulate
     from symbeam.codegen import find_compiler
     monkeypatch.setenv("SYMBEAM_CACHE", str(tmp_path))
-    spec, values = ModelSpec("nspim", 5, coupling="full"), [30e9, 45e9, 60e9, 68.952e9, 80e9]
+    spec, values = ModelSpec("nspim", 7, coupling="full"), [30e9, 45e9, 60e9, 68.952e9, 80e9]   # 7: compiled nowhere else
     before = cache_stats()["builds"]
     res = sweep(_tip_history, {"E": values}, fixed={"spec": spec, "compiled": find_compiler() is not None})
     assert cache_stats()["builds"] - before <= 1
     if find_compiler() is not None:
         assert all(c for _, c in res.values) and len(list(tmp_path.glob("symbeam_*.so"))) == 1
     for E, (tip, _) in zip(values, res.values):
-        baked = HubBeamModel.build("nspim", 5, spec.beam.replace(E=E), "full", parametric=False)
+        baked = HubBeamModel.build("nspim", 7, spec.beam.replace(E=E), "full", parametric=False)
         ref = simulate(baked, SpinUp(4.0, 15.0), t_end=1.0, dt=0.05, rtol=1e-8, atol=1e-10, progress=False)
         assert np.abs(tip - ref["tip_uy"]).max() < 1e-10
