@@ -84,3 +84,19 @@ def test_another_length_is_another_model():
         model.with_beam(WU_HAUG.replace(length=9.0))
     with pytest.raises(ValueError, match="baked"):
         HubBeamModel.build("nspim", 4, parametric=False).with_beam(OTHER)
+
+
+def test_any_beam_from_the_command_line():
+    """--beam names the beam, each option overrides one of its parameters."""
+    import argparse
+
+    from symbeam.commands._common import add_simulation_arguments, beam_from
+    p = argparse.ArgumentParser()
+    add_simulation_arguments(p)
+    kane = Beam.named("kane")
+    assert beam_from(p.parse_args(["--beam", "kane"])) == kane
+    own = beam_from(p.parse_args(["--beam", "kane", "--length", "6", "--rho", "2700", "--S", "3e-4", "--I", "1e-7",
+                                  "--E", "7.1e10", "--jh", "2", "--hub-radius", "0.5"]))
+    assert own == Beam(length=6.0, E=7.1e10, S=3e-4, I=1e-7, rho=2700.0, hub_radius=0.5, hub_inertia=2.0)
+    assert beam_from(p.parse_args([])) == WU_HAUG
+    assert kane.length == 10.0 and kane.EI == pytest.approx(1.4e4) and kane.mass_per_length == pytest.approx(1.2)

@@ -7,7 +7,7 @@ import os
 from pathlib import Path
 
 from ..bases import BASES
-from ..beam import Beam
+from ..beam import NAMED_BEAMS, Beam
 from ..cases import PAPER_SIZES
 from ..energies import COUPLINGS, DEFAULT_COUPLING, PAPER_COUPLING
 from ..errors import Interrupted, SimulationError, bad_value
@@ -90,7 +90,13 @@ def add_simulation_arguments(p: argparse.ArgumentParser) -> None:
     g.add_argument("--modes", type=int, help=f"AMM modes (default {PAPER_SIZES['amm']})")
     g.add_argument("--model", default=DEFAULT_COUPLING, choices=COUPLINGS,
                    help=f"model of the hierarchy (default {DEFAULT_COUPLING}; the paper's: {PAPER_COUPLING})")
-    b = p.add_argument_group("beam (Wu & Haug by default)")
+    b = p.add_argument_group("beam (Wu & Haug by default; each option overrides the named beam; --length "
+                             "and the mesh are structural, the rest are parameters of one derivation)")
+    b.add_argument("--beam", default="wu-haug", choices=sorted(NAMED_BEAMS), help="named beam (default wu-haug)")
+    b.add_argument("--length", type=float, help="beam length L in m")
+    b.add_argument("--rho", type=float, help="density in kg/m^3")
+    b.add_argument("--S", type=float, help="cross-section area in m^2")
+    b.add_argument("--I", type=float, help="second moment of area in m^4")
     b.add_argument("--E", type=float, help="Young's modulus in Pa (default 68.952e9)")
     b.add_argument("--jh", type=float, help="hub inertia J_h in kg m^2 (default 1)")
     b.add_argument("--hub-radius", type=float, help="hub radius a in m (default 0)")
@@ -123,9 +129,11 @@ def basis_size(args) -> int:
 
 
 def beam_from(args) -> Beam:
-    changes = {k: v for k, v in (("E", args.E), ("hub_inertia", args.jh), ("hub_radius", args.hub_radius))
-               if v is not None}
-    return Beam.named("wu-haug").replace(**changes)
+    """The named beam (``--beam``) with the given options overriding it."""
+    options = (("length", "length"), ("rho", "rho"), ("S", "S"), ("I", "I"), ("E", "E"), ("hub_inertia", "jh"),
+               ("hub_radius", "hub_radius"))
+    changes = {field: getattr(args, opt) for field, opt in options if getattr(args, opt, None) is not None}
+    return Beam.named(getattr(args, "beam", "wu-haug")).replace(**changes)
 
 
 def run_and_report(args, drive, window: tuple[float, float]) -> int:
