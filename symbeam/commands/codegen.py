@@ -19,6 +19,7 @@ from ..bases import BASES
 from ..cases import CASES, PAPER_SIZES, get
 from ..codegen import FORMS, compile_library, find_compiler, functions, write_sources
 from ..energies import COUPLINGS, DEFAULT_COUPLING, PAPER_COUPLING
+from ..dae import compactable, system
 from ..errors import bad_value
 from ..model import HubBeamModel
 from ._common import basis_size, output_path
@@ -55,7 +56,9 @@ def run(args: argparse.Namespace) -> int:
     output_path("--out", args.out / "x.c" if args.out.is_dir() else args.out)
     start = time.perf_counter()
     model = HubBeamModel.build(args.basis, size, case.beam, args.model)
-    gen = functions(model, case.drive, args.form)
+    # the implicit form from the equations assembled from cells (compact code), as compiled=True
+    cells = compactable(model, args.form)
+    gen = functions(model, case.drive, args.form, system(model, case.drive, args.form, compact=cells))
     paths = write_sources(model, case.drive, args.out, args.form, gen)
     print(f"# {model.describe().splitlines()[0]}; case {case.name}; form {args.form}")
     print(f"# {gen.sys_dae.n_x} states, {gen.sys_dae.n_z} algebraic; generated in "
