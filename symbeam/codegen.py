@@ -324,7 +324,8 @@ def compiled_dae(model: HubBeamModel, drive, form: str = "implicit", directory: 
         return None
     start = time.perf_counter()
     sys_dae = sys_dae if sys_dae is not None and sys_dae.form == form else system(model, drive, form)
-    running_sums = sys_dae.z_order is not None or model.equations.chained is None
+    n_a = model.n - 1 if sys_dae.kind == "prescribed" else model.n      # accelerations solved for
+    running_sums = model.equations.chained is None or sys_dae.n_z > n_a
     cells = sys_dae.jacobian is not None or (cells and compactable(model, form, running_sums))
     key = sys_dae.cache.get(("library_key", compiler, cells))
     if key is None:

@@ -230,12 +230,13 @@ def build_dae(model: HubBeamModel, drive, form: str = "implicit", running_sums: 
             alg = res[n - n_a:]
         else:
             z, res, alg, syms = _chained_equations(eom, q, qd, qdd, a, u, pm, n - n_a, X)
-            cells = (CO, given.ci, ce.blocks) if ce is not None else None
-            order = _banded_order(alg, z, ca.vertcat(q[n - n_a:], qd[n - n_a:]), n_a, cells)
-            z, alg = z[order], alg[order]
+        # the basis orders its coordinates field by field (A, then B): banded once interleaved
+        cells = (CO, given.ci, ce.blocks) if ce is not None else None
+        order = _banded_order(alg, z, ca.vertcat(q[n - n_a:], qd[n - n_a:]), n_a, cells)
+        z, alg = z[order], alg[order]
         if ce is not None:
             CI = given.ci
-        if X is ca.MX and order is not None:   # an MX input must be one symbol: the permuted z
+        if X is ca.MX:                     # an MX input must be one symbol: the permuted z
             zs = X.sym("z", z.numel())
             sizes = np.cumsum([0] + [v.numel() for v in syms]).tolist()
             res, alg, a, *CI = ca.substitute([res, alg, a] + ([CI] if CI is not None else []), syms,
@@ -382,7 +383,7 @@ def initial_algebraic(model: HubBeamModel, sys_dae: SystemDAE, q0, qd0, t0: floa
     else:
         a = qdd = np.linalg.solve(M, f)
     if sys_dae.n_z == a.size:
-        return a
+        return a[sys_dae.z_order]
     m = eom.chained.size1_in("c")
     zero = np.zeros(m)
     _, _, inc, dinc, ddinc = (np.array(v).ravel() for v in eom.chained(q0, qd0, qdd, zero, zero, zero, zero, u, pm))
