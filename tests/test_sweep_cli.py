@@ -41,3 +41,15 @@ def test_a_process_pool_gives_the_same_rows(tmp_path):
     key = lambda r: (r["parameters"]["omega0"], r["parameters"]["E"])
     a, b = (sorted(json.loads(p.read_text())["rows"], key=key) for p in (one, two))
     assert [(r["status"], r.get("peak_tip_uy")) for r in a] == [(r["status"], r.get("peak_tip_uy")) for r in b]
+
+
+def test_a_dask_cluster_gives_the_same_rows(tmp_path):
+    """--scheduler ADDRESS: the rows of a local Dask cluster are the process pool's."""
+    distributed = __import__("pytest").importorskip("distributed")
+    pool, dask = tmp_path / "pool.json", tmp_path / "dask.json"
+    assert main(ARGS + ["--json", str(pool), "--workers", "2"]) == 0
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cluster:
+        assert main(ARGS + ["--json", str(dask), "--scheduler", cluster.scheduler_address]) == 0
+    key = lambda r: (r["parameters"]["omega0"], r["parameters"]["E"])
+    a, b = (sorted(json.loads(p.read_text())["rows"], key=key) for p in (pool, dask))
+    assert [(r["status"], r.get("peak_tip_uy")) for r in a] == [(r["status"], r.get("peak_tip_uy")) for r in b]
