@@ -1,6 +1,7 @@
 """Speed and accuracy of the spin-up (Omega0 = 4 rad/s, 0-20 s, output every 0.01 s), run by hand.
 
-For each basis and size: derivation time, code generation + compile time, simulate time on
+For each basis and size: derivation time, code generation + compile time, the lines of the
+generated C (equations, Jacobian, readout: assembled from cells, see symbeam.compact), simulate time on
 the CasADi virtual machine and on generated C (the first run of a derived model, which also
 builds the DAE and the integrator, and the best of ``--repeats`` further runs), the same on
 the dense Newton matrix (``running_sums=False``, the setup before the running sums),
@@ -26,6 +27,7 @@ import argparse
 import json
 import os
 import platform
+import tempfile
 import time
 from pathlib import Path
 
@@ -33,8 +35,8 @@ import casadi as ca
 import numpy as np
 
 from symbeam import cases
-from symbeam.codegen import functions
-from symbeam.dae import system
+from symbeam.codegen import functions, write_sources
+from symbeam.dae import compactable, system
 from symbeam.model import HubBeamModel
 
 HERE = Path(__file__).resolve().parent
@@ -71,6 +73,14 @@ def timed_runs(case, model, repeats, **kw):
     return first, best
 
 
+def source_lines(model, drive) -> int:
+    """Lines of the generated C (equations, Jacobian and readout) that ``compiled=True`` compiles."""
+    sys_dae = system(model, drive, compact=compactable(model))
+    with tempfile.TemporaryDirectory() as tmp:
+        paths = write_sources(model, drive, Path(tmp) / "model", gen=functions(model, drive, sys_dae=sys_dae))
+        return sum(len(p.read_text().splitlines()) for p in paths if p.suffix == ".c")
+
+
 def bench(basis, size, coupling, args):
     case = cases.get("spinup-slow")
     row = {"basis": basis, "size": size, "model": coupling}
@@ -80,16 +90,17 @@ def bench(basis, size, coupling, args):
     first, vm = timed_runs(case, model, args.repeats, **kw)
     row.update(simulate_vm_first_s=first.meta["simulate_s"], simulate_vm_s=vm.meta["simulate_s"],
                steps=vm.meta["steps"])
-    row.update(codegen_s=None, simulate_c_first_s=None, simulate_c_s=None, c_vs_vm_m=None, accuracy_m=None,
+    row.update(codegen_s=None, source_lines=None, simulate_c_first_s=None, simulate_c_s=None, c_vs_vm_m=None, accuracy_m=None,
                simulate_vm_dense_s=None, scipy_s=None, speedup_vs_scipy=None, scipy_vs_ours_m=None)
-    if model.dofs <= args.dense_max_dofs and model.eom.chained is not None:
+    if model.dofs <= args.dense_max_dofs and model.equations.chained is not None:
         _, dense = timed_runs(case, model, 1, running_sums=False, **kw)
         row["simulate_vm_dense_s"] = dense.meta["simulate_s"]
     compiled = model.dofs <= args.compile_max_dofs
     if compiled:
         first_c, c = timed_runs(case, model, args.repeats, compiled=True, **kw)
         row.update(codegen_s=first_c.meta["codegen_s"], simulate_c_first_s=first_c.meta["simulate_s"],
-                   simulate_c_s=c.meta["simulate_s"], c_vs_vm_m=float(np.abs(c["tip_uy"] - vm["tip_uy"]).max()))
+                   simulate_c_s=c.meta["simulate_s"], c_vs_vm_m=float(np.abs(c["tip_uy"] - vm["tip_uy"]).max()),
+                   source_lines=source_lines(model, case.drive))
     if model.dofs <= args.ref_max_dofs:
         # rtol 1e-10 and atol 1e-12 on the coordinates, with two floors: the algebraic
         # variables are outside the error test, and at 161 nodes their roundoff stalls IDAS's
@@ -131,7 +142,7 @@ def fmt(v, spec):
 
 
 COLUMNS = (("basis", "basis", "<6"), ("model", "model", ">12"), ("size", "size", ">5"), ("dofs", "DOFs", ">5"), ("derive_s", "derive", "8.3f"),
-           ("codegen_s", "codegen", "8.1f"), ("simulate_vm_first_s", "VM 1st", "8.3f"),
+           ("codegen_s", "codegen", "8.1f"), ("source_lines", "lines", ">8"), ("simulate_vm_first_s", "VM 1st", "8.3f"),
            ("simulate_vm_s", "VM", "7.3f"), ("simulate_vm_dense_s", "VMdense", "8.3f"),
            ("simulate_c_first_s", "C 1st", "7.3f"), ("simulate_c_s", "C", "7.3f"), ("steps", "steps", ">6"),
            ("accuracy_m", "accuracy", "10.2e"), ("scipy_s", "scipy", "8.2f"), ("speedup_vs_scipy", "speedup", "8.1f"))

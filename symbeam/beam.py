@@ -82,6 +82,10 @@ class Beam:
         """``sqrt(EI/(rho S L^4))`` (rad/s): the unit of the dimensionless frequencies."""
         return math.sqrt(self.EI / (self.mass_per_length * self.length**4))
 
+    def parameter_values(self) -> tuple[float, ...]:
+        """The values of :data:`PARAMETERS`, in that order."""
+        return tuple(float(getattr(self, field)) for field in PARAMETERS.values())
+
     def replace(self, **changes) -> "Beam":
         """A copy with some parameters changed (validated again)."""
         return dataclasses.replace(self, **changes)
@@ -95,10 +99,42 @@ class Beam:
             raise bad_value("name", name, f"one of {sorted(NAMED_BEAMS)}") from None
 
 
+#: The parameters of a beam that enter a derived model as symbols (the inputs ``p`` of its
+#: equations), in their documented order, with the :class:`Beam` field each one reads. The
+#: length is structural: it fixes the mesh, so another length is another model.
+PARAMETERS = {"E": "E", "rho": "rho", "S": "S", "I": "I", "J_h": "hub_inertia", "a": "hub_radius"}
+
+
+@dataclasses.dataclass(frozen=True)
+class BeamSymbols:
+    """The parameters of a beam as CasADi symbols, with the derived quantities :class:`Beam` has
+    (``EI``, ``ES``, ``mass_per_length``), so that the energies are written once for both."""
+
+    length: float
+    E: object
+    rho: object
+    S: object
+    I: object
+    hub_inertia: object
+    hub_radius: object
+
+    @classmethod
+    def of(cls, length: float, p) -> "BeamSymbols":
+        """Symbols ``p`` (ordered as :data:`PARAMETERS`) for a beam of ``length``."""
+        return cls(length, *(p[i] for i in range(len(PARAMETERS))))
+
+    EI = property(lambda self: self.E * self.I)
+    ES = property(lambda self: self.E * self.S)
+    mass_per_length = property(lambda self: self.rho * self.S)
+
+
 #: The paper's beams. ``unit``: L = 1 m, EI = 1 N m^2 (S, rho of unit value);
-#: ``wu-haug``: the rotating beam of Wu & Haug (1988), with J_h = 1 kg m^2.
+#: ``wu-haug``: the rotating beam of Wu & Haug (1988), with J_h = 1 kg m^2; ``kane``: the
+#: spin-up beam of Kane, Ryan & Banerjee (1987), L = 10 m, EI = 14 kN m^2.
 NAMED_BEAMS = {
     "unit": dict(length=1.0, E=1.0, S=1.0, I=1.0, rho=1.0),
     "wu-haug": dict(length=8.0, E=68.952e9, S=7.2968e-5, I=8.2189e-9, rho=2766.7,
                     hub_radius=0.0, hub_inertia=1.0),
+    # the classic spin-up beam of Kane, Ryan & Banerjee, J. Guid. Control Dyn. 10 (1987)
+    "kane": dict(length=10.0, E=7e10, S=4e-4, I=2e-7, rho=3000.0, hub_radius=0.0, hub_inertia=1.0),
 }

@@ -76,13 +76,14 @@ def check_tolerances(rtol, atol, length: float) -> list[str]:
     return notes
 
 
-def check_drive(drive, sys_dae: SystemDAE, grid: np.ndarray) -> None:
+def check_drive(drive, sys_dae: SystemDAE, grid: np.ndarray, P=None) -> None:
     """The drive's value (hub rate or torque) finite at every output time, its start finite."""
     for name in ("theta0", "rate0"):
         value = getattr(drive, name, 0.0)
         if not (isinstance(value, (int, float)) and math.isfinite(value)):
             raise bad_value(f"drive.{name}", value, "a finite number")
-    values = np.vstack([np.asarray(v, dtype=float).ravel() for v in sys_dae.drive_terms.map(len(grid))(grid)])
+    values = np.vstack([np.asarray(v, dtype=float).ravel() for v in sys_dae.drive_terms.map(len(grid))(
+        grid, np.zeros(len(sys_dae.p_names)) if P is None else P)])
     bad = ~np.all(np.isfinite(values), axis=0)
     if bad.any():
         what = "hub rate" if sys_dae.kind == "prescribed" else "hub torque"

@@ -22,8 +22,9 @@ grows linearly with the DOFs. The explicit library also exports ``rhs(t, x, p) -
 ``rhs_jac(t, x, p) -> J`` (dense) and ``tip(t, x, p) -> (tip_ux, tip_uy, tip_vy)`` for use
 from plain C (see ``generated/``).
 
-``dae`` is compiled with ``-O2``; the Jacobian, large and evaluated only when the
-integrator refreshes its Newton matrix, with ``-O0`` so that compiling stays quick.
+``dae`` is compiled with ``-O1`` (as fast as ``-O2`` on the equations assembled from cells,
+measured, and half the compile time); the Jacobian, evaluated only when the integrator
+refreshes its Newton matrix, with ``-O0``.
 
 Compiled libraries are cached under ``$SYMBEAM_CACHE`` (default ``~/.cache/symbeam``) by a
 hash of the serialised equations, the compiler and its flags.
@@ -44,15 +45,16 @@ import warnings
 from pathlib import Path
 
 import casadi as ca
+import numpy as np
 
-from .dae import SystemDAE, build_dae, coordinates, system
+from .dae import SystemDAE, build_dae, compactable, coordinates, structure, system
 from .errors import bad_value
 from .model import HubBeamModel
 from .version import __version__
 
 FORMS = ("explicit", "implicit")
 #: Optimisation flags of the two translation units (equations, Jacobian).
-FLAGS = {"dae": "-O2", "jac": "-O0"}
+FLAGS = {"dae": "-O1", "jac": "-O0"}
 
 
 def cache_dir() -> Path:
@@ -89,9 +91,12 @@ def library_key(dae: ca.Function, form: str, compiler: str = "") -> str:
     return h.hexdigest()[:20]
 
 
-def model_key(model: HubBeamModel, drive, sys_dae: SystemDAE, compiler: str = "") -> str | None:
+def model_key(model: HubBeamModel, drive, sys_dae: SystemDAE, compiler: str = "", cells: bool = False) -> str | None:
     """A cheaper :func:`library_key` when the model is symbeam's own: the package's source,
-    the pickled beam, basis, coupling and drive, the DAE's layout, CasADi and the compiler.
+    the pickled beam length, basis, coupling and drive structure (for a parametric model: not
+    the values of the parameters, which are inputs of the library; the whole beam and drive
+    for one with baked numbers), the DAE's layout, whether the code is assembled from cells
+    (``cells``, :mod:`symbeam.compact`), CasADi and the compiler.
 
     ``None`` (use the serialised equations) for a basis or drive defined outside symbeam, whose
     code the source hash would not cover, and for drives holding a callable.
@@ -101,12 +106,14 @@ def model_key(model: HubBeamModel, drive, sys_dae: SystemDAE, compiler: str = ""
     if any(callable(v) for v in vars(drive).values()):
         return None
     try:
-        state = pickle.dumps((model.beam, model.basis, model.coupling, drive), protocol=4)
+        beam = model.beam.length if model.parametric else model.beam
+        state = pickle.dumps((beam, model.basis, model.coupling, structure(model, drive)), protocol=4)
     except (pickle.PicklingError, TypeError, AttributeError):
         return None
     h = hashlib.sha256(_source_digest())
     h.update(state)
-    h.update(f"{sys_dae.form}|{sys_dae.n_x}|{sys_dae.n_z}|{ca.__version__}|{compiler}|{FLAGS}".encode())
+    h.update(f"{sys_dae.form}|{cells}|{sys_dae.n_x}|{sys_dae.n_z}|{sys_dae.p_names}|{ca.__version__}|{compiler}|"
+             f"{FLAGS}".encode())
     return "m" + h.hexdigest()[:19]
 
 
@@ -127,37 +134,55 @@ def functions(model: HubBeamModel, drive, form: str = "implicit", sys_dae: Syste
     sys_dae = sys_dae if sys_dae is not None and sys_dae.form == form else build_dae(model, drive, form)
     dae = sys_dae.function()
     if form == "implicit":
-        return GeneratedFunctions(form, dae, dae.jacobian(), (sys_dae.readout,), sys_dae)
+        jac = dae.jacobian() if sys_dae.jacobian is None else _jacobian_blocks(dae, sys_dae.jacobian)
+        return GeneratedFunctions(form, dae, jac, (sys_dae.readout,), sys_dae)
     jac, helpers = _explicit_jacobian(model, drive, dae, sys_dae)
     return GeneratedFunctions(form, dae, jac, helpers, sys_dae)
 
 
+def _jacobian_blocks(dae: ca.Function, jacobian: ca.Function) -> ca.Function:
+    """``jac_dae`` (the signature CasADi looks for) from a Jacobian ``(t, x, z, p) -> d(ode, alg)/d(t, x, z, p)``."""
+    ins = [ca.MX.sym(nm, dae.sparsity_in(nm)) for nm in dae.name_in()]
+    J = jacobian(*ins[:4])
+    rows = np.cumsum([0] + [dae.nnz_out(o) for o in ("ode", "alg")])
+    cols = np.cumsum([0] + [dae.nnz_in(i) for i in ("t", "x", "z", "p")])
+    outs, names = [], []
+    for o in dae.name_out():
+        for k, i in enumerate(dae.name_in()):
+            r = {"ode": 0, "alg": 1}.get(o)
+            block = (J[int(rows[r]):int(rows[r + 1]), int(cols[k]):int(cols[k + 1])] if r is not None and k < 4
+                     else ca.MX(dae.nnz_out(o), dae.nnz_in(i)))
+            outs.append(block)
+            names.append(f"jac_{o}_{i}")
+    nom = [ca.MX.sym(f"out_{o}", dae.sparsity_out(o)) for o in dae.name_out()]
+    return ca.Function("jac_dae", ins + nom, outs, dae.name_in() + [f"out_{o}" for o in dae.name_out()], names)
+
+
 def _explicit_jacobian(model, drive, dae, sys_dae):
     """``jac_dae`` of the explicit form by ``da/dx = -M^-1 dr/dx``, and the plain-C helpers."""
-    x, t, shift, drv, q, qd, alpha = coordinates(model, drive, ca.SX)
-    eom, n = model.eom, model.n
+    x, t, P, pmod, drv, q, qd, alpha = coordinates(model, drive, ca.SX)
+    eom, n = model.equations, model.n
     if sys_dae.kind == "prescribed":
         a = ca.SX.sym("a", n - 1)
-        r = eom.residual(q, qd, ca.vertcat(alpha, a), 0)[1:]
-        M = eom.mass_matrix(q, qd)[1:, 1:]
+        r = eom.residual(q, qd, ca.vertcat(alpha, a), 0, pmod)[1:]
+        M = eom.mass_matrix(q, qd, pmod)[1:, 1:]
         structural = ca.vertcat(drv, x[n:])            # theta' = Omega(t), q_f' = v_f
     else:
         a = ca.SX.sym("a", n)
-        r = eom.residual(q, qd, a, drv)
-        M = eom.mass_matrix(q, qd)
+        r = eom.residual(q, qd, a, drv, pmod)
+        M = eom.mass_matrix(q, qd, pmod)
         structural = qd
-    pieces = ca.Function("pieces", [x, t, shift, a],
-                         [M, ca.jacobian(r, x), ca.jacobian(r, t),
-                          ca.jacobian(structural, x), ca.jacobian(structural, t)])
+    pieces = ca.Function("pieces", [x, t, P, a],
+                         [M, *(ca.jacobian(e, v) for e in (r, structural) for v in (x, t, P))])
     nx = sys_dae.n_x
-    xm, tm, pm = ca.MX.sym("x", nx), ca.MX.sym("t"), ca.MX.sym("p")
+    xm, tm, pm = ca.MX.sym("x", nx), ca.MX.sym("t"), ca.MX.sym("p", P.numel())
     zm, um = ca.MX(0, 1), ca.MX(0, 1)
     ode, _, quad, _ = dae(tm, xm, zm, pm, um)
     acc = ode[nx - a.numel():]
-    Mm, rx, rt, sx, st = pieces(xm, tm, pm, acc)
-    ax, at = -ca.solve(Mm, ca.densify(rx), "ldl"), -ca.solve(Mm, ca.densify(rt), "ldl")
-    jx, jt = ca.vertcat(sx, ax), ca.vertcat(st, at)     # the drive sees t + p: d/dp = d/dt
-    blocks = {("ode", "t"): jt, ("ode", "x"): jx, ("ode", "p"): jt}
+    Mm, rx, rt, rp, sx, st, sp = pieces(xm, tm, pm, acc)
+    solve = lambda b: -ca.solve(Mm, ca.densify(b), "ldl")      # da/dv = -M^-1 dr/dv
+    jx, jt, jp = ca.vertcat(sx, solve(rx)), ca.vertcat(st, solve(rt)), ca.vertcat(sp, solve(rp))
+    blocks = {("ode", "t"): jt, ("ode", "x"): jx, ("ode", "p"): jp}
     ins = [tm, xm, zm, pm, um]
     names_in, names_out = dae.name_in(), dae.name_out()
     outs, onames = [], []
@@ -180,8 +205,9 @@ _FORM_DOC = {"implicit": "IDAS: x' = ode, 0 = alg, z = accelerations",
              "explicit": "CVODES: x' = ode = F(t, x, p), mass-matrix solve inside"}
 
 
-def _layout_header(model: HubBeamModel, gen: GeneratedFunctions, name: str) -> str:
+def _layout_header(model: HubBeamModel, drive, gen: GeneratedFunctions, name: str) -> str:
     s = gen.sys_dae
+    defaults = ", ".join(f"{v:.17g}" for v in s.parameters(model, drive))
     lines = [f"/* {name}.h: generated by symbeam (CasADi {ca.__version__} CodeGenerator).",
              f" * Model: {model.describe()}".replace("\n", "\n * "),
              f" * Form: {gen.form} ({_FORM_DOC[gen.form]})",
@@ -191,7 +217,9 @@ def _layout_header(model: HubBeamModel, gen: GeneratedFunctions, name: str) -> s
              " * dae(t, x, z, p, u) -> (ode, alg, quad, zero); jac_dae(t, x, z, p, u, out_...) -> Jacobian",
              " * blocks jac_<out>_<in> (sparse, column compressed: see jac_dae_sparsity_out).",
              " *",
-             f" * t : local time (s); the drive sees t + p.  p = (t_shift,) (s).  u: none.",
+             f" * t : local time (s); the drive sees t + t_shift.  u: none.",
+             f" * p[{len(s.p_names)}] (parameters; SYMBEAM_P_DEFAULTS the values this was generated with):",
+             *(f" *   p[{i:3d}] = {nm}" for i, nm in enumerate(s.p_names)),
              (" * quad : none (the work of the hub torque is the last state)." if s.work_in_state
               else " * quad : rate of work of the hub torque (W)."),
              " * readout(t, x, z, p) -> (q, qd, torque, tip_ux, tip_uy, tip_vy, kinetic, strain,"
@@ -201,7 +229,11 @@ def _layout_header(model: HubBeamModel, gen: GeneratedFunctions, name: str) -> s
     if s.n_z:
         lines.append(f" * z[{s.n_z}] = accelerations of x[{s.n_x - s.n_z}..{s.n_x - 1}]'s coordinates"
                      " (d/dt of the rates)")
-    lines += [" */", f"#define SYMBEAM_NX {s.n_x}", f"#define SYMBEAM_NZ {s.n_z}", "#define SYMBEAM_NP 1", ""]
+    lines += [" */", f"#define SYMBEAM_NX {s.n_x}", f"#define SYMBEAM_NZ {s.n_z}",
+              f"#define SYMBEAM_NP {len(s.p_names)}", f"#define SYMBEAM_P_DEFAULTS {{{defaults}}}",
+              "#define SYMBEAM_P_NAMES {" + ", ".join(f'"{nm}"' for nm in s.p_names) + "}",
+              *(f"#define SYMBEAM_P_{nm.upper().replace('[', '_').replace(']', '')} {i}"
+                for i, nm in enumerate(s.p_names)), ""]
     return "\n".join(lines)
 
 
@@ -237,7 +269,7 @@ def write_sources(model: HubBeamModel, drive, out: str | Path, form: str = "impl
         paths.append(hdr)
     header = out / f"{name}.h"
     header.write_text(f"#ifndef SYMBEAM_{name.upper()}_H\n#define SYMBEAM_{name.upper()}_H\n"
-                      + _layout_header(model, gen, name) + "\n".join(decls) + "\n#endif\n")
+                      + _layout_header(model, drive, gen, name) + "\n".join(decls) + "\n#endif\n")
     paths.append(header)
     return paths
 
@@ -274,8 +306,13 @@ _LOADED: dict[str, CompiledDAE] = {}
 
 
 def compiled_dae(model: HubBeamModel, drive, form: str = "implicit", directory: str | Path | None = None,
-                 sys_dae: SystemDAE | None = None) -> CompiledDAE | None:
+                 sys_dae: SystemDAE | None = None, cells: bool = True) -> CompiledDAE | None:
     """The DAE of ``model`` as compiled C, generated and compiled unless cached.
+
+    ``cells``: generate the C from the equations assembled from cells (:mod:`symbeam.compact`;
+    compact code, quick to compile) where the model allows it, else from the flat expressions
+    of ``sys_dae``; the library computes the same DAE, on the same layout, either way. A
+    ``sys_dae`` built with ``compact=True`` is generated as it is.
 
     Returns ``None`` (with a warning) when no C compiler is found or compiling fails; the
     caller then uses the CasADi virtual machine.
@@ -287,10 +324,14 @@ def compiled_dae(model: HubBeamModel, drive, form: str = "implicit", directory: 
         return None
     start = time.perf_counter()
     sys_dae = sys_dae if sys_dae is not None and sys_dae.form == form else system(model, drive, form)
-    key = sys_dae.cache.get(("library_key", compiler))
+    n_a = model.n - 1 if sys_dae.kind == "prescribed" else model.n      # accelerations solved for
+    running_sums = model.equations.chained is None or sys_dae.n_z > n_a
+    cells = sys_dae.jacobian is not None or (cells and compactable(model, form, running_sums))
+    key = sys_dae.cache.get(("library_key", compiler, cells))
     if key is None:
-        key = model_key(model, drive, sys_dae, compiler) or library_key(sys_dae.function(), form, compiler)
-        sys_dae.cache[("library_key", compiler)] = key
+        key = (model_key(model, drive, sys_dae, compiler, cells)
+               or library_key(sys_dae.function(), form + ("|cells" if cells else ""), compiler))
+        sys_dae.cache[("library_key", compiler, cells)] = key
     if key in _LOADED:
         return dataclasses.replace(_LOADED[key], codegen_s=0.0, cached=True)
     directory = Path(directory) if directory is not None else cache_dir()
@@ -299,7 +340,9 @@ def compiled_dae(model: HubBeamModel, drive, form: str = "implicit", directory: 
         cached = attempt == 0 and _verified(lib)
         try:
             if not cached:
-                _build(model, drive, form, sys_dae, directory, lib, key, compiler)
+                source = sys_dae if sys_dae.jacobian is not None or not cells else \
+                    system(model, drive, form, running_sums, compact=True)
+                _build(model, drive, form, source, directory, lib, key, compiler)
             dae, readout = ca.external("dae", str(lib)), ca.external("readout", str(lib))
             _check_layout(dae, sys_dae)
             break

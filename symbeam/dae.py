@@ -18,7 +18,6 @@ With a prescribed hub rate the states are ``x = (theta, A, B, dA, dB)`` and ``th
 from __future__ import annotations
 
 import dataclasses
-import weakref
 
 import casadi as ca
 import numpy as np
@@ -26,6 +25,7 @@ import scipy.sparse
 from scipy.sparse.csgraph import reverse_cuthill_mckee
 
 from .checks import check_mass
+from .compact import COMPACT_COUPLINGS, Stages, compact_equations
 from .errors import bad_value
 from .evaluation import evaluate_columns
 from .model import HubBeamModel
@@ -36,8 +36,13 @@ class SystemDAE:
     """The DAE handed to ``casadi.integrator`` and the functions to read its states.
 
     ``dae`` has the keys ``x``, ``z`` (IDAS only), ``p``, ``t``, ``ode``, ``alg`` and, in the
-    explicit form, ``quad``; ``p = (t_shift,)``: the integrator runs on local time ``t`` and
-    the drive sees ``t + t_shift``, so one integrator serves every chunk of a long run.
+    explicit form, ``quad``. The parameters ``p`` (named by :attr:`p_names`) are
+    ``(t_shift, *model parameters, *drive parameters)``: the integrator runs on local time
+    ``t`` and the drive sees ``t + t_shift``, so one integrator serves every chunk of a long
+    run; then the beam's ``E, rho, S, I, J_h, a`` (:data:`symbeam.beam.PARAMETERS`, for a
+    parametric model) and the drive's (``omega0, ts`` of a spin-up, ``tau0, tt`` of the sine
+    torque, the values of a torque profile), so that one DAE, one integrator and one compiled
+    library serve every value of them (:meth:`parameters` gives them for a model and a drive).
 
     The implicit form is built entirely of ``SX`` (the integrator's Jacobians are then plain
     scalar expression graphs) and carries the work of the hub torque as its last state (one
@@ -59,6 +64,24 @@ class SystemDAE:
     n_z: int = 0
     z_order: np.ndarray | None = None   # how the algebraic variables are ordered (see _banded_order)
     cache: dict = dataclasses.field(default_factory=dict, compare=False, repr=False)
+    p_names: tuple[str, ...] = ("t_shift",)
+    n_model_p: int = 0
+    #: assembled from cells (``compact``): ``(t, x, z, p) -> d(ode, alg)/d(t, x, z, p)``
+    jacobian: ca.Function | None = None
+
+    def parameters(self, model: HubBeamModel, drive, t_shift: float = 0.0) -> np.ndarray:
+        """The values of ``p`` for ``model`` moved by ``drive`` (which must have the structure of
+        the drive the DAE was built for)."""
+        values = np.r_[t_shift, model.parameter_values[:self.n_model_p],
+                       drive.parameter_values() if len(self.p_names) > 1 + self.n_model_p else []]
+        if values.size != len(self.p_names):
+            raise bad_value("drive", drive, f"a drive with the parameters {self.p_names[1 + self.n_model_p:]}")
+        return values
+
+    def describe(self) -> str:
+        """The layout of the states, algebraic variables and parameters."""
+        return (f"{self.form} DAE ({self.kind} hub): x[{self.n_x}] = ({', '.join(self.x_names)}); "
+                f"z[{self.n_z}]; p[{len(self.p_names)}] = ({', '.join(self.p_names)})")
 
     @property
     def work_in_state(self) -> bool:
@@ -76,7 +99,8 @@ class SystemDAE:
         z = d.get("z", X(0, 1))
         return ca.Function("dae", [d["t"], d["x"], z, d["p"], X(0, 1)],
                            [d["ode"], d.get("alg", X(0, 1)), d.get("quad", X(0, 1)), X(0, 1)],
-                           ["t", "x", "z", "p", "u"], ["ode", "alg", "quad", "zero"])
+                           ["t", "x", "z", "p", "u"], ["ode", "alg", "quad", "zero"],
+                           {"max_num_dir": int(__import__("os").environ.get("MAXDIR", "64"))} if X is ca.MX else {})
 
 
 #: Channels computed from the states by :attr:`SystemDAE.readout` (after ``q`` and ``qd``).
@@ -96,9 +120,12 @@ def coordinates(model: HubBeamModel, drive, X):
 
     Returns
     -------
-    x, t, t_shift
+    x, t, p
         The states (``(theta, q_f, v_f)`` prescribed, ``(q, qd)`` under a torque), the local
-        time and the clock shift of the drive (it sees ``t + t_shift``).
+        time and the parameters ``(t_shift, *model parameters, *drive parameters)`` (the drive
+        sees ``t + t_shift``; its parameters are symbols when the model is parametric).
+    pm
+        The model's parameters, ``p[1:1 + len(model.parameter_names)]``.
     drv
         The drive's expression at ``t + t_shift``: the hub rate or the torque.
     q, qd
@@ -107,8 +134,11 @@ def coordinates(model: HubBeamModel, drive, X):
         The prescribed hub acceleration ``d drv / dt``; ``None`` under a torque.
     """
     n = model.n
-    t, shift = X.sym("t"), X.sym("t_shift")
-    drv = drive.expression(t + shift)
+    names = parameter_names(model, drive)
+    t, p = X.sym("t"), X.sym("p", len(names))
+    nm = len(model.parameter_names)
+    pm, pd = p[1:1 + nm], p[1 + nm:]
+    drv = drive.symbolic(t + p[0], pd) if len(names) > 1 + nm else drive.expression(t + p[0])
     if drive.kind == "prescribed":
         theta, qf, vf = X.sym("theta"), X.sym("qf", n - 1), X.sym("vf", n - 1)
         x = ca.vertcat(theta, qf, vf)
@@ -117,40 +147,57 @@ def coordinates(model: HubBeamModel, drive, X):
     else:
         q, qd = X.sym("q", n), X.sym("qd", n)
         x, alpha = ca.vertcat(q, qd), None
-    return x, t, shift, drv, q, qd, alpha
+    return x, t, p, pm, drv, q, qd, alpha
 
 
-_SYSTEMS: "weakref.WeakKeyDictionary[HubBeamModel, dict]" = weakref.WeakKeyDictionary()
+def parameter_names(model: HubBeamModel, drive) -> tuple[str, ...]:
+    """Names of the DAE's parameters: ``t_shift``, the model's, and the drive's when the model
+    is parametric (a model with baked numbers gets a drive with baked numbers too)."""
+    own = tuple(getattr(drive, "parameters", ())) if model.parametric else ()
+    return ("t_shift",) + tuple(model.parameter_names) + own
 
 
-def system(model: HubBeamModel, drive, form: str = "implicit", running_sums: bool = True) -> SystemDAE:
-    """:func:`build_dae`, kept with the model: a model simulated again under the same drive
-    reuses its DAE, its integrators and (``compiled=True``) its library."""
-    per_model = _SYSTEMS.setdefault(model, {})
+def structure(model: HubBeamModel, drive):
+    """What the DAE of ``model`` under ``drive`` depends on besides the values of its parameters."""
+    return drive.structure() if model.parametric and hasattr(drive, "structure") else drive
+
+
+def system(model: HubBeamModel, drive, form: str = "implicit", running_sums: bool = True,
+           compact: bool = False) -> SystemDAE:
+    """:func:`build_dae`, kept with the model's derivation: a model simulated again under a drive
+    of the same structure (any parameter values) reuses its DAE, its integrators and
+    (``compiled=True``) its library; so do the models of :meth:`HubBeamModel.with_beam`."""
+    per_model = model.cache.setdefault("systems", {})
     try:
-        key = (drive, form, running_sums)
+        key = (structure(model, drive), form, running_sums, compact)
         hash(key)
     except TypeError:                      # a drive that cannot be hashed is built anew
-        return build_dae(model, drive, form, running_sums)
+        return build_dae(model, drive, form, running_sums, compact)
     if key not in per_model:
-        per_model[key] = build_dae(model, drive, form, running_sums)
+        per_model[key] = build_dae(model, drive, form, running_sums, compact)
     return per_model[key]
 
 
-def build_dae(model: HubBeamModel, drive, form: str = "implicit", running_sums: bool = True) -> SystemDAE:
+def build_dae(model: HubBeamModel, drive, form: str = "implicit", running_sums: bool = True,
+              compact: bool = False) -> SystemDAE:
     """The integrator's DAE for ``model`` moved by ``drive``; ``form`` is ``"implicit"`` or ``"explicit"``.
 
     ``running_sums``: the implicit form of a model whose equations come in running sums
     (:attr:`symbeam.lagrange.EquationsOfMotion.chained`; full coupling) takes the running
     foreshortening integrals as algebraic variables: a sparse, banded Newton matrix whose
     work grows linearly with the DOFs. ``False``: the accelerations alone (dense Jacobian).
+
+    ``compact``: the implicit form's equations assembled from cells by one cell function mapped
+    over them (:mod:`symbeam.compact`; ``MX``), for a parametric model of a coupling in
+    :data:`~symbeam.compact.COMPACT_COUPLINGS` (in running sums when it has the
+    foreshortening); otherwise the flat ``SX`` expressions. The same equations to roundoff.
     """
     if form not in ("implicit", "explicit"):
         raise bad_value("form", form, "'implicit' (IDAS) or 'explicit' (CVODES)")
     kind = getattr(drive, "kind", None)
     if kind not in ("prescribed", "torque"):
         raise bad_value("drive", drive, "a drive from symbeam.drive (PrescribedSpin, SpinUp, AppliedTorque, SineTorque)")
-    eom, n = model.eom, model.n
+    n, eom, outputs = model.n, model.equations, model.output_function
     labels = (("theta",) + eom.labels[1:] + tuple("d" + s for s in eom.labels[1:]) if kind == "prescribed"
               else eom.labels + tuple("d" + s for s in eom.labels))
     scale = np.r_[1.0, model.basis.coordinate_scales()]
@@ -158,53 +205,124 @@ def build_dae(model: HubBeamModel, drive, form: str = "implicit", running_sums: 
     # a drive written with MX operations cannot enter an SX graph
     probe = drive.expression(ca.SX.sym("t"))
     X = ca.SX if isinstance(probe, ca.SX) else ca.MX
-    x, t, shift, drv, q, qd, alpha = coordinates(model, drive, X)
-    drive_terms = ca.Function("drive_terms", [t], [ca.substitute(e, shift, 0) for e in
-                                                    (drv, alpha if alpha is not None else X(0))])
+    ce = None
+    if compact and compactable(model, form, running_sums):
+        ce = compact_equations(model.basis, model.beam.length, model.coupling)
+        outputs = ce.outputs
+    x, t, P, pm, drv, q, qd, alpha = coordinates(model, drive, X)
+    drive_terms = ca.Function("drive_terms", [t, P], [drv, alpha if alpha is not None else X(0)], ["t", "p"],
+                              ["drive", "alpha"])
+    layout = dict(p_names=parameter_names(model, drive), n_model_p=pm.numel())
     n_a = n - 1 if kind == "prescribed" else n          # accelerations solved for
     if form == "implicit":
         a = X.sym("a", n_a)
         qdd = ca.vertcat(alpha, a) if kind == "prescribed" else a
         u = 0 if kind == "prescribed" else drv
+        order, CO, CI = None, None, None
+        if ce is not None:                 # the cells' outputs as symbols CO, their inputs CI
+            CO = X.sym("co", ce.given_cells.sparsity_in("co"))
+            given = _GivenCells(ce.given_cells, CO)
+            eom = dataclasses.replace(eom, residual=given if ce.residual is not None else None,
+                                      chained=given if ce.chained is not None else None)
         if eom.chained is None or not running_sums:
-            z, res = a, eom.residual(q, qd, qdd, u)
+            z, res = a, eom.residual(q, qd, qdd, u, pm)
+            syms = [a]
             alg = res[n - n_a:]
         else:
-            z, res, alg = _chained_equations(eom, q, qd, qdd, a, u, n - n_a, X)
+            z, res, alg, syms = _chained_equations(eom, q, qd, qdd, a, u, pm, n - n_a, X)
         # the basis orders its coordinates field by field (A, then B): banded once interleaved
-        order = _banded_order(alg, z, ca.vertcat(q[n - n_a:], qd[n - n_a:]), n_a)
+        cells = (CO, given.ci, ce.blocks) if ce is not None else None
+        order = _banded_order(alg, z, ca.vertcat(q[n - n_a:], qd[n - n_a:]), n_a, cells)
         z, alg = z[order], alg[order]
+        if ce is not None:
+            CI = given.ci
+        if X is ca.MX:                     # an MX input must be one symbol: the permuted z
+            zs = X.sym("z", z.numel())
+            sizes = np.cumsum([0] + [v.numel() for v in syms]).tolist()
+            res, alg, a, *CI = ca.substitute([res, alg, a] + ([CI] if CI is not None else []), syms,
+                                             ca.vertsplit(zs[np.argsort(order)], sizes))
+            CI, z = (CI[0] if CI else None), zs
         tau = res[0] if kind == "prescribed" else drv
         work = X.sym("work")
         xw = ca.vertcat(x, work)
-        dae = {"x": xw, "z": z, "p": shift, "t": t, "alg": alg,
+        dae = {"x": xw, "z": z, "p": P, "t": t, "alg": alg,
                "ode": ca.vertcat(qd, a, tau * qd[0])}
-        readout = ca.Function("readout", [t, xw, z, shift], [q, qd, tau, *model.outputs(q, qd)],
-                              ["t", "x", "z", "p"], ["q", "qd", *READOUT])
+        jacobian = None
+        if ce is None:
+            readout = ca.Function("readout", [t, xw, z, P], [q, qd, tau, *outputs(q, qd, pm)],
+                                  ["t", "x", "z", "p"], ["q", "qd", *READOUT])
+        else:
+            dae, jacobian, readout = _assembled(dae, ce, CO, CI, [q, qd, tau], (q, qd, pm))
         return SystemDAE(dae=dae, form=form, kind=kind, n_x=xw.numel(), readout=readout,
                          drive_terms=drive_terms, x_names=labels + ("work",), n_z=z.numel(), z_order=order,
-                         x_scale=np.r_[x_scale, 1.0])
+                         x_scale=np.r_[x_scale, 1.0], jacobian=jacobian, **layout)
     # the explicit form needs M^-1: MX around a sparse LDL solve of the SX mass matrix
-    M, f = eom.mass_matrix(q, qd), eom.forcing(q, qd, 0 if kind == "prescribed" else drv)
+    M, f = eom.mass_matrix(q, qd, pm), eom.forcing(q, qd, 0 if kind == "prescribed" else drv, pm)
     if kind == "prescribed":
-        mats = ca.Function("mf", [x, t, shift], [M[1:, 1:], f[1:] - M[1:, 0] * alpha, alpha])
+        mats = ca.Function("mf", [x, t, P], [M[1:, 1:], f[1:] - M[1:, 0] * alpha, alpha])
     else:
-        mats = ca.Function("mf", [x, t, shift], [M, f, X(0, 1)])
-    xm, tm, sm = ca.MX.sym("x", x.numel()), ca.MX.sym("t"), ca.MX.sym("t_shift")
+        mats = ca.Function("mf", [x, t, P], [M, f, X(0, 1)])
+    xm, tm, sm = ca.MX.sym("x", x.numel()), ca.MX.sym("t"), ca.MX.sym("p", P.numel())
     Mm, fm, am = mats(xm, tm, sm)
     acc = ca.solve(Mm, fm, "ldl")
-    qm, qdm, drvm = ca.Function("state", [x, t, shift], [q, qd, drv])(xm, tm, sm)
+    qm, qdm, drvm, pmm = ca.Function("state", [x, t, P], [q, qd, drv, pm])(xm, tm, sm)
     qddm = ca.vertcat(am, acc)
-    torque = eom.residual(qm, qdm, qddm, 0)[0] if kind == "prescribed" else drvm
+    torque = eom.residual(qm, qdm, qddm, 0, pmm)[0] if kind == "prescribed" else drvm
     dae = {"x": xm, "p": sm, "t": tm, "ode": ca.vertcat(qdm, acc), "quad": torque * qdm[0]}
     zm = ca.MX(0, 1)
-    readout = ca.Function("readout", [tm, xm, zm, sm], [qm, qdm, torque, *model.outputs(qm, qdm)],
+    readout = ca.Function("readout", [tm, xm, zm, sm], [qm, qdm, torque, *model.output_function(qm, qdm, pmm)],
                           ["t", "x", "z", "p"], ["q", "qd", *READOUT])
     return SystemDAE(dae=dae, form=form, kind=kind, n_x=xm.numel(), readout=readout,
-                     drive_terms=drive_terms, x_names=labels, x_scale=x_scale)
+                     drive_terms=drive_terms, x_names=labels, x_scale=x_scale, **layout)
 
 
-def _chained_equations(eom, q, qd, qdd, a, u, skip: int, X):
+class _GivenCells:
+    """:attr:`symbeam.compact.CompactEquations.given_cells` called as ``eom.residual`` or
+    ``eom.chained`` are, the cells' outputs the symbols ``CO``; keeps the cells' inputs ``ci``."""
+
+    def __init__(self, given: ca.Function, CO):
+        self.given, self.CO, self.ci = given, CO, None
+
+    def size1_in(self, name: str) -> int:
+        return self.given.size1_in(name)
+
+    def __call__(self, *args):
+        *outs, _ = self.given(*args, self.CO)
+        self.ci = self.given(*args, ca.DM.zeros(self.CO.sparsity()))[-1]     # not a function of CO
+        return outs[0] if len(outs) == 1 else outs
+
+
+def _assembled(dae: dict, ce, CO, CI, read: list, qqp):
+    """The DAE, its Jacobian and its readout with the cells evaluated by one mapped Function
+    (:class:`symbeam.compact.Stages`). The Jacobian is assembled as a finite-element code
+    assembles a stiffness matrix, ``dF/dy = dF/dy|_co + dF/dco blockdiag(d co_j/d ci_j) dci/dy``
+    (``y = (t, x, z, p)``; the glue's derivatives by AD on its scalar expressions, the cells'
+    from one mapped Function). ``read``: ``q``, ``qd`` and the hub torque; ``qqp = (q, qd, p)``
+    for the readout's channels."""
+    ins, names = [dae["t"], dae["x"], dae["z"], dae["p"]], ["t", "x", "z", "p"]
+    stages = Stages(ce.data.shape[1])
+    stages.add(ce.cell, [CI, ce.data], [CO])
+    closed = stages.lower("dae_cells", ins, [dae["ode"], dae["alg"]], names, ["ode", "alg"])
+    channels = ce.staged_outputs(*qqp, stages)
+    readout = stages.lower("readout", ins, read + channels, names, ["q", "qd", *READOUT])
+    y, F, ci = ca.vertcat(*ins), ca.vertcat(dae["ode"], dae["alg"]), ca.vec(CI)
+    glue = ca.Function("glue_jacobians", ins + [CO], [ca.jacobian(F, y), ca.jacobian(F, CO), ca.jacobian(ci, y)])
+    insm = [ca.MX.sym(nm, v.sparsity()) for nm, v in zip(names, ins)]
+    cim = stages.arguments[0, 0](*insm)
+    Fy, Fco, ciy = glue(*insm, ce.cells(cim, ce.data))
+    blocks = ca.MX(ce.blocks, ca.vec(ce.cell_jacobian(cim, ce.data)))
+    jac = ca.Function("jacobian", insm, [Fy + ca.mtimes(Fco, ca.mtimes(blocks, ciy))], names, ["J"])
+    ode, alg = closed(*insm)
+    return {"t": insm[0], "x": insm[1], "z": insm[2], "p": insm[3], "ode": ode, "alg": alg}, jac, readout
+
+
+def compactable(model: HubBeamModel, form: str = "implicit", running_sums: bool = True) -> bool:
+    """Whether :func:`build_dae` can assemble this DAE from cells (``compact=True``)."""
+    return (form == "implicit" and model.parametric and model.coupling in COMPACT_COUPLINGS
+            and (model.equations.chained is None or running_sums))
+
+
+def _chained_equations(eom, q, qd, qdd, a, u, pm, skip: int, X):
     """Algebraic variables and equations of the implicit form in running sums.
 
     ``z = (a, c, c', c'', sigma)``: the accelerations, the running sums of the increments, their
@@ -214,21 +332,29 @@ def _chained_equations(eom, q, qd, qdd, a, u, skip: int, X):
     """
     m = eom.chained.size1_in("c")
     c, cd, cdd, sigma = (X.sym(name, m) for name in ("c", "cd", "cdd", "sigma"))
-    res, Ec, inc, dinc, ddinc = eom.chained(q, qd, qdd, c, cd, cdd, sigma, u)
+    res, Ec, inc, dinc, ddinc = eom.chained(q, qd, qdd, c, cd, cdd, sigma, u, pm)
     shift = ca.DM(scipy.sparse.eye(m, k=-1, format="csc"))     # (shift v)_j = v_{j-1}, 0 for j = 0
     before, after = (lambda v: ca.mtimes(shift, v)), (lambda v: ca.mtimes(shift.T, v))
     alg = ca.vertcat(res[skip:], c - before(c) - inc, cd - before(cd) - dinc, cdd - before(cdd) - ddinc,
                      sigma - after(sigma) - Ec)
-    return ca.vertcat(a, c, cd, cdd, sigma), res, alg
+    return ca.vertcat(a, c, cd, cdd, sigma), res, alg, [a, c, cd, cdd, sigma]
 
 
-def _banded_order(alg, z, qv, n_a: int) -> np.ndarray:
+def _banded_order(alg, z, qv, n_a: int, cells=None) -> np.ndarray:
     """A permutation of the algebraic variables (and their equations) that keeps the LU factors
     of the integrator's Newton matrix narrow: reverse Cuthill-McKee on the pattern the matrix
     has once the states are eliminated (``dalg/dz``, with ``dalg/dq`` and ``dalg/dq'`` folded
-    onto the accelerations)."""
-    S = _pattern(ca.jacobian_sparsity(alg, z))
-    Sqv = _pattern(ca.jacobian_sparsity(alg, qv))
+    onto the accelerations). ``cells = (CO, CI, blocks)`` when ``alg`` sees the cells through
+    the symbols ``CO`` of their outputs: their inputs ``CI`` and the pattern of ``dCO/dCI``."""
+    def pattern(v):
+        S = _pattern(ca.jacobian_sparsity(alg, v))
+        if cells is not None:
+            CO, CI, blocks = cells
+            through = _pattern(ca.jacobian_sparsity(alg, CO)).tocsr() @ _pattern(blocks).tocsr() \
+                @ _pattern(ca.jacobian_sparsity(ca.vec(CI), v)).tocsr()
+            S = (S.tocsr() + through).tolil()
+        return S
+    S, Sqv = pattern(z), pattern(qv)
     S[:, :n_a] = S[:, :n_a] + Sqv[:, :n_a] + Sqv[:, n_a:]
     S = (S + S.T).tocsr()
     return np.asarray(reverse_cuthill_mckee(S, symmetric_mode=True), dtype=int)
@@ -239,17 +365,17 @@ def _pattern(sp: ca.Sparsity):
     return scipy.sparse.csc_matrix((np.ones(len(rows)), (rows, cols)), shape=sp.shape).tolil()
 
 
-def initial_algebraic(model: HubBeamModel, sys_dae: SystemDAE, q0, qd0, t0: float) -> np.ndarray:
+def initial_algebraic(model: HubBeamModel, sys_dae: SystemDAE, q0, qd0, t0: float, P) -> np.ndarray:
     """The algebraic variables consistent with ``(q0, qd0)`` at ``t0``: the accelerations from
     ``M a = f`` (solved once; a singular ``M`` is refused, :func:`symbeam.checks.check_mass`),
-    then the running sums (implicit form in running sums)."""
-    drv, alpha = (float(v) for v in sys_dae.drive_terms(t0))
-    eom = model.eom
+    then the running sums (implicit form in running sums); ``P`` the DAE's parameters."""
+    drv, alpha = (float(v) for v in sys_dae.drive_terms(t0, P))
+    eom, pm = model.equations, P[1:1 + sys_dae.n_model_p]
     n = eom.n
     M = evaluate_columns(eom.mass_times, np.tile(q0, (n, 1)), np.tile(qd0, (n, 1)), np.eye(n),
-                          cache=sys_dae.cache)[0].T
+                         np.tile(pm, (n, 1)), cache=sys_dae.cache)[0].T
     u = 0.0 if sys_dae.kind == "prescribed" else drv
-    f = np.array(eom.forcing(q0, qd0, u)).ravel()
+    f = np.array(eom.forcing(q0, qd0, u, pm)).ravel()
     check_mass(model, M if sys_dae.kind == "torque" else M[1:, 1:])
     if sys_dae.kind == "prescribed":
         a = np.linalg.solve(M[1:, 1:], f[1:] - M[1:, 0] * alpha)
@@ -260,7 +386,7 @@ def initial_algebraic(model: HubBeamModel, sys_dae: SystemDAE, q0, qd0, t0: floa
         return a[sys_dae.z_order]
     m = eom.chained.size1_in("c")
     zero = np.zeros(m)
-    _, _, inc, dinc, ddinc = (np.array(v).ravel() for v in eom.chained(q0, qd0, qdd, zero, zero, zero, zero, u))
+    _, _, inc, dinc, ddinc = (np.array(v).ravel() for v in eom.chained(q0, qd0, qdd, zero, zero, zero, zero, u, pm))
     c, cd, cdd = np.cumsum(inc), np.cumsum(dinc), np.cumsum(ddinc)
-    Ec = np.array(eom.chained(q0, qd0, qdd, c, cd, cdd, zero, u)[1]).ravel()
+    Ec = np.array(eom.chained(q0, qd0, qdd, c, cd, cdd, zero, u, pm)[1]).ravel()
     return np.concatenate([a, c, cd, cdd, np.cumsum(Ec[::-1])[::-1]])[sys_dae.z_order]

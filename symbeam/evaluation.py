@@ -48,7 +48,7 @@ def evaluate_columns(fn: ca.Function, *args, cache: dict) -> list[np.ndarray]:
     next call), the last block padded with copies of the last point.
     """
     N = len(args[0])
-    rows = [np.asarray(a, dtype=float).reshape(N, -1) for a in args]
+    rows = [np.asarray(a, dtype=float).reshape(N, np.size(a) // N) for a in args]
     B = min(MAP_BLOCK, N)
     key = ("map", fn.__hash__(), B)
     if key not in cache:

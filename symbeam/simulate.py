@@ -159,8 +159,12 @@ def simulate(model: HubBeamModel, drive, t_end: float = 20.0, dt: float = 0.01, 
     for name, v in (("q0", q0), ("qd0", qd0)):
         if v.shape != (model.n,) or not np.all(np.isfinite(v)):
             raise bad_value(name, v, f"{model.n} finite numbers, ordered as {model.eom.labels}")
-    sys_dae = system(model, drive, "implicit" if solver == "idas" else "explicit", running_sums)
-    check_drive(drive, sys_dae, grid)
+    form = "implicit" if solver == "idas" else "explicit"
+    # the virtual machine runs the flat scalar expressions (faster there); generated C comes
+    # from the equations assembled from cells (compact code, quick to compile; compiled_dae)
+    sys_dae = system(model, drive, form, running_sums)
+    P = sys_dae.parameters(model, drive)
+    check_drive(drive, sys_dae, grid, P)
     oracle, readout, codegen_s = sys_dae.dae, sys_dae.readout, 0.0
     if compiled:
         lib = compiled_dae(model, drive, sys_dae.form, sys_dae=sys_dae)
@@ -170,9 +174,9 @@ def simulate(model: HubBeamModel, drive, t_end: float = 20.0, dt: float = 0.01, 
         q0[0], qd0[0] = drive.theta0, drive.rate0
     elif sys_dae.kind == "prescribed":
         q0[0] = drive.theta0 if q0[0] == 0 else q0[0]
-        qd0[0] = float(sys_dae.drive_terms(grid[0])[0])
+        qd0[0] = float(sys_dae.drive_terms(grid[0], P)[0])
     x0 = sys_dae.initial_state(q0, qd0)
-    z0 = initial_algebraic(model, sys_dae, q0, qd0, grid[0]) if sys_dae.n_z else None
+    z0 = initial_algebraic(model, sys_dae, q0, qd0, grid[0], P) if sys_dae.n_z else None
     # BDF orders 3-5 are not A-stable: the undamped axial and high bending modes (eigenvalues
     # near the imaginary axis, up to ~1e4 rad/s) make them collapse the step; BDF2 is A-stable.
     # The Newton matrix of IDAS, [[-cj I, 0, 0], [0, -cj I, I], [dr/dq, dr/dv, M]], is solved
@@ -206,9 +210,9 @@ def simulate(model: HubBeamModel, drive, t_end: float = 20.0, dt: float = 0.01, 
     # a deformation coordinate beyond 1000 beam lengths has left any meaning: stop as a failure
     with watch_interrupts():
         X, Z, W, err, steps = _integrate(sys_dae, oracle, solver, grid, x0, z0, opts,
-                                         _Progress(label, grid[-1], progress), n_q=model.n,
+                                         _Progress(label, grid[-1], progress), P, n_q=model.n,
                                          diverged=1e3 * model.beam.length, chunks=chunks)
-    res = _collect(model, sys_dae, readout, grid[:len(X)], X, Z, W, solver, rtol, atol)
+    res = _collect(model, sys_dae, readout, grid[:len(X)], X, Z, W, solver, rtol, atol, P)
     res.meta.update(codegen_s=codegen_s, compiled=oracle is not sys_dae.dae, steps=steps,
                     simulate_s=time.perf_counter() - start - codegen_s,
                     warnings=notes + validity_notes(model, res), status="complete" if err is None else "failed")
@@ -228,7 +232,7 @@ def simulate(model: HubBeamModel, drive, t_end: float = 20.0, dt: float = 0.01, 
     return res
 
 
-def _integrate(sys_dae: SystemDAE, oracle, solver, grid, x0, z0, opts, progress, n_q: int = 1,
+def _integrate(sys_dae: SystemDAE, oracle, solver, grid, x0, z0, opts, progress, P, n_q: int = 1,
                diverged: float = np.inf, chunks: int | None = None):
     """Integrate chunk by chunk; returns states, accelerations (IDAS), work, ``None`` or
     ``(t_fail, reason)``, and the number of steps.
@@ -269,7 +273,7 @@ def _integrate(sys_dae: SystemDAE, oracle, solver, grid, x0, z0, opts, progress,
 
     def run(k: int, i0: int):
         F = integrator(k, i0)
-        given = {"x0": X[-1], "p": [grid[i0]], "z0": Z[-1]}
+        given = {"x0": X[-1], "p": np.r_[grid[i0], P[1:]], "z0": Z[-1]}
         stats: dict = {}
         try:
             out = evaluate(F, *(given.get(nm, np.zeros(F.nnz_in(nm))) for nm in F.name_in()), stats=stats)
@@ -326,11 +330,11 @@ def _reason(err: Exception) -> str:
     return text.strip().splitlines()[-1][:300] if text.strip() else type(err).__name__
 
 
-def _collect(model, sys_dae, readout, grid, X, Z, W, solver, rtol, atol) -> SimulationResult:
+def _collect(model, sys_dae, readout, grid, X, Z, W, solver, rtol, atol, P) -> SimulationResult:
     """The named channels at the output times, from mapped calls of ``readout``."""
     N = len(grid)
     X, Z = np.array(X), np.array(Z).reshape(N, sys_dae.n_z)
-    q, qd, *channels = evaluate_columns(readout, grid, X, Z, np.zeros(N), cache=sys_dae.cache)
+    q, qd, *channels = evaluate_columns(readout, grid, X, Z, np.tile(P, (N, 1)), cache=sys_dae.cache)
     named = dict(zip(READOUT, (c.ravel() for c in channels)))
     named = {"theta": q[:, 0], "omega": qd[:, 0], "torque": named.pop("torque"), **named,
              "work": np.asarray(W, dtype=float)}

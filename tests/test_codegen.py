@@ -12,6 +12,7 @@ import pytest
 
 from symbeam import HubBeamModel, SpinUp, SineTorque, cases, simulate
 from symbeam.codegen import compiled_dae, find_compiler, functions
+from symbeam.dae import system
 
 needs_cc = pytest.mark.skipif(find_compiler() is None, reason="no C compiler")
 GENERATED = Path(__file__).resolve().parent.parent / "generated"
@@ -41,20 +42,26 @@ def _rel(a, b) -> float:
     ("fem", "explicit", SineTorque(10.0, 10.0), "exact"), ("nspim", "implicit", SpinUp(4.0, 15.0), "full"),
     ("fem", "explicit", SineTorque(10.0, 10.0), "full")])
 def test_compiled_rhs_and_jacobian_match_the_virtual_machine(basis, form, drive, coupling):
+    """The library (for the implicit form: of the equations assembled from cells, as
+    simulate(compiled=True) builds it) and its Jacobian against the flat expressions on the VM."""
     model = HubBeamModel.build(basis, SMALL[basis], coupling=coupling)
     gen = functions(model, drive, form)
-    lib = compiled_dae(model, drive, form, sys_dae=gen.sys_dae)
+    lib = compiled_dae(model, drive, form, sys_dae=system(model, drive, form, compact=form == "implicit"))
     jac_c = ca.external("jac_dae", str(lib.library))
     rng = np.random.default_rng(1)
     for _ in range(3):
+        p = gen.sys_dae.parameters(model, drive) * rng.uniform(0.5, 1.5, len(gen.sys_dae.p_names))
         args = [rng.uniform(0, 15), rng.normal(0, 1e-2, gen.sys_dae.n_x), rng.normal(0, 1.0, gen.sys_dae.n_z),
-                rng.uniform(0, 2), []]
+                np.r_[rng.uniform(0, 2), p[1:]], []]
         for vm, cc in zip(gen.dae(*args), lib.dae(*args)):
             assert _rel(cc, vm) < 1e-12
         outs = gen.dae(*args)
         for vm, cc in zip(gen.jac(*args, *outs), jac_c(*args, *outs)):
             if vm.nnz():
                 assert _rel(cc, vm) < 1e-12
+        readout = ca.external("readout", str(lib.library))
+        for vm, cc in zip(gen.sys_dae.readout(*args[:4]), readout(*args[:4])):
+            assert _rel(cc, vm) < 1e-12
 
 
 def test_explicit_jacobian_is_the_derivative_of_the_rhs():
@@ -70,8 +77,8 @@ def test_explicit_jacobian_is_the_derivative_of_the_rhs():
 
 @needs_cc
 def test_compiled_spinup_matches_the_virtual_machine():
-    model = HubBeamModel.build("nspim", 5)
-    drive = SpinUp(3.0, 15.0)           # not compiled by the tests above
+    model = HubBeamModel.build("nspim", 6)       # a size not compiled by the tests above
+    drive = SpinUp(3.0, 15.0)
     vm = simulate(model, drive, t_end=3.0, dt=0.05, progress=False)
     first = simulate(model, drive, t_end=3.0, dt=0.05, progress=False, compiled=True)
     again = simulate(model, drive, t_end=3.0, dt=0.05, progress=False, compiled=True)
@@ -98,18 +105,27 @@ def test_standalone_c_example_matches_python(tmp_path):
         (shutil.copytree if src.is_dir() else shutil.copy)(src, tmp_path / name)
     subprocess.run(["make", "-s", "spinup", f"CC={find_compiler()}"], cwd=tmp_path, check=True,
                    capture_output=True)
-    out = subprocess.run(["./spinup", "1.0", "1e-3"], cwd=tmp_path, check=True, capture_output=True, text=True)
-    rows = np.array([[float(v) for v in line.split()] for line in out.stdout.splitlines()
-                     if not line.startswith("#")])
-    ref = cases.get("spinup-slow").run("nspim", 21, t_end=1.0, dt=0.1, rtol=1e-10, atol=1e-12, progress=False)
-    np.testing.assert_allclose(rows[:, 0], ref.t, atol=1e-12)
-    # second-order fixed step h = 1e-3: a few 1e-6 of the 1.3 cm tip deflection at t = 1 s
-    np.testing.assert_allclose(rows[:, 1], ref["tip_uy"], rtol=0, atol=2e-3 * abs(ref["tip_uy"]).max())
+    case = cases.get("spinup-slow")
+    # the header's default parameters, then other values given on the command line (same library)
+    for extra, beam, drive in (([], case.beam, case.drive),
+                               (["omega0=6", "E=50e9", "rho=3000"], case.beam.replace(E=50e9, rho=3000.0),
+                                SpinUp(6.0, 15.0))):
+        out = subprocess.run(["./spinup", "1.0", "1e-3", *extra], cwd=tmp_path, check=True, capture_output=True,
+                             text=True)
+        rows = np.array([[float(v) for v in line.split()] for line in out.stdout.splitlines()
+                         if not line.startswith("#")])
+        ref = simulate(HubBeamModel.build("nspim", 21, beam), drive, t_end=1.0, dt=0.1, rtol=1e-10, atol=1e-12,
+                       progress=False)
+        np.testing.assert_allclose(rows[:, 0], ref.t, atol=1e-12)
+        # second-order fixed step h = 1e-3: a few 1e-6 of the 1.3 cm tip deflection at t = 1 s
+        np.testing.assert_allclose(rows[:, 1], ref["tip_uy"], rtol=0, atol=2e-3 * abs(ref["tip_uy"]).max())
 
 
 def test_library_key_names_the_model():
-    """The cheap key of symbeam's own models: equal for equal models, different for another
-    beam, drive or form; a drive holding a callable falls back to the serialised equations."""
+    """The cheap key of symbeam's own models: equal for equal models and for other parameter
+    values (beam or drive: inputs of the library), different for another length, basis, drive
+    law or form, and for baked numbers; a drive holding a callable falls back to the
+    serialised equations."""
     from symbeam import PrescribedSpin
     from symbeam.codegen import model_key
     from symbeam.dae import system
@@ -117,7 +133,12 @@ def test_library_key_names_the_model():
     key = lambda m, d=drive, form="implicit": model_key(m, d, system(m, d, form))
     a, b = HubBeamModel.build("nspim", 5), HubBeamModel.build("nspim", 5)
     assert key(a) is not None and key(a) == key(b)
-    stiffer = HubBeamModel.build("nspim", 5, a.beam.replace(E=1e11))
-    assert len({key(a), key(stiffer), key(a, SpinUp(5.0, 15.0)), key(a, form="explicit"),
-                key(HubBeamModel.build("fem", 2))}) == 5
+    stiffer = HubBeamModel.build("nspim", 5, a.beam.replace(E=1e11, rho=3000.0))
+    assert key(a) == key(stiffer) == key(a, SpinUp(5.0, 12.0)) == key(a.with_beam(stiffer.beam))
+    longer = HubBeamModel.build("nspim", 5, a.beam.replace(length=9.0))
+    baked = HubBeamModel.build("nspim", 5, parametric=False)
+    baked_stiffer = HubBeamModel.build("nspim", 5, stiffer.beam, parametric=False)
+    assert len({key(a), key(longer), key(a, SineTorque(1.0, 10.0)), key(a, form="explicit"),
+                key(HubBeamModel.build("fem", 2)), key(baked), key(baked_stiffer),
+                key(baked, SpinUp(5.0, 15.0))}) == 8
     assert key(a, PrescribedSpin(lambda t: 2 * t)) is None
