@@ -82,3 +82,28 @@ def test_torque_cli_and_bad_input(capsys):
     assert cli(["torque", "--basis", "amm", "--modes", "2", "--t-end", "0.5", "--dt", "0.1", "--quiet"]) == 0
     assert cli(["torque", "--basis", "nspim", "--nodes", "1", "--t-end", "0.5", "--quiet"]) == 2
     assert "nodes=1" in capsys.readouterr().err
+
+
+def test_every_command_takes_any_beam(tmp_path):
+    """--beam NAME with overrides on modes, optimize and codegen (spinup, torque and sweep have
+    their own tests): the run uses that beam."""
+    import math
+    from symbeam import Beam
+    kane = Beam.named("kane").replace(I=3e-7)
+    out = tmp_path / "modes.json"
+    assert cli(["modes", "--basis", "fem", "--elements", "4", "--gamma", "0", "--beam", "kane", "--I", "3e-7",
+                "--json", str(out)]) == 0
+    assert json.loads(out.read_text())["omega_ref"] == pytest.approx(
+        math.sqrt(kane.EI / (kane.mass_per_length * kane.length**4)), rel=1e-12)
+    gen = tmp_path / "k5"
+    assert cli(["codegen", "--basis", "nspim", "--nodes", "5", "--beam", "kane", "--E", "5e10", "--out", str(gen)]) == 0
+    defaults = next(ln for ln in (gen / "k5.h").read_text().splitlines() if "define SYMBEAM_P_DEFAULTS" in ln)
+    values = [float(v) for v in defaults.split("{")[1].split("}")[0].split(",")]
+    assert values[1:7] == [5e10, kane.rho, kane.S, 2e-7, kane.hub_inertia, kane.hub_radius]   # E, rho, S, I, J_h, a
+    out = tmp_path / "opt.json"
+    assert cli(["optimize", "--angle", "0.5", "--time", "6", "--nodes", "5", "--modes", "2", "--intervals", "12",
+                "--beam", "kane", "--jh", "3", "--json", str(out)]) == 0
+    data = json.loads(out.read_text())
+    rigid = 3.0 + Beam.named("kane").beam_inertia                 # J_h + rho S L^3 / 3 of the Kane beam
+    assert data["final_angle"] == pytest.approx(0.5, abs=1e-3) and data["baseline_tau0"] == pytest.approx(
+        0.5 * 2 * math.pi * rigid / 6.0**2, rel=1e-2)

@@ -81,6 +81,24 @@ def keep_partial(err: BaseException, outputs: dict, writers_of) -> None:
     err.written = write_all(outputs, writers_of(partial))
 
 
+def add_beam_arguments(p: argparse.ArgumentParser, default: str | None = "wu-haug",
+                       title: str = "beam (Wu & Haug by default") -> argparse._ArgumentGroup:
+    """``--beam NAME`` and ``--length --rho --S --I --E --jh --hub-radius``, each overriding the
+    named beam (``default``; ``None``: the beam of the command's case)."""
+    b = p.add_argument_group(f"{title}; each option overrides the named beam; --length and the mesh are "
+                             "structural, the rest are parameters of one derivation)")
+    b.add_argument("--beam", default=default, choices=sorted(NAMED_BEAMS),
+                   help="named beam (default " + (default or "the case's") + ")")
+    b.add_argument("--length", type=float, help="beam length L in m")
+    b.add_argument("--rho", type=float, help="density in kg/m^3")
+    b.add_argument("--S", type=float, help="cross-section area in m^2")
+    b.add_argument("--I", type=float, help="second moment of area in m^4")
+    b.add_argument("--E", type=float, help="Young's modulus in Pa")
+    b.add_argument("--jh", "--hub-inertia", dest="jh", type=float, help="hub inertia J_h in kg m^2")
+    b.add_argument("--hub-radius", type=float, help="hub radius a in m")
+    return b
+
+
 def add_simulation_arguments(p: argparse.ArgumentParser) -> None:
     """Basis, beam, integrator and output options."""
     g = p.add_argument_group("discretisation")
@@ -90,16 +108,7 @@ def add_simulation_arguments(p: argparse.ArgumentParser) -> None:
     g.add_argument("--modes", type=int, help=f"AMM modes (default {PAPER_SIZES['amm']})")
     g.add_argument("--model", default=DEFAULT_COUPLING, choices=COUPLINGS,
                    help=f"model of the hierarchy (default {DEFAULT_COUPLING}; the paper's: {PAPER_COUPLING})")
-    b = p.add_argument_group("beam (Wu & Haug by default; each option overrides the named beam; --length "
-                             "and the mesh are structural, the rest are parameters of one derivation)")
-    b.add_argument("--beam", default="wu-haug", choices=sorted(NAMED_BEAMS), help="named beam (default wu-haug)")
-    b.add_argument("--length", type=float, help="beam length L in m")
-    b.add_argument("--rho", type=float, help="density in kg/m^3")
-    b.add_argument("--S", type=float, help="cross-section area in m^2")
-    b.add_argument("--I", type=float, help="second moment of area in m^4")
-    b.add_argument("--E", type=float, help="Young's modulus in Pa (default 68.952e9)")
-    b.add_argument("--jh", type=float, help="hub inertia J_h in kg m^2 (default 1)")
-    b.add_argument("--hub-radius", type=float, help="hub radius a in m (default 0)")
+    add_beam_arguments(p)
     s = p.add_argument_group("integration")
     s.add_argument("--t-end", type=float, default=20.0, help="end time in s (default 20)")
     s.add_argument("--dt", type=float, default=0.01, help="output step in s (default 0.01)")
@@ -128,12 +137,15 @@ def basis_size(args) -> int:
     return PAPER_SIZES.get(args.basis, 11) if value is None else value
 
 
-def beam_from(args) -> Beam:
-    """The named beam (``--beam``) with the given options overriding it."""
+def beam_from(args, base: Beam | None = None) -> Beam:
+    """The named beam (``--beam``, or ``base`` when none is named) with the given options
+    overriding it."""
     options = (("length", "length"), ("rho", "rho"), ("S", "S"), ("I", "I"), ("E", "E"), ("hub_inertia", "jh"),
                ("hub_radius", "hub_radius"))
     changes = {field: getattr(args, opt) for field, opt in options if getattr(args, opt, None) is not None}
-    return Beam.named(getattr(args, "beam", "wu-haug")).replace(**changes)
+    name = getattr(args, "beam", None)
+    beam = Beam.named(name) if name is not None or base is None else base
+    return beam.replace(**changes)
 
 
 def run_and_report(args, drive, window: tuple[float, float]) -> int:

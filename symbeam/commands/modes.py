@@ -24,13 +24,12 @@ import math
 import numpy as np
 
 from ..bases import BASES
-from ..beam import NAMED_BEAMS, Beam
 from ..energies import COUPLINGS, DEFAULT_COUPLING, PAPER_COUPLING
 from ..errors import Interrupted, SymbeamError, bad_value
 from ..limits import MAX_SWEEP_POINTS
 from ..modal import campbell
 from ..sweep import ModelSpec, process_pool
-from ._common import keep_partial, output_paths, plot_suffixes, write_all
+from ._common import add_beam_arguments, beam_from, keep_partial, output_paths, plot_suffixes, write_all
 
 #: Default size of each basis and the flag that sets it.
 SIZES = {"nspim": ("nodes", 41), "fem": ("elements", 20), "amm": ("modes_basis", 10)}
@@ -50,9 +49,8 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     g.add_argument("--modes-basis", type=int, help="assumed modes of the AMM basis (default 10)")
     g.add_argument("--model", "--coupling", dest="coupling", choices=COUPLINGS, default=DEFAULT_COUPLING,
                    help=f"model of the hierarchy (default {DEFAULT_COUPLING}; the paper's: {PAPER_COUPLING})")
-    b = p.add_argument_group("beam and spin")
-    b.add_argument("--beam", choices=sorted(NAMED_BEAMS), default="wu-haug", help="beam (default wu-haug)")
-    b.add_argument("--E", type=float, help="Young's modulus in Pa (default: the beam's)")
+    add_beam_arguments(p)
+    b = p.add_argument_group("spin")
     b.add_argument("--gamma", default="0:10:1",
                    help="spin rates: START:STOP:STEP (STOP included) or a comma list (default 0:10:1)")
     b.add_argument("--delta", type=float, default=0.0, help="hub radius ratio a / L (default 0)")
@@ -101,12 +99,15 @@ def spec_from(args: argparse.Namespace) -> ModelSpec:
     flag, default = SIZES.get(args.basis, ("nodes", 41))
     size = getattr(args, flag)
     size = default if size is None else size
-    beam = Beam.named(args.beam)
-    if args.E is not None:
-        beam = beam.replace(E=args.E)
+    beam = beam_from(args)
     if args.modes < 1:
         raise bad_value("--modes", args.modes, "an integer >= 1")
-    return ModelSpec(args.basis, size, beam, args.coupling).with_delta(args.delta)
+    spec = ModelSpec(args.basis, size, beam, args.coupling)
+    if args.hub_radius is not None:             # the hub given in metres: no ratio on top
+        if args.delta != 0.0:
+            raise bad_value("--delta", args.delta, "0 (the default) with --hub-radius, which gives the hub already")
+        return spec
+    return spec.with_delta(args.delta)
 
 
 def _executor(args: argparse.Namespace):

@@ -19,11 +19,10 @@ import json
 from pathlib import Path
 
 from ..bases import BASES
-from ..beam import Beam
 from ..energies import COUPLINGS, DEFAULT_COUPLING, PAPER_COUPLING
 from ..model import HubBeamModel
 from ..optimize import OBJECTIVES, PROFILES, Collocation, Reduction, Slew, compare
-from ._common import output_paths, plot_suffixes, write_all
+from ._common import add_beam_arguments, beam_from, output_paths, plot_suffixes, write_all
 
 
 def add_parser(subparsers) -> argparse.ArgumentParser:
@@ -63,18 +62,18 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     p.add_argument("--degree", type=int, default=5, help="collocation points per sub-interval")
     p.add_argument("--max-time", type=float, default=120.0,
                    help="IPOPT wall-time limit (s); the last iterate is verified and reported")
-    p.add_argument("--hub-inertia", type=float, default=1.0, help="J_h (kg m^2)")
     p.add_argument("--after", type=float, default=10.0, help="span after T_f for the residual vibration (s)")
     p.add_argument("--json", type=Path, metavar="PATH", help="write the histories and figures as JSON")
     p.add_argument("--plot", type=Path, metavar="PNG", help="save the comparison figure")
     p.add_argument("--verbose", action="store_true", help="show IPOPT's iterations")
+    add_beam_arguments(p)
     p.set_defaults(func=run)
     return p
 
 
 def run(args: argparse.Namespace) -> int:
     outputs = output_paths(args, {"json": (), "plot": plot_suffixes()})
-    beam = Beam.named("wu-haug").replace(hub_inertia=args.hub_inertia)
+    beam = beam_from(args)
     model = HubBeamModel.build(args.basis, args.nodes, beam, args.model)
     reduction = None if args.full_model else Reduction(args.modes, args.axial_modes)
     problem = Slew(model, args.angle, args.time, profile=args.control, intervals=args.intervals,
