@@ -189,8 +189,8 @@ def main(argv=None):
         for size in sizes:
             for coupling in args.models.split(","):
                 rows.append(bench(basis, size, coupling, args))
-            print(table(rows[-1:]).splitlines()[-1], flush=True)
-            write()                      # after every row: a long run stopped early keeps its rows
+                print(table(rows[-1:]).splitlines()[-1], flush=True)
+                write()                  # after every row: a long run stopped early keeps its rows
     naive = naive_setup(args) if args.naive_t > 0 else None
     print()
     print(table(rows))
