@@ -20,6 +20,7 @@ from __future__ import annotations
 import argparse
 import json
 import time
+import warnings
 from pathlib import Path
 
 import matplotlib.pyplot as plt
@@ -38,10 +39,12 @@ CASES = ("spinup-slow", "spinup-fast", "large-deformation", "torque-50")
 def run_one(case, model: str, nodes: int, t_end: float) -> dict:
     """One model on one mesh: the figures of the table (a failure keeps what was computed)."""
     start = time.perf_counter()
-    try:
-        res, error = case.run("nspim", nodes, model, t_end=t_end, progress=False), None
-    except SimulationError as err:
-        res, error = err.partial, f"failed at t = {err.t_fail:.3g} s"
+    with warnings.catch_warnings():       # a small-slope model beyond its range: the table shows it
+        warnings.simplefilter("ignore", RuntimeWarning)
+        try:
+            res, error = case.run("nspim", nodes, model, t_end=t_end, progress=False), None
+        except SimulationError as err:
+            res, error = err.partial, f"failed at t = {err.t_fail:.3g} s"
     row = {"case": case.name, "model": model, "nodes": nodes, "error": error,
            "run_s": time.perf_counter() - start, "t_reached": float(res.t[-1])}
     row["peak_uy"] = float(abs(res["tip_uy"]).max())

@@ -182,7 +182,10 @@ def simulate(model: HubBeamModel, drive, t_end: float = 20.0, dt: float = 0.01, 
     # The Newton matrix of IDAS, [[-cj I, 0, 0], [0, -cj I, I], [dr/dq, dr/dv, M]], is solved
     # by sparse LU (csparse): twice as fast as CasADi's default sparse QR on these blocks.
     opts = {"abstol": atol, "reltol": rtol, "max_num_steps": 20000, "max_order": 2,
-            "linear_solver": "csparse"}
+            "linear_solver": "csparse",
+            # SUNDIALS's own messages on stderr ("At t = ..., mxstep steps taken ...") repeat what
+            # the SimulationError says, once per retried chunk
+            "disable_internal_warnings": True}
     if solver == "idas":
         # The algebraic variables (accelerations, running sums, their recurrences) are kept out
         # of the error test; their tolerance enters only IDAS's Newton convergence test, where
