@@ -50,8 +50,39 @@ def _expression(fn: Callable, name: str) -> Callable[[ca.SX], ca.SX]:
     return expr
 
 
+class _GivenByCallable:
+    """A drive given by a callable of ``t``: no parameters of its own (the callable is part of
+    the model's structure)."""
+
+    parameters: ClassVar[tuple[str, ...]] = ()
+
+    def parameter_values(self) -> tuple[float, ...]:
+        return ()
+
+    def symbolic(self, t, p):
+        return self.expression(t)
+
+    def structure(self):
+        return self
+
+
+class _Law:
+    """A drive whose law has the named ``parameters`` (symbols of the derived equations)."""
+
+    parameters: ClassVar[tuple[str, ...]]
+
+    def expression(self, t):
+        return self.symbolic(t, self.parameter_values())
+
+    def parameter_values(self) -> tuple[float, ...]:
+        return tuple(float(getattr(self, name)) for name in self.parameters)
+
+    def structure(self):
+        return (type(self).__name__,)
+
+
 @dataclasses.dataclass(frozen=True)
-class PrescribedSpin:
+class PrescribedSpin(_GivenByCallable):
     """Hub angular velocity ``Omega(t)`` given; the hub torque is whatever it takes.
 
     Parameters
@@ -70,26 +101,16 @@ class PrescribedSpin:
     omega: Callable | float
     theta0: float = 0.0
     kind = "prescribed"
-    parameters: ClassVar[tuple[str, ...]] = ()
 
     def expression(self, t: ca.SX) -> ca.SX:
         return _expression(self.omega, "omega")(t)
-
-    def parameter_values(self) -> tuple[float, ...]:
-        return ()
-
-    def symbolic(self, t, p):
-        return self.expression(t)
-
-    def structure(self):
-        return self
 
     def describe(self) -> str:
         return "prescribed hub angular velocity"
 
 
 @dataclasses.dataclass(frozen=True)
-class SpinUp:
+class SpinUp(_Law):
     """The paper's spin-up law, reaching ``omega0`` at ``ts`` and holding it.
 
     The law is::
@@ -117,26 +138,17 @@ class SpinUp:
         _checked(self.omega0, "omega0", "a finite number >= 0", strict=False)
         _checked(self.ts, "ts")
 
-    def expression(self, t):
-        return self.symbolic(t, self.parameter_values())
-
-    def parameter_values(self) -> tuple[float, ...]:
-        return (float(self.omega0), float(self.ts))
-
     def symbolic(self, t, p):
         """The law with ``p = (omega0, ts)`` (numbers or symbols)."""
         w0, ts = p[0], p[1]
         return ca.if_else(t < ts, w0 / ts * (t - ts / (2 * math.pi) * ca.sin(2 * math.pi * t / ts)), w0)
-
-    def structure(self):
-        return (type(self).__name__,)
 
     def describe(self) -> str:
         return f"spin-up to {self.omega0} rad/s in {self.ts} s"
 
 
 @dataclasses.dataclass(frozen=True)
-class AppliedTorque:
+class AppliedTorque(_GivenByCallable):
     """Hub torque ``tau(t)`` (N m) given; the hub angle is free.
 
     Parameters
@@ -162,26 +174,16 @@ class AppliedTorque:
     theta0: float = 0.0
     rate0: float = 0.0
     kind = "torque"
-    parameters: ClassVar[tuple[str, ...]] = ()
 
     def expression(self, t):
         return _expression(self.torque, "torque")(t)
-
-    def parameter_values(self) -> tuple[float, ...]:
-        return ()
-
-    def symbolic(self, t, p):
-        return self.expression(t)
-
-    def structure(self):
-        return self
 
     def describe(self) -> str:
         return "applied hub torque"
 
 
 @dataclasses.dataclass(frozen=True)
-class SineTorque:
+class SineTorque(_Law):
     """The paper's torque, one sine period then nothing.
 
     The law is::
@@ -208,19 +210,10 @@ class SineTorque:
         _checked(self.tau0, "tau0", "a finite number", minimum=-math.inf)
         _checked(self.tt, "tt")
 
-    def expression(self, t):
-        return self.symbolic(t, self.parameter_values())
-
-    def parameter_values(self) -> tuple[float, ...]:
-        return (float(self.tau0), float(self.tt))
-
     def symbolic(self, t, p):
         """The torque with ``p = (tau0, tt)`` (numbers or symbols)."""
         tau0, tt = p[0], p[1]
         return ca.if_else(t <= tt, tau0 * ca.sin(2 * math.pi * t / tt), 0.0)
-
-    def structure(self):
-        return (type(self).__name__,)
 
     def describe(self) -> str:
         return f"sine torque {self.tau0} N m for {self.tt} s"
