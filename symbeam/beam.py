@@ -55,6 +55,18 @@ class Beam:
             value = getattr(self, name)
             if not (isinstance(value, (int, float)) and math.isfinite(value) and value >= 0):
                 raise bad_value(name, value, "a finite number >= 0")
+        # the derived quantities must be finite too (E I, E S, rho S ((a + L)^3 - a^3) / 3)
+        for names, derive in ((("E", "I"), lambda: self.EI), (("E", "S"), lambda: self.ES),
+                              (("rho", "S"), lambda: self.mass_per_length),
+                              (("rho", "S", "length", "hub_radius"), lambda: self.beam_inertia)):
+            try:
+                finite = math.isfinite(derive())
+            except OverflowError:
+                finite = False
+            if not finite:
+                given = ", ".join(f"{n}={getattr(self, n)!r}" for n in names)
+                raise bad_value(" and ".join(names), given, "values whose products are finite numbers "
+                                "(these overflow a float)")
 
     @property
     def EI(self) -> float:
