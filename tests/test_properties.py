@@ -3,6 +3,7 @@ the project's own kind (ValueError naming the argument, SymbeamError); never a r
 Small models and few examples keep them to a few seconds."""
 
 import math
+import os
 
 import numpy as np
 import pytest
@@ -17,7 +18,10 @@ from symbeam.drive import SineTorque, SpinUp
 from symbeam.errors import SymbeamError
 from symbeam.static import Load, solve_static
 
-FAST = settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+# Under CI (CI=true) the examples are derandomised, so that a landing never depends on the draw;
+# by hand they are random (explore further with --hypothesis-seed=N).
+FAST = settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow],
+                derandomize=bool(os.environ.get("CI")))
 anything = st.one_of(st.floats(allow_nan=True, allow_infinity=True), st.integers(-10**6, 10**6),
                      st.just(0.0), st.just(-1.0))
 
