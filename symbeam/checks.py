@@ -7,6 +7,8 @@ import math
 from typing import TYPE_CHECKING
 
 import numpy as np
+import scipy.sparse
+import scipy.sparse.linalg
 
 from .errors import bad_value
 from .limits import MAX_OUTPUT_TIMES
@@ -23,24 +25,36 @@ ATOL_MAX, ATOL_WARN = 1e-2, 1e-5
 #: radius beyond ``HUB_RADIUS_WARN L`` is flagged as far from the beam's scale.
 DEFLECTION_WARN, HUB_RADIUS_WARN = 0.1, 100.0
 
-def check_mass(model: HubBeamModel, M: np.ndarray) -> None:
-    """Refuse a start whose mass matrix is singular (no consistent accelerations).
+def check_mass(model: HubBeamModel, M) -> "scipy.sparse.linalg.SuperLU":
+    """The factors of the start's mass matrix ``M`` (scipy.sparse), for solving with it; a
+    singular ``M`` (no consistent accelerations) is refused.
 
+    Checked by its eigenvalues up to 3000 coordinates, by the pivots of its LU factors above.
     The case met in practice: a torque-driven hub with ``J_h = 0`` and ``a = 0`` on NS-PIM. Its
     clamp acts on the curvature only, so the hub can turn while the beam's nodes counter-rotate
     by ``v = -x dtheta``: the beam does not move, that motion has no kinetic energy (FEM and AMM
     keep ``v'(0) = 0`` and have no such motion)."""
-    w = np.linalg.eigvalsh(0.5 * (M + M.T))
-    if w[0] > 1e-12 * w[-1]:
-        return
+    M = scipy.sparse.csc_matrix(M)
+    singular, span = False, ""
+    if M.shape[0] <= 3000:
+        w = np.linalg.eigvalsh(0.5 * (M + M.T).toarray())
+        singular, span = not w[0] > 1e-12 * w[-1], f"its eigenvalues span {w[0]:.3g} to {w[-1]:.3g}"
+    try:
+        lu = scipy.sparse.linalg.splu(M)
+        pivots = np.abs(lu.U.diagonal())
+        if not pivots.min() > 1e-14 * pivots.max():
+            singular, span = True, span or f"its LU pivots span {pivots.min():.3g} to {pivots.max():.3g}"
+    except RuntimeError:                         # exactly singular
+        singular, span = True, span or "an exactly singular LU"
+    if not singular:
+        return lu
     beam = model.beam
     if M.shape[0] == model.n and beam.hub_inertia < 1e-9 * beam.beam_inertia:
         raise bad_value("hub_inertia", beam.hub_inertia,
                         f"J_h > 0 for a torque-driven hub on {model.basis.name} (a hub radius of 0): the "
                         "mass matrix is singular, the hub can turn against a rigid counter-rotation of the "
                         "beam's nodes that has no inertia (the basis does not hold v'(0) = 0)")
-    raise bad_value("model", model, f"a model with a regular mass matrix (its eigenvalues span "
-                                    f"{w[0]:.3g} to {w[-1]:.3g} at the start)")
+    raise bad_value("model", model, f"a model with a regular mass matrix ({span} at the start)")
 
 
 def time_grid(t_end, dt, t) -> np.ndarray:

@@ -24,10 +24,8 @@ import numpy as np
 import scipy.sparse
 from scipy.sparse.csgraph import reverse_cuthill_mckee
 
-from .checks import check_mass
 from .compact import COMPACT_COUPLINGS, Stages, compact_equations
 from .errors import bad_value
-from .evaluation import evaluate_columns
 from .model import HubBeamModel
 
 
@@ -363,30 +361,3 @@ def _banded_order(alg, z, qv, n_a: int, cells=None) -> np.ndarray:
 def _pattern(sp: ca.Sparsity):
     rows, cols = sp.get_triplet()
     return scipy.sparse.csc_matrix((np.ones(len(rows)), (rows, cols)), shape=sp.shape).tolil()
-
-
-def initial_algebraic(model: HubBeamModel, sys_dae: SystemDAE, q0, qd0, t0: float, P) -> np.ndarray:
-    """The algebraic variables consistent with ``(q0, qd0)`` at ``t0``: the accelerations from
-    ``M a = f`` (solved once; a singular ``M`` is refused, :func:`symbeam.checks.check_mass`),
-    then the running sums (implicit form in running sums); ``P`` the DAE's parameters."""
-    drv, alpha = (float(v) for v in sys_dae.drive_terms(t0, P))
-    eom, pm = model.equations, P[1:1 + sys_dae.n_model_p]
-    n = eom.n
-    M = evaluate_columns(eom.mass_times, np.tile(q0, (n, 1)), np.tile(qd0, (n, 1)), np.eye(n),
-                         np.tile(pm, (n, 1)), cache=sys_dae.cache)[0].T
-    u = 0.0 if sys_dae.kind == "prescribed" else drv
-    f = np.array(eom.forcing(q0, qd0, u, pm)).ravel()
-    check_mass(model, M if sys_dae.kind == "torque" else M[1:, 1:])
-    if sys_dae.kind == "prescribed":
-        a = np.linalg.solve(M[1:, 1:], f[1:] - M[1:, 0] * alpha)
-        qdd = np.r_[alpha, a]
-    else:
-        a = qdd = np.linalg.solve(M, f)
-    if sys_dae.n_z == a.size:
-        return a[sys_dae.z_order]
-    m = eom.chained.size1_in("c")
-    zero = np.zeros(m)
-    _, _, inc, dinc, ddinc = (np.array(v).ravel() for v in eom.chained(q0, qd0, qdd, zero, zero, zero, zero, u, pm))
-    c, cd, cdd = np.cumsum(inc), np.cumsum(dinc), np.cumsum(ddinc)
-    Ec = np.array(eom.chained(q0, qd0, qdd, c, cd, cdd, zero, u, pm)[1]).ravel()
-    return np.concatenate([a, c, cd, cdd, np.cumsum(Ec[::-1])[::-1]])[sys_dae.z_order]

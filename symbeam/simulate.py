@@ -27,11 +27,12 @@ import casadi as ca
 import numpy as np
 
 from .codegen import compiled_dae
-from .dae import READOUT, SystemDAE, build_dae, initial_algebraic, system  # noqa: F401 (build_dae: importable from here, as before)
+from .dae import READOUT, SystemDAE, build_dae, system  # noqa: F401 (build_dae: importable from here, as before)
 from .errors import Interrupted, SimulationError, bad_value, is_interrupt, watch_interrupts
 from .checks import check_drive, check_tolerances, time_grid, validity_notes
 from .evaluation import evaluate, evaluate_columns
 from .model import HubBeamModel
+from .start import initial_algebraic
 from .result import SimulationResult
 
 SOLVERS = ("idas", "cvodes")
