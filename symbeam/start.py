@@ -43,22 +43,34 @@ def initial_algebraic(model: HubBeamModel, sys_dae: SystemDAE, q0, qd0, t0: floa
 
 
 def mass_matrix_at(eom, q0, qd0, pm, cache: dict) -> scipy.sparse.csc_matrix:
-    """``M(q0, qd0)``, sparse: from the symbolic Jacobian of ``M v`` when ``M`` is sparse (the
-    exact and zero models: banded but for the hub, so a few directional derivatives), otherwise
-    column by column, one mapped ``M v`` a column (the wc models' ``M`` is dense, and forming it
-    symbolically costs seconds on fine meshes)."""
+    """``M(q0, qd0)``, sparse, from a few products ``M v``: the columns of ``M`` that share no
+    row are found together (a greedy colouring of its pattern). ``M`` is symmetric, so its
+    first row, the hub's, dense, is read from its first column and kept out of the colouring:
+    the exact model's ``M``, banded but for the hub, takes a few dozen products instead of one a
+    column (the wc models' dense ``M`` still takes one a column)."""
     n = eom.n
-    key = ("mass_matrix", eom.mass_times.__hash__())
+    key = ("mass_colouring", eom.mass_times.__hash__())
     if key not in cache:
         f = eom.mass_times
         ins = [ca.SX.sym(name, f.sparsity_in(i)) for i, name in enumerate(f.name_in())]
-        Mv, v = f(*ins), ins[2]
-        sparse = ca.jacobian_sparsity(Mv, v).nnz() < 0.2 * n * n
-        fn = ca.Function("M", [ins[0], ins[1], ins[3]], [ca.jacobian(Mv, v)]) if sparse else None
-        cache[key] = (f, fn)                    # f kept alive with it: its hash stays unique
-    fn = cache[key][1]
-    if fn is not None:
-        return scipy.sparse.csc_matrix(fn(q0, qd0, pm).sparse())
-    cols = evaluate_columns(eom.mass_times, np.tile(q0, (n, 1)), np.tile(qd0, (n, 1)), np.eye(n),
-                            np.tile(pm, (n, 1)), cache=cache)[0].T
-    return scipy.sparse.csc_matrix(cols)
+        rows, cols = ca.jacobian_sparsity(f(*ins), ins[2]).get_triplet()
+        S = scipy.sparse.csr_matrix((np.ones(len(rows)), (rows, cols)), shape=(n, n))
+        rest = S[1:]
+        conflicts = (rest.T @ rest).tocsr()
+        colour = np.full(n, -1)
+        for j in range(n):
+            taken = set(colour[conflicts.indices[conflicts.indptr[j]:conflicts.indptr[j + 1]]])
+            colour[j] = next(c for c in range(n) if c not in taken)
+        cache[key] = (f, np.asarray(rows), np.asarray(cols), colour)
+    _, rows, cols, colour = cache[key]
+    k = colour.max() + 1
+    seeds = np.zeros((k, n))
+    seeds[colour, np.arange(n)] = 1.0
+    products = evaluate_columns(eom.mass_times, np.tile(q0, (k, 1)), np.tile(qd0, (k, 1)), seeds,
+                                np.tile(pm, (k, 1)), cache=cache)[0]          # row c: M @ seed c
+    below = rows >= 1
+    values = products[colour[cols[below]], rows[below]]
+    M = scipy.sparse.csc_matrix((values, (rows[below], cols[below])), shape=(n, n)).tolil()
+    first = products[colour[0]]                        # column 0, and by symmetry row 0
+    M[0, :] = first
+    return M.tocsc()
