@@ -140,8 +140,8 @@ class ShapeBasis(abc.ABC):
             ``1/2 EA sum(w_eps eps^2) + 1/2 EI sum(w_kappa kappa^2)``.
         """
         x, w, _ = self.strain_quadrature()
-        u1p, u1pp = (ca.mtimes(sparse_dm(self.axial(x, d)), A) for d in (1, 2))
-        u2p, u2pp = (ca.mtimes(sparse_dm(self.transverse(x, d)), B) for d in (1, 2))
+        u1p, u1pp = (ca.mtimes(sparse_dm(self.axial_sparse(x, d)), A) for d in (1, 2))
+        u2p, u2pp = (ca.mtimes(sparse_dm(self.transverse_sparse(x, d)), B) for d in (1, 2))
         px, py = 1 + u1p, u2p
         stretch2 = px**2 + py**2
         return CentrelineStrains(eps=ca.sqrt(stretch2) - 1, eps_weights=w,
@@ -156,7 +156,8 @@ class ShapeBasis(abc.ABC):
     def end_tangent(self, A, B, at: str = "right") -> tuple:
         """``p'`` at an end (``x = 0`` or ``L``): the direction an end moment turns."""
         xe = np.array([{"left": 0.0, "right": self.length}[at]])
-        return (1 + ca.mtimes(sparse_dm(self.axial(xe, 1)), A), ca.mtimes(sparse_dm(self.transverse(xe, 1)), B))
+        return (1 + ca.mtimes(sparse_dm(self.axial_sparse(xe, 1)), A),
+                ca.mtimes(sparse_dm(self.transverse_sparse(xe, 1)), B))
 
     @property
     def n_transverse(self) -> int:

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
+import scipy.sparse
 
 from ..bc import End
 from ..errors import bad_value
@@ -117,8 +118,8 @@ class NSPIM(ShapeBasis):
         """
         x = self.nodes
         n, h = len(x), np.diff(x)
-        D = np.zeros((n - 1, n))                   # nodal differences of each cell
-        D[np.arange(n - 1), np.arange(n - 1)], D[np.arange(n - 1), np.arange(1, n)] = -1.0, 1.0
+        # nodal differences of each cell
+        D = scipy.sparse.diags([-np.ones(n - 1), np.ones(n - 1)], [0, 1], shape=(n - 1, n), format="csc")
         du, dv = (ca.mtimes(sparse_dm(D[:, free]), c) for free, c in ((self._free_axial, A), (self._free, B)))
         tx, ty = 1 + du / h, dv / h
         eps = ca.sqrt(tx**2 + ty**2) - 1
