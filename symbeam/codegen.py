@@ -22,9 +22,10 @@ grows linearly with the DOFs. The explicit library also exports ``rhs(t, x, p) -
 ``rhs_jac(t, x, p) -> J`` (dense) and ``tip(t, x, p) -> (tip_ux, tip_uy, tip_vy)`` for use
 from plain C (see ``generated/``).
 
-``dae`` is compiled with ``-O1`` (as fast as ``-O2`` on the equations assembled from cells,
-measured, and half the compile time); the Jacobian, evaluated only when the integrator
-refreshes its Newton matrix, with ``-O0``.
+Each goes into its own translation unit (``_dae.c``, ``_jac.c``, ``_out.c``), compiled side
+by side, one process each: ``dae`` with ``-O1`` (as fast as ``-O2`` on the equations assembled
+from cells, measured, and half the compile time); the Jacobian, evaluated only when the
+integrator refreshes its Newton matrix, and the readout, evaluated once a run, with ``-O0``.
 
 Compiled libraries are cached under ``$SYMBEAM_CACHE`` (default ``~/.cache/symbeam``) by a
 hash of the serialised equations, the compiler and its flags.
@@ -37,7 +38,6 @@ import functools
 import hashlib
 import os
 import pickle
-import shutil
 import subprocess
 import tempfile
 import time
@@ -47,28 +47,16 @@ from pathlib import Path
 import casadi as ca
 import numpy as np
 
+from .compiler import FLAGS, compile_library, find_compiler
 from .dae import SystemDAE, build_dae, compactable, coordinates, structure, system
 from .errors import bad_value
 from .model import HubBeamModel
 from .version import __version__
 
 FORMS = ("explicit", "implicit")
-#: Optimisation flags of the two translation units (equations, Jacobian).
-FLAGS = {"dae": "-O1", "jac": "-O0"}
-
-
 def cache_dir() -> Path:
     """Where compiled libraries are kept: ``$SYMBEAM_CACHE`` or ``~/.cache/symbeam``."""
     return Path(os.environ.get("SYMBEAM_CACHE") or Path.home() / ".cache" / "symbeam")
-
-
-def find_compiler() -> str | None:
-    """The C compiler: ``$CC`` if set, else the first of ``cc``, ``gcc``, ``clang`` on the PATH."""
-    for name in ([os.environ["CC"]] if os.environ.get("CC") else []) + ["cc", "gcc", "clang"]:
-        path = shutil.which(name.split()[0])
-        if path:
-            return path
-    return None
 
 
 @dataclasses.dataclass(frozen=True)
@@ -239,7 +227,8 @@ def _layout_header(model: HubBeamModel, drive, gen: GeneratedFunctions, name: st
 
 def write_sources(model: HubBeamModel, drive, out: str | Path, form: str = "implicit",
                   gen: GeneratedFunctions | None = None) -> list[Path]:
-    """Write ``<out>/<name>_dae.c``, ``<name>_jac.c`` and ``<name>.h`` (``name`` = last part of ``out``).
+    """Write ``<out>/<name>_dae.c``, ``<name>_jac.c``, ``<name>_out.c`` (the readout) and
+    ``<name>.h`` (``name`` = last part of ``out``).
 
     Returns the paths written. The header documents the state and parameter layout and
     declares every exported function.
@@ -249,8 +238,9 @@ def write_sources(model: HubBeamModel, drive, out: str | Path, form: str = "impl
     out.mkdir(parents=True, exist_ok=True)
     name = out.name.replace("-", "_")
     paths = []
-    groups = (("dae", [gen.dae] + [h for h in gen.helpers if h.name() != "rhs_jac"]),
-              ("jac", [gen.jac] + [h for h in gen.helpers if h.name() == "rhs_jac"]))
+    groups = (("dae", [gen.dae] + [h for h in gen.helpers if h.name() not in ("rhs_jac", "readout")]),
+              ("jac", [gen.jac] + [h for h in gen.helpers if h.name() == "rhs_jac"]),
+              ("out", [h for h in gen.helpers if h.name() == "readout"]))
     decls = []
     for part, funs in groups:
         fname = f"{name}_{part}.c"
@@ -272,23 +262,6 @@ def write_sources(model: HubBeamModel, drive, out: str | Path, form: str = "impl
                       + _layout_header(model, drive, gen, name) + "\n".join(decls) + "\n#endif\n")
     paths.append(header)
     return paths
-
-
-def compile_library(sources: list[Path], target: Path, compiler: str) -> Path:
-    """Compile the ``_dae.c`` / ``_jac.c`` sources into the shared library ``target``."""
-    objs = []
-    for src in sources:
-        if src.suffix != ".c":
-            continue
-        flag = FLAGS["jac"] if src.stem.endswith("_jac") else FLAGS["dae"]
-        obj = src.with_suffix(".o")
-        subprocess.run([compiler, flag, "-fPIC", "-c", str(src), "-o", str(obj)], check=True,
-                       capture_output=True, text=True)
-        objs.append(str(obj))
-    tmp = target.with_suffix(f".{os.getpid()}.tmp")
-    subprocess.run([compiler, "-shared", *objs, "-o", str(tmp), "-lm"], check=True, capture_output=True, text=True)
-    os.replace(tmp, target)                      # atomic: concurrent runs never see half a file
-    return target
 
 
 @dataclasses.dataclass(frozen=True)

@@ -228,6 +228,7 @@ def build_dae(model: HubBeamModel, drive, form: str = "implicit", running_sums: 
             alg = res[n - n_a:]
         else:
             z, res, alg, syms = _chained_equations(eom, q, qd, qdd, a, u, pm, n - n_a, X)
+        alg = alg / model.stiffness_scale      # see HubBeamModel.stiffness_scale
         # the basis orders its coordinates field by field (A, then B): banded once interleaved
         cells = (CO, given.ci, ce.blocks) if ce is not None else None
         order = _banded_order(alg, z, ca.vertcat(q[n - n_a:], qd[n - n_a:]), n_a, cells)
@@ -355,7 +356,14 @@ def _banded_order(alg, z, qv, n_a: int, cells=None) -> np.ndarray:
     S, Sqv = pattern(z), pattern(qv)
     S[:, :n_a] = S[:, :n_a] + Sqv[:, :n_a] + Sqv[:, n_a:]
     S = (S + S.T).tocsr()
-    return np.asarray(reverse_cuthill_mckee(S, symmetric_mode=True), dtype=int)
+    # the hub's acceleration (an applied torque) couples to every other one: a node adjacent
+    # to all would put them all in one level of the breadth-first search, and the band is lost
+    # (FEM 120: factors 8.6 times the matrix instead of 1.5). It goes last, out of the search.
+    degree = np.diff(S.indptr)
+    dense = np.flatnonzero(degree > max(16, 10 * np.sqrt(S.shape[0])))
+    keep = np.setdiff1d(np.arange(S.shape[0]), dense)
+    order = keep[reverse_cuthill_mckee(S[keep][:, keep].tocsr(), symmetric_mode=True)]
+    return np.r_[order, dense].astype(int)
 
 
 def _pattern(sp: ca.Sparsity):

@@ -75,6 +75,9 @@ class HubBeamModel:
         self.derive_s = time.perf_counter() - start
         #: what is built from the derivation (DAEs, integrators, libraries): shared by :meth:`with_beam`
         self.cache: dict = {}
+        #: the stiffness the implicit form divides its equations by (:func:`stiffness_scale` of the
+        #: beam derived for; kept by :meth:`with_beam`, so that one DAE serves every beam)
+        self.stiffness_scale = stiffness_scale(beam, basis)
 
     @property
     def parameter_names(self) -> tuple[str, ...]:
@@ -175,3 +178,24 @@ def rigid_state(model: HubBeamModel, theta: float = 0.0, omega: float = 0.0) -> 
     q, qd = np.zeros(model.n), np.zeros(model.n)
     q[0], qd[0] = theta, omega
     return q, qd
+
+
+def stiffness_scale(beam: Beam, basis: ShapeBasis) -> float:
+    """The largest of ``E S / h`` and ``E I / h^3`` on the shortest cell ``h``: the order of the
+    largest entry of ``dalg/dq``, by which the implicit form (:mod:`symbeam.dae`) divides its
+    algebraic equations.
+
+    A scaling of equations changes no solution, only the Newton matrix of IDAS,
+    ``[[-cj I, I, 0], [0, -cj I, I], [dalg/dq, dalg/dq', dalg/dz]]``, which CasADi's csparse
+    factorises in its natural order, preferring the diagonal unless it is below ``1e-8`` of its
+    column: unscaled, a column of ``q`` whose stiffness exceeds ``1e8 cj`` pivots off its
+    diagonal and the factors fill in (FEM 800 elements at ``cj = 10``: 27 s a factorisation
+    instead of 2 ms; a 0.1 s spin-up on FEM 2,000 elements did not end in 40 minutes, scaled it
+    takes 30 s). Any value within a few orders of this one does as well.
+
+    >>> from symbeam import Beam, HermiteFEM
+    >>> f"{stiffness_scale(Beam.named('wu-haug'), HermiteFEM(10, 8.0)):.3g}"   # E S / h, h = 0.8 m
+    '6.29e+06'
+    """
+    h = float(np.diff(basis.breakpoints).min())
+    return max(beam.E * beam.S / h, beam.E * beam.I / h**3, 1.0)

@@ -51,18 +51,13 @@ def mass_matrix_at(eom, q0, qd0, pm, cache: dict) -> scipy.sparse.csc_matrix:
     n = eom.n
     key = ("mass_colouring", eom.mass_times.__hash__())
     if key not in cache:
-        f = eom.mass_times
-        ins = [ca.SX.sym(name, f.sparsity_in(i)) for i, name in enumerate(f.name_in())]
-        rows, cols = ca.jacobian_sparsity(f(*ins), ins[2]).get_triplet()
-        S = scipy.sparse.csr_matrix((np.ones(len(rows)), (rows, cols)), shape=(n, n))
-        rest = S[1:]
-        conflicts = (rest.T @ rest).tocsr()
-        colour = np.full(n, -1)
-        for j in range(n):
-            taken = set(colour[conflicts.indices[conflicts.indptr[j]:conflicts.indptr[j + 1]]])
-            colour[j] = next(c for c in range(n) if c not in taken)
-        cache[key] = (f, np.asarray(rows), np.asarray(cols), colour)
-    _, rows, cols, colour = cache[key]
+        cache[key] = _colouring(eom.mass_times, n)
+    if cache[key] is None:                   # dense (the wc models): one product a column, in blocks
+        blocks = [np.arange(j, min(j + 256, n)) for j in range(0, n, 256)]
+        M = np.vstack([evaluate_columns(eom.mass_times, np.tile(q0, (len(b), 1)), np.tile(qd0, (len(b), 1)),
+                                        np.eye(n)[b], np.tile(pm, (len(b), 1)), cache=cache)[0] for b in blocks])
+        return scipy.sparse.csc_matrix(M.T)
+    rows, cols, colour = cache[key]
     k = colour.max() + 1
     seeds = np.zeros((k, n))
     seeds[colour, np.arange(n)] = 1.0
@@ -74,3 +69,22 @@ def mass_matrix_at(eom, q0, qd0, pm, cache: dict) -> scipy.sparse.csc_matrix:
     first = products[colour[0]]                        # column 0, and by symmetry row 0
     M[0, :] = first
     return M.tocsc()
+
+
+def _colouring(mass_times: ca.Function, n: int):
+    """The pattern of ``M`` (rows, columns) and a colour a column, no two columns of one colour
+    sharing a row below the first; ``None`` for a dense ``M`` (over a quarter of its entries),
+    whose pattern and colouring would cost more than the products."""
+    ins = [ca.SX.sym(name, mass_times.sparsity_in(i)) for i, name in enumerate(mass_times.name_in())]
+    pattern = ca.jacobian_sparsity(mass_times(*ins), ins[2])
+    if pattern.nnz() > n * n // 4:
+        return None
+    rows, cols = pattern.get_triplet()
+    S = scipy.sparse.csr_matrix((np.ones(len(rows)), (rows, cols)), shape=(n, n))
+    rest = S[1:]
+    conflicts = (rest.T @ rest).tocsr()
+    colour = np.full(n, -1)
+    for j in range(n):
+        taken = set(colour[conflicts.indices[conflicts.indptr[j]:conflicts.indptr[j + 1]]])
+        colour[j] = next(c for c in range(n) if c not in taken)
+    return np.asarray(rows), np.asarray(cols), colour

@@ -176,6 +176,35 @@ def test_shape_functions_are_stored_sparsely(basis):
         assert np.array_equal(small.transverse_sparse(xs, d).toarray(), small.transverse(xs, d))
 
 
+
+@pytest.mark.parametrize("basis,size,torque", [("fem", 100, False), ("nspim", 200, False), ("fem", 40, True),
+                                               ("amm", 6, False)])
+def test_the_newton_matrix_factorises_without_fill_at_any_step_size(basis, size, torque):
+    """IDAS's Newton matrix ``[[-cj I, I, 0], [0, -cj I, I], [dalg/dq, dalg/dq', dalg/dz]]``
+    factorised as CasADi's csparse does (natural order, the diagonal preferred down to 1e-8 of
+    its column; SuperLU with those settings here): its factors are hardly larger than the
+    matrix from tiny to long steps. Unscaled equations (stiffness entries above 1e8 cj) pivot off
+    the diagonal and fill in (a spin-up on FEM 2,000 elements never ended); a hub acceleration
+    ordered among the others (an applied torque couples it to all) spreads the band."""
+    import casadi as ca
+    import scipy.sparse as sps
+    from scipy.sparse.linalg import splu
+    from symbeam.dae import system
+    model = HubBeamModel.build(basis, size, Beam.named("wu-haug"), "exact")
+    drive = SineTorque(10.0, 10.0) if torque else SpinUp(4.0, 15.0)
+    s = system(model, drive)
+    d = s.dae
+    J = ca.Function("J", [d["x"], d["z"], d["p"], d["t"]],
+                    [ca.jacobian(ca.vertcat(d["ode"], d["alg"]), ca.vertcat(d["x"], d["z"]))])
+    x0 = np.random.default_rng(3).normal(0.0, 1e-3, s.n_x) * s.x_scale
+    A = J(x0, np.zeros(s.n_z), s.parameters(model, drive), 0.5)
+    rows, cols = A.sparsity().get_triplet()
+    A = sps.csc_matrix((np.array(A.nonzeros()).ravel(), (rows, cols)), shape=A.shape)
+    for cj in (0.1, 10.0, 1e5):
+        B = (A - sps.diags(np.r_[np.full(s.n_x, cj), np.zeros(s.n_z)])).tocsc()
+        lu = splu(B, permc_spec="NATURAL", diag_pivot_thresh=1e-8, options={"SymmetricMode": False})
+        assert (lu.L.nnz + lu.U.nnz) / B.nnz < 2.0, cj
+
 def test_impossible_sizes_are_refused_up_front_with_an_estimate(monkeypatch):
     monkeypatch.setenv("SYMBEAM_MEMORY_GIB", "1")
     with pytest.raises(ValueError, match=r"GiB needed"):

@@ -34,7 +34,7 @@ int dae_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, ca
 #define dae_SZ_ARG 10
 #define dae_SZ_RES 8
 #define dae_SZ_IW 0
-#define dae_SZ_W 2193
+#define dae_SZ_W 872
 int rhs(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
 int rhs_checkout(void);
 void rhs_release(int mem);
@@ -52,7 +52,7 @@ int rhs_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, ca
 #define rhs_SZ_ARG 13
 #define rhs_SZ_RES 9
 #define rhs_SZ_IW 0
-#define rhs_SZ_W 2366
+#define rhs_SZ_W 1045
 int tip(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
 int tip_checkout(void);
 void tip_release(int mem);
@@ -70,7 +70,7 @@ int tip_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, ca
 #define tip_SZ_ARG 12
 #define tip_SZ_RES 18
 #define tip_SZ_IW 0
-#define tip_SZ_W 2289
+#define tip_SZ_W 968
 int work_rate(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
 int work_rate_checkout(void);
 void work_rate_release(int mem);
@@ -88,25 +88,7 @@ int work_rate_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_
 #define work_rate_SZ_ARG 13
 #define work_rate_SZ_RES 9
 #define work_rate_SZ_IW 0
-#define work_rate_SZ_W 2285
-int readout(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
-int readout_checkout(void);
-void readout_release(int mem);
-void readout_incref(void);
-void readout_decref(void);
-casadi_int readout_n_in(void);
-casadi_int readout_n_out(void);
-casadi_real readout_default_in(casadi_int i);
-const char* readout_name_in(casadi_int i);
-const char* readout_name_out(casadi_int i);
-const casadi_int* readout_sparsity_in(casadi_int i);
-const casadi_int* readout_sparsity_out(casadi_int i);
-int readout_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-int readout_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-#define readout_SZ_ARG 9
-#define readout_SZ_RES 15
-#define readout_SZ_IW 0
-#define readout_SZ_W 2193
+#define work_rate_SZ_W 964
 void nspim21_dae__casadi_version(int* major, int* minor, int* patch);
 int nspim21_dae__casadi_int_size(void);
 int nspim21_dae__casadi_real_size(void);

@@ -34,7 +34,7 @@ int jac_dae_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw
 #define jac_dae_SZ_ARG 19
 #define jac_dae_SZ_RES 28
 #define jac_dae_SZ_IW 82
-#define jac_dae_SZ_W 19968
+#define jac_dae_SZ_W 16595
 int rhs_jac(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
 int rhs_jac_checkout(void);
 void rhs_jac_release(int mem);
@@ -52,7 +52,7 @@ int rhs_jac_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw
 #define rhs_jac_SZ_ARG 13
 #define rhs_jac_SZ_RES 9
 #define rhs_jac_SZ_IW 82
-#define rhs_jac_SZ_W 24737
+#define rhs_jac_SZ_W 21344
 void nspim21_jac__casadi_version(int* major, int* minor, int* patch);
 int nspim21_jac__casadi_int_size(void);
 int nspim21_jac__casadi_real_size(void);

@@ -1,0 +1,52 @@
+"""The C compiler: found on the ``PATH``, run on the generated translation units side by side.
+
+The generated sources (:mod:`symbeam.codegen`) come in three translation units, each compiled
+by its own compiler process at the same time: ``_dae.c`` (the equations, evaluated at every
+step and Newton iteration) with ``-O1``, ``_jac.c`` (their Jacobian, evaluated when the
+integrator refreshes its Newton matrix) and ``_out.c`` (the readout, once a run) with ``-O0``.
+"""
+
+from __future__ import annotations
+
+import os
+import shutil
+import subprocess
+from pathlib import Path
+
+#: Optimisation flags of the translation units: the equations, their Jacobian, the readout.
+FLAGS = {"dae": "-O1", "jac": "-O0", "out": "-O0"}
+
+
+def find_compiler() -> str | None:
+    """The C compiler: ``$CC`` if set, else the first of ``cc``, ``gcc``, ``clang`` on the PATH."""
+    for name in ([os.environ["CC"]] if os.environ.get("CC") else []) + ["cc", "gcc", "clang"]:
+        path = shutil.which(name.split()[0])
+        if path:
+            return path
+    return None
+
+
+def compile_library(sources: list[Path], target: Path, compiler: str) -> Path:
+    """Compile the ``_dae.c`` / ``_jac.c`` / ``_out.c`` sources (side by side, one compiler
+    process each) into the shared library ``target``."""
+    jobs = []
+    for src in sources:
+        if src.suffix != ".c":
+            continue
+        cmd = [compiler, FLAGS[src.stem.rsplit("_", 1)[-1]], "-fPIC", "-c", str(src), "-o", str(src.with_suffix(".o"))]
+        jobs.append((cmd, subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)))
+    try:
+        for cmd, job in jobs:
+            out, err = job.communicate()
+            if job.returncode:
+                raise subprocess.CalledProcessError(job.returncode, cmd, out, err)
+    finally:
+        for _, job in jobs:                      # an interrupt or a failure leaves no compiler running
+            if job.poll() is None:
+                job.kill()
+                job.wait()
+    objs = [cmd[-1] for cmd, _ in jobs]
+    tmp = target.with_suffix(f".{os.getpid()}.tmp")
+    subprocess.run([compiler, "-shared", *objs, "-o", str(tmp), "-lm"], check=True, capture_output=True, text=True)
+    os.replace(tmp, target)                      # atomic: concurrent runs never see half a file
+    return target
