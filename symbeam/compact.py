@@ -26,7 +26,7 @@ import casadi as ca
 import numpy as np
 import scipy.sparse as sp
 
-from .bases.base import ShapeBasis, sparse_dm
+from .bases.base import CentrelineStrains, ShapeBasis, sparse_dm
 from .beam import PARAMETERS, BeamSymbols
 from .energies import quadrature
 
@@ -139,8 +139,14 @@ def compact_equations(basis: ShapeBasis, length: float, coupling: str) -> Compac
     pts = [np.arange(j * npc, (j + 1) * npc) for j in range(n_cells)]
     tot_subs = [total[j].indices for j in range(n_cells)]
     part_subs = [np.concatenate([partial[k].indices for k in r]) for r in pts]
-    cols1 = _local_dofs([phi1], [[r] for r in pts])
-    cols2 = _local_dofs([phi2, slope, slope], [[r, t, s] for r, t, s in zip(pts, tot_subs, part_subs)])
+    # the exact strains of a basis with the generic ones (Gauss points in the cells) go in the cells
+    in_cells = coupling == "exact" and type(basis).centreline_strains is ShapeBasis.centreline_strains
+    xs, ws, _ = basis.strain_quadrature() if in_cells else (np.zeros(0), np.zeros(0), None)
+    nsp = len(xs) // n_cells
+    spts = [np.arange(j * nsp, (j + 1) * nsp) for j in range(n_cells)]
+    D1, D2 = (([f(xs, d).toarray() for d in (1, 2)] if in_cells else []) for f in (basis.axial_sparse, basis.transverse_sparse))
+    cols1 = _local_dofs([phi1, *D1], [[r, t, t] for r, t in zip(pts, spts)])
+    cols2 = _local_dofs([phi2, slope, slope, *D2], [[r, t, s, u, u] for r, t, s, u in zip(pts, tot_subs, part_subs, spts)])
     la, lb = max(len(c) for c in cols1), max(len(c) for c in cols2)
     data = [np.stack([quad.x[r] for r in pts], 1), np.stack([quad.w[r] for r in pts], 1),
             np.stack([_local(phi1, r, c, la) for r, c in zip(pts, cols1)], 1),
@@ -150,7 +156,9 @@ def compact_equations(basis: ShapeBasis, length: float, coupling: str) -> Compac
                  np.stack([np.concatenate([partial[k].data for k in r]) for r in pts], 1),
                  np.stack([_local(slope, s, c, lb) for s, c in zip(tot_subs, cols2)], 1),
                  np.stack([total[j].data for j in range(n_cells)], 1)]
-    cell, cell_jac, cell_jac_sp, energy = _cell_function(npc, ns, la, lb, with_wc)
+    strain_data = [np.stack([ws[r] for r in spts], 1)] + [np.stack([_local(m, r, c, n_loc) for r, c in zip(spts, cols)], 1)
+                                                         for ms, cols, n_loc in ((D1, cols1, la), (D2, cols2, lb)) for m in ms]
+    cell, cell_jac, cell_jac_sp, energy = _cell_function(npc, ns, la, lb, with_wc, nsp)
     G1, G2 = sparse_dm(_gather(cols1, la, nA)), sparse_dm(_gather(cols2, lb, nB))
 
     X = ca.SX
@@ -170,14 +178,17 @@ def compact_equations(basis: ShapeBasis, length: float, coupling: str) -> Compac
         args += [c, cd, cdd, sigma]
     args += [u, P]
     names = ["q", "qd", "qdd"] + (["c", "cd", "cdd", "sigma"] if with_wc else []) + ["u", "p"]
-    CI = ca.vertcat(*[v if v.size2() == n_cells else ca.repmat(v, 1, n_cells) for v in ins + [params]])
-    DATA = ca.DM(np.vstack(data))
+    stiffness = [ca.vertcat(beam.ES, beam.EI)] if nsp else []
+    CI = ca.vertcat(*[v if v.size2() == n_cells else ca.repmat(v, 1, n_cells) for v in ins + [params] + stiffness])
+    DATA = ca.DM(np.vstack(data + (strain_data if nsp else [])))
     CO = X.sym("co", cell.nnz_out(0), n_cells)
     rq = CO[:1 + la + lb, :]
     res = ca.vertcat(ca.sum2(rq[0, :]), ca.mtimes(G1.T, ca.vec(rq[1:1 + la, :])),
                      ca.mtimes(G2.T, ca.vec(rq[1 + la:, :])))
     res[0] += beam.hub_inertia * qdd[0]
-    res = res + _strain_gradient(basis, coupling, A, B, beam) - ca.vertcat(u, X(nA + nB, 1))
+    if not nsp:
+        res = res + _strain_gradient(basis, coupling, A, B, beam)
+    res = res - ca.vertcat(u, X(nA + nB, 1))
     outs, out_names = [res], ["res"]
     if with_wc:
         k = 1 + la + lb
@@ -187,9 +198,10 @@ def compact_equations(basis: ShapeBasis, length: float, coupling: str) -> Compac
     cells = cell.map(n_cells)
     closed = given.call(args + [_each(cell, [CI, DATA], n_cells)[0]])[:-1]
     equations = ca.Function("chained" if with_wc else "residual", args, closed, names, out_names)
-    outputs = _outputs(basis, coupling, energy, q, qd, P, beam, local, (G1, G2, la, lb, n_cells), data)
+    layout = (G1, G2, la, lb, n_cells, strain_data if nsp else None)
+    outputs = _outputs(basis, coupling, energy, q, qd, P, beam, local, layout, data)
     staged = lambda q, qd, P, stages: _outputs(basis, coupling, energy, q, qd, P, BeamSymbols.of(length, P), local,
-                                               (G1, G2, la, lb, n_cells), data, stages)
+                                               layout, data, stages)
     return CompactEquations(staged_outputs=staged, residual=None if with_wc else equations, chained=equations if with_wc else None,
                             outputs=outputs, given_cells=given, cells=cells, cell=cell, cell_jacobian=cell_jac.map(n_cells),
                             blocks=ca.diagcat(*[cell_jac_sp] * n_cells), data=DATA)
@@ -208,7 +220,7 @@ def _outputs(basis, coupling, energy, q, qd, P, beam, local, layout, data, stage
     """The readout channels from cells: ``T`` and the angular momentum summed over the cells
     (the running integrals from the cells' increments), ``V`` and the tip motion; as a
     Function (cells by call nodes), or with ``stages`` the expressions with the cells staged."""
-    G1, G2, la, lb, n_cells = layout
+    G1, G2, la, lb, n_cells, strain_data = layout
     each = (lambda f, args, n: stages.apply(f, args)) if stages is not None else _each
     nA = basis.n_axial
     A, B, Ad, Bd = q[1:1 + nA], q[1 + nA:], qd[1:1 + nA], qd[1 + nA:]
@@ -226,7 +238,11 @@ def _outputs(basis, coupling, energy, q, qd, P, beam, local, layout, data, stage
     kinetic = 0.5 * beam.hub_inertia * qd[0] ** 2 + ca.sum2(T)
     momentum = beam.hub_inertia * qd[0] + ca.sum2(H)
     tip = sparse_dm(basis.transverse(end))
-    strain = _strain_energy(basis, coupling, A, B, beam)
+    if strain_data is None:
+        strain = _strain_energy(basis, coupling, A, B, beam)
+    else:                                # the exact strains in the cells (the last cell function)
+        strain = ca.sum2(each(energy[-1], [ins[1], ins[2], ca.vertcat(beam.ES, beam.EI)]
+                              + [ca.DM(d) for d in strain_data], n_cells)[0])
     outs = [tip_ux, ca.mtimes(tip, B), ca.mtimes(tip, Bd), kinetic, strain, momentum]
     if stages is not None:
         return outs
@@ -264,8 +280,9 @@ def _strain_energy(basis: ShapeBasis, coupling: str, A, B, beam):
     return 0.5 * beam.ES * ca.dot(A, ca.mtimes(K1, A)) + 0.5 * beam.EI * ca.dot(B, ca.mtimes(K2, B))
 
 
-def _cell_function(npc: int, ns: int, la: int, lb: int, with_wc: bool) -> tuple:
-    """Lagrange's equations of one generic cell (its kinetic energy ``T_j``), by AD.
+def _cell_function(npc: int, ns: int, la: int, lb: int, with_wc: bool, nsp: int = 0) -> tuple:
+    """Lagrange's equations of one generic cell (its kinetic energy ``T_j`` and, with ``nsp``
+    strain points, the exact model's strain energy ``V_j`` there), by AD.
 
     Inputs: the hub rate and acceleration, the cell's local coordinates, rates and
     accelerations, (with ``wc``) the running integral at the cell's start with its two rates
@@ -274,6 +291,8 @@ def _cell_function(npc: int, ns: int, la: int, lb: int, with_wc: bool) -> tuple:
     Outputs: ``E_(theta, a, b)[T_j]`` (plus ``d(sigma inc_j)/d(a, b)``) and, with ``wc``,
     ``E_c[T_j]``, the increment ``inc_j`` and its two rates. Also returns the readout's cell
     functions: ``T_j`` with ``dT_j/dtheta'`` and (with ``wc``) ``inc_j`` with its rate.
+    With ``nsp``: the inputs end with ``(E S, E I)``, the data with the strain points' weights
+    and the first and second derivatives of the local functions there (axial, then transverse).
     """
     S = ca.SX.sym
     thd, a, b, ad, bd, thdd, add, bdd = (S("thd"), S("a", la), S("b", lb), S("ad", la), S("bd", lb), S("thdd"),
@@ -308,13 +327,19 @@ def _cell_function(npc: int, ns: int, la: int, lb: int, with_wc: bool) -> tuple:
     T = 0.5 * rhoS * ca.dot(w, speed2)
     rq = ca.jtimes(ca.gradient(T, Qd), Z, Zd) - ca.gradient(T, Q)
     outs, out_names = [], ["rq"]
+    stiff, sdata = S("stiff", 2 if nsp else 0), []
+    if nsp:
+        sdata = [S("ws", nsp), S("D1a", nsp * la), S("D2a", nsp * la), S("D1b", nsp * lb), S("D2b", nsp * lb)]
+        at = lambda D, v: ca.mtimes(ca.reshape(D, nsp, v.numel()), v)
+        strains = CentrelineStrains.at_points(at(sdata[1], a), at(sdata[2], a), at(sdata[3], b), at(sdata[4], b), sdata[0])
+        rq = rq + ca.gradient(strains.energy(stiff[0], stiff[1]), Q)
     if with_wc:
         rq = rq + ca.gradient(sig * inc, Q)
         Ec = ca.jtimes(ca.gradient(T, cbd), Z, Zd) - ca.gradient(T, cb)
         dinc = ca.jtimes(inc, b, bd)
         ddinc = ca.jtimes(dinc, ca.vertcat(b, bd), ca.vertcat(bd, bdd))
         outs, out_names = [Ec, inc, dinc, ddinc], ["rq", "Ec", "inc", "dinc", "ddinc"]
-    ci, d, co = ca.vertcat(*ins, params), ca.vertcat(*data), ca.vertcat(rq, *outs)
+    ci, d, co = ca.vertcat(*ins, params, stiff), ca.vertcat(*data, *sdata), ca.vertcat(rq, *outs)
     opts = {"never_inline": True}
     cell = ca.Function("cell", [ci, d], [co], ["ci", "data"], ["co"], opts)
     J = ca.jacobian(co, ci)
@@ -326,4 +351,7 @@ def _cell_function(npc: int, ns: int, la: int, lb: int, with_wc: bool) -> tuple:
     if with_wc:
         energy.append(ca.Function("cell_increment", [b, bd, St, Wt], [inc, dinc], ["b", "bd", "St", "Wt"],
                                   ["inc", "dinc"], opts))
+    if nsp:
+        energy.append(ca.Function("cell_strain", [a, b, stiff, *sdata], [strains.energy(stiff[0], stiff[1])],
+                                  ["a", "b", "stiff", "ws", "D1a", "D2a", "D1b", "D2b"], ["V"], opts))
     return cell, jac, J.sparsity(), energy

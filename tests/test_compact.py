@@ -17,7 +17,8 @@ def _rel(a, b) -> float:
 
 
 @pytest.mark.parametrize("basis,size,coupling", [("nspim", 6, "full"), ("fem", 3, "full"), ("amm", 3, "full"),
-                                                 ("nspim", 6, "exact"), ("fem", 3, "exact"), ("amm", 3, "zero")])
+                                                 ("nspim", 6, "exact"), ("fem", 3, "exact"), ("amm", 3, "exact"),
+                                                 ("amm", 3, "zero")])
 def test_cells_give_the_lagrange_equations_of_the_whole_beam(basis, size, coupling):
     """Residual (or the equations in running sums) and readout channels at random states, the
     cells' against the derivation on the whole kinetic energy."""

@@ -142,10 +142,7 @@ class ShapeBasis(abc.ABC):
         x, w, _ = self.strain_quadrature()
         u1p, u1pp = (ca.mtimes(sparse_dm(self.axial_sparse(x, d)), A) for d in (1, 2))
         u2p, u2pp = (ca.mtimes(sparse_dm(self.transverse_sparse(x, d)), B) for d in (1, 2))
-        px, py = 1 + u1p, u2p
-        stretch2 = px**2 + py**2
-        return CentrelineStrains(eps=ca.sqrt(stretch2) - 1, eps_weights=w,
-                                 kappa=(px * u2pp - py * u1pp) / stretch2, kappa_weights=w)
+        return CentrelineStrains.at_points(u1p, u1pp, u2p, u2pp, w)
 
     def strain_quadrature(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Gauss rule of :meth:`centreline_strains`: ``2p + 2`` exact for a polynomial basis of
@@ -275,9 +272,17 @@ class CentrelineStrains:
     kappa: ca.SX
     kappa_weights: np.ndarray
 
+    @classmethod
+    def at_points(cls, u1p, u1pp, u2p, u2pp, w) -> "CentrelineStrains":
+        """The exact strains from the first and second derivatives of both fields at points of
+        weights ``w`` (:meth:`ShapeBasis.centreline_strains`)."""
+        px, py = 1 + u1p, u2p
+        stretch2 = px**2 + py**2
+        return cls(eps=ca.sqrt(stretch2) - 1, eps_weights=w, kappa=(px * u2pp - py * u1pp) / stretch2, kappa_weights=w)
+
     def energy(self, EA: float, EI: float) -> ca.SX:
-        return 0.5 * EA * ca.dot(ca.DM(self.eps_weights), self.eps**2) \
-            + 0.5 * EI * ca.dot(ca.DM(self.kappa_weights), self.kappa**2)
+        w_eps, w_kappa = (w if isinstance(w, ca.SX) else ca.DM(w) for w in (self.eps_weights, self.kappa_weights))
+        return 0.5 * EA * ca.dot(w_eps, self.eps**2) + 0.5 * EI * ca.dot(w_kappa, self.kappa**2)
 
 
 def sparse_dm(a) -> ca.DM:
