@@ -72,13 +72,22 @@ MUTATIONS = [
      "tol[first:first + model.basis.n_axial] *= AXIAL_RATE_TOLERANCE", "tol[1:1 + model.basis.n_axial] *= AXIAL_RATE_TOLERANCE"),
     ("reduction without the foreshortening shapes", "symbeam/bases/projected.py",
      "self.U = self._with_foreshortening(self.U, V)", "pass"),
+    # large meshes and the equations assembled from cells
+    ("implicit equations unscaled", "symbeam/dae.py", "alg = alg / model.stiffness_scale", "alg = alg / 1.0"),
+    ("hub acceleration inside the Cuthill-McKee search", "symbeam/dae.py", "return np.r_[order, dense].astype(int)",
+     "return np.asarray(reverse_cuthill_mckee(S, symmetric_mode=True), dtype=int)"),
+    ("start mass matrix without its hub row", "symbeam/start.py", "    M[0, :] = first\n", "    pass\n"),
+    ("cell strain energy with the wrong sign", "symbeam/compact.py",
+     "rq = rq + ca.gradient(strains.energy(stiff[0], stiff[1]), Q)", "rq = rq - ca.gradient(strains.energy(stiff[0], stiff[1]), Q)"),
 ]
 
 #: The fast subset (no code generation, no examples of the paper's long runs, no pools).
 OLD = ["tests/test_dynamics.py", "tests/test_static.py", "tests/test_bases.py", "tests/test_modal.py",
        "tests/test_optimize.py"]
 NEW = OLD + ["tests/test_channels.py", "tests/test_properties.py", "tests/test_exact.py",
-             "tests/test_solver_accuracy.py"]
+             "tests/test_solver_accuracy.py", "tests/test_compact.py",
+             "tests/test_reliability.py::test_the_newton_matrix_factorises_without_fill_at_any_step_size",
+             "tests/test_reliability.py::test_the_start_mass_matrix_is_the_hessian_of_the_kinetic_energy"]
 
 
 def run(tests: list[str], mutation=None) -> tuple[bool, float, str]:
@@ -107,6 +116,7 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--old", action="store_true", help="only the tests that predate the channel tests")
     ap.add_argument("--only", help="run the mutations whose name contains this text")
+    ap.add_argument("--out", help="the JSON to write (default benchmarks/mutations.json)")
     args = ap.parse_args(argv)
     tests = OLD if args.old else NEW
     failed, seconds, first = run(tests)
@@ -123,7 +133,7 @@ def main(argv=None) -> int:
         print(f"{'killed ' if killed else 'SURVIVED'} {seconds:6.1f} s  {m[0]:42s} {first}", flush=True)
     n = sum(r["killed"] for r in rows)
     print(f"{n}/{len(rows)} killed ({'old' if args.old else 'new'} subset: {' '.join(tests)})")
-    out = ROOT / "benchmarks" / f"mutations{'_old' if args.old else ''}.json"
+    out = Path(args.out) if args.out else ROOT / "benchmarks" / f"mutations{'_old' if args.old else ''}.json"
     out.write_text(json.dumps({"tests": tests, "rows": rows, "killed": n, "total": len(rows)}, indent=1))
     return 0
 

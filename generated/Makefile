@@ -4,11 +4,10 @@
 MODEL ?= nspim21
 CC ?= cc
 
-spinup: main.c $(MODEL)/$(MODEL)_dae.c $(MODEL)/$(MODEL)_jac.c $(MODEL)/$(MODEL)_out.c
+spinup: main.c $(MODEL)/$(MODEL)_dae.c $(MODEL)/$(MODEL)_jac.c
 	$(CC) -O2 -c $(MODEL)/$(MODEL)_dae.c -o $(MODEL)_dae.o
 	$(CC) -O0 -c $(MODEL)/$(MODEL)_jac.c -o $(MODEL)_jac.o
-	$(CC) -O0 -c $(MODEL)/$(MODEL)_out.c -o $(MODEL)_out.o
-	$(CC) -O2 -I$(MODEL) -DMODEL_HEADER='"$(MODEL).h"' main.c $(MODEL)_dae.o $(MODEL)_jac.o $(MODEL)_out.o -lm -o $@
+	$(CC) -O2 -I$(MODEL) -DMODEL_HEADER='"$(MODEL).h"' main.c $(MODEL)_dae.o $(MODEL)_jac.o -lm -o $@
 
 run: spinup
 	./spinup 1.0 1e-3

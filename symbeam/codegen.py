@@ -22,10 +22,10 @@ grows linearly with the DOFs. The explicit library also exports ``rhs(t, x, p) -
 ``rhs_jac(t, x, p) -> J`` (dense) and ``tip(t, x, p) -> (tip_ux, tip_uy, tip_vy)`` for use
 from plain C (see ``generated/``).
 
-Each goes into its own translation unit (``_dae.c``, ``_jac.c``, ``_out.c``), compiled side
-by side, one process each: ``dae`` with ``-O1`` (as fast as ``-O2`` on the equations assembled
-from cells, measured, and half the compile time); the Jacobian, evaluated only when the
-integrator refreshes its Newton matrix, and the readout, evaluated once a run, with ``-O0``.
+They go into two translation units, compiled side by side (:mod:`symbeam.compiler`):
+``_dae.c``, the equations, with ``-O1`` (as fast as ``-O2`` on the equations assembled from
+cells, measured, and half the compile time); ``_jac.c``, the Jacobian (evaluated only when the
+integrator refreshes its Newton matrix) and the readout (once a run), with ``-O0``.
 
 Compiled libraries are cached under ``$SYMBEAM_CACHE`` (default ``~/.cache/symbeam``) by a
 hash of the serialised equations, the compiler and its flags.
@@ -227,8 +227,8 @@ def _layout_header(model: HubBeamModel, drive, gen: GeneratedFunctions, name: st
 
 def write_sources(model: HubBeamModel, drive, out: str | Path, form: str = "implicit",
                   gen: GeneratedFunctions | None = None) -> list[Path]:
-    """Write ``<out>/<name>_dae.c``, ``<name>_jac.c``, ``<name>_out.c`` (the readout) and
-    ``<name>.h`` (``name`` = last part of ``out``).
+    """Write ``<out>/<name>_dae.c`` (the equations), ``<name>_jac.c`` (their Jacobian and the
+    readout) and ``<name>.h`` (``name`` = last part of ``out``).
 
     Returns the paths written. The header documents the state and parameter layout and
     declares every exported function.
@@ -238,9 +238,10 @@ def write_sources(model: HubBeamModel, drive, out: str | Path, form: str = "impl
     out.mkdir(parents=True, exist_ok=True)
     name = out.name.replace("-", "_")
     paths = []
+    # the readout (the prescribed drive's torque is the hub row of the equations) shares the
+    # cell functions the Jacobian is assembled from: written once, in the Jacobian's unit
     groups = (("dae", [gen.dae] + [h for h in gen.helpers if h.name() not in ("rhs_jac", "readout")]),
-              ("jac", [gen.jac] + [h for h in gen.helpers if h.name() == "rhs_jac"]),
-              ("out", [h for h in gen.helpers if h.name() == "readout"]))
+              ("jac", [gen.jac] + [h for h in gen.helpers if h.name() in ("rhs_jac", "readout")]))
     decls = []
     for part, funs in groups:
         fname = f"{name}_{part}.c"

@@ -139,9 +139,12 @@ def compact_equations(basis: ShapeBasis, length: float, coupling: str) -> Compac
     pts = [np.arange(j * npc, (j + 1) * npc) for j in range(n_cells)]
     tot_subs = [total[j].indices for j in range(n_cells)]
     part_subs = [np.concatenate([partial[k].indices for k in r]) for r in pts]
-    # the exact strains of a basis with the generic ones (Gauss points in the cells) go in the cells
+    # the exact strains of a basis with the generic ones (Gauss points in the cells) and local
+    # functions go in the cells (global ones, assumed modes, would repeat every function a cell)
     in_cells = coupling == "exact" and type(basis).centreline_strains is ShapeBasis.centreline_strains
     xs, ws, _ = basis.strain_quadrature() if in_cells else (np.zeros(0), np.zeros(0), None)
+    in_cells = in_cells and 2 * basis.transverse_sparse(xs).getnnz(axis=1).max() <= nB
+    xs, ws = (xs, ws) if in_cells else (np.zeros(0), np.zeros(0))
     nsp = len(xs) // n_cells
     spts = [np.arange(j * nsp, (j + 1) * nsp) for j in range(n_cells)]
     D1, D2 = (([f(xs, d).toarray() for d in (1, 2)] if in_cells else []) for f in (basis.axial_sparse, basis.transverse_sparse))

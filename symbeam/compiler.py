@@ -1,9 +1,9 @@
 """The C compiler: found on the ``PATH``, run on the generated translation units side by side.
 
-The generated sources (:mod:`symbeam.codegen`) come in three translation units, each compiled
-by its own compiler process at the same time: ``_dae.c`` (the equations, evaluated at every
-step and Newton iteration) with ``-O1``, ``_jac.c`` (their Jacobian, evaluated when the
-integrator refreshes its Newton matrix) and ``_out.c`` (the readout, once a run) with ``-O0``.
+The generated sources (:mod:`symbeam.codegen`) come in two translation units, each compiled by
+its own compiler process at the same time: ``_dae.c`` (the equations, evaluated at every step
+and Newton iteration) with ``-O1``, ``_jac.c`` (their Jacobian, evaluated when the integrator
+refreshes its Newton matrix, and the readout, once a run) with ``-O0``.
 """
 
 from __future__ import annotations
@@ -13,8 +13,8 @@ import shutil
 import subprocess
 from pathlib import Path
 
-#: Optimisation flags of the translation units: the equations, their Jacobian, the readout.
-FLAGS = {"dae": "-O1", "jac": "-O0", "out": "-O0"}
+#: Optimisation flags of the translation units: the equations; their Jacobian and the readout.
+FLAGS = {"dae": "-O1", "jac": "-O0"}
 
 
 def find_compiler() -> str | None:
@@ -27,8 +27,8 @@ def find_compiler() -> str | None:
 
 
 def compile_library(sources: list[Path], target: Path, compiler: str) -> Path:
-    """Compile the ``_dae.c`` / ``_jac.c`` / ``_out.c`` sources (side by side, one compiler
-    process each) into the shared library ``target``."""
+    """Compile the ``_dae.c`` and ``_jac.c`` sources (side by side, one compiler process each)
+    into the shared library ``target``."""
     jobs = []
     for src in sources:
         if src.suffix != ".c":

@@ -205,6 +205,21 @@ def test_the_newton_matrix_factorises_without_fill_at_any_step_size(basis, size,
         lu = splu(B, permc_spec="NATURAL", diag_pivot_thresh=1e-8, options={"SymmetricMode": False})
         assert (lu.L.nnz + lu.U.nnz) / B.nnz < 2.0, cj
 
+@pytest.mark.parametrize("basis,size,coupling", [("nspim", 30, "exact"), ("fem", 12, "exact"),
+                                                 ("nspim", 140, "full"), ("amm", 4, "first-order")])
+def test_the_start_mass_matrix_is_the_hessian_of_the_kinetic_energy(basis, size, coupling):
+    """The mass matrix of the consistent start, from a few products ``M v`` (a colouring of a
+    banded pattern; one a column, in blocks of 256, when dense: 279 DOFs of the full model),
+    equals ``d(dT/dq')/dq'`` formed by AD, at a deformed, moving state of a non-unit beam."""
+    from symbeam.start import mass_matrix_at
+    model = HubBeamModel.build(basis, size, Beam.named("wu-haug").replace(E=5e10, rho=2000.0, hub_radius=0.3), coupling)
+    eom, rng = model.equations, np.random.default_rng(8)
+    q, qd = rng.normal(0, 1e-2, model.n), rng.normal(0, 1e-1, model.n)
+    M = mass_matrix_at(eom, q, qd, model.parameter_values, {}).toarray()
+    ref = np.array(eom.mass_matrix(q, qd, model.parameter_values))
+    assert M.shape == ref.shape and np.abs(M - ref).max() <= 1e-12 * np.abs(ref).max()
+
+
 def test_impossible_sizes_are_refused_up_front_with_an_estimate(monkeypatch):
     monkeypatch.setenv("SYMBEAM_MEMORY_GIB", "1")
     with pytest.raises(ValueError, match=r"GiB needed"):

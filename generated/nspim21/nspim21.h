@@ -123,5 +123,4 @@
 #define SYMBEAM_P_TS 8
 #include "nspim21_dae.h"
 #include "nspim21_jac.h"
-#include "nspim21_out.h"
 #endif

@@ -53,6 +53,24 @@ int rhs_jac_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw
 #define rhs_jac_SZ_RES 9
 #define rhs_jac_SZ_IW 82
 #define rhs_jac_SZ_W 21344
+int readout(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
+int readout_checkout(void);
+void readout_release(int mem);
+void readout_incref(void);
+void readout_decref(void);
+casadi_int readout_n_in(void);
+casadi_int readout_n_out(void);
+casadi_real readout_default_in(casadi_int i);
+const char* readout_name_in(casadi_int i);
+const char* readout_name_out(casadi_int i);
+const casadi_int* readout_sparsity_in(casadi_int i);
+const casadi_int* readout_sparsity_out(casadi_int i);
+int readout_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+int readout_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+#define readout_SZ_ARG 9
+#define readout_SZ_RES 15
+#define readout_SZ_IW 0
+#define readout_SZ_W 872
 void nspim21_jac__casadi_version(int* major, int* minor, int* patch);
 int nspim21_jac__casadi_int_size(void);
 int nspim21_jac__casadi_real_size(void);

@@ -4,8 +4,8 @@ Example::
 
     symbeam codegen --basis nspim --nodes 21 --form explicit --out generated/nspim21
 
-writes ``nspim21_dae.c`` (the equations, ``-O2``), ``nspim21_jac.c`` (their Jacobian, ``-O0``),
-``nspim21_out.c`` (the readout) and ``nspim21.h`` (state and parameter layout, prototypes). ``--compile`` also builds the
+writes ``nspim21_dae.c`` (the equations, ``-O2``), ``nspim21_jac.c`` (their Jacobian and the
+readout, ``-O0``) and ``nspim21.h`` (state and parameter layout, prototypes). ``--compile`` also builds the
 shared library that :func:`symbeam.simulate.simulate` loads with ``compiled=True``.
 """
 
