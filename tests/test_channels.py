@@ -132,6 +132,22 @@ def test_chunked_and_unchunked_runs_agree(solver):
         assert np.abs(one[name] - many[name]).max() < 2e-5 * np.abs(one[name]).max(), name
 
 
+
+@pytest.mark.xfail(strict=True, reason="open defect: a restarted IDAS run of the exact model on FEM 40+ elements "
+                                       "collapses its step (mxstep at the first restart); unchunked runs are fine")
+def test_a_fine_exact_fem_mesh_restarts_in_chunks():
+    """FEM 40 elements, exact model, in two chunks (a run with progress has ten, the CLI twenty):
+    the restart at t = 0.1 s should follow the unchunked run to its tolerance. It does not yet:
+    IDAS falls to ~1e-11 s steps right after the restart and gives up (neither a first step of a
+    tenth of an output interval, nor the previous chunk's last step, nor accelerations made
+    consistent with the states at the restart cured FEM 40 over 1 s)."""
+    model = HubBeamModel.build("fem", 40, Beam.named("wu-haug"), "exact")
+    kw = dict(t_end=0.2, dt=0.01, progress=False)
+    kw["options"] = {"max_num_steps": 2000}                 # fail fast (a normal run takes ~60 steps)
+    one, many = (simulate(model, SpinUp(4.0, 15.0), chunks=c, **kw) for c in (1, 2))
+    assert np.abs(one["tip_uy"] - many["tip_uy"]).max() < 5e-8      # five times atol (1e-8 m)
+
+
 @pytest.mark.parametrize("make", [lambda L: NSPIM(41, L), lambda L: HermiteFEM(8, L), lambda L: AssumedModes(8, L)],
                          ids=["nspim", "fem", "amm"])
 def test_statics_on_non_unit_length_and_stiffness(make):
