@@ -140,7 +140,8 @@ def test_a_fine_exact_fem_mesh_restarts_in_chunks():
     the restart at t = 0.1 s should follow the unchunked run to its tolerance. It does not yet:
     IDAS falls to ~1e-11 s steps right after the restart and gives up (neither a first step of a
     tenth of an output interval, nor the previous chunk's last step, nor accelerations made
-    consistent with the states at the restart cured FEM 40 over 1 s)."""
+    consistent with the states at the restart cured FEM 40 over 1 s). CVODES (explicit form)
+    restarts the same run normally, so it is IDAS's handling of the algebraic variables."""
     model = HubBeamModel.build("fem", 40, Beam.named("wu-haug"), "exact")
     kw = dict(t_end=0.2, dt=0.01, progress=False)
     kw["options"] = {"max_num_steps": 2000}                 # fail fast (a normal run takes ~60 steps)
