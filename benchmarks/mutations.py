@@ -78,7 +78,7 @@ MUTATIONS = [
      "return np.asarray(reverse_cuthill_mckee(S, symmetric_mode=True), dtype=int)"),
     ("start mass matrix without its hub row", "symbeam/start.py", "    M[0, :] = first\n", "    pass\n"),
     ("cell strain energy with the wrong sign", "symbeam/compact.py",
-     "rq = rq + ca.gradient(strains.energy(stiff[0], stiff[1]), Q)", "rq = rq - ca.gradient(strains.energy(stiff[0], stiff[1]), Q)"),
+     "rq = rq + ca.gradient(V, Q)", "rq = rq - ca.gradient(V, Q)"),
 ]
 
 #: The fast subset (no code generation, no examples of the paper's long runs, no pools).

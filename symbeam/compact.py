@@ -139,15 +139,10 @@ def compact_equations(basis: ShapeBasis, length: float, coupling: str) -> Compac
     pts = [np.arange(j * npc, (j + 1) * npc) for j in range(n_cells)]
     tot_subs = [total[j].indices for j in range(n_cells)]
     part_subs = [np.concatenate([partial[k].indices for k in r]) for r in pts]
-    # the exact strains of a basis with the generic ones (Gauss points in the cells) and local
-    # functions go in the cells (global ones, assumed modes, would repeat every function a cell)
-    in_cells = coupling == "exact" and type(basis).centreline_strains is ShapeBasis.centreline_strains
-    xs, ws, _ = basis.strain_quadrature() if in_cells else (np.zeros(0), np.zeros(0), None)
-    in_cells = in_cells and 2 * basis.transverse_sparse(xs).getnnz(axis=1).max() <= nB
-    xs, ws = (xs, ws) if in_cells else (np.zeros(0), np.zeros(0))
+    xs, ws = _strain_points(basis, coupling)
     nsp = len(xs) // n_cells
     spts = [np.arange(j * nsp, (j + 1) * nsp) for j in range(n_cells)]
-    D1, D2 = (([f(xs, d).toarray() for d in (1, 2)] if in_cells else []) for f in (basis.axial_sparse, basis.transverse_sparse))
+    D1, D2 = ([f(xs, d).toarray() for d in (1, 2)] if nsp else [] for f in (basis.axial_sparse, basis.transverse_sparse))
     cols1 = _local_dofs([phi1, *D1], [[r, t, t] for r, t in zip(pts, spts)])
     cols2 = _local_dofs([phi2, slope, slope, *D2], [[r, t, s, u, u] for r, t, s, u in zip(pts, tot_subs, part_subs, spts)])
     la, lb = max(len(c) for c in cols1), max(len(c) for c in cols2)
@@ -160,7 +155,8 @@ def compact_equations(basis: ShapeBasis, length: float, coupling: str) -> Compac
                  np.stack([_local(slope, s, c, lb) for s, c in zip(tot_subs, cols2)], 1),
                  np.stack([total[j].data for j in range(n_cells)], 1)]
     strain_data = [np.stack([ws[r] for r in spts], 1)] + [np.stack([_local(m, r, c, n_loc) for r, c in zip(spts, cols)], 1)
-                                                         for ms, cols, n_loc in ((D1, cols1, la), (D2, cols2, lb)) for m in ms]
+                                                         for ms, cols, n_loc in ((D1, cols1, la), (D2, cols2, lb)) for m in ms] \
+        if nsp else []
     cell, cell_jac, cell_jac_sp, energy = _cell_function(npc, ns, la, lb, with_wc, nsp)
     G1, G2 = sparse_dm(_gather(cols1, la, nA)), sparse_dm(_gather(cols2, lb, nB))
 
@@ -183,7 +179,7 @@ def compact_equations(basis: ShapeBasis, length: float, coupling: str) -> Compac
     names = ["q", "qd", "qdd"] + (["c", "cd", "cdd", "sigma"] if with_wc else []) + ["u", "p"]
     stiffness = [ca.vertcat(beam.ES, beam.EI)] if nsp else []
     CI = ca.vertcat(*[v if v.size2() == n_cells else ca.repmat(v, 1, n_cells) for v in ins + [params] + stiffness])
-    DATA = ca.DM(np.vstack(data + (strain_data if nsp else [])))
+    DATA = ca.DM(np.vstack(data + strain_data))
     CO = X.sym("co", cell.nnz_out(0), n_cells)
     rq = CO[:1 + la + lb, :]
     res = ca.vertcat(ca.sum2(rq[0, :]), ca.mtimes(G1.T, ca.vec(rq[1:1 + la, :])),
@@ -201,7 +197,7 @@ def compact_equations(basis: ShapeBasis, length: float, coupling: str) -> Compac
     cells = cell.map(n_cells)
     closed = given.call(args + [_each(cell, [CI, DATA], n_cells)[0]])[:-1]
     equations = ca.Function("chained" if with_wc else "residual", args, closed, names, out_names)
-    layout = (G1, G2, la, lb, n_cells, strain_data if nsp else None)
+    layout = (G1, G2, la, lb, n_cells, strain_data)
     outputs = _outputs(basis, coupling, energy, q, qd, P, beam, local, layout, data)
     staged = lambda q, qd, P, stages: _outputs(basis, coupling, energy, q, qd, P, BeamSymbols.of(length, P), local,
                                                layout, data, stages)
@@ -241,7 +237,7 @@ def _outputs(basis, coupling, energy, q, qd, P, beam, local, layout, data, stage
     kinetic = 0.5 * beam.hub_inertia * qd[0] ** 2 + ca.sum2(T)
     momentum = beam.hub_inertia * qd[0] + ca.sum2(H)
     tip = sparse_dm(basis.transverse(end))
-    if strain_data is None:
+    if not strain_data:
         strain = _strain_energy(basis, coupling, A, B, beam)
     else:                                # the exact strains in the cells (the last cell function)
         strain = ca.sum2(each(energy[-1], [ins[1], ins[2], ca.vertcat(beam.ES, beam.EI)]
@@ -251,6 +247,18 @@ def _outputs(basis, coupling, energy, q, qd, P, beam, local, layout, data, stage
         return outs
     return ca.Function("outputs", [q, qd, P], outs,
                        ["q", "qd", "p"], ["tip_ux", "tip_uy", "tip_vy", "kinetic", "strain", "angular_momentum"])
+
+
+def _strain_points(basis: ShapeBasis, coupling: str) -> tuple[np.ndarray, np.ndarray]:
+    """Points and weights of the exact strains when they go in the cells: a basis with the
+    generic strains (Gauss points in the cells) and local functions; none otherwise (global
+    functions, assumed modes, would repeat every function in every cell; NS-PIM's strains span
+    two cells)."""
+    if coupling == "exact" and type(basis).centreline_strains is ShapeBasis.centreline_strains:
+        xs, ws, _ = basis.strain_quadrature()
+        if 2 * basis.transverse_sparse(xs).getnnz(axis=1).max() <= basis.n_transverse:
+            return xs, ws
+    return np.zeros(0), np.zeros(0)
 
 
 def _exact_strain(basis: ShapeBasis) -> ca.Function:
@@ -335,7 +343,8 @@ def _cell_function(npc: int, ns: int, la: int, lb: int, with_wc: bool, nsp: int 
         sdata = [S("ws", nsp), S("D1a", nsp * la), S("D2a", nsp * la), S("D1b", nsp * lb), S("D2b", nsp * lb)]
         at = lambda D, v: ca.mtimes(ca.reshape(D, nsp, v.numel()), v)
         strains = CentrelineStrains.at_points(at(sdata[1], a), at(sdata[2], a), at(sdata[3], b), at(sdata[4], b), sdata[0])
-        rq = rq + ca.gradient(strains.energy(stiff[0], stiff[1]), Q)
+        V = strains.energy(stiff[0], stiff[1])
+        rq = rq + ca.gradient(V, Q)
     if with_wc:
         rq = rq + ca.gradient(sig * inc, Q)
         Ec = ca.jtimes(ca.gradient(T, cbd), Z, Zd) - ca.gradient(T, cb)
@@ -355,6 +364,6 @@ def _cell_function(npc: int, ns: int, la: int, lb: int, with_wc: bool, nsp: int 
         energy.append(ca.Function("cell_increment", [b, bd, St, Wt], [inc, dinc], ["b", "bd", "St", "Wt"],
                                   ["inc", "dinc"], opts))
     if nsp:
-        energy.append(ca.Function("cell_strain", [a, b, stiff, *sdata], [strains.energy(stiff[0], stiff[1])],
+        energy.append(ca.Function("cell_strain", [a, b, stiff, *sdata], [V],
                                   ["a", "b", "stiff", "ws", "D1a", "D2a", "D1b", "D2b"], ["V"], opts))
     return cell, jac, J.sparsity(), energy

@@ -52,23 +52,25 @@ def mass_matrix_at(eom, q0, qd0, pm, cache: dict) -> scipy.sparse.csc_matrix:
     key = ("mass_colouring", eom.mass_times.__hash__())
     if key not in cache:
         cache[key] = _colouring(eom.mass_times, n)
-    if cache[key] is None:                   # dense (the wc models): one product a column, in blocks
-        blocks = [np.arange(j, min(j + 256, n)) for j in range(0, n, 256)]
-        M = np.vstack([evaluate_columns(eom.mass_times, np.tile(q0, (len(b), 1)), np.tile(qd0, (len(b), 1)),
-                                        np.eye(n)[b], np.tile(pm, (len(b), 1)), cache=cache)[0] for b in blocks])
-        return scipy.sparse.csc_matrix(M.T)
+    if cache[key] is None:                   # dense (the wc models): one product a column
+        return scipy.sparse.csc_matrix(_products(eom, q0, qd0, pm, np.eye(n), cache).T)
     rows, cols, colour = cache[key]
-    k = colour.max() + 1
-    seeds = np.zeros((k, n))
+    seeds = np.zeros((colour.max() + 1, n))
     seeds[colour, np.arange(n)] = 1.0
-    products = evaluate_columns(eom.mass_times, np.tile(q0, (k, 1)), np.tile(qd0, (k, 1)), seeds,
-                                np.tile(pm, (k, 1)), cache=cache)[0]          # row c: M @ seed c
+    products = _products(eom, q0, qd0, pm, seeds, cache)          # row c: M @ seed c
     below = rows >= 1
     values = products[colour[cols[below]], rows[below]]
     M = scipy.sparse.csc_matrix((values, (rows[below], cols[below])), shape=(n, n)).tolil()
     first = products[colour[0]]                        # column 0, and by symmetry row 0
     M[0, :] = first
     return M.tocsc()
+
+
+def _products(eom, q0, qd0, pm, seeds: np.ndarray, cache: dict) -> np.ndarray:
+    """``M(q0, qd0) @ seed`` for every row of ``seeds``, a row each, in blocks of 256."""
+    blocks = [seeds[j:j + 256] for j in range(0, len(seeds), 256)]
+    return np.vstack([evaluate_columns(eom.mass_times, np.tile(q0, (len(b), 1)), np.tile(qd0, (len(b), 1)), b,
+                                       np.tile(pm, (len(b), 1)), cache=cache)[0] for b in blocks])
 
 
 def _colouring(mass_times: ca.Function, n: int):

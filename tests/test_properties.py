@@ -88,8 +88,8 @@ _values = st.sampled_from(["0", "-1", "nan", "inf", "1e308", "3", "0.05", "amm",
 def test_the_cli_never_ends_in_a_raw_exception(tmp_path_factory, pairs):
     args = ["spinup", "--t-end", "0.1", "--nodes", "3", "--quiet"]
     for flag, value in pairs:
-        if flag in ("--json", "--plot") and value not in ("", "x.txt"):
-            value = str(tmp_path_factory.mktemp("o") / f"r{value}.png")
+        if flag in ("--json", "--plot") and value != "":       # in a temporary folder, never the tree
+            value = str(tmp_path_factory.mktemp("o") / (value if value == "x.txt" else f"r{value}.png"))
         args += [flag, value]
     try:
         status = cli_main(args)
