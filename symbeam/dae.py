@@ -26,7 +26,8 @@ from scipy.sparse.csgraph import reverse_cuthill_mckee
 
 from .compact import COMPACT_COUPLINGS, Stages, compact_equations
 from .errors import bad_value
-from .model import HubBeamModel
+from .beam import BeamSymbols
+from .model import HubBeamModel, stiffness_scale
 
 
 @dataclasses.dataclass(frozen=True)
@@ -228,7 +229,9 @@ def build_dae(model: HubBeamModel, drive, form: str = "implicit", running_sums: 
             alg = res[n - n_a:]
         else:
             z, res, alg, syms = _chained_equations(eom, q, qd, qdd, a, u, pm, n - n_a, X)
-        alg = alg / model.stiffness_scale      # see HubBeamModel.stiffness_scale
+        # see HubBeamModel.stiffness_scale; a parametric model's of its parameters
+        alg = alg / stiffness_scale(BeamSymbols.of(model.beam.length, pm) if pm.numel() else model.beam,
+                                    model.basis)
         # the basis orders its coordinates field by field (A, then B): banded once interleaved
         cells = (CO, given.ci, ce.blocks) if ce is not None else None
         order = _banded_order(alg, z, ca.vertcat(q[n - n_a:], qd[n - n_a:]), n_a, cells)

@@ -11,7 +11,7 @@ import numpy as np
 
 from .bases import ShapeBasis, make_basis
 from .bc import End
-from .beam import Beam
+from .beam import Beam, BeamSymbols
 from .energies import DEFAULT_COUPLING, hub_beam_energies
 from .errors import bad_value
 from .lagrange import EquationsOfMotion, derive
@@ -75,9 +75,13 @@ class HubBeamModel:
         self.derive_s = time.perf_counter() - start
         #: what is built from the derivation (DAEs, integrators, libraries): shared by :meth:`with_beam`
         self.cache: dict = {}
-        #: the stiffness the implicit form divides its equations by (:func:`stiffness_scale` of the
-        #: beam derived for; kept by :meth:`with_beam`, so that one DAE serves every beam)
-        self.stiffness_scale = stiffness_scale(beam, basis)
+
+    @property
+    def stiffness_scale(self) -> float:
+        """The stiffness the implicit form divides its algebraic equations by
+        (:func:`stiffness_scale` of this model's beam; a parametric model's DAE divides by the
+        same expression of its parameters, so that one DAE serves every beam)."""
+        return stiffness_scale(self.beam, self.basis)
 
     @property
     def parameter_names(self) -> tuple[str, ...]:
@@ -180,7 +184,7 @@ def rigid_state(model: HubBeamModel, theta: float = 0.0, omega: float = 0.0) -> 
     return q, qd
 
 
-def stiffness_scale(beam: Beam, basis: ShapeBasis) -> float:
+def stiffness_scale(beam: Beam | BeamSymbols, basis: ShapeBasis):
     """The largest of ``E S / h`` and ``E I / h^3`` on the shortest cell ``h``: the order of the
     largest entry of ``dalg/dq``, by which the implicit form (:mod:`symbeam.dae`) divides its
     algebraic equations.
@@ -191,11 +195,34 @@ def stiffness_scale(beam: Beam, basis: ShapeBasis) -> float:
     column: unscaled, a column of ``q`` whose stiffness exceeds ``1e8 cj`` pivots off its
     diagonal and the factors fill in (FEM 800 elements at ``cj = 10``: 27 s a factorisation
     instead of 2 ms; a 0.1 s spin-up on FEM 2,000 elements did not end in 40 minutes, scaled it
-    takes 30 s). Any value within a few orders of this one does as well.
+    takes 30 s). Any value within a few orders of this one does as well. Of
+    :class:`~symbeam.beam.BeamSymbols`, the same expression of the parameters (a parametric
+    model's DAE, whose scale follows the values it is given).
 
     >>> from symbeam import Beam, HermiteFEM
     >>> f"{stiffness_scale(Beam.named('wu-haug'), HermiteFEM(10, 8.0)):.3g}"   # E S / h, h = 0.8 m
     '6.29e+06'
     """
     h = float(np.diff(basis.breakpoints).min())
-    return max(beam.E * beam.S / h, beam.E * beam.I / h**3, 1.0)
+    axial, bending = beam.E * beam.S / h, beam.E * beam.I / h**3
+    if isinstance(axial, (ca.SX, ca.MX)):       # BeamSymbols: the same expression of the parameters
+        return ca.fmax(ca.fmax(axial, bending), 1.0)
+    return max(axial, bending, 1.0)
+
+
+def acceleration_roundoff(beam: Beam, basis: ShapeBasis) -> float:
+    """The roundoff of an acceleration solved from the stiffest cell's equation, in m/s^2:
+    ``eps s L / (rho S h)``, the rounding of forces of order ``s L``
+    (:func:`stiffness_scale` ``s`` on positions of order ``L``) over the cell's mass.
+
+    IDAS's Newton iteration cannot bring the accelerations closer than this, so their
+    tolerance (:func:`symbeam.simulate.simulate`) never falls below it: it grows as ``1/h^2``
+    (axial) or ``1/h^4`` (bending) with the mesh, and only shows at small steps, where the mass
+    rather than the stiffness sets the Newton matrix (a restart of a fine mesh).
+
+    >>> from symbeam import Beam, HermiteFEM
+    >>> f"{acceleration_roundoff(Beam.named('wu-haug'), HermiteFEM(40, 8.0)):.2g}"   # m/s^2
+    '1.1e-06'
+    """
+    h = float(np.diff(basis.breakpoints).min())
+    return float(np.finfo(float).eps) * stiffness_scale(beam, basis) * beam.length / (beam.rho * beam.S * h)

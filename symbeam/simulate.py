@@ -31,13 +31,15 @@ from .dae import READOUT, SystemDAE, build_dae, system  # noqa: F401 (build_dae:
 from .errors import Interrupted, SimulationError, bad_value, is_interrupt, watch_interrupts
 from .checks import check_drive, check_tolerances, time_grid, validity_notes
 from .evaluation import evaluate, evaluate_columns
-from .model import HubBeamModel
+from .model import HubBeamModel, acceleration_roundoff
 from .start import initial_algebraic
 from .result import SimulationResult
 
 SOLVERS = ("idas", "cvodes")
 #: Least absolute tolerance of IDAS's algebraic variables (see :func:`simulate`).
 ALGEBRAIC_ATOL = 1e-8
+#: Factor on the roundoff of the accelerations for their least tolerance (:func:`~symbeam.model.acceleration_roundoff`).
+ROUNDOFF_MARGIN = 100.0
 #: Factor on ``atol`` for the rates of the axial coordinates (see :func:`simulate`).
 AXIAL_RATE_TOLERANCE = 100.0
 #: Reason of a run stopped by Ctrl-C (``_integrate``).
@@ -86,7 +88,10 @@ def simulate(model: HubBeamModel, drive, t_end: float = 20.0, dt: float = 0.01, 
         slopes and modal amplitudes are held to the same physical accuracy. The defaults keep
         the tip deflection of the paper's spin-up within 1e-4 m of a run at ``rtol = 1e-10``
         for every basis; the BDF order is capped at 2 (see below). IDAS's algebraic variables
-        (outside its error test) get ``max(atol, ALGEBRAIC_ATOL)``. ``options={"abstolv": [...]}``
+        (outside its error test) get ``max(atol, ALGEBRAIC_ATOL)``, the accelerations at least
+        ``ROUNDOFF_MARGIN`` times their roundoff (:func:`symbeam.model.acceleration_roundoff`:
+        below it IDAS's Newton iteration cannot converge at the small steps of a restart).
+        ``options={"abstolv": [...]}``
         sets the tolerance of every state (and algebraic variable) yourself: at ``rtol = 1e-10``
         fine meshes need floors (FEM 40: 1e-10 on the rates; NS-PIM 161: 1e-6 on the
         algebraic variables), as ``benchmarks/speed.py`` sets for its references.
@@ -206,7 +211,12 @@ def simulate(model: HubBeamModel, drive, t_end: float = 20.0, dt: float = 0.01, 
         # 9880 steps for FEM 10 at 4 rad/s, the tip as accurate; other models: no change)
         first = model.n if sys_dae.kind == "prescribed" else model.n + 1
         tol[first:first + model.basis.n_axial] *= AXIAL_RATE_TOLERANCE
-        opts["abstolv"] = list(tol) + [max(atol, ALGEBRAIC_ATOL)] * sys_dae.n_z
+        ztol = np.full(sys_dae.n_z, max(atol, ALGEBRAIC_ATOL))
+        accelerations = np.arange(sys_dae.n_z) if sys_dae.z_order is None else sys_dae.z_order
+        n_a = model.n - 1 if sys_dae.kind == "prescribed" else model.n
+        floor = ROUNDOFF_MARGIN * acceleration_roundoff(model.beam, model.basis)
+        ztol[accelerations < n_a] = max(atol, ALGEBRAIC_ATOL, floor)
+        opts["abstolv"] = list(tol) + list(ztol)
     else:
         opts["abstol"] = atol / sys_dae.x_scale.max()      # CVODES takes one: the strictest
     opts.update(options or {})

@@ -133,15 +133,12 @@ def test_chunked_and_unchunked_runs_agree(solver):
 
 
 
-@pytest.mark.xfail(strict=True, reason="open defect: a restarted IDAS run of the exact model on FEM 40+ elements "
-                                       "collapses its step (mxstep at the first restart); unchunked runs are fine")
 def test_a_fine_exact_fem_mesh_restarts_in_chunks():
     """FEM 40 elements, exact model, in two chunks (a run with progress has ten, the CLI twenty):
-    the restart at t = 0.1 s should follow the unchunked run to its tolerance. It does not yet:
-    IDAS falls to ~1e-11 s steps right after the restart and gives up (neither a first step of a
-    tenth of an output interval, nor the previous chunk's last step, nor accelerations made
-    consistent with the states at the restart cured FEM 40 over 1 s). CVODES (explicit form)
-    restarts the same run normally, so it is IDAS's handling of the algebraic variables."""
+    the restart at t = 0.1 s follows the unchunked run to its tolerance. A restart begins at
+    small steps, where the accelerations' roundoff (symbeam.model.acceleration_roundoff, 1.1e-6
+    m/s^2 here) exceeded their old tolerance of 1e-8 and IDAS's corrector never converged: the
+    step collapsed to ~1e-11 s and the run stopped with "too much work"."""
     model = HubBeamModel.build("fem", 40, Beam.named("wu-haug"), "exact")
     kw = dict(t_end=0.2, dt=0.01, progress=False)
     kw["options"] = {"max_num_steps": 2000}                 # fail fast (a normal run takes ~60 steps)

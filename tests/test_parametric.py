@@ -39,14 +39,12 @@ def test_parametric_and_baked_equations_are_the_same(basis, coupling, drive):
         args_a = (t, x, z, sa.parameters(parametric, drive), [])
         args_b = (t, x, z, sb.parameters(baked, drive), [])
         outs_a, outs_b = fa(*args_a), fb(*args_b)
-        # the algebraic equations are divided by the stiffness scale of the beam derived for
-        unscale = lambda m, name, v: v * m.stiffness_scale if "alg" in name else v
-        assert max(_rel(unscale(parametric, o, u), unscale(baked, o, v))
-                   for o, u, v in zip(fa.name_out(), outs_a, outs_b)) < 1e-13
+        # the algebraic equations are divided by the stiffness scale of the beam's values
+        assert max(_rel(u, v) for o, u, v in zip(fa.name_out(), outs_a, outs_b)) < 1e-13
         jac = dict(zip(fa.jacobian().name_out(), fa.jacobian()(*args_a, *outs_a)))
         for name, v in zip(fb.jacobian().name_out(), fb.jacobian()(*args_b, *outs_b)):
             if not name.endswith("_p"):          # the parametric p holds more than t_shift
-                assert _rel(unscale(parametric, name, jac[name]), unscale(baked, name, v)) < 1e-13, name
+                assert _rel(jac[name], v) < 1e-13, name
 
 
 @pytest.mark.parametrize("basis,coupling", [c for c in COUPLED if c[1] != "exact"])
