@@ -73,9 +73,9 @@ MUTATIONS = [
     ("reduction without the foreshortening shapes", "symbeam/bases/projected.py",
      "self.U = self._with_foreshortening(self.U, V)", "pass"),
     # large meshes and the equations assembled from cells
-    ("implicit equations unscaled", "symbeam/dae.py", "alg = alg / stiffness_scale(", "alg = alg / 1.0 + 0 * stiffness_scale("),
+    ("implicit equations unscaled", "symbeam/dae.py", "alg = alg / s\n", "alg = alg / 1.0 + 0 * s\n"),
     ("accelerations without their roundoff floor", "symbeam/simulate.py",
-     "floor = ROUNDOFF_MARGIN * acceleration_roundoff(model.beam, model.basis)", "floor = 0.0"),
+     "floor = ROUNDOFF_MARGIN * acceleration_roundoff(model.beam, model.basis) if", "floor = 0.0 if"),
     ("hub acceleration inside the Cuthill-McKee search", "symbeam/dae.py", "return np.r_[order, dense].astype(int)",
      "return np.asarray(reverse_cuthill_mckee(S, symmetric_mode=True), dtype=int)"),
     ("start mass matrix without its hub row", "symbeam/start.py", "    M[0, :] = first\n", "    pass\n"),

@@ -129,9 +129,11 @@ def functions(model: HubBeamModel, drive, form: str = "implicit", sys_dae: Syste
 
 
 def _jacobian_blocks(dae: ca.Function, jacobian: ca.Function) -> ca.Function:
-    """``jac_dae`` (the signature CasADi looks for) from a Jacobian ``(t, x, z, p) -> d(ode, alg)/d(t, x, z, p)``."""
+    """``jac_dae`` (the signature CasADi looks for) from a Jacobian ``(t, x, z, p, alg) ->
+    d(ode, alg)/d(t, x, z, p)`` (``alg`` the nominal algebraic equations, ``jac_dae``'s ``out_alg``)."""
     ins = [ca.MX.sym(nm, dae.sparsity_in(nm)) for nm in dae.name_in()]
-    J = jacobian(*ins[:4])
+    nom = [ca.MX.sym(f"out_{o}", dae.sparsity_out(o)) for o in dae.name_out()]
+    J = jacobian(*ins[:4], nom[dae.name_out().index("alg")])
     rows = np.cumsum([0] + [dae.nnz_out(o) for o in ("ode", "alg")])
     cols = np.cumsum([0] + [dae.nnz_in(i) for i in ("t", "x", "z", "p")])
     outs, names = [], []
@@ -142,7 +144,6 @@ def _jacobian_blocks(dae: ca.Function, jacobian: ca.Function) -> ca.Function:
                      else ca.MX(dae.nnz_out(o), dae.nnz_in(i)))
             outs.append(block)
             names.append(f"jac_{o}_{i}")
-    nom = [ca.MX.sym(f"out_{o}", dae.sparsity_out(o)) for o in dae.name_out()]
     return ca.Function("jac_dae", ins + nom, outs, dae.name_in() + [f"out_{o}" for o in dae.name_out()], names)
 
 

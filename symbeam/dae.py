@@ -65,7 +65,8 @@ class SystemDAE:
     cache: dict = dataclasses.field(default_factory=dict, compare=False, repr=False)
     p_names: tuple[str, ...] = ("t_shift",)
     n_model_p: int = 0
-    #: assembled from cells (``compact``): ``(t, x, z, p) -> d(ode, alg)/d(t, x, z, p)``
+    #: assembled from cells (``compact``): ``(t, x, z, p, alg) -> d(ode, alg)/d(t, x, z, p)``,
+    #: ``alg`` the nominal algebraic equations
     jacobian: ca.Function | None = None
 
     def parameters(self, model: HubBeamModel, drive, t_shift: float = 0.0) -> np.ndarray:
@@ -229,9 +230,11 @@ def build_dae(model: HubBeamModel, drive, form: str = "implicit", running_sums: 
             alg = res[n - n_a:]
         else:
             z, res, alg, syms = _chained_equations(eom, q, qd, qdd, a, u, pm, n - n_a, X)
-        # see HubBeamModel.stiffness_scale; a parametric model's of its parameters
-        alg = alg / stiffness_scale(BeamSymbols.of(model.beam.length, pm) if pm.numel() else model.beam,
-                                    model.basis)
+        # see HubBeamModel.stiffness_scale; a parametric model's is that expression of its
+        # parameters, the symbol ``s`` until the DAE is closed (_assembled differentiates around it)
+        scale = stiffness_scale(BeamSymbols.of(model.beam.length, pm) if pm.numel() else model.beam, model.basis)
+        s = X.sym("s")
+        alg = alg / s
         # the basis orders its coordinates field by field (A, then B): banded once interleaved
         cells = (CO, given.ci, ce.blocks) if ce is not None else None
         order = _banded_order(alg, z, ca.vertcat(q[n - n_a:], qd[n - n_a:]), n_a, cells)
@@ -251,10 +254,11 @@ def build_dae(model: HubBeamModel, drive, form: str = "implicit", running_sums: 
                "ode": ca.vertcat(qd, a, tau * qd[0])}
         jacobian = None
         if ce is None:
+            dae["alg"] = ca.substitute(alg, s, X(scale))
             readout = ca.Function("readout", [t, xw, z, P], [q, qd, tau, *outputs(q, qd, pm)],
                                   ["t", "x", "z", "p"], ["q", "qd", *READOUT])
         else:
-            dae, jacobian, readout = _assembled(dae, ce, CO, CI, [q, qd, tau], (q, qd, pm))
+            dae, jacobian, readout = _assembled(dae, ce, CO, CI, [q, qd, tau], (q, qd, pm), (s, X(scale)))
         return SystemDAE(dae=dae, form=form, kind=kind, n_x=xw.numel(), readout=readout,
                          drive_terms=drive_terms, x_names=labels + ("work",), n_z=z.numel(), z_order=order,
                          x_scale=np.r_[x_scale, 1.0], jacobian=jacobian, **layout)
@@ -294,26 +298,36 @@ class _GivenCells:
         return outs[0] if len(outs) == 1 else outs
 
 
-def _assembled(dae: dict, ce, CO, CI, read: list, qqp):
+def _assembled(dae: dict, ce, CO, CI, read: list, qqp, scaling):
     """The DAE, its Jacobian and its readout with the cells evaluated by one mapped Function
     (:class:`symbeam.compact.Stages`). The Jacobian is assembled as a finite-element code
     assembles a stiffness matrix, ``dF/dy = dF/dy|_co + dF/dco blockdiag(d co_j/d ci_j) dci/dy``
     (``y = (t, x, z, p)``; the glue's derivatives by AD on its scalar expressions, the cells'
     from one mapped Function). ``read``: ``q``, ``qd`` and the hub torque; ``qqp = (q, qd, p)``
-    for the readout's channels."""
+    for the readout's channels. ``scaling = (s, scale)``: the algebraic equations are divided by
+    the symbol ``s``, to be ``scale(p)``; the glue is differentiated at fixed ``s`` and the
+    scale's own derivative, ``-alg ds/dp / s``, added from the nominal ``alg`` (an input of
+    the Jacobian, as of CasADi's ``jac_dae``): the glue's code is not repeated for it."""
+    s, scale = scaling
     ins, names = [dae["t"], dae["x"], dae["z"], dae["p"]], ["t", "x", "z", "p"]
     stages = Stages(ce.data.shape[1])
     stages.add(ce.cell, [CI, ce.data], [CO])
-    closed = stages.lower("dae_cells", ins, [dae["ode"], dae["alg"]], names, ["ode", "alg"])
+    closed = stages.lower("dae_cells", ins, [dae["ode"], ca.substitute(dae["alg"], s, scale)], names, ["ode", "alg"])
     channels = ce.staged_outputs(*qqp, stages)
     readout = stages.lower("readout", ins, read + channels, names, ["q", "qd", *READOUT])
-    y, F, ci = ca.vertcat(*ins), ca.vertcat(dae["ode"], dae["alg"]), ca.vec(CI)
+    y, F, ci = ca.vertcat(*ins), ca.vertcat(dae["ode"], ca.substitute(dae["alg"], s, 1)), ca.vec(CI)
     glue = ca.Function("glue_jacobians", ins + [CO], [ca.jacobian(F, y), ca.jacobian(F, CO), ca.jacobian(ci, y)])
     insm = [ca.MX.sym(nm, v.sparsity()) for nm, v in zip(names, ins)]
+    alg_nominal = ca.MX.sym("alg", dae["alg"].sparsity())
     cim = stages.arguments[0, 0](*insm)
+    sv, dsdy = ca.Function("scale", ins, [scale, ca.jacobian(scale, y)])(*insm)
     Fy, Fco, ciy = glue(*insm, ce.cells(cim, ce.data))
     blocks = ca.MX(ce.blocks, ca.vec(ce.cell_jacobian(cim, ce.data)))
-    jac = ca.Function("jacobian", insm, [Fy + ca.mtimes(Fco, ca.mtimes(blocks, ciy))], names, ["J"])
+    n_ode = dae["ode"].numel()
+    rows = ca.vertcat(ca.MX.ones(n_ode), ca.MX.ones(dae["alg"].numel()) / sv)
+    dscale = ca.mtimes(ca.vertcat(ca.MX(n_ode, 1), alg_nominal), dsdy) / sv
+    J = ca.mtimes(ca.diag(rows), Fy + ca.mtimes(Fco, ca.mtimes(blocks, ciy))) - dscale
+    jac = ca.Function("jacobian", insm + [alg_nominal], [J], names + ["alg"], ["J"])
     ode, alg = closed(*insm)
     return {"t": insm[0], "x": insm[1], "z": insm[2], "p": insm[3], "ode": ode, "alg": alg}, jac, readout
 

@@ -211,9 +211,11 @@ def stiffness_scale(beam: Beam | BeamSymbols, basis: ShapeBasis):
 
 
 def acceleration_roundoff(beam: Beam, basis: ShapeBasis) -> float:
-    """The roundoff of an acceleration solved from the stiffest cell's equation, in m/s^2:
-    ``eps s L / (rho S h)``, the rounding of forces of order ``s L``
-    (:func:`stiffness_scale` ``s`` on positions of order ``L``) over the cell's mass.
+    """The roundoff of an acceleration of the exact model solved from the stiffest cell's
+    equation, in m/s^2: ``eps s L / (rho S h)``, the rounding of forces of order ``s L``
+    (:func:`stiffness_scale` ``s`` on positions of order ``L``: its strains are formed from
+    them, ``|r'| - 1``) over the cell's mass. The linear strains of the other models round off
+    with the displacements instead, far less.
 
     IDAS's Newton iteration cannot bring the accelerations closer than this, so their
     tolerance (:func:`symbeam.simulate.simulate`) never falls below it: it grows as ``1/h^2``

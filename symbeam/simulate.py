@@ -39,7 +39,7 @@ SOLVERS = ("idas", "cvodes")
 #: Least absolute tolerance of IDAS's algebraic variables (see :func:`simulate`).
 ALGEBRAIC_ATOL = 1e-8
 #: Factor on the roundoff of the accelerations for their least tolerance (:func:`~symbeam.model.acceleration_roundoff`).
-ROUNDOFF_MARGIN = 100.0
+ROUNDOFF_MARGIN = 10.0
 #: Factor on ``atol`` for the rates of the axial coordinates (see :func:`simulate`).
 AXIAL_RATE_TOLERANCE = 100.0
 #: Reason of a run stopped by Ctrl-C (``_integrate``).
@@ -88,8 +88,8 @@ def simulate(model: HubBeamModel, drive, t_end: float = 20.0, dt: float = 0.01, 
         slopes and modal amplitudes are held to the same physical accuracy. The defaults keep
         the tip deflection of the paper's spin-up within 1e-4 m of a run at ``rtol = 1e-10``
         for every basis; the BDF order is capped at 2 (see below). IDAS's algebraic variables
-        (outside its error test) get ``max(atol, ALGEBRAIC_ATOL)``, the accelerations at least
-        ``ROUNDOFF_MARGIN`` times their roundoff (:func:`symbeam.model.acceleration_roundoff`:
+        (outside its error test) get ``max(atol, ALGEBRAIC_ATOL)``, the exact model's accelerations
+        at least ``ROUNDOFF_MARGIN`` times their roundoff (:func:`symbeam.model.acceleration_roundoff`:
         below it IDAS's Newton iteration cannot converge at the small steps of a restart).
         ``options={"abstolv": [...]}``
         sets the tolerance of every state (and algebraic variable) yourself: at ``rtol = 1e-10``
@@ -214,7 +214,9 @@ def simulate(model: HubBeamModel, drive, t_end: float = 20.0, dt: float = 0.01, 
         ztol = np.full(sys_dae.n_z, max(atol, ALGEBRAIC_ATOL))
         accelerations = np.arange(sys_dae.n_z) if sys_dae.z_order is None else sys_dae.z_order
         n_a = model.n - 1 if sys_dae.kind == "prescribed" else model.n
-        floor = ROUNDOFF_MARGIN * acceleration_roundoff(model.beam, model.basis)
+        # the exact model forms its strains from positions (|r'| - 1, of order L): their roundoff
+        # is acceleration_roundoff; the linear strains of the others round off with the displacements
+        floor = ROUNDOFF_MARGIN * acceleration_roundoff(model.beam, model.basis) if model.coupling == "exact" else 0.0
         ztol[accelerations < n_a] = max(atol, ALGEBRAIC_ATOL, floor)
         opts["abstolv"] = list(tol) + list(ztol)
     else:

@@ -52,7 +52,8 @@ def test_the_assembled_jacobian_is_the_flat_one(basis, size, drive):
     d = flat.dae
     y = ca.vertcat(d["t"], d["x"], d["z"], d["p"])
     J_flat = ca.Function("J", [d["t"], d["x"], d["z"], d["p"]], [ca.jacobian(ca.vertcat(d["ode"], d["alg"]), y)])
-    a, b = cells.jacobian(*args), J_flat(*args)
+    alg = dict(zip(g.name_out(), g(*args, [])))["alg"]      # the nominal equations, as jac_dae takes them
+    a, b = cells.jacobian(*args, alg), J_flat(*args)
     assert _rel(a, b) < 1e-12
     nnz_flat = ca.jacobian_sparsity(d["alg"], ca.vertcat(d["x"], d["z"])).nnz()
     cols = slice(1, 1 + flat.n_x + flat.n_z)
