@@ -130,20 +130,14 @@ def functions(model: HubBeamModel, drive, form: str = "implicit", sys_dae: Syste
 
 def _jacobian_blocks(dae: ca.Function, jacobian: ca.Function) -> ca.Function:
     """``jac_dae`` (the signature CasADi looks for) from a Jacobian ``(t, x, z, p, alg) ->
-    d(ode, alg)/d(t, x, z, p)`` (``alg`` the nominal algebraic equations, ``jac_dae``'s ``out_alg``)."""
+    jac_ode_t, ..., jac_alg_p`` (``alg`` the nominal algebraic equations, ``jac_dae``'s
+    ``out_alg``); the other blocks are zero."""
     ins = [ca.MX.sym(nm, dae.sparsity_in(nm)) for nm in dae.name_in()]
     nom = [ca.MX.sym(f"out_{o}", dae.sparsity_out(o)) for o in dae.name_out()]
-    J = jacobian(*ins[:4], nom[dae.name_out().index("alg")])
-    rows = np.cumsum([0] + [dae.nnz_out(o) for o in ("ode", "alg")])
-    cols = np.cumsum([0] + [dae.nnz_in(i) for i in ("t", "x", "z", "p")])
-    outs, names = [], []
-    for o in dae.name_out():
-        for k, i in enumerate(dae.name_in()):
-            r = {"ode": 0, "alg": 1}.get(o)
-            block = (J[int(rows[r]):int(rows[r + 1]), int(cols[k]):int(cols[k + 1])] if r is not None and k < 4
-                     else ca.MX(dae.nnz_out(o), dae.nnz_in(i)))
-            outs.append(block)
-            names.append(f"jac_{o}_{i}")
+    given = dict(zip(jacobian.name_out(), jacobian(*ins[:4], nom[dae.name_out().index("alg")])))
+    names = [f"jac_{o}_{i}" for o in dae.name_out() for i in dae.name_in()]
+    outs = [given.get(nm, ca.MX(dae.nnz_out(o), dae.nnz_in(i)))
+            for nm, (o, i) in zip(names, [(o, i) for o in dae.name_out() for i in dae.name_in()])]
     return ca.Function("jac_dae", ins + nom, outs, dae.name_in() + [f"out_{o}" for o in dae.name_out()], names)
 
 

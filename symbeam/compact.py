@@ -12,7 +12,9 @@ equations up. The generated C holds that one cell function, not one expression a
 size does not grow with the mesh.
 
 The strain energy is quadratic (``dV/dq = K q``, a sparse product) except in the exact model,
-whose strains (:meth:`~symbeam.bases.ShapeBasis.centreline_strains`) enter as one ``SX``
+whose strains go in the cells as the basis states them
+(:meth:`~symbeam.bases.ShapeBasis.strain_cells`), or else
+(:meth:`~symbeam.bases.ShapeBasis.centreline_strains`, global functions) enter as one ``SX``
 Function of their gradient. :func:`compact_equations` gives the residual and the running-sum
 equations with the signatures of :class:`~symbeam.lagrange.EquationsOfMotion`'s ``residual``
 and ``chained`` (``MX`` Functions; the same equations to roundoff).
@@ -26,9 +28,11 @@ import casadi as ca
 import numpy as np
 import scipy.sparse as sp
 
-from .bases.base import CentrelineStrains, ShapeBasis, sparse_dm
+from .bases.base import ShapeBasis, sparse_dm
+from .bases.strains import quadratic_stiffness
 from .beam import PARAMETERS, BeamSymbols
 from .energies import quadrature
+from .gathers import gather_matrix, local_rows, local_dofs, padded, gathering
 
 
 @dataclasses.dataclass(frozen=True)
@@ -86,34 +90,13 @@ class Stages:
             if key not in self.arguments:
                 expr = [a for a in args if not isinstance(a, ca.DM)]
                 shared = [a if a.size2() == self.n_cells else ca.repmat(a, 1, self.n_cells) for a in expr]
-                self.arguments[key] = ca.Function(f"cell_inputs{k}", inputs + known, shared)
+                self.arguments[key] = gathering(f"cell_inputs{k}", inputs + known, shared)
             gathered = self.arguments[key].call(insm + values)
             it = iter(gathered)
             vals = fun.map(self.n_cells).call([a if isinstance(a, ca.DM) else next(it) for a in args])
             known, values = known + outs, values + vals
-        glue = ca.Function(f"{name}_glue", inputs + known, outputs)
+        glue = gathering(f"{name}_glue", inputs + known, outputs)
         return ca.Function(name, insm, glue.call(insm + values), names_in, names_out)
-
-
-def _local_dofs(mats: list[np.ndarray], rows: list[np.ndarray]) -> list[np.ndarray]:
-    """For each cell, the columns (coordinates) that are non-zero on any of its rows."""
-    return [np.flatnonzero(np.any(np.vstack([np.abs(m[r]) for m, r in zip(mats, rr)]) > 0, axis=0))
-            for rr in rows]
-
-
-def _gather(cols: list[np.ndarray], n_loc: int, n: int) -> sp.csc_matrix:
-    """``G`` with ``G q`` the local coordinates of every cell, stacked (``n_loc`` a cell, padded)."""
-    r, c = [], []
-    for j, cc in enumerate(cols):
-        r += list(j * n_loc + np.arange(len(cc)))
-        c += list(cc)
-    return sp.csc_matrix((np.ones(len(r)), (r, c)), shape=(n_loc * len(cols), n))
-
-
-def _local(mat: np.ndarray, rows: np.ndarray, cols: np.ndarray, n_loc: int) -> np.ndarray:
-    out = np.zeros((len(rows), n_loc))
-    out[:, :len(cols)] = mat[np.ix_(rows, cols)]
-    return out.ravel(order="F")
 
 
 #: The couplings whose equations can be assembled from cells (``first-order``'s Taylor
@@ -139,26 +122,34 @@ def compact_equations(basis: ShapeBasis, length: float, coupling: str) -> Compac
     pts = [np.arange(j * npc, (j + 1) * npc) for j in range(n_cells)]
     tot_subs = [total[j].indices for j in range(n_cells)]
     part_subs = [np.concatenate([partial[k].indices for k in r]) for r in pts]
-    xs, ws = _strain_points(basis, coupling)
-    nsp = len(xs) // n_cells
-    spts = [np.arange(j * nsp, (j + 1) * nsp) for j in range(n_cells)]
-    D1, D2 = ([f(xs, d).toarray() for d in (1, 2)] if nsp else [] for f in (basis.axial_sparse, basis.transverse_sparse))
-    cols1 = _local_dofs([phi1, *D1], [[r, t, t] for r, t in zip(pts, spts)])
-    cols2 = _local_dofs([phi2, slope, slope, *D2], [[r, t, s, u, u] for r, t, s, u in zip(pts, tot_subs, part_subs, spts)])
-    la, lb = max(len(c) for c in cols1), max(len(c) for c in cols2)
+    # the strains in the cells (a basis's StrainCells: the linear ones their quadratic part, when
+    # that is the basis's stiffness), or one expression of all coordinates
+    sc = basis.strain_cells()
+    if sc is not None and coupling != "exact" and not _linear_strains_match(basis, sc):
+        sc = None
+    Ma, Mb = ([m.toarray() for m in ms] for ms in (sc.axial, sc.transverse)) if sc else ([], [])
+    srows = sc.rows if sc else [np.zeros(0, int)] * n_cells
+    # a cell's local coordinates: first those of its kinetic energy (``ka``, ``kb`` of them), then
+    # those only its strains see, so that its mass and gyroscopic blocks stay as narrow
+    kin1 = padded(local_dofs([phi1], [[r] for r in pts]))
+    kin2 = padded(local_dofs([phi2, slope, slope], [[r, t, s] for r, t, s in zip(pts, tot_subs, part_subs)]))
+    ka, kb = len(kin1[0]), len(kin2[0])
+    cols1 = local_dofs(Ma, [[t] * len(Ma) for t in srows], kin1) if sc else kin1
+    cols2 = local_dofs(Mb, [[t] * len(Mb) for t in srows], kin2) if sc else kin2
+    la, lb = len(cols1[0]), len(cols2[0])
     data = [np.stack([quad.x[r] for r in pts], 1), np.stack([quad.w[r] for r in pts], 1),
-            np.stack([_local(phi1, r, c, la) for r, c in zip(pts, cols1)], 1),
-            np.stack([_local(phi2, r, c, lb) for r, c in zip(pts, cols2)], 1)]
+            np.stack([local_rows(phi1, r, c, ka) for r, c in zip(pts, cols1)], 1),
+            np.stack([local_rows(phi2, r, c, kb) for r, c in zip(pts, cols2)], 1)]
     if with_wc:
-        data += [np.stack([_local(slope, s, c, lb) for s, c in zip(part_subs, cols2)], 1),
+        data += [np.stack([local_rows(slope, s, c, kb) for s, c in zip(part_subs, cols2)], 1),
                  np.stack([np.concatenate([partial[k].data for k in r]) for r in pts], 1),
-                 np.stack([_local(slope, s, c, lb) for s, c in zip(tot_subs, cols2)], 1),
+                 np.stack([local_rows(slope, s, c, kb) for s, c in zip(tot_subs, cols2)], 1),
                  np.stack([total[j].data for j in range(n_cells)], 1)]
-    strain_data = [np.stack([ws[r] for r in spts], 1)] + [np.stack([_local(m, r, c, n_loc) for r, c in zip(spts, cols)], 1)
-                                                         for ms, cols, n_loc in ((D1, cols1, la), (D2, cols2, lb)) for m in ms] \
-        if nsp else []
-    cell, cell_jac, cell_jac_sp, energy = _cell_function(npc, ns, la, lb, with_wc, nsp)
-    G1, G2 = sparse_dm(_gather(cols1, la, nA)), sparse_dm(_gather(cols2, lb, nB))
+    strain_data = [sc.data] + [np.stack([local_rows(m, r, c, n_loc) for r, c in zip(srows, cols)], 1)
+                               for ms, cols, n_loc in ((Ma, cols1, la), (Mb, cols2, lb)) for m in ms] if sc else []
+    cell, cell_jac, cell_jac_sp, energy = _cell_function(npc, ns, (ka, la), (kb, lb), with_wc, sc,
+                                                         linear=np.vstack(strain_data) if sc and coupling != "exact" else None)
+    G1, G2 = sparse_dm(gather_matrix(cols1, la, nA)), sparse_dm(gather_matrix(cols2, lb, nB))
 
     X = ca.SX
     q, qd, qdd, u = X.sym("q", n), X.sym("qd", n), X.sym("qdd", n), X.sym("u", 1)
@@ -177,7 +168,7 @@ def compact_equations(basis: ShapeBasis, length: float, coupling: str) -> Compac
         args += [c, cd, cdd, sigma]
     args += [u, P]
     names = ["q", "qd", "qdd"] + (["c", "cd", "cdd", "sigma"] if with_wc else []) + ["u", "p"]
-    stiffness = [ca.vertcat(beam.ES, beam.EI)] if nsp else []
+    stiffness = [ca.vertcat(beam.ES, beam.EI)] if sc else []
     CI = ca.vertcat(*[v if v.size2() == n_cells else ca.repmat(v, 1, n_cells) for v in ins + [params] + stiffness])
     DATA = ca.DM(np.vstack(data + strain_data))
     CO = X.sym("co", cell.nnz_out(0), n_cells)
@@ -185,7 +176,7 @@ def compact_equations(basis: ShapeBasis, length: float, coupling: str) -> Compac
     res = ca.vertcat(ca.sum2(rq[0, :]), ca.mtimes(G1.T, ca.vec(rq[1:1 + la, :])),
                      ca.mtimes(G2.T, ca.vec(rq[1 + la:, :])))
     res[0] += beam.hub_inertia * qdd[0]
-    if not nsp:
+    if not sc:
         res = res + _strain_gradient(basis, coupling, A, B, beam)
     res = res - ca.vertcat(u, X(nA + nB, 1))
     outs, out_names = [res], ["res"]
@@ -249,18 +240,6 @@ def _outputs(basis, coupling, energy, q, qd, P, beam, local, layout, data, stage
                        ["q", "qd", "p"], ["tip_ux", "tip_uy", "tip_vy", "kinetic", "strain", "angular_momentum"])
 
 
-def _strain_points(basis: ShapeBasis, coupling: str) -> tuple[np.ndarray, np.ndarray]:
-    """Points and weights of the exact strains when they go in the cells: a basis with the
-    generic strains (Gauss points in the cells) and local functions; none otherwise (global
-    functions, assumed modes, would repeat every function in every cell; NS-PIM's strains span
-    two cells)."""
-    if coupling == "exact" and type(basis).centreline_strains is ShapeBasis.centreline_strains:
-        xs, ws, _ = basis.strain_quadrature()
-        if 2 * basis.transverse_sparse(xs).getnnz(axis=1).max() <= basis.n_transverse:
-            return xs, ws
-    return np.zeros(0), np.zeros(0)
-
-
 def _exact_strain(basis: ShapeBasis) -> ca.Function:
     """``(A, B, p) -> (V, dV/dq)`` of the exact model's strains, one ``SX`` Function."""
     a, b, ps = ca.SX.sym("A", basis.n_axial), ca.SX.sym("B", basis.n_transverse), ca.SX.sym("p", len(PARAMETERS))
@@ -291,9 +270,18 @@ def _strain_energy(basis: ShapeBasis, coupling: str, A, B, beam):
     return 0.5 * beam.ES * ca.dot(A, ca.mtimes(K1, A)) + 0.5 * beam.EI * ca.dot(B, ca.mtimes(K2, B))
 
 
-def _cell_function(npc: int, ns: int, la: int, lb: int, with_wc: bool, nsp: int = 0) -> tuple:
-    """Lagrange's equations of one generic cell (its kinetic energy ``T_j`` and, with ``nsp``
-    strain points, the exact model's strain energy ``V_j`` there), by AD.
+def _linear_strains_match(basis: ShapeBasis, sc) -> bool:
+    """Whether the quadratic part of ``sc`` is the basis's axial and bending stiffness."""
+    K1, K2 = (np.asarray(k) for k in (basis.axial_stiffness(1.0), basis.bending_stiffness(1.0)))
+    nA = basis.n_axial
+    want = [sp.block_diag([K1, np.zeros_like(K2)]), sp.block_diag([np.zeros_like(K1), K2])]
+    got = quadratic_stiffness(sc, nA, basis.n_transverse)
+    return all(abs(g - w).max() <= 1e-9 * abs(w).max() for g, w in zip(got, want))
+
+
+def _cell_function(npc: int, ns: int, la: tuple, lb: tuple, with_wc: bool, sc=None, linear=None) -> tuple:
+    """Lagrange's equations of one generic cell (its kinetic energy ``T_j`` and, with ``sc``
+    (:class:`~symbeam.bases.strains.StrainCells`), the exact model's strain energy ``V_j``), by AD.
 
     Inputs: the hub rate and acceleration, the cell's local coordinates, rates and
     accelerations, (with ``wc``) the running integral at the cell's start with its two rates
@@ -302,25 +290,27 @@ def _cell_function(npc: int, ns: int, la: int, lb: int, with_wc: bool, nsp: int 
     Outputs: ``E_(theta, a, b)[T_j]`` (plus ``d(sigma inc_j)/d(a, b)``) and, with ``wc``,
     ``E_c[T_j]``, the increment ``inc_j`` and its two rates. Also returns the readout's cell
     functions: ``T_j`` with ``dT_j/dtheta'`` and (with ``wc``) ``inc_j`` with its rate.
-    With ``nsp``: the inputs end with ``(E S, E I)``, the data with the strain points' weights
-    and the first and second derivatives of the local functions there (axial, then transverse).
+    With ``sc``: the inputs end with ``(E S, E I)``, the data with the cell's strain data and
+    its rows of the strain matrices in local coordinates (axial, then transverse).
     """
     S = ca.SX.sym
+    (ka, la), (kb, lb) = la, lb           # the kinetic energy sees the first ka, kb local coordinates
     thd, a, b, ad, bd, thdd, add, bdd = (S("thd"), S("a", la), S("b", lb), S("ad", la), S("bd", lb), S("thdd"),
                                          S("add", la), S("bdd", lb))
-    params, x, w, P1, P2 = S("params", 2), S("x", npc), S("w", npc), S("P1", npc * la), S("P2", npc * lb)
+    params, x, w, P1, P2 = S("params", 2), S("x", npc), S("w", npc), S("P1", npc * ka), S("P2", npc * kb)
     rhoS, hub = params[0], params[1]
-    w1 = ca.mtimes(ca.reshape(P1, npc, la), a)
-    w2 = ca.mtimes(ca.reshape(P2, npc, lb), b)
+    w1 = ca.mtimes(ca.reshape(P1, npc, ka), a[:ka])
+    w2 = ca.mtimes(ca.reshape(P2, npc, kb), b[:kb])
     theta = S("theta")
     Q, Qd, Qdd = ca.vertcat(theta, a, b), ca.vertcat(thd, ad, bd), ca.vertcat(thdd, add, bdd)
     ins = [thd, a, b, ad, bd, thdd, add, bdd]
     names = ["thd", "a", "b", "ad", "bd", "thdd", "add", "bdd"]
     if with_wc:
         cb, cbd, cbdd, sig = S("c"), S("cd"), S("cdd"), S("sigma")
-        Sp, Wp, St, Wt = S("Sp", npc * ns * lb), S("Wp", npc * ns), S("St", ns * lb), S("Wt", ns)
-        part = ca.mtimes(ca.reshape(Wp * ca.mtimes(ca.reshape(Sp, npc * ns, lb), b) ** 2, ns, npc).T, ca.DM.ones(ns))
-        inc = ca.dot(Wt, ca.mtimes(ca.reshape(St, ns, lb), b) ** 2)
+        Sp, Wp, St, Wt = S("Sp", npc * ns * kb), S("Wp", npc * ns), S("St", ns * kb), S("Wt", ns)
+        part = ca.mtimes(ca.reshape(Wp * ca.mtimes(ca.reshape(Sp, npc * ns, kb), b[:kb]) ** 2, ns, npc).T,
+                         ca.DM.ones(ns))
+        inc = ca.dot(Wt, ca.mtimes(ca.reshape(St, ns, kb), b[:kb]) ** 2)
         wc = -0.5 * (cb + part)
         Z, Zd = ca.vertcat(Q, cb, Qd, cbd), ca.vertcat(Qd, cbd, Qdd, cbdd)
         ins += [cb, cbd, cbdd, sig]
@@ -333,17 +323,28 @@ def _cell_function(npc: int, ns: int, la: int, lb: int, with_wc: bool, nsp: int 
     vel = ca.vertcat(ad, bd, cbd) if with_wc else ca.vertcat(ad, bd)
     pos = ca.vertcat(a, b, cb) if with_wc else ca.vertcat(a, b)
     pxd = ca.jtimes(px, pos, vel)
-    pyd = ca.mtimes(ca.reshape(P2, npc, lb), bd)
+    pyd = ca.mtimes(ca.reshape(P2, npc, kb), bd[:kb])
     speed2 = thd**2 * (px**2 + py**2) + 2 * thd * (px * pyd - py * pxd) + pxd**2 + pyd**2
     T = 0.5 * rhoS * ca.dot(w, speed2)
     rq = ca.jtimes(ca.gradient(T, Qd), Z, Zd) - ca.gradient(T, Q)
     outs, out_names = [], ["rq"]
-    stiff, sdata = S("stiff", 2 if nsp else 0), []
-    if nsp:
-        sdata = [S("ws", nsp), S("D1a", nsp * la), S("D2a", nsp * la), S("D1b", nsp * lb), S("D2b", nsp * lb)]
-        at = lambda D, v: ca.mtimes(ca.reshape(D, nsp, v.numel()), v)
-        strains = CentrelineStrains.at_points(at(sdata[1], a), at(sdata[2], a), at(sdata[3], b), at(sdata[4], b), sdata[0])
-        V = strains.energy(stiff[0], stiff[1])
+    stiff, sdata, snames = S("stiff", 2 if sc else 0), [], []
+    if sc:
+        nr, na = sc.n_rows, len(sc.axial)
+        snames = ["sd"] + [f"Ma{k}" for k in range(na)] + [f"Mb{k}" for k in range(len(sc.transverse))]
+        sdata = [S("sd", sc.data.shape[0])] + [S(nm, nr * (la if nm[1] == "a" else lb)) for nm in snames[1:]]
+        at = lambda M, v: ca.mtimes(ca.reshape(M, nr, v.numel()), v)
+        V = sc.energy([at(M, a) for M in sdata[1:1 + na]], [at(M, b) for M in sdata[1 + na:]], sdata[0],
+                      stiff[0], stiff[1])
+        if linear is not None:           # the linear strains: the quadratic part at zero, on the
+            ab = ca.vertcat(a, b)        # entries not zero in every cell (``linear``: their data)
+            H = ca.substitute(ca.hessian(V, ab)[0], ab, ca.DM.zeros(ab.numel()))
+            values = ca.Function("h", [stiff, *sdata], [ca.vec(H)]).map(linear.shape[1])
+            n = values.size1_in(0)
+            Hs = np.abs(np.array(values(np.ones((n, linear.shape[1])), *np.vsplit(linear, np.cumsum(
+                [v.numel() for v in sdata])[:-1]))))
+            used = np.flatnonzero(Hs.max(axis=1) > 1e-12 * Hs.max())
+            V = 0.5 * ca.dot(ca.vec(H)[used.tolist()], ca.vec(ca.mtimes(ab, ab.T))[used.tolist()])
         rq = rq + ca.gradient(V, Q)
     if with_wc:
         rq = rq + ca.gradient(sig * inc, Q)
@@ -363,7 +364,6 @@ def _cell_function(npc: int, ns: int, la: int, lb: int, with_wc: bool, nsp: int 
     if with_wc:
         energy.append(ca.Function("cell_increment", [b, bd, St, Wt], [inc, dinc], ["b", "bd", "St", "Wt"],
                                   ["inc", "dinc"], opts))
-    if nsp:
-        energy.append(ca.Function("cell_strain", [a, b, stiff, *sdata], [V],
-                                  ["a", "b", "stiff", "ws", "D1a", "D2a", "D1b", "D2b"], ["V"], opts))
+    if sc:
+        energy.append(ca.Function("cell_strain", [a, b, stiff, *sdata], [V], ["a", "b", "stiff", *snames], ["V"], opts))
     return cell, jac, J.sparsity(), energy

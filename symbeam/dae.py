@@ -24,7 +24,7 @@ import numpy as np
 import scipy.sparse
 from scipy.sparse.csgraph import reverse_cuthill_mckee
 
-from .compact import COMPACT_COUPLINGS, Stages, compact_equations
+from .compact import COMPACT_COUPLINGS, Stages, compact_equations, gathering
 from .errors import bad_value
 from .beam import BeamSymbols
 from .model import HubBeamModel, stiffness_scale
@@ -65,8 +65,8 @@ class SystemDAE:
     cache: dict = dataclasses.field(default_factory=dict, compare=False, repr=False)
     p_names: tuple[str, ...] = ("t_shift",)
     n_model_p: int = 0
-    #: assembled from cells (``compact``): ``(t, x, z, p, alg) -> d(ode, alg)/d(t, x, z, p)``,
-    #: ``alg`` the nominal algebraic equations
+    #: assembled from cells (``compact``): ``(t, x, z, p, alg) -> jac_ode_t, ..., jac_alg_p``, the
+    #: blocks of ``d(ode, alg)/d(t, x, z, p)``, ``alg`` the nominal algebraic equations
     jacobian: ca.Function | None = None
 
     def parameters(self, model: HubBeamModel, drive, t_shift: float = 0.0) -> np.ndarray:
@@ -312,23 +312,29 @@ def _assembled(dae: dict, ce, CO, CI, read: list, qqp, scaling):
     ins, names = [dae["t"], dae["x"], dae["z"], dae["p"]], ["t", "x", "z", "p"]
     stages = Stages(ce.data.shape[1])
     stages.add(ce.cell, [CI, ce.data], [CO])
-    closed = stages.lower("dae_cells", ins, [dae["ode"], ca.substitute(dae["alg"], s, scale)], names, ["ode", "alg"])
+    raw = ca.substitute(dae["alg"], s, 1)                # divided by the scale in MX, one operation
+    closed = stages.lower("dae_cells", ins, [dae["ode"], raw], names, ["ode", "alg"])
     channels = ce.staged_outputs(*qqp, stages)
     readout = stages.lower("readout", ins, read + channels, names, ["q", "qd", *READOUT])
-    y, F, ci = ca.vertcat(*ins), ca.vertcat(dae["ode"], ca.substitute(dae["alg"], s, 1)), ca.vec(CI)
-    glue = ca.Function("glue_jacobians", ins + [CO], [ca.jacobian(F, y), ca.jacobian(F, CO), ca.jacobian(ci, y)])
+    y, ci = ca.vertcat(*ins), ca.vec(CI)
+    F = [dae["ode"], raw]
+    glue = gathering("glue_jacobians", ins + [CO], [ca.jacobian(f, v) for f in F for v in ins]
+                     + [ca.jacobian(f, CO) for f in F] + [ca.jacobian(ci, v) for v in ins])
     insm = [ca.MX.sym(nm, v.sparsity()) for nm, v in zip(names, ins)]
     alg_nominal = ca.MX.sym("alg", dae["alg"].sparsity())
     cim = stages.arguments[0, 0](*insm)
-    sv, dsdy = ca.Function("scale", ins, [scale, ca.jacobian(scale, y)])(*insm)
-    Fy, Fco, ciy = glue(*insm, ce.cells(cim, ce.data))
+    sv, dsdp = ca.Function("scale", ins, [scale, ca.jacobian(scale, dae["p"])])(*insm)
+    out = glue(*insm, ce.cells(cim, ce.data))
+    Fy, Fco, ciy = out[:8], out[8:10], out[10:]
     blocks = ca.MX(ce.blocks, ca.vec(ce.cell_jacobian(cim, ce.data)))
-    n_ode = dae["ode"].numel()
-    rows = ca.vertcat(ca.MX.ones(n_ode), ca.MX.ones(dae["alg"].numel()) / sv)
-    dscale = ca.mtimes(ca.vertcat(ca.MX(n_ode, 1), alg_nominal), dsdy) / sv
-    J = ca.mtimes(ca.diag(rows), Fy + ca.mtimes(Fco, ca.mtimes(blocks, ciy))) - dscale
-    jac = ca.Function("jacobian", insm + [alg_nominal], [J], names + ["alg"], ["J"])
+    cells = [ca.mtimes(blocks, c) for c in ciy]          # d co / d(t, x, z, p)
+    J = [Fy[4 * k + i] + ca.mtimes(Fco[k], cells[i]) for k in range(2) for i in range(4)]
+    J[4:] = [j / sv for j in J[4:]]                       # the algebraic equations are divided by s
+    J[7] = J[7] - ca.mtimes(alg_nominal, dsdp) / sv
+    jac = ca.Function("jacobian", insm + [alg_nominal], J, names + ["alg"],
+                      [f"jac_{o}_{i}" for o in ("ode", "alg") for i in names])
     ode, alg = closed(*insm)
+    alg = alg / sv
     return {"t": insm[0], "x": insm[1], "z": insm[2], "p": insm[3], "ode": ode, "alg": alg}, jac, readout
 
 

@@ -6,8 +6,8 @@ import casadi as ca
 import numpy as np
 import pytest
 
-from symbeam import HubBeamModel, SineTorque, SpinUp
-from symbeam.compact import compact_equations
+from symbeam import Beam, HermiteFEM, HubBeamModel, SineTorque, SpinUp
+from symbeam.compact import _linear_strains_match, compact_equations
 from symbeam.dae import system
 
 
@@ -18,11 +18,33 @@ def _rel(a, b) -> float:
 
 @pytest.mark.parametrize("basis,size,coupling", [("nspim", 6, "full"), ("fem", 3, "full"), ("amm", 3, "full"),
                                                  ("nspim", 6, "exact"), ("fem", 3, "exact"), ("amm", 3, "exact"),
-                                                 ("amm", 3, "zero")])
+                                                 ("amm", 3, "zero"), ("nspim", 6, "zero"), ("fem", 4, "zero"), ("fem", 4, "full")])
 def test_cells_give_the_lagrange_equations_of_the_whole_beam(basis, size, coupling):
     """Residual (or the equations in running sums) and readout channels at random states, the
-    cells' against the derivation on the whole kinetic energy."""
-    model = HubBeamModel.build(basis, size, coupling=coupling)
+    cells' against the derivation on the whole kinetic energy (NS-PIM's and FEM's strains in
+    the cells, AMM's one expression)."""
+    _compare(HubBeamModel.build(basis, size, coupling=coupling), coupling)
+
+
+class _StifferFEM(HermiteFEM):
+    """A basis whose bending energy is not that of its points' strains (twice the stiffness)."""
+
+    def bending_stiffness(self, EI: float = 1.0):
+        return 2 * super().bending_stiffness(EI)
+
+
+@pytest.mark.parametrize("coupling", ["full", "zero"])
+def test_linear_strains_stay_products_where_the_cells_strains_are_not_the_stiffness(coupling):
+    """The cells stand for the linear strain energy only when their strains' quadratic part is
+    the basis's stiffness: a basis with another bending energy keeps the products (and the
+    same equations as the flat derivation)."""
+    basis = _StifferFEM(4, 1.0)
+    assert not _linear_strains_match(basis, basis.strain_cells())
+    assert _linear_strains_match(HermiteFEM(4, 1.0), HermiteFEM(4, 1.0).strain_cells())
+    _compare(HubBeamModel(Beam.named("unit"), basis, coupling), coupling)
+
+
+def _compare(model, coupling):
     ce = compact_equations(model.basis, model.beam.length, coupling)
     eq, p = model.equations, model.parameter_values * np.r_[1.3, 0.8, 1.1, 0.9, 1.5, 1.0] + np.r_[0, 0, 0, 0, 0, 0.3]
     rng = np.random.default_rng(5)
@@ -36,12 +58,14 @@ def test_cells_give_the_lagrange_equations_of_the_whole_beam(basis, size, coupli
     assert max(_rel(a, b) for a, b in zip(ce.outputs(q, qd, p), model.output_function(q, qd, p))) < 1e-13
 
 
+@pytest.mark.parametrize("coupling", ["exact", "full", "zero"])
 @pytest.mark.parametrize("basis,size", [("nspim", 11), ("fem", 4), ("amm", 2)])
 @pytest.mark.parametrize("drive", [SpinUp(4.0, 15.0), SineTorque(10.0, 10.0)], ids=["spinup", "torque"])
-def test_the_assembled_jacobian_is_the_flat_one(basis, size, drive):
+def test_the_assembled_jacobian_is_the_flat_one(basis, size, drive, coupling):
     """The Jacobian assembled from the cells' Jacobians equals AD of the flat DAE, on the same
-    sparsity (the banded Newton matrix of the running sums), and so does the DAE."""
-    model = HubBeamModel.build(basis, size)
+    sparsity (the banded Newton matrix of the running sums), and so does the DAE, with its
+    algebraic variables in the same order (the compiled library's layout is the VM's)."""
+    model = HubBeamModel.build(basis, size, coupling=coupling)
     flat, cells = system(model, drive), system(model, drive, compact=True)
     assert cells.jacobian is not None and np.array_equal(flat.z_order, cells.z_order)
     f, g = flat.function(), cells.function()
@@ -53,7 +77,8 @@ def test_the_assembled_jacobian_is_the_flat_one(basis, size, drive):
     y = ca.vertcat(d["t"], d["x"], d["z"], d["p"])
     J_flat = ca.Function("J", [d["t"], d["x"], d["z"], d["p"]], [ca.jacobian(ca.vertcat(d["ode"], d["alg"]), y)])
     alg = dict(zip(g.name_out(), g(*args, [])))["alg"]      # the nominal equations, as jac_dae takes them
-    a, b = cells.jacobian(*args, alg), J_flat(*args)
+    blocks = cells.jacobian(*args, alg)
+    a, b = ca.vertcat(ca.horzcat(*blocks[:4]), ca.horzcat(*blocks[4:])), J_flat(*args)
     assert _rel(a, b) < 1e-12
     nnz_flat = ca.jacobian_sparsity(d["alg"], ca.vertcat(d["x"], d["z"])).nnz()
     cols = slice(1, 1 + flat.n_x + flat.n_z)

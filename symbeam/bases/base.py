@@ -12,6 +12,7 @@ import scipy.sparse as sp
 
 from ..bc import End, parse_bc
 from ..errors import bad_value
+from .strains import point_strains
 
 
 class ShapeBasis(abc.ABC):
@@ -143,6 +144,18 @@ class ShapeBasis(abc.ABC):
         u1p, u1pp = (ca.mtimes(sparse_dm(self.axial_sparse(x, d)), A) for d in (1, 2))
         u2p, u2pp = (ca.mtimes(sparse_dm(self.transverse_sparse(x, d)), B) for d in (1, 2))
         return CentrelineStrains.at_points(u1p, u1pp, u2p, u2pp, w)
+
+    def strain_cells(self):
+        """The exact strain energy as a sum over the cells
+        (:class:`~symbeam.bases.strains.StrainCells`), for the equations assembled from cells;
+        ``None`` keeps it one expression. By default the strains of :meth:`centreline_strains`
+        at its Gauss points, for a basis of local functions that does not override it."""
+        if type(self).centreline_strains is not ShapeBasis.centreline_strains:
+            return None
+        xs, ws, _ = self.strain_quadrature()
+        if 2 * self.transverse_sparse(xs).getnnz(axis=1).max() > self.n_transverse:
+            return None                       # global functions: every one in every cell
+        return point_strains(self, xs, ws, CentrelineStrains.at_points)
 
     def strain_quadrature(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Gauss rule of :meth:`centreline_strains`: ``2p + 2`` exact for a polynomial basis of

@@ -10,6 +10,7 @@ from ..errors import bad_value
 import casadi as ca
 
 from .base import CentrelineStrains, ShapeBasis, check_nodes, free_columns, linear_hats_sparse, sparse_dm
+from .strains import StrainCells
 
 
 class NSPIM(ShapeBasis):
@@ -132,6 +133,22 @@ class NSPIM(ShapeBasis):
         turn = ca.atan2(lx * ry - ly * rx, lx * rx + ly * ry)
         return CentrelineStrains(eps=eps, eps_weights=h, kappa=turn / ls, kappa_weights=ls)
 
+    def strain_cells(self) -> StrainCells:
+        """:meth:`centreline_strains` cell by cell: cell ``c`` holds its bar strain and the
+        turning angle at its left node (the last cell also at its right node), from the slopes
+        ``(du, dv) / h`` of its neighbours and its own; a fixed end tangent ``(1, 0)`` is a
+        zero row of slopes, a free end's is the cell's own (no turning)."""
+        n, h = len(self.nodes), np.diff(self.nodes)
+        D = scipy.sparse.diags([-1 / h, 1 / h], [0, 1], shape=(n - 1, n))
+        slopes = scipy.sparse.vstack([D, scipy.sparse.csr_matrix((1, n))], format="csr")   # row n - 1: zero
+        fixed = n - 1
+        left = [fixed if self.bc[0].fixes_slope else 0] + list(range(n - 2))
+        right = list(range(n - 2)) + [fixed if self.bc[1].fixes_slope else n - 2]
+        ls = self.smoothing_lengths()
+        data = np.vstack([h, 1 / ls[:-1], np.r_[np.zeros(n - 2), 1 / ls[-1]]])
+        return StrainCells(axial=[slopes[:, self._free_axial]], transverse=[slopes[:, self._free]],
+                           rows=[np.array(r) for r in zip(left, range(n - 1), right)], data=data, energy=_cell_energy)
+
     def smoothing_lengths(self) -> np.ndarray:
         """``l_s,n``: each node's smoothing domain, the nearer halves of its cells."""
         h = np.diff(self.nodes)
@@ -154,3 +171,12 @@ class NSPIM(ShapeBasis):
     def bending_stiffness(self, EI: float = 1.0) -> np.ndarray:
         B, ls = self.curvature_operator()
         return EI * B.T @ (ls[:, None] * B)
+
+
+def _cell_energy(ua, ub, d, EA, EI):
+    """A cell's share of :meth:`NSPIM.centreline_strains`: ``ua``, ``ub`` the slopes of the left
+    neighbour, the cell and the right neighbour; ``d = (h, 1/l_s left, 1/l_s right or 0)``."""
+    tx, ty = 1 + ua[0], ub[0]
+    turn = lambda i, k: ca.atan2(tx[i] * ty[k] - ty[i] * tx[k], tx[i] * tx[k] + ty[i] * ty[k])
+    eps = ca.sqrt(tx[1] ** 2 + ty[1] ** 2) - 1
+    return 0.5 * EA * d[0] * eps**2 + 0.5 * EI * (d[1] * turn(0, 1) ** 2 + d[2] * turn(1, 2) ** 2)
