@@ -24,8 +24,9 @@ from plain C (see ``generated/``).
 
 They go into two translation units, compiled side by side (:mod:`symbeam.compiler`):
 ``_dae.c``, the equations, with ``-O1`` (as fast as ``-O2`` on the equations assembled from
-cells, measured, and half the compile time); ``_jac.c``, the Jacobian (evaluated only when the
-integrator refreshes its Newton matrix) and the readout (once a run), with ``-O0``.
+cells, measured, and half the compile time); ``_jac.c``, the Jacobian (evaluated when the
+integrator refreshes its Newton matrix) and the readout (once a run), with ``-O1`` too unless
+it is long (:data:`symbeam.compiler.OPTIMISE_MAX_LINES`), ``-O0`` then.
 
 Compiled libraries are cached under ``$SYMBEAM_CACHE`` (default ``~/.cache/symbeam``) by a
 hash of the serialised equations, the compiler and its flags.

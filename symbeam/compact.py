@@ -147,8 +147,9 @@ def compact_equations(basis: ShapeBasis, length: float, coupling: str) -> Compac
                  np.stack([total[j].data for j in range(n_cells)], 1)]
     strain_data = [sc.data] + [np.stack([local_rows(m, r, c, n_loc) for r, c in zip(srows, cols)], 1)
                                for ms, cols, n_loc in ((Ma, cols1, la), (Mb, cols2, lb)) for m in ms] if sc else []
-    cell, cell_jac, cell_jac_sp, energy = _cell_function(npc, ns, (ka, la), (kb, lb), with_wc, sc,
-                                                         linear=np.vstack(strain_data) if sc and coupling != "exact" else None)
+    cell, cell_jac, cell_jac_sp, energy, linear = _cell_function(
+        npc, ns, (ka, la), (kb, lb), with_wc, sc, linear=np.vstack(strain_data) if sc and coupling != "exact" else None)
+    strain_data = linear if linear is not None else strain_data
     G1, G2 = sparse_dm(gather_matrix(cols1, la, nA)), sparse_dm(gather_matrix(cols2, lb, nB))
 
     X = ca.SX
@@ -291,8 +292,9 @@ def _cell_function(npc: int, ns: int, la: tuple, lb: tuple, with_wc: bool, sc=No
     ``E_c[T_j]``, the increment ``inc_j`` and its two rates. Also returns the readout's cell
     functions: ``T_j`` with ``dT_j/dtheta'`` and (with ``wc``) ``inc_j`` with its rate.
     With ``sc``: the inputs end with ``(E S, E I)``, the data with the cell's strain data and
-    its rows of the strain matrices in local coordinates (axial, then transverse).
-    """
+    its rows of the strain matrices in local coordinates (axial, then transverse); with
+    ``linear`` (those data, for the linear strains) the data are instead the entries of the
+    cell's stiffness per unit ``E S`` and ``E I``, returned last (``None`` otherwise)."""
     S = ca.SX.sym
     (ka, la), (kb, lb) = la, lb           # the kinetic energy sees the first ka, kb local coordinates
     thd, a, b, ad, bd, thdd, add, bdd = (S("thd"), S("a", la), S("b", lb), S("ad", la), S("bd", lb), S("thdd"),
@@ -336,15 +338,18 @@ def _cell_function(npc: int, ns: int, la: tuple, lb: tuple, with_wc: bool, sc=No
         at = lambda M, v: ca.mtimes(ca.reshape(M, nr, v.numel()), v)
         V = sc.energy([at(M, a) for M in sdata[1:1 + na]], [at(M, b) for M in sdata[1 + na:]], sdata[0],
                       stiff[0], stiff[1])
-        if linear is not None:           # the linear strains: the quadratic part at zero, on the
-            ab = ca.vertcat(a, b)        # entries not zero in every cell (``linear``: their data)
-            H = ca.substitute(ca.hessian(V, ab)[0], ab, ca.DM.zeros(ab.numel()))
-            values = ca.Function("h", [stiff, *sdata], [ca.vec(H)]).map(linear.shape[1])
-            n = values.size1_in(0)
-            Hs = np.abs(np.array(values(np.ones((n, linear.shape[1])), *np.vsplit(linear, np.cumsum(
-                [v.numel() for v in sdata])[:-1]))))
-            used = np.flatnonzero(Hs.max(axis=1) > 1e-12 * Hs.max())
-            V = 0.5 * ca.dot(ca.vec(H)[used.tolist()], ca.vec(ca.mtimes(ab, ab.T))[used.tolist()])
+        if linear is not None:           # the linear strains: the quadratic part at zero, its entries
+            ab = ca.vertcat(a, b)        # per unit EA and EI the cells' data (``linear``: their strain data)
+            H = ca.Function("h", [stiff, *sdata], [ca.vec(ca.substitute(ca.hessian(V, ab)[0], ab, ca.DM.zeros(ab.numel())))])
+            split = np.vsplit(linear, np.cumsum([v.numel() for v in sdata])[:-1])
+            per_unit = [np.array(H.map(linear.shape[1])(np.tile(e, (linear.shape[1], 1)).T, *split))
+                        for e in ((1.0, 0.0), (0.0, 1.0))]
+            used = np.flatnonzero(np.abs(per_unit[0]).max(axis=1) + np.abs(per_unit[1]).max(axis=1) >
+                                  1e-12 * max(np.abs(h).max() for h in per_unit))
+            linear = [h[used] for h in per_unit]
+            sdata, snames = [S("K1", len(used)), S("K2", len(used))], ["K1", "K2"]
+            products = ca.vec(ca.mtimes(ab, ab.T))[used.tolist()]
+            V = 0.5 * (stiff[0] * ca.dot(sdata[0], products) + stiff[1] * ca.dot(sdata[1], products))
         rq = rq + ca.gradient(V, Q)
     if with_wc:
         rq = rq + ca.gradient(sig * inc, Q)
@@ -366,4 +371,4 @@ def _cell_function(npc: int, ns: int, la: tuple, lb: tuple, with_wc: bool, sc=No
                                   ["inc", "dinc"], opts))
     if sc:
         energy.append(ca.Function("cell_strain", [a, b, stiff, *sdata], [V], ["a", "b", "stiff", *snames], ["V"], opts))
-    return cell, jac, J.sparsity(), energy
+    return cell, jac, J.sparsity(), energy, linear

@@ -3,7 +3,9 @@
 The generated sources (:mod:`symbeam.codegen`) come in two translation units, each compiled by
 its own compiler process at the same time: ``_dae.c`` (the equations, evaluated at every step
 and Newton iteration) with ``-O1``, ``_jac.c`` (their Jacobian, evaluated when the integrator
-refreshes its Newton matrix, and the readout, once a run) with ``-O0``.
+refreshes its Newton matrix, and the readout, once a run) with ``-O1`` too up to
+:data:`OPTIMISE_MAX_LINES` lines, ``-O0`` beyond (the compile time of ``-O1`` grows faster
+than the code: AMM 7's 170,000-line Jacobian unit takes 20 s with it, 7 s without).
 """
 
 from __future__ import annotations
@@ -14,7 +16,17 @@ import subprocess
 from pathlib import Path
 
 #: Optimisation flags of the translation units: the equations; their Jacobian and the readout.
-FLAGS = {"dae": "-O1", "jac": "-O0"}
+FLAGS = {"dae": "-O1", "jac": "-O1"}
+#: Longest Jacobian unit compiled with ``-O1`` (the Jacobian at ``-O0`` is two to three times slower).
+OPTIMISE_MAX_LINES = 60_000
+
+
+def flags(src: Path) -> str:
+    """The optimisation flag of a generated translation unit."""
+    part = src.stem.rsplit("_", 1)[-1]
+    if part == "jac" and src.read_text().count("\n") > OPTIMISE_MAX_LINES:
+        return "-O0"
+    return FLAGS[part]
 
 
 def find_compiler() -> str | None:
@@ -33,7 +45,7 @@ def compile_library(sources: list[Path], target: Path, compiler: str) -> Path:
     for src in sources:
         if src.suffix != ".c":
             continue
-        cmd = [compiler, FLAGS[src.stem.rsplit("_", 1)[-1]], "-fPIC", "-c", str(src), "-o", str(src.with_suffix(".o"))]
+        cmd = [compiler, flags(src), "-fPIC", "-c", str(src), "-o", str(src.with_suffix(".o"))]
         jobs.append((cmd, subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)))
     try:
         for cmd, job in jobs:

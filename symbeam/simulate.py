@@ -39,7 +39,7 @@ SOLVERS = ("idas", "cvodes")
 #: Least absolute tolerance of IDAS's algebraic variables (see :func:`simulate`).
 ALGEBRAIC_ATOL = 1e-8
 #: Factor on the roundoff of the accelerations for their least tolerance (:func:`~symbeam.model.acceleration_roundoff`).
-ROUNDOFF_MARGIN = 10.0
+ROUNDOFF_MARGIN = 1.0
 #: Factor on ``atol`` for the rates of the axial coordinates (see :func:`simulate`).
 AXIAL_RATE_TOLERANCE = 100.0
 #: Reason of a run stopped by Ctrl-C (``_integrate``).
