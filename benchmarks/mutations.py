@@ -81,6 +81,15 @@ MUTATIONS = [
     ("start mass matrix without its hub row", "symbeam/start.py", "    M[0, :] = first\n", "    pass\n"),
     ("cell strain energy with the wrong sign", "symbeam/compact.py",
      "rq = rq + ca.gradient(V, Q)", "rq = rq - ca.gradient(V, Q)"),
+    # the equations assembled from cells (compact code)
+    ("cells: NS-PIM cell strain without the slope", "symbeam/bases/nspim.py",
+     "eps = ca.sqrt(tx[1] ** 2 + ty[1] ** 2) - 1", "eps = tx[1] - 1"),
+    ("cells: linear strains without the bending", "symbeam/compact.py",
+     "stiff[1] * ca.dot(sdata[1], products)", "0 * ca.dot(sdata[1], products)"),
+    ("cells: repeated expressions gathered as one", "symbeam/gathers.py",
+     "computed.setdefault(e.element_hash(), (len(computed), e))[0]", "computed.setdefault(0, (len(computed), e))[0]"),
+    ("cells: the scale's derivative dropped", "symbeam/dae.py",
+     "J[7] = J[7] - ca.mtimes(alg_nominal, dsdp) / sv", "J[7] = J[7]"),
 ]
 
 #: The fast subset (no code generation, no examples of the paper's long runs, no pools).

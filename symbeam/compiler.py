@@ -5,7 +5,7 @@ its own compiler process at the same time: ``_dae.c`` (the equations, evaluated 
 and Newton iteration) with ``-O1``, ``_jac.c`` (their Jacobian, evaluated when the integrator
 refreshes its Newton matrix, and the readout, once a run) with ``-O1`` too up to
 :data:`OPTIMISE_MAX_LINES` lines, ``-O0`` beyond (the compile time of ``-O1`` grows faster
-than the code: AMM 7's 170,000-line Jacobian unit takes 20 s with it, 7 s without).
+than the code: AMM 7's 207,000-line Jacobian unit takes 20 s with it, 7 s without).
 """
 
 from __future__ import annotations
