@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import os
 import shutil
+import signal
 import subprocess
 from pathlib import Path
 
@@ -46,7 +47,10 @@ def compile_library(sources: list[Path], target: Path, compiler: str) -> Path:
         if src.suffix != ".c":
             continue
         cmd = [compiler, flags(src), "-fPIC", "-c", str(src), "-o", str(src.with_suffix(".o"))]
-        jobs.append((cmd, subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)))
+        # a process group of its own: an interrupt or a failure stops the compiler's own children
+        # (cc1, as) too, not only the driver
+        jobs.append((cmd, subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                                           start_new_session=True)))
     try:
         for cmd, job in jobs:
             out, err = job.communicate()
@@ -55,7 +59,7 @@ def compile_library(sources: list[Path], target: Path, compiler: str) -> Path:
     finally:
         for _, job in jobs:                      # an interrupt or a failure leaves no compiler running
             if job.poll() is None:
-                job.kill()
+                os.killpg(job.pid, signal.SIGKILL)
                 job.wait()
     objs = [cmd[-1] for cmd, _ in jobs]
     tmp = target.with_suffix(f".{os.getpid()}.tmp")

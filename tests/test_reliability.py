@@ -83,6 +83,36 @@ def _interrupt_after(seconds):
     return timer
 
 
+def test_ctrl_c_during_a_compilation_leaves_no_compiler_running(tmp_path):
+    """The compiler's children (cc1, as) go with it: a "compiler" that starts a long child and
+    waits for it, interrupted after 0.5 s, leaves no child behind."""
+    from symbeam.compiler import compile_library
+
+    fake = tmp_path / "cc"
+    fake.write_text(f"#!/bin/sh\nsleep 30 &\necho $! > {tmp_path}/child.pid\nwait\n")
+    fake.chmod(0o755)
+    src = tmp_path / "m_dae.c"
+    src.write_text("int f(void) { return 0; }\n")
+    timer = _interrupt_after(0.5)
+    try:
+        with pytest.raises(KeyboardInterrupt):
+            compile_library([src], tmp_path / "m.so", str(fake))
+    finally:
+        timer.cancel()
+    child = int((tmp_path / "child.pid").read_text())
+    for _ in range(50):                       # SIGKILL is delivered at once; reaping may lag
+        try:
+            os.kill(child, 0)
+        except ProcessLookupError:
+            break
+        state = Path(f"/proc/{child}/stat").read_text().split()[2] if Path(f"/proc/{child}/stat").exists() else "X"
+        if state == "Z":
+            break
+        threading.Event().wait(0.05)
+    else:
+        raise AssertionError(f"the compiler's child {child} is still running")
+
+
 def test_ctrl_c_stops_a_simulation_with_its_partial_trajectory():
     model = HubBeamModel.build("nspim", 11)
     simulate(model, SineTorque(), t_end=1.0, dt=0.1, progress=False)      # its integrator, built once
