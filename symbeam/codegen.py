@@ -136,9 +136,9 @@ def _jacobian_blocks(dae: ca.Function, jacobian: ca.Function) -> ca.Function:
     ins = [ca.MX.sym(nm, dae.sparsity_in(nm)) for nm in dae.name_in()]
     nom = [ca.MX.sym(f"out_{o}", dae.sparsity_out(o)) for o in dae.name_out()]
     given = dict(zip(jacobian.name_out(), jacobian(*ins[:4], nom[dae.name_out().index("alg")])))
-    names = [f"jac_{o}_{i}" for o in dae.name_out() for i in dae.name_in()]
-    outs = [given.get(nm, ca.MX(dae.nnz_out(o), dae.nnz_in(i)))
-            for nm, (o, i) in zip(names, [(o, i) for o in dae.name_out() for i in dae.name_in()])]
+    pairs = [(o, i) for o in dae.name_out() for i in dae.name_in()]
+    names = [f"jac_{o}_{i}" for o, i in pairs]
+    outs = [given.get(nm, ca.MX(dae.nnz_out(o), dae.nnz_in(i))) for nm, (o, i) in zip(names, pairs)]
     return ca.Function("jac_dae", ins + nom, outs, dae.name_in() + [f"out_{o}" for o in dae.name_out()], names)
 
 

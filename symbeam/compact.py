@@ -147,9 +147,9 @@ def compact_equations(basis: ShapeBasis, length: float, coupling: str) -> Compac
                  np.stack([total[j].data for j in range(n_cells)], 1)]
     strain_data = [sc.data] + [np.stack([local_rows(m, r, c, n_loc) for r, c in zip(srows, cols)], 1)
                                for ms, cols, n_loc in ((Ma, cols1, la), (Mb, cols2, lb)) for m in ms] if sc else []
-    cell, cell_jac, cell_jac_sp, energy, linear = _cell_function(
+    cell, cell_jac, cell_jac_sp, energy, stiffness_data = _cell_function(
         npc, ns, (ka, la), (kb, lb), with_wc, sc, linear=np.vstack(strain_data) if sc and coupling != "exact" else None)
-    strain_data = linear if linear is not None else strain_data
+    strain_data = stiffness_data if stiffness_data is not None else strain_data
     G1, G2 = sparse_dm(gather_matrix(cols1, la, nA)), sparse_dm(gather_matrix(cols2, lb, nB))
 
     X = ca.SX
@@ -274,9 +274,8 @@ def _strain_energy(basis: ShapeBasis, coupling: str, A, B, beam):
 def _linear_strains_match(basis: ShapeBasis, sc) -> bool:
     """Whether the quadratic part of ``sc`` is the basis's axial and bending stiffness."""
     K1, K2 = (np.asarray(k) for k in (basis.axial_stiffness(1.0), basis.bending_stiffness(1.0)))
-    nA = basis.n_axial
     want = [sp.block_diag([K1, np.zeros_like(K2)]), sp.block_diag([np.zeros_like(K1), K2])]
-    got = quadratic_stiffness(sc, nA, basis.n_transverse)
+    got = quadratic_stiffness(sc)
     return all(abs(g - w).max() <= 1e-9 * abs(w).max() for g, w in zip(got, want))
 
 
@@ -330,7 +329,7 @@ def _cell_function(npc: int, ns: int, la: tuple, lb: tuple, with_wc: bool, sc=No
     T = 0.5 * rhoS * ca.dot(w, speed2)
     rq = ca.jtimes(ca.gradient(T, Qd), Z, Zd) - ca.gradient(T, Q)
     outs, out_names = [], ["rq"]
-    stiff, sdata, snames = S("stiff", 2 if sc else 0), [], []
+    stiff, sdata, snames, stiffness_data = S("stiff", 2 if sc else 0), [], [], None
     if sc:
         nr, na = sc.n_rows, len(sc.axial)
         snames = ["sd"] + [f"Ma{k}" for k in range(na)] + [f"Mb{k}" for k in range(len(sc.transverse))]
@@ -346,7 +345,7 @@ def _cell_function(npc: int, ns: int, la: tuple, lb: tuple, with_wc: bool, sc=No
                         for e in ((1.0, 0.0), (0.0, 1.0))]
             used = np.flatnonzero(np.abs(per_unit[0]).max(axis=1) + np.abs(per_unit[1]).max(axis=1) >
                                   1e-12 * max(np.abs(h).max() for h in per_unit))
-            linear = [h[used] for h in per_unit]
+            stiffness_data = [h[used] for h in per_unit]
             sdata, snames = [S("K1", len(used)), S("K2", len(used))], ["K1", "K2"]
             products = ca.vec(ca.mtimes(ab, ab.T))[used.tolist()]
             V = 0.5 * (stiff[0] * ca.dot(sdata[0], products) + stiff[1] * ca.dot(sdata[1], products))
@@ -371,4 +370,4 @@ def _cell_function(npc: int, ns: int, la: tuple, lb: tuple, with_wc: bool, sc=No
                                   ["inc", "dinc"], opts))
     if sc:
         energy.append(ca.Function("cell_strain", [a, b, stiff, *sdata], [V], ["a", "b", "stiff", *snames], ["V"], opts))
-    return cell, jac, J.sparsity(), energy, linear
+    return cell, jac, J.sparsity(), energy, stiffness_data

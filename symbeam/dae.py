@@ -231,9 +231,10 @@ def build_dae(model: HubBeamModel, drive, form: str = "implicit", running_sums: 
         else:
             z, res, alg, syms = _chained_equations(eom, q, qd, qdd, a, u, pm, n - n_a, X)
         # see HubBeamModel.stiffness_scale; a parametric model's is that expression of its
-        # parameters, the symbol ``s`` until the DAE is closed (_assembled differentiates around it)
-        scale = stiffness_scale(BeamSymbols.of(model.beam.length, pm) if pm.numel() else model.beam, model.basis)
-        s = X.sym("s")
+        # parameters; assembled from cells, the symbol ``s`` until the DAE is closed (_assembled
+        # differentiates around it)
+        scale = X(stiffness_scale(BeamSymbols.of(model.beam.length, pm) if pm.numel() else model.beam, model.basis))
+        s = X.sym("s") if ce is not None else scale
         alg = alg / s
         # the basis orders its coordinates field by field (A, then B): banded once interleaved
         cells = (CO, given.ci, ce.blocks) if ce is not None else None
@@ -254,11 +255,10 @@ def build_dae(model: HubBeamModel, drive, form: str = "implicit", running_sums: 
                "ode": ca.vertcat(qd, a, tau * qd[0])}
         jacobian = None
         if ce is None:
-            dae["alg"] = ca.substitute(alg, s, X(scale))
             readout = ca.Function("readout", [t, xw, z, P], [q, qd, tau, *outputs(q, qd, pm)],
                                   ["t", "x", "z", "p"], ["q", "qd", *READOUT])
         else:
-            dae, jacobian, readout = _assembled(dae, ce, CO, CI, [q, qd, tau], (q, qd, pm), (s, X(scale)))
+            dae, jacobian, readout = _assembled(dae, ce, CO, CI, [q, qd, tau], (q, qd, pm), (s, scale))
         return SystemDAE(dae=dae, form=form, kind=kind, n_x=xw.numel(), readout=readout,
                          drive_terms=drive_terms, x_names=labels + ("work",), n_z=z.numel(), z_order=order,
                          x_scale=np.r_[x_scale, 1.0], jacobian=jacobian, **layout)

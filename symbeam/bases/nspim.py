@@ -130,7 +130,7 @@ class NSPIM(ShapeBasis):
         rx = ca.vertcat(tx, 1 if fixed(1) else tx[-1])
         ry = ca.vertcat(ty, 0 if fixed(1) else ty[-1])
         ls = self.smoothing_lengths()
-        turn = ca.atan2(lx * ry - ly * rx, lx * rx + ly * ry)
+        turn = _turning_angle(lx, ly, rx, ry)
         return CentrelineStrains(eps=eps, eps_weights=h, kappa=turn / ls, kappa_weights=ls)
 
     def strain_cells(self) -> StrainCells:
@@ -177,6 +177,11 @@ def _cell_energy(ua, ub, d, EA, EI):
     """A cell's share of :meth:`NSPIM.centreline_strains`: ``ua``, ``ub`` the slopes of the left
     neighbour, the cell and the right neighbour; ``d = (h, 1/l_s left, 1/l_s right or 0)``."""
     tx, ty = 1 + ua[0], ub[0]
-    turn = lambda i, k: ca.atan2(tx[i] * ty[k] - ty[i] * tx[k], tx[i] * tx[k] + ty[i] * ty[k])
+    turn = lambda i, k: _turning_angle(tx[i], ty[i], tx[k], ty[k])
     eps = ca.sqrt(tx[1] ** 2 + ty[1] ** 2) - 1
     return 0.5 * EA * d[0] * eps**2 + 0.5 * EI * (d[1] * turn(0, 1) ** 2 + d[2] * turn(1, 2) ** 2)
+
+
+def _turning_angle(lx, ly, rx, ry):
+    """The angle from tangent ``l`` to tangent ``r``, ``atan2(l x r, l . r)``."""
+    return ca.atan2(lx * ry - ly * rx, lx * rx + ly * ry)

@@ -48,7 +48,7 @@ def point_strains(basis, xs: np.ndarray, ws: np.ndarray, at_points) -> StrainCel
                        energy=lambda ua, ub, w, EA, EI: at_points(ua[0], ua[1], ub[0], ub[1], w).energy(EA, EI))
 
 
-def quadratic_stiffness(cells: StrainCells, n_axial: int, n_transverse: int) -> list[sp.csr_matrix]:
+def quadratic_stiffness(cells: StrainCells) -> list[sp.csr_matrix]:
     """The stiffness of the energy's quadratic part at zero, ``d^2 V / d(A, B)^2``, at
     ``(EA, EI) = (1, 0)`` and ``(0, 1)``: what the linear strain energy of a model with the
     basis's stiffness matrices must equal for its cells to stand for it."""
