@@ -24,6 +24,9 @@ class SimulationResult:
         Output times (s).
     q, qd : ndarray
         Coordinates ``(theta, A, B)`` and rates, shape ``(len(t), n)``.
+    qdd : ndarray or None
+        Their accelerations (the same shape), as the integrator solved them (``None`` for a
+        result loaded from a file written without them).
     channels : dict
         Scalar series: ``theta`` (rad), ``omega`` (rad/s), ``torque`` (hub torque, N m),
         ``tip_ux`` (m, longitudinal tip deformation ``w1(L) + wc(L)``), ``tip_uy`` (m),
@@ -49,6 +52,7 @@ class SimulationResult:
     qd: np.ndarray
     channels: dict
     meta: dict
+    qdd: np.ndarray | None = None
 
     def __getitem__(self, name: str) -> np.ndarray:
         if name == "t":
@@ -99,7 +103,8 @@ class SimulationResult:
         path = Path(path)
         path.parent.mkdir(parents=True, exist_ok=True)
         with path.open("wb") as fh:
-            np.savez(fh, t=self.t, q=self.q, qd=self.qd, meta=json.dumps(self.meta), **self.channels)
+            extra = {} if self.qdd is None else {"qdd": self.qdd}
+            np.savez(fh, t=self.t, q=self.q, qd=self.qd, meta=json.dumps(self.meta), **extra, **self.channels)
         return path
 
     def save_csv(self, path) -> Path:
@@ -119,7 +124,7 @@ class SimulationResult:
     def load_npz(cls, path) -> "SimulationResult":
         with open(path, "rb") as fh:
             data = dict(np.load(fh))
-        return cls(t=data["t"], q=data["q"], qd=data["qd"],
+        return cls(t=data["t"], q=data["q"], qd=data["qd"], qdd=data.get("qdd"),
                    channels={k: data[k] for k in CHANNELS}, meta=json.loads(str(data["meta"])))
 
     def plot_tip(self, path=None, ax=None, label: str | None = None):

@@ -163,6 +163,12 @@ class ShapeBasis(abc.ABC):
         non-polynomial ones to the order of the rule); 10 points a cell otherwise."""
         return self.quadrature(2 * self.degree + 2 if self.degree is not None else 0)
 
+    def curvature(self, x) -> np.ndarray:
+        """Rows giving the small-deformation curvature ``w2''`` at the points ``x`` from the
+        transverse coordinates (the bending strain of the linear models; the exact model's to
+        first order). A basis with its own curvature (NS-PIM's smoothed one) overrides this."""
+        return self.transverse(self._check_x(x), 2)
+
     def end_tangent(self, A, B, at: str = "right") -> tuple:
         """``p'`` at an end (``x = 0`` or ``L``): the direction an end moment turns."""
         xe = np.array([{"left": 0.0, "right": self.length}[at]])

@@ -168,6 +168,13 @@ class NSPIM(ShapeBasis):
         B = (right_edge - left_edge) / ls[:, None]
         return B[:, self._free], ls
 
+    def curvature(self, x) -> np.ndarray:
+        """The smoothed curvature of the node whose smoothing domain holds each point ``x``
+        (piecewise constant: NS-PIM's bending strain)."""
+        x = self._check_x(x)
+        mid = 0.5 * (self.nodes[:-1] + self.nodes[1:])      # the edges of the smoothing domains
+        return self.curvature_operator()[0][np.searchsorted(mid, x, side="right")]
+
     def bending_stiffness(self, EI: float = 1.0) -> np.ndarray:
         B, ls = self.curvature_operator()
         return EI * B.T @ (ls[:, None] * B)

@@ -184,6 +184,9 @@ class ProjectedBasis(ShapeBasis):
     def axial(self, x, d: int = 0) -> np.ndarray:
         return self.parent.axial(x, d) @ self.U
 
+    def curvature(self, x) -> np.ndarray:
+        return self.parent.curvature(x) @ self.V
+
     def gram(self, field: str, d: int = 0) -> np.ndarray:
         P = {"transverse": self.V, "axial": self.U}[field]
         return P.T @ self.parent.gram(field, d) @ P

@@ -59,15 +59,18 @@ A thin builder in the manner of rockit, each step a new immutable problem::
 from __future__ import annotations
 
 from .collocation import Collocation
+from .correction import Corrector
 from .measures import rigid_inertia, sine_tau0, vibration_energy
-from .problem import GUESSES, OBJECTIVES, InfeasibleSlewError, OptimizationError, Slew, optimize_slew
 from .profile import PROFILES, TorqueProfile
 from .reduction import Reduction
 from .report import SlewReport, compare
-from .transcription import VIBRATION_REGULARIZATION
-from .verify import SlewSolution, Verification, verify_torque
+from .slew import OBJECTIVES, ROBUST_MEASURES, RobustParameter, Slew, optimize_slew
+from .solution import SlewSolution
+from .solve import GUESSES, InfeasibleSlewError, OptimizationError
+from .transcription import TIME_REGULARIZATION, VIBRATION_REGULARIZATION
+from .verify import Verification, verify_torque
 
-__all__ = ["PROFILES", "OBJECTIVES", "GUESSES", "VIBRATION_REGULARIZATION", "InfeasibleSlewError",
-           "OptimizationError", "TorqueProfile", "Collocation", "vibration_energy", "rigid_inertia",
-           "sine_tau0", "Reduction", "Slew", "Verification", "verify_torque", "SlewSolution", "SlewReport",
-           "compare", "optimize_slew"]
+__all__ = ["PROFILES", "OBJECTIVES", "GUESSES", "ROBUST_MEASURES", "VIBRATION_REGULARIZATION",
+           "TIME_REGULARIZATION", "InfeasibleSlewError", "OptimizationError", "TorqueProfile", "Collocation",
+           "vibration_energy", "rigid_inertia", "sine_tau0", "Reduction", "Corrector", "RobustParameter",
+           "Slew", "Verification", "verify_torque", "SlewSolution", "SlewReport", "compare", "optimize_slew"]

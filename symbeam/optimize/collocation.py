@@ -60,6 +60,21 @@ class Collocation:
             E[r] = p(1.0)
         return tau, C, E
 
+    def grid(self, T_f: float, intervals: int) -> np.ndarray:
+        """Times of a transcription's state columns on ``[0, T_f]`` split into ``intervals``
+        control intervals of :attr:`substeps` sub-intervals: the start and the collocation points
+        of every sub-interval (Radau's last point is the next start), then ``T_f``."""
+        K, c = intervals * self.substeps, self.columns
+        tau = self.coefficients()[0]
+        local = tau[:c] if self.points == "legendre" else tau[1:]
+        t = (np.repeat(np.arange(K), c) + np.tile(local, K)) * (T_f / K)
+        return np.append(0.0, t) if self.points == "radau" else np.append(t, T_f)
+
+    def point_times(self, T_f: float, intervals: int) -> np.ndarray:
+        """The collocation points, where the equations hold: ``degree`` a sub-interval, in order."""
+        K = intervals * self.substeps
+        return ((np.arange(K)[:, None] + self.coefficients()[0][None, 1:]) * (T_f / K)).ravel()
+
     def describe(self) -> str:
         name = {"radau": "Radau IIA", "legendre": "Gauss-Legendre"}[self.points]
         return f"{name} collocation degree {self.degree} x {self.substeps} substeps"

@@ -11,14 +11,18 @@ import numpy as np
 from ..model import HubBeamModel
 
 
-def vibration_energy(model: HubBeamModel) -> ca.Function:
+def vibration_energy(model: HubBeamModel, parametric: bool = False) -> ca.Function:
     """``(q, qd) -> E_vib``: strain energy plus kinetic energy relative to the rigid rotation
-    with the same angular momentum, ``V + T - H^2 / (2 M_00)``."""
-    e = model.energies
+    with the same angular momentum, ``V + T - H^2 / (2 M_00)``. ``parametric``: a third input
+    ``p``, the model's parameters (:attr:`HubBeamModel.parameter_names`; empty for a model with
+    its numbers baked in)."""
+    e = model.symbolic if parametric else model.energies
     H = ca.gradient(e.T, e.qd)[0]
     M00 = ca.jacobian(H, e.qd)[0, 0]
-    return ca.Function("vibration_energy", [e.q, e.qd], [e.V + e.T - H**2 / (2 * M00)],
-                       ["q", "qd"], ["E_vib"])
+    ins, names = [e.q, e.qd], ["q", "qd"]
+    if parametric:
+        ins, names = ins + [e.p], names + ["p"]
+    return ca.Function("vibration_energy", ins, [e.V + e.T - H**2 / (2 * M00)], names, ["E_vib"])
 
 
 def rigid_inertia(model: HubBeamModel) -> float:

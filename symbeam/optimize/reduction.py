@@ -6,6 +6,9 @@ from __future__ import annotations
 import dataclasses
 import weakref
 
+import numpy as np
+import scipy.linalg
+
 from ..bases.projected import ProjectedBasis
 from ..energies import PAPER_COUPLING
 from ..errors import bad_value
@@ -57,6 +60,23 @@ class Reduction:
             coupling = PAPER_COUPLING if model.coupling == "exact" else model.coupling
             cache[self] = HubBeamModel(beam, basis, coupling)
         return cache[self]
+
+    def projector(self, model: HubBeamModel) -> np.ndarray:
+        """The matrix taking ``model``'s coordinates ``(theta, A, B)`` to the reduced model's: the
+        hub angle as it is, each field by its least-squares (L2) projection onto the reduced
+        functions, ``P = (int Phi_r^T Phi_r)^-1 int Phi_r^T Phi``."""
+        reduced = self.apply(model).basis
+        full = model.basis
+        x, w, _ = full.quadrature(2 * max(full.degree or 0, reduced.degree or 0) + 2)
+        blocks = [np.ones((1, 1))]
+        for field in ("axial", "transverse"):
+            r = getattr(reduced, field)(x)
+            f = getattr(full, field + "_sparse")(x).toarray()
+            if r.shape[1] == 0:
+                blocks.append(np.zeros((0, f.shape[1])))
+                continue
+            blocks.append(np.linalg.solve((r * w[:, None]).T @ r, (r * w[:, None]).T @ f))
+        return scipy.linalg.block_diag(*blocks)
 
     def describe(self) -> str:
         return f"{self.transverse_modes} bending ({self.hub}-hub) + {self.axial_modes} axial modes"

@@ -8,7 +8,8 @@ import math
 
 from ..drive import SineTorque
 from .measures import sine_tau0
-from .verify import SlewSolution, Verification, verify_torque
+from .solution import SlewSolution
+from .verify import Verification, verify_torque
 
 
 @dataclasses.dataclass(frozen=True)

@@ -1,269 +1,265 @@
-"""The direct transcription of a :class:`~symbeam.optimize.problem.Slew` into an NLP for
-``casadi.nlpsol``: the collocation grid, the initial guess and the variables' scales, the
+"""The direct transcription of a slew into an NLP for ``casadi.nlpsol``: the states of every
+copy of the dynamics at every collocation point, the shared torque, the manoeuvre time; the
 constraints and their derivatives assembled from blocks of one interval."""
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
-
 import casadi as ca
 import numpy as np
+import scipy.sparse as sp
 
-from ..drive import SineTorque
-from ..simulate import simulate
-from .measures import rigid_inertia, sine_tau0, vibration_energy
+from .measures import rigid_inertia, vibration_energy
+from .polynomial import polynomial_residual
 from .profile import TorqueProfile, effort_integral
-from .verify import SlewSolution
-
-if TYPE_CHECKING:
-    from .problem import Slew
 
 #: Weight of the effort term that regularises the pure vibration objective.
 VIBRATION_REGULARIZATION = 1e-6
-
-
-def _grid(p: Slew) -> np.ndarray:
-    """Times of the state columns: the start and the collocation points of every sub-interval
-    (Radau's last point is the next start), then ``T_f``."""
-    K, c = p.intervals * p.scheme.substeps, p.scheme.columns
-    tau_c = p.scheme.coefficients()[0]
-    local = tau_c[:c] if p.scheme.points == "legendre" else tau_c[1:]
-    t = (np.repeat(np.arange(K), c) + np.tile(local, K)) * (p.T_f / K)
-    return np.append(0.0, t) if p.scheme.points == "radau" else np.append(t, p.T_f)
-
-
-def initial_guess(p: Slew, kind: str) -> tuple[np.ndarray, np.ndarray]:
-    """States ``(2n x columns)`` on the collocation grid and control values of the initial
-    guess ``kind`` (see :meth:`Slew.solve <symbeam.optimize.problem.Slew.solve>`)."""
-    model = p.optimiser_model
-    n, t = model.n, _grid(p)
-    J = rigid_inertia(model)
-    if kind == "sine":
-        tau0 = sine_tau0(p.model, p.dtheta, p.T_f)
-        if p.tau_max is not None:
-            tau0 = float(np.clip(tau0, -p.tau_max, p.tau_max))
-        if tau0 != 0.0:
-            res = simulate(model, SineTorque(tau0, p.T_f), t=t, progress=False)
-            X = np.hstack([res.q, res.qd]).T
-        else:
-            X = np.zeros((2 * n, t.size))
-        fn = lambda t: tau0 * np.sin(2 * np.pi * t / p.T_f)
-    else:
-        c = 6 * J * p.dtheta / p.T_f**2
-        lim = p.tau_max or np.inf
-        fn = lambda t: np.clip(c * (1 - 2 * t / p.T_f), -lim, lim)
-        X = np.zeros((2 * n, t.size))
-        X[0] = c / J * (t**2 / 2 - t**3 / (3 * p.T_f))
-        X[n] = c / J * (t - t**2 / p.T_f)
-    if p.profile == "constant":                    # interval means
-        g, gw = np.polynomial.legendre.leggauss(4)
-        e = np.linspace(0, p.T_f, p.intervals + 1)
-        tm = 0.5 * (e[:-1, None] + e[1:, None]) + 0.5 * p.h * g[None, :]
-        u = (fn(tm) * gw).sum(axis=1) / 2
-    else:
-        u = fn(np.linspace(0, p.T_f, p.intervals + 1))
-    return X, u
-
-
-def state_scales(p: Slew, X: np.ndarray) -> np.ndarray:
-    """One scale a state: its largest magnitude in the guess, floored (deformation coordinates
-    and rates differ by orders of magnitude: axial ~1e-5 m, transverse ~0.1 m)."""
-    n = p.optimiser_model.n
-    scale = np.max(np.abs(X), axis=1)
-    angle = max(abs(p.dtheta), 1e-3)
-    floor = np.full(2 * n, 1e-8)
-    floor[0], floor[n] = angle, angle / p.T_f
-    for group in (slice(1, n), slice(n + 1, 2 * n)):      # deformation, deformation rates
-        top = scale[group].max(initial=0.0)
-        floor[group] = max(1e-3 * top, 1e-9)
-    return np.maximum(scale, floor)
+#: Weight of the effort and smoothing terms that regularise the minimum-time objective.
+TIME_REGULARIZATION = 1e-3
 
 
 class Transcription:
-    """The NLP of a :class:`Slew` for ``casadi.nlpsol``: states at every collocation point.
+    """The NLP of a slew (``problem``, a :class:`~symbeam.optimize.Slew`) for ``casadi.nlpsol``.
 
-    Variables ``w = (vec(X / x_scale), U)``: ``X`` holds ``x = (q, qd)`` at ``t = 0`` and at
-    the ``degree`` Radau points of each of the ``K`` collocation intervals (the last point
-    of an interval is the first of the next); ``U`` the control values. Constraints: the
-    collocation equations, interval by interval (``Xd[:n] = qd`` and the residual
-    ``res(q, qd, Xd[n:], tau) = 0`` at every point), and the rate bounds; the initial and
-    terminal conditions and the torque bounds are bounds on ``w``.
+    Variables ``w = (vec(X_1 / x_scale), ..., vec(X_C / x_scale), U, T / T_f, s)``: ``X_c``
+    holds the state ``x = (q, qd)`` of copy ``c`` of the optimiser's model (one copy a parameter
+    set of a robust problem, else one) at the collocation grid's columns; ``U`` the control
+    values; ``T`` the manoeuvre time (fixed to ``T_f`` unless the time is minimised); ``s``
+    the bound on the copies' vibration energies (a worst-case or minimum-time problem; fixed
+    otherwise). Constraints: the collocation equations of every copy, interval by interval
+    (``Xd[:n] = qd`` and ``res(q, qd, Xd[n:], tau) = D`` at every point, ``D`` the corrections of
+    the equations: the NLP's parameters, zero by default), the rate bounds, and the copies'
+    vibration energies below ``s``; the initial and terminal conditions and the torque bounds
+    are bounds on ``w``.
 
-    The equations of one interval are one small ``SX`` Function whose Jacobian and
-    Lagrangian Hessian are derived once and mapped over the intervals; the NLP's sparse
-    derivatives are assembled from the blocks (differentiating the whole mapped graph
-    instead costs a full sweep per colour and is ~10-50x slower).
+    The equations of one interval are one small ``SX`` Function whose Jacobian and Lagrangian
+    Hessian are derived once and mapped over the intervals and copies; the NLP's sparse
+    derivatives are assembled from the blocks (differentiating the whole mapped graph instead
+    costs a full sweep per colour and is ~10-50x slower).
     """
 
-    def __init__(self, p: Slew, x_scale: np.ndarray):
+    def __init__(self, p, x_scale: np.ndarray, copies: np.ndarray):
         self.p = p
         model = p.optimiser_model
         n = model.n
-        d, s, N = p.scheme.degree, p.scheme.substeps, p.intervals
-        K = N * s
+        d, sub, N = p.scheme.degree, p.scheme.substeps, p.intervals
+        K = N * sub
         self.K, self.d, self.n, self.N = K, d, n, N
-        self.h = h = p.T_f / K
-        tau_c, C, E = p.scheme.coefficients()
+        tau_c = p.scheme.coefficients()[0]
         c = p.scheme.columns                  # state columns a sub-interval owns
-        nl = d + 2 if p.scheme.points == "legendre" else d + 1   # columns it reads
+        nl = d + 2 if p.scheme.points == "legendre" else d + 1   # columns a sub-interval reads
         self.x_scale = sx = np.asarray(x_scale, dtype=float)
+        self.copies = copies = np.atleast_2d(np.asarray(copies, dtype=float))
+        C = self.C = len(copies)
         nv = 1 if p.profile == "constant" else 2
-        nu = TorqueProfile.n_values(p.profile, N)
-        self.nu = nu
-        # times of the columns of X
-        self.t = _grid(p)
+        self.nu = nu = TorqueProfile.n_values(p.profile, N)
+        self.t = p.scheme.grid(p.T_f, N)     # times of the columns at T = T_f
 
-        # --- one collocation interval, in SX
-        P = ca.SX.sym("P", 2 * n, nl)
-        v = ca.SX.sym("v", nv)
-        S = ca.SX.sym("s", d)
-        Pr = P * ca.repmat(ca.DM(sx), 1, nl)
-        res = model.eom.residual
-        eqs = []
-        for j in range(1, d + 1):
-            Xd = sum((C[r, j] / h) * Pr[:, r] for r in range(d + 1))
-            u = v[0] if nv == 1 else v[0] * (1 - S[j - 1]) + v[1] * S[j - 1]
-            eqs += [(Xd[:n] - Pr[n:, j]) / ca.DM(sx[n:]), res(Pr[:n, j], Pr[n:, j], Xd[n:], u)]
-        if nl == d + 2:                         # continuity: the next start is x(1)
-            eqs.append(P[:, d + 1] - sum(E[r] * P[:, r] for r in range(d + 1)))
-        e = ca.vertcat(*eqs)
-        z = ca.vertcat(ca.vec(P), v)
-        lam = ca.SX.sym("lam", e.numel())
-        F = ca.Function("interval", [P, v, S], [e], ["P", "v", "s"], ["e"])
-        JF = ca.Function("interval_jac", [P, v, S], [ca.jacobian(e, z)], ["P", "v", "s"], ["jac"])
-        HF = ca.Function("interval_hess", [P, v, S, lam], [ca.triu(ca.hessian(ca.dot(lam, e), z)[0])],
-                         ["P", "v", "s", "lam"], ["hess"])
-        ne, nz = e.numel(), z.numel()
+        # --- one collocation interval, in SX: the equations, their Jacobian and Lagrangian Hessian
+        generic = _residual(model)
+        polys = [polynomial_residual(generic, pk, sx) for pk in copies]
+        self.polynomial = all(f is not None for f in polys)     # else the residual as derived, shared
+        blocks = ([_interval(p, f, n, copies.shape[1], sx) for f in polys] if self.polynomial
+                  else [_interval(p, generic, n, copies.shape[1], sx)] * C)
+        ne = blocks[0][0].size1_out(0)
 
         # --- global variables and the index maps of the intervals
         nX = 2 * n * (K * c + 1)
-        self.nX, self.nw = nX, nX + nu
-        w = ca.MX.sym("w", self.nw)
-        Xh = ca.reshape(w[:nX], 2 * n, K * c + 1)
-        U = w[nX:]
+        self.nX = nX
+        iU, iT = C * nX, C * nX + nu
+        self.iU, self.iT, self.iS = iU, iT, iT + 1
+        self.nw = nw = iT + 2
+        w = ca.MX.sym("w", nw)
+        U, wT, ws = w[iU:iT], w[iT], w[iT + 1]
         cols = (np.arange(K)[:, None] * c + np.arange(nl)[None, :]).ravel()         # K nl
-        ctrl = np.arange(K) // s
+        ctrl = np.arange(K) // sub
         vidx = (ctrl[:, None] + np.arange(nv)[None, :]).ravel()                    # K nv
-        Sall = ca.DM(((np.arange(K)[None, :] % s) + tau_c[1:, None]) / s)         # d x K
-        Pall = Xh[:, cols.tolist()]
+        Sall = ca.DM(((np.arange(K)[None, :] % sub) + tau_c[1:, None]) / sub)       # d x K
         Vall = ca.reshape(U[vidx.tolist()], nv, K)
-        # global index of every local variable of every interval (K x nz, increasing in a row)
-        Ik = np.hstack([(cols.reshape(K, nl)[:, :, None] * 2 * n + np.arange(2 * n)).reshape(K, -1),
-                        nX + vidx.reshape(K, nv)])
-        g_coll = ca.vec(F.map(K)(Pall, Vall, Sall))
-        ng_coll = ne * K
+        self.n_correction = n * d * K * C
+        corr = ca.MX.sym("correction", self.n_correction)
+        Dall = ca.horzsplit(ca.reshape(corr, n, d * K * C), d * K)
+        local = (cols.reshape(K, nl)[:, :, None] * 2 * n + np.arange(2 * n)).reshape(K, -1)
+        g_coll, Jnz, Hcalls, Ik = [], [], [], []
+        for k, (F, JF, HF) in enumerate(blocks):
+            Xh = ca.reshape(w[k * nX:(k + 1) * nX], 2 * n, K * c + 1)
+            Pall = Xh[:, cols.tolist()]
+            args = (Pall, Vall, Sall, Dall[k], ca.DM(copies[k]), wT)
+            Hcalls.append((HF, args))
+            g_coll.append(ca.vec(F.map(K)(*args)))
+            Jnz.append(JF.map(K)(*args).nz[:])
+            # global index of every local variable of every interval (K x nz, increasing in a row)
+            Ik.append(np.hstack([k * nX + local, iU + vidx.reshape(K, nv), np.full((K, 1), iT)]))
+        ng_coll = ne * K * C
 
-        # rate bounds: linear rows D U
-        rows = [g_coll]
-        self.lbg, self.ubg = [np.zeros(ng_coll)], [np.zeros(ng_coll)]
-        D = None
-        if p.rate_max is not None:
-            D = np.diff(np.eye(nu), axis=0)
-            rows.append(ca.mtimes(ca.DM(D), U))
-            self.lbg.append(np.full(nu - 1, -p.rate_max * p.h))
-            self.ubg.append(np.full(nu - 1, p.rate_max * p.h))
-        g = ca.vertcat(*rows)
-        self.lbg, self.ubg = np.concatenate(self.lbg), np.concatenate(self.ubg)
+        # rate bounds: |jumps or slopes| <= rate_max, linear rows in (U, T)
+        rows, lbg, ubg, lin = list(g_coll), [np.zeros(ng_coll)], [np.zeros(ng_coll)], None
+        if p.rate_max is not None and nu > 1:
+            Dm = np.diff(np.eye(nu), axis=0)
+            lin = np.zeros((2 * (nu - 1), nw))
+            lin[:, iU:iT] = np.vstack([Dm, -Dm])
+            lin[:, iT] = -p.rate_max * p.T_f / N
+            rows.append(ca.mtimes(ca.DM(lin), w))
+            lbg.append(np.full(2 * (nu - 1), -np.inf))
+            ubg.append(np.zeros(2 * (nu - 1)))
 
-        # --- objective: effort (quadratic in U) and vibration energy at T_f
+        # --- objective and the copies' vibration energies, from the last columns, U, T and s
         J = rigid_inertia(model)
         tau_ref = p.tau_max or max(6 * J * abs(p.dtheta) / p.T_f**2, 1e-12)
         self.E_ref = max(J * p.dtheta**2 / p.T_f**2, 1e-12)
-        xf_h, Us = ca.SX.sym("xf", 2 * n), ca.SX.sym("U", nu)
-        xf = xf_h * ca.DM(sx)
-        self.vib = vibration_energy(model)
-        effort = effort_integral(p.profile, Us, p.h) / (tau_ref**2 * p.T_f)
-        vib = self.vib(xf[:n], xf[n:]) / self.E_ref
-        wf, wv = {"effort": (1.0, 0.0), "vibration": (VIBRATION_REGULARIZATION, 1.0),
-                  "mixed": (1.0, p.weight)}[p.objective]
-        fo = wf * effort + wv * vib
-        if p.smoothing > 0 and nu > 1:          # int tau'^2 dt (linear) or sum of jumps^2 / h
-            fo = fo + p.smoothing * ca.sumsqr(ca.diff(Us)) / p.h * p.T_f / tau_ref**2
-        zf = ca.vertcat(xf_h, Us)
-        Fo = ca.Function("objective", [xf_h, Us], [fo, effort, vib])
-        Ho = ca.Function("objective_hess", [xf_h, Us], [ca.triu(ca.hessian(fo, zf)[0])])
-        iof = np.concatenate([nX - 2 * n + np.arange(2 * n), nX + np.arange(nu)])
-        f_all = Fo(w[nX - 2 * n:nX], U)
-        f = f_all[0]
-        self.parts = ca.Function("parts", [w], [f_all[1], f_all[2]])
+        xf_h, Us, Ts, ss = ca.SX.sym("xf", 2 * n, C), ca.SX.sym("U", nu), ca.SX.sym("T"), ca.SX.sym("s")
+        xf = xf_h * ca.repmat(ca.DM(sx), 1, C)
+        vib = vibration_energy(model, parametric=True)
+        energies = ca.vertcat(*[vib(xf[:n, k], xf[n:, k], copies[k]) for k in range(C)]) / self.E_ref
+        hc = Ts * p.T_f / N
+        effort = effort_integral(p.profile, Us, hc) / (tau_ref**2 * p.T_f)
+        smooth = p.smoothing * ca.sumsqr(ca.diff(Us)) / hc * p.T_f / tau_ref**2 if nu > 1 else 0
+        bounded = p.objective == "time" or (C > 1 and p.robust_measure == "worst")
+        shared = ss if bounded else ca.sum1(energies) / C
+        fo = {"effort": effort + smooth, "vibration": VIBRATION_REGULARIZATION * effort + smooth + shared,
+              "mixed": effort + smooth + p.weight * shared,
+              "time": Ts + TIME_REGULARIZATION * (effort + smooth)}[p.objective]
+        gt = energies - ss if bounded else ca.SX(0, 1)
+        zt = ca.vertcat(ca.vec(xf_h), Us, Ts, ss)
+        lam_t, lam_f = ca.SX.sym("lam_t", gt.numel()), ca.SX.sym("lam_f")
+        tins = [xf_h, Us, Ts, ss]
+        Fo = ca.Function("terminal", tins, [fo, gt, effort, ca.mmax(energies)])
+        Jo = ca.Function("terminal_jac", tins, [ca.jacobian(gt, zt)])
+        Ho = ca.Function("terminal_hess", tins + [lam_f, lam_t],
+                         [ca.triu(ca.hessian(lam_f * fo + ca.dot(lam_t, gt), zt)[0])])
+        last = np.concatenate([k * nX + nX - 2 * n + np.arange(2 * n) for k in range(C)])
+        iz = np.concatenate([last, iU + np.arange(nu), [iT, iT + 1]])
+        targs = [ca.reshape(w[last.tolist()], 2 * n, C), U, wT, ws]
+        f, g_term, eff, vmax = Fo(*targs)
+        self.parts = ca.Function("parts", [w], [eff, vmax])
+        if bounded:
+            rows.append(g_term)
+            lbg.append(np.full(C, -np.inf))
+            ubg.append(np.zeros(C))
+        g = ca.vertcat(*rows)
+        self.lbg, self.ubg = np.concatenate(lbg), np.concatenate(ubg)
 
         # --- derivatives assembled from blocks
-        jsp = JF.sparsity_out(0)
-        jr, jc = jsp.get_triplet()
-        jr, jc = np.array(jr), np.array(jc)
-        g_rows = (np.arange(K)[:, None] * ne + jr[None, :]).ravel()
-        g_cols = Ik[:, jc].ravel()
-        Jnz = JF.map(K)(Pall, Vall, Sall).nz[:]
-        Jcoll = _assemble(Jnz, g_rows, g_cols, ng_coll, self.nw)
-        if D is not None:
-            Dg = np.zeros((nu - 1, self.nw))
-            Dg[:, nX:] = D
-            Jg = ca.vertcat(Jcoll, ca.DM(_csc(Dg)))
-        else:
-            Jg = Jcoll
-        self.jac_g = ca.Function("nlp_jac_g", [w, ca.MX(0, 1)], [g, Jg], ["x", "p"], ["g", "jac_g_x"])
-        lam_f, lam_g = ca.MX.sym("lam_f"), ca.MX.sym("lam_g", g.numel())
-        hsp = HF.sparsity_out(0)
-        hr, hc = (np.array(a) for a in hsp.get_triplet())
-        Lall = ca.reshape(lam_g[:ng_coll], ne, K)
-        Hnz = HF.map(K)(Pall, Vall, Sall, Lall).nz[:]
-        H = _assemble(Hnz, Ik[:, hr].ravel(), Ik[:, hc].ravel(), self.nw, self.nw)
-        if p.scheme.hessian == "objective":
-            H = ca.MX(self.nw, self.nw)
-        osp = Ho.sparsity_out(0)
-        orr, occ = (np.array(a) for a in osp.get_triplet())
+        parts = []
+        for k, (F, JF, HF) in enumerate(blocks):
+            jr, jc = (np.array(a) for a in JF.sparsity_out(0).get_triplet())
+            parts.append(_assemble(Jnz[k], (k * K * ne + np.arange(K)[:, None] * ne + jr[None, :]).ravel(),
+                                   Ik[k][:, jc].ravel(), ng_coll, nw))
+        Jg = sum(parts[1:], parts[0])
+        if lin is not None:
+            Jg = ca.vertcat(Jg, ca.DM(_csc(lin)))
+        if bounded:
+            tr_, tc_ = (np.array(a) for a in Jo.sparsity_out(0).get_triplet())
+            Jg = ca.vertcat(Jg, _assemble(Jo(*targs).nz[:], tr_, iz[tc_], C, nw))
+        self.jac_g = ca.Function("nlp_jac_g", [w, corr], [g, Jg], ["x", "p"], ["g", "jac_g_x"])
+        lam_g = ca.MX.sym("lam_g", g.numel())
+        lam_fm = ca.MX.sym("lam_f")
+        H = ca.MX(nw, nw)
+        if p.scheme.hessian == "exact":
+            for k, (HF, args) in enumerate(Hcalls):
+                hr, hc_ = (np.array(a) for a in HF.sparsity_out(0).get_triplet())
+                Lk = ca.reshape(lam_g[k * K * ne:(k + 1) * K * ne], ne, K)
+                H = H + _assemble(HF.map(K)(*args, Lk).nz[:], Ik[k][:, hr].ravel(), Ik[k][:, hc_].ravel(), nw, nw)
+        orr, occ = (np.array(a) for a in Ho.sparsity_out(0).get_triplet())
+        lam_term = lam_g[g.numel() - C:] if bounded else ca.MX(0, 1)
         if orr.size:
-            H = H + lam_f * _assemble(Ho(w[nX - 2 * n:nX], U).nz[:], iof[orr], iof[occ], self.nw, self.nw)
-        self.hess_lag = ca.Function("nlp_hess_l", [w, ca.MX(0, 1), lam_f, lam_g], [ca.triu(H)],
+            H = H + _assemble(Ho(*targs, lam_fm, lam_term).nz[:], iz[orr], iz[occ], nw, nw)
+        self.hess_lag = ca.Function("nlp_hess_l", [w, corr, lam_fm, lam_g], [ca.triu(H)],
                                     ["x", "p", "lam_f", "lam_g"], ["triu_hess_gamma_x_x"])
-        self.nlp = {"x": w, "f": f, "g": g}
-
-        # --- bounds
-        lbx, ubx = np.full(self.nw, -np.inf), np.full(self.nw, np.inf)
-        lbx[:2 * n] = ubx[:2 * n] = 0.0                       # at rest, undeformed
-        last = nX - 2 * n
-        lbx[last] = ubx[last] = p.dtheta / sx[0]
-        lbx[last + n] = ubx[last + n] = 0.0
-        if p.rest_deformation:
-            first = 1 if p.rest_deformation == "all" else 1 + model.energies.n_axial
-            lbx[last + first:last + n] = ubx[last + first:last + n] = 0.0
-            lbx[last + n + first:nX] = ubx[last + n + first:nX] = 0.0
-        if p.tau_max is not None:
-            lbx[nX:], ubx[nX:] = -p.tau_max, p.tau_max
-        if p.rest_torque and p.profile == "linear":
-            lbx[nX] = ubx[nX] = lbx[-1] = ubx[-1] = 0.0
-        self.lbx, self.ubx = lbx, ubx
+        self.nlp = {"x": w, "p": corr, "f": f, "g": g}
+        self.lbx, self.ubx = self._bounds(p, model)
         self.ng = g.numel()
+
+    def _bounds(self, p, model) -> tuple[np.ndarray, np.ndarray]:
+        n, nX, sx = self.n, self.nX, self.x_scale
+        lbx, ubx = np.full(self.nw, -np.inf), np.full(self.nw, np.inf)
+        rest = p.rest_deformation if (self.C == 1 and p.objective != "time") else False
+        for k in range(self.C):
+            o, last = k * nX, k * nX + nX - 2 * n
+            lbx[o:o + 2 * n] = ubx[o:o + 2 * n] = 0.0                     # at rest, undeformed
+            lbx[last] = ubx[last] = p.dtheta / sx[0]
+            lbx[last + n] = ubx[last + n] = 0.0
+            if rest:
+                first = 1 if rest == "all" else 1 + model.energies.n_axial
+                lbx[last + first:last + n] = ubx[last + first:last + n] = 0.0
+                lbx[last + n + first:o + nX] = ubx[last + n + first:o + nX] = 0.0
+        U = slice(self.iU, self.iT)
+        if p.tau_max is not None:
+            lbx[U], ubx[U] = -p.tau_max, p.tau_max
+        if p.rest_torque and p.profile == "linear":
+            lbx[self.iU] = ubx[self.iU] = lbx[self.iT - 1] = ubx[self.iT - 1] = 0.0
+        if p.objective == "time":
+            lo, hi = p.time_bounds()
+            lbx[self.iT], ubx[self.iT] = lo / p.T_f, hi / p.T_f
+            lbx[self.iS] = ubx[self.iS] = p.vibration_bound() / self.E_ref
+        else:
+            lbx[self.iT] = ubx[self.iT] = 1.0
+            worst = self.C > 1 and p.robust_measure == "worst"
+            lbx[self.iS], ubx[self.iS] = (0.0, np.inf) if worst else (0.0, 0.0)
+        return lbx, ubx
 
     def solver(self, opts: dict) -> ca.Function:
         return ca.nlpsol("slew", "ipopt", self.nlp, dict(opts, jac_g=self.jac_g, hess_lag=self.hess_lag))
 
-    def pack(self, X: np.ndarray, u: np.ndarray) -> np.ndarray:
-        return np.concatenate([(X / self.x_scale[:, None]).ravel(order="F"), u])
+    def pack(self, X: np.ndarray, u: np.ndarray, T: float | None = None, s: float = 0.0) -> np.ndarray:
+        """The variables of states ``X`` (``2n x columns``, the same for every copy), controls
+        ``u``, time ``T`` (default ``T_f``) and bound ``s``."""
+        x = (X / self.x_scale[:, None]).ravel(order="F")
+        T = self.p.T_f if T is None else T
+        w = np.concatenate([np.tile(x, self.C), u, [T / self.p.T_f, s]])
+        return np.clip(w, self.lbx, self.ubx)
 
-    def unpack(self, w: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    def unpack(self, w: np.ndarray) -> tuple[list[np.ndarray], np.ndarray, float]:
+        """States of every copy (``2n x columns``), controls and the manoeuvre time."""
         w = np.asarray(w, dtype=float).ravel()
-        X = w[:self.nX].reshape(2 * self.n, -1, order="F") * self.x_scale[:, None]
-        return X, w[self.nX:]
+        X = [w[k * self.nX:(k + 1) * self.nX].reshape(2 * self.n, -1, order="F") * self.x_scale[:, None]
+             for k in range(self.C)]
+        return X, w[self.iU:self.iT], float(w[self.iT] * self.p.T_f)
 
-    def solution(self, w, stats: dict) -> "SlewSolution":
-        p, n = self.p, self.n
-        X, u = self.unpack(w)
-        profile = TorqueProfile(p.profile, p.T_f, u)
-        eff, vib = (float(v) for v in self.parts(w))
-        stats = dict(stats, effort=profile.effort(), vibration_energy=vib * self.E_ref)
-        q, qd = X[:n].T, X[n:].T
-        outputs = p.optimiser_model.outputs
-        outs = outputs.map(len(self.t))(q.T, qd.T)
-        channels = {"theta": q[:, 0], "omega": qd[:, 0]}
-        channels.update({k: np.array(v).ravel() for k, v in zip(outputs.name_out(), outs)})
-        channels["torque"] = profile(np.minimum(self.t, p.T_f * (1 - 1e-12)))
-        return SlewSolution(problem=p, torque=profile, t=self.t.copy(), q=q, qd=qd, channels=channels,
-                            stats=stats)
+
+def _interval(p, res: ca.Function, n: int, n_p: int, sx: np.ndarray):
+    """The equations of one collocation sub-interval as ``SX`` Functions of its columns ``P``, its
+    control values ``v``, its local times ``s``, the corrections ``D``, the parameters ``pm`` and
+    ``tT = T / T_f``: the equations, their Jacobian and the upper triangle of their Lagrangian's
+    Hessian in ``z = (vec(P), v, tT)``."""
+    d = p.scheme.degree
+    K = p.intervals * p.scheme.substeps
+    _, Cm, E = p.scheme.coefficients()
+    nl = d + 2 if p.scheme.points == "legendre" else d + 1   # columns it reads
+    nv = 1 if p.profile == "constant" else 2
+    P, v, S = ca.SX.sym("P", 2 * n, nl), ca.SX.sym("v", nv), ca.SX.sym("s", d)
+    D, pm, tT = ca.SX.sym("D", n, d), ca.SX.sym("pm", n_p), ca.SX.sym("tT")
+    h = tT * p.T_f / K
+    Pr = P * ca.repmat(ca.DM(sx), 1, nl)
+    eqs = []
+    for j in range(1, d + 1):
+        Xd = sum((Cm[r, j] / h) * Pr[:, r] for r in range(d + 1))
+        u = v[0] if nv == 1 else v[0] * (1 - S[j - 1]) + v[1] * S[j - 1]
+        eqs += [(Xd[:n] - Pr[n:, j]) / ca.DM(sx[n:]), res(Pr[:n, j], Pr[n:, j], Xd[n:], u, pm) - D[:, j - 1]]
+    if nl == d + 2:                         # continuity: the next start is x(1)
+        eqs.append(P[:, d + 1] - sum(E[r] * P[:, r] for r in range(d + 1)))
+    e = ca.vertcat(*eqs)
+    z = ca.vertcat(ca.vec(P), v, tT)
+    lam = ca.SX.sym("lam", e.numel())
+    ins, names = [P, v, S, D, pm, tT], ["P", "v", "s", "D", "pm", "tT"]
+    return (ca.Function("interval", ins, [e], names, ["e"]),
+            ca.Function("interval_jac", ins, [ca.jacobian(e, z)], names, ["jac"]),
+            ca.Function("interval_hess", ins + [lam], [ca.triu(ca.hessian(ca.dot(lam, e), z)[0])],
+                        names + ["lam"], ["hess"]))
+
+
+def _residual(model) -> ca.Function:
+    """``(q, qd, qdd, u, p) -> res`` of the optimiser's model (``p`` empty when its numbers are
+    baked in)."""
+    eq = model.equations
+    if eq.p is not None:
+        return eq.residual
+    args = [ca.SX.sym(name, eq.residual.size1_in(name)) for name in ("q", "qd", "qdd", "u")]
+    return ca.Function("residual", args + [ca.SX.sym("p", 0)], [eq.residual(*args)],
+                       ["q", "qd", "qdd", "u", "p"], ["res"])
 
 
 def _csc(a: np.ndarray):
-    import scipy.sparse as sp
     m = sp.csc_matrix(a)
     m.eliminate_zeros()
     return m
@@ -271,7 +267,6 @@ def _csc(a: np.ndarray):
 
 def _assemble(nz: ca.MX, rows: np.ndarray, cols: np.ndarray, nrow: int, ncol: int) -> ca.MX:
     """The sparse ``nrow x ncol`` matrix with ``nz[t]`` added at ``(rows[t], cols[t])``."""
-    import scipy.sparse as sp
     T = rows.size
     key = sp.csc_matrix((np.ones(T), (rows, cols)), shape=(nrow, ncol))
     key.sum_duplicates()
@@ -287,3 +282,4 @@ def _assemble(nz: ca.MX, rows: np.ndarray, cols: np.ndarray, nrow: int, ncol: in
         inv[pos] = np.arange(T)
         return ca.MX(sparsity, nz[inv.tolist()])
     A = sp.csc_matrix((np.ones(T), (pos, np.arange(T))), shape=(key.nnz, T))
+    return ca.MX(sparsity, ca.mtimes(ca.DM(A), nz))

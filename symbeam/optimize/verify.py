@@ -1,11 +1,10 @@
-"""The verification of a torque on the full model (an independent IDAS simulation on a fine
-grid, the residual vibration after the manoeuvre) and the optimiser's solution it verifies."""
+"""The verification of a torque on the full model: an independent IDAS simulation on a fine
+grid and the residual vibration after the manoeuvre."""
 
 from __future__ import annotations
 
 import dataclasses
 import time
-from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -14,10 +13,6 @@ from ..model import HubBeamModel
 from ..result import SimulationResult
 from ..simulate import simulate
 from .measures import vibration_energy
-from .profile import TorqueProfile
-
-if TYPE_CHECKING:
-    from .problem import Slew
 
 
 @dataclasses.dataclass(frozen=True)
@@ -65,26 +60,3 @@ def verify_torque(model: HubBeamModel, drive, T_f: float, after: float = 10.0, d
                         residual_amplitude=res.amplitude("tip_uy", T_f, T_f + after),
                         final_angle=float(res["theta"][i_f]), final_rate=float(res["omega"][i_f]),
                         vibration_energy=E, simulate_s=elapsed)
-
-
-@dataclasses.dataclass(frozen=True)
-class SlewSolution:
-    """The optimised torque, the optimiser's trajectory (on its collocation grid) and IPOPT's
-    statistics (``status``, ``success``, ``iterations``, ``solve_s``, ``build_s``, ``objective``,
-    ``effort``, ``vibration_energy``: the optimiser's own prediction at ``T_f``)."""
-
-    problem: Slew
-    torque: TorqueProfile
-    t: np.ndarray
-    q: np.ndarray
-    qd: np.ndarray
-    channels: dict
-    stats: dict
-
-    def __getitem__(self, name: str) -> np.ndarray:
-        return self.t if name == "t" else self.channels[name]
-
-    def verify(self, after: float = 10.0, dt: float = 0.01, **kwargs) -> Verification:
-        """Re-simulate the optimised torque with IDAS (see :func:`verify_torque`)."""
-        return verify_torque(self.problem.model, self.torque.drive(), self.problem.T_f, after, dt,
-                             label="optimised", **kwargs)
