@@ -37,6 +37,8 @@ from .modal import steady_state
 
 ABOUT = ("rest", "spin", "state")
 HUBS = ("free", "prescribed")
+#: Damping ratios below this are the eigensolver's round-off (an undamped model's are exactly 0).
+ROUNDOFF = 1e-9
 
 
 @dataclasses.dataclass(frozen=True)
@@ -80,7 +82,8 @@ class LinearSystem:
         top = np.abs(lam).max(initial=0.0)
         keep = (np.abs(lam) > tol * top) & (lam.imag > 0)
         lam = lam[keep]
-        return np.abs(lam), -lam.real / np.abs(lam)
+        zeta = -lam.real / np.abs(lam)
+        return np.abs(lam), np.where(np.abs(zeta) < ROUNDOFF, 0.0, zeta)
 
     def to_dict(self) -> dict:
         """The JSON layout: ``A``, ``B``, ``C``, ``D`` (lists of rows), ``states``, ``inputs``,
@@ -163,8 +166,10 @@ def linearize(model: HubBeamModel, about: str = "rest", *, Omega: float | None =
         raise bad_value("tau", tau, "a finite torque (N m)")
     if about == "spin" and hub == "free" and tau != 0.0:
         raise bad_value("tau", tau, "0 at a steady spin (the free hub then turns at a constant rate)")
-    K, G, M, Bu, acc = _jacobians(model)(q0, qd0, tau)
-    K, G, M, Bu = (np.array(v) for v in (K, G, M, Bu))
+    jac = _jacobians(model)
+    M, R = (np.array(v) for v in jac(q0, qd0, np.zeros(n), tau)[2:5:2])
+    qdd0 = np.linalg.solve(M, -R.ravel())            # the state's own accelerations (R is linear in them)
+    K, G, M, Bu = (np.array(v) for v in jac(q0, qd0, qdd0, tau)[:4])
     keep = np.arange(n) if hub == "free" else np.arange(1, n)
     Mi = np.linalg.solve(M[np.ix_(keep, keep)], np.eye(keep.size))
     m = keep.size
@@ -199,21 +204,17 @@ def _state(v, name: str, model: HubBeamModel) -> np.ndarray:
 
 
 def _jacobians(model: HubBeamModel) -> ca.Function:
-    """``(q, qd, tau) -> R_q, R_qd, M, R_tau, q''`` at the state's own accelerations (kept with
-    the model)."""
+    """``(q, qd, qdd, tau) -> R_q, R_qd, M, R_tau, R`` (kept with the model); ``R`` at ``qdd = 0``
+    is ``-f``, which gives the state's own accelerations."""
     key = "linear_jacobians"
     if key not in model.cache:
         eom = model.eom
         q, qd, qdd, u = eom.q, eom.qd, ca.SX.sym("qdd", eom.n), ca.SX.sym("tau")
         res = eom.residual(q, qd, qdd, u)
-        M = ca.jacobian(res, qdd)
-        f = -ca.substitute(res, qdd, ca.SX.zeros(eom.n))
-        a = ca.solve(M, f)                  # the state's own accelerations (res is linear in them)
-        at = lambda e: ca.substitute(e, qdd, a)
-        model.cache[key] = ca.Function("linear_jacobians", [q, qd, u],
-                                       [at(ca.jacobian(res, q)), at(ca.jacobian(res, qd)), M,
-                                        at(ca.jacobian(res, u)), a],
-                                       ["q", "qd", "tau"], ["R_q", "R_qd", "M", "R_tau", "qdd"])
+        model.cache[key] = ca.Function(
+            "linear_jacobians", [q, qd, qdd, u],
+            [ca.jacobian(res, q), ca.jacobian(res, qd), ca.jacobian(res, qdd), ca.jacobian(res, u), res],
+            ["q", "qd", "qdd", "tau"], ["R_q", "R_qd", "M", "R_tau", "R"])
     return model.cache[key]
 
 

@@ -224,10 +224,15 @@ def simulate(model: HubBeamModel, drive, t_end: float = 20.0, dt: float = 0.01, 
     opts.update(options or {})
     label = label or f"{model.basis.name} {solver}"
     # a deformation coordinate beyond 1000 beam lengths has left any meaning: stop as a failure
+    # IDAS starts from x0' = 0 unless told: right from rest, not under a load at t0 (a torque that
+    # starts at a finite value), where its error test then fails at once at tight tolerances
+    xdot0 = None
+    if solver == "idas" and z0 is not None and np.any(z0 != 0):
+        xdot0 = np.array(sys_dae.function()(grid[0], x0, z0, np.r_[grid[0], P[1:]], [])[0]).ravel()
     with watch_interrupts():
         X, Z, W, err, steps = _integrate(sys_dae, oracle, solver, grid, x0, z0, opts,
                                          _Progress(label, grid[-1], progress), P, n_q=model.n,
-                                         diverged=1e3 * model.beam.length, chunks=chunks)
+                                         diverged=1e3 * model.beam.length, chunks=chunks, xdot0=xdot0)
     res = _collect(model, sys_dae, readout, grid[:len(X)], X, Z, W, solver, rtol, atol, P)
     res.meta.update(codegen_s=codegen_s, compiled=oracle is not sys_dae.dae, steps=steps,
                     simulate_s=time.perf_counter() - start - codegen_s,
@@ -249,7 +254,7 @@ def simulate(model: HubBeamModel, drive, t_end: float = 20.0, dt: float = 0.01, 
 
 
 def _integrate(sys_dae: SystemDAE, oracle, solver, grid, x0, z0, opts, progress, P, n_q: int = 1,
-               diverged: float = np.inf, chunks: int | None = None):
+               diverged: float = np.inf, chunks: int | None = None, xdot0=None):
     """Integrate chunk by chunk; returns states, accelerations (IDAS), work, ``None`` or
     ``(t_fail, reason)``, and the number of steps.
 
@@ -273,11 +278,14 @@ def _integrate(sys_dae: SystemDAE, oracle, solver, grid, x0, z0, opts, progress,
     opts_key = repr(sorted(opts.items()))
 
     def integrator(k: int, i0: int) -> ca.Function:
-        key = (id(oracle), solver, opts_key, k) + ((steps[0],) if uniform else (i0,))
+        start = xdot0 if i0 == 0 and xdot0 is not None else None        # the run's start only
+        key = (id(oracle), solver, opts_key, k) + ((steps[0],) if uniform else (i0,)) \
+            + ((start.tobytes(),) if start is not None else ())
         if key not in sys_dae.cache:
             tout = grid[i0 + 1:i0 + k + 1] - grid[i0]
             try:
-                F = ca.integrator("sim", solver, oracle, 0.0, tout.tolist(), opts)
+                F = ca.integrator("sim", solver, oracle, 0.0, tout.tolist(),
+                                  opts if start is None else dict(opts, init_xdot=start.tolist()))
             except RuntimeError as err:
                 lines = [re.sub(r"^.*\.cpp:\d+:\s*", "", ln.strip())
                          for ln in str(err).splitlines() if "option" in ln.lower()]

@@ -186,13 +186,13 @@ def test_every_objective_respects_the_torque_and_rate_bounds(slew_model, objecti
                 .reduce(2, 0).method(Collocation(3, 1, points="legendre"))).solve()
 
     free = solve(None)
-    rate_max = 0.95 * (np.abs(np.diff(free.torque.values)) / (T_f / n)).max()     # binds
+    rate_max = 0.95 * (np.abs(np.diff(free.torque.values)) / (free.T_f / n)).max()     # binds
     for sol, bound in ((free, None), (solve(rate_max), rate_max)):
         tau = sol.torque.values
         assert sol.stats["success"] and np.abs(tau).max() <= tau_max * (1 + 1e-6)
         assert sol["theta"][-1] == pytest.approx(1.0, abs=1e-6)
         assert tau[0] == pytest.approx(0.0, abs=1e-9) and tau[-1] == pytest.approx(0.0, abs=1e-9)
-    rates = np.abs(np.diff(tau)) / (T_f / n)
+    rates = np.abs(np.diff(tau)) / (sol.T_f / n)
     assert rates.max() <= rate_max * (1 + 1e-6)
 
 

@@ -153,8 +153,6 @@ class Slew:
                 finite_number(getattr(self, name), name, "None or a finite number > 0")
         if self.objective not in OBJECTIVES:
             raise bad_value("objective", self.objective, f"one of {OBJECTIVES}")
-        if self.objective == "time" and self.tau_max is None:
-            raise bad_value("tau_max", self.tau_max, "a torque bound (N m) with objective='time'")
         for name in ("weight", "smoothing"):
             finite_number(getattr(self, name), name, "a finite number >= 0", positive=False)
             if getattr(self, name) < 0:
@@ -352,6 +350,8 @@ class Slew:
         """Transcribe, solve with IPOPT and correct (see :func:`symbeam.optimize.solve.solve`)."""
         if guess not in GUESSES:
             raise bad_value("guess", guess, f"one of {GUESSES}")
+        if self.objective == "time" and self.tau_max is None:
+            raise bad_value("tau_max", self.tau_max, "a torque bound (N m) with objective='time'")
         if check:
             self.check_feasible()
         return solve(self, guess=guess, verbose=verbose, ipopt=ipopt, max_iter=max_iter, max_time=max_time,

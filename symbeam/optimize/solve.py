@@ -30,10 +30,18 @@ GUESSES = ("sine", "rigid")
 CONVERGED = 0.25
 #: IPOPT's limits that still leave a usable iterate.
 LIMITS = ("Maximum_Iterations_Exceeded", "Maximum_WallTime_Exceeded", "Maximum_CpuTime_Exceeded")
-#: IPOPT's options of a pass that starts from the last pass's solution and multipliers.
+#: MUMPS without its own row and column scaling (the variables are scaled already): on these
+#: KKT systems its scaling made IPOPT take 112 iterations instead of 8 (NS-PIM 21, 1 rad in 3 s),
+#: and a robust problem of three copies did not converge in 600 s instead of 15 s.
+LINEAR_SOLVER = {"ipopt.mumps_permuting_scaling": 0, "ipopt.mumps_scaling": 0}
+#: IPOPT's options of a pass that starts from the last pass's solution and multipliers: a few
+#: iterations where the corrections changed little; when it has not converged in
+#: WARM_ITERATIONS, the pass starts again from the last solution alone (RESTART).
 WARM_START = {"ipopt.warm_start_init_point": "yes", "ipopt.warm_start_bound_push": 1e-9,
               "ipopt.warm_start_mult_bound_push": 1e-9, "ipopt.warm_start_slack_bound_push": 1e-9,
               "ipopt.mu_init": 1e-6}
+WARM_ITERATIONS = 30
+RESTART = {"ipopt.mu_init": 1e-4}
 
 
 class InfeasibleSlewError(SymbeamError, ValueError):
@@ -88,12 +96,13 @@ def solve(p, guess: str = "sine", verbose: bool = False, ipopt: dict | None = No
     tr = Transcription(p, state_scales(p, X0), copies)
     opts = {"ipopt.print_level": 5 if verbose else 0, "print_time": bool(verbose), "ipopt.sb": "yes",
             "ipopt.max_iter": int(max_iter), "ipopt.tol": 1e-9, "ipopt.acceptable_tol": 1e-8,
-            "ipopt.acceptable_iter": 5, "ipopt.max_wall_time": float(max_time)}
+            "ipopt.acceptable_iter": 5, "ipopt.max_wall_time": float(max_time), **LINEAR_SOLVER}
     opts.update({k if k.startswith("ipopt.") else "ipopt." + k: v for k, v in (ipopt or {}).items()})
     corrector = Corrector(p, copies) if p.reduction is not None and p.corrections > 0 else None
-    solvers = [tr.solver(opts)]
+    solvers = {"cold": tr.solver(opts)}
     if corrector is not None:                # the passes after the first start from the last one
-        solvers.append(tr.solver(dict(opts, **WARM_START)))
+        solvers["warm"] = tr.solver(dict(opts, **WARM_START, **{"ipopt.max_iter": WARM_ITERATIONS}))
+        solvers["restart"] = tr.solver(dict(opts, **RESTART))
     build_s = time.perf_counter() - start - guess_s
     w = tr.pack(X0, u0)
     D, warm, passes, best = np.zeros(tr.n_correction), {}, [], None
@@ -103,7 +112,12 @@ def solve(p, guess: str = "sine", verbose: bool = False, ipopt: dict | None = No
         if k > 0 and time.perf_counter() - start > max_time:
             break
         try:
-            out, st, solve_s = _ipopt(tr, solvers[min(k, 1)], w, D, warm, where=f"pass {k}")
+            out, st, solve_s = _ipopt(tr, solvers["warm" if k else "cold"], w, D, warm, where=f"pass {k}")
+            if k and not st["success"]:
+                tried = st["iterations"]
+                out, st, more = _ipopt(tr, solvers["restart"], w, D, {}, where=f"pass {k}")
+                st["iterations"] += tried
+                solve_s += more
         except Interrupted as err:
             err.partial = best and _solution(tr, *best, stats)
             raise

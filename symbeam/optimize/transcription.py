@@ -267,6 +267,7 @@ def _csc(a: np.ndarray):
 
 def _assemble(nz: ca.MX, rows: np.ndarray, cols: np.ndarray, nrow: int, ncol: int) -> ca.MX:
     """The sparse ``nrow x ncol`` matrix with ``nz[t]`` added at ``(rows[t], cols[t])``."""
+    nz = ca.vec(nz)
     T = rows.size
     key = sp.csc_matrix((np.ones(T), (rows, cols)), shape=(nrow, ncol))
     key.sum_duplicates()

@@ -43,7 +43,7 @@ class Verification:
 
 
 def verify_torque(model: HubBeamModel, drive, T_f: float, after: float = 10.0, dt: float = 0.01,
-                  rtol: float = 1e-7, atol: float = 1e-9, label: str = "") -> Verification:
+                  rtol: float = 1e-7, atol: float = 1e-9, label: str = "", compiled: bool = False) -> Verification:
     """Simulate ``drive`` with IDAS on ``[0, T_f + after]`` (step ``dt``, ``T_f`` on the grid)
     and measure the residual tip vibration after ``T_f``."""
     finite_number(after, "after")
@@ -51,8 +51,8 @@ def verify_torque(model: HubBeamModel, drive, T_f: float, after: float = 10.0, d
     n1, n2 = max(1, round(T_f / dt)), max(1, round(after / dt))
     grid = np.concatenate([np.linspace(0.0, T_f, n1 + 1), T_f + np.linspace(0.0, after, n2 + 1)[1:]])
     start = time.perf_counter()
-    res = simulate(model, drive, t=grid, solver="idas", rtol=rtol, atol=atol, progress=False,
-                   label=label or None)
+    res = simulate(model, drive, t=grid, solver="idas", rtol=rtol, atol=atol, progress=False, label=label or None,
+                   compiled=compiled)
     elapsed = time.perf_counter() - start
     i_f = n1
     E = float(vibration_energy(model)(res.q[i_f], res.qd[i_f]))
@@ -60,3 +60,4 @@ def verify_torque(model: HubBeamModel, drive, T_f: float, after: float = 10.0, d
                         residual_amplitude=res.amplitude("tip_uy", T_f, T_f + after),
                         final_angle=float(res["theta"][i_f]), final_rate=float(res["omega"][i_f]),
                         vibration_energy=E, simulate_s=elapsed)
+
