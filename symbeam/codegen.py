@@ -125,7 +125,11 @@ def functions(model: HubBeamModel, drive, form: str = "implicit", sys_dae: Syste
     if form == "implicit":
         jac = dae.jacobian() if sys_dae.jacobian is None else _jacobian_blocks(dae, sys_dae.jacobian)
         return GeneratedFunctions(form, dae, jac, (sys_dae.readout,), sys_dae)
-    jac, helpers = _explicit_jacobian(model, drive, dae, sys_dae)
+    if sys_dae.jacobian is None:                 # the flat expressions
+        jac, helpers = _explicit_jacobian(model, drive, dae, sys_dae)
+    else:                                        # solved from the implicit form (symbeam.explicit)
+        jac = _jacobian_blocks(dae, sys_dae.jacobian)
+        helpers = _plain_c_helpers(dae, jac, sys_dae)
     return GeneratedFunctions(form, dae, jac, helpers, sys_dae)
 
 
@@ -177,12 +181,23 @@ def _explicit_jacobian(model, drive, dae, sys_dae):
             onames.append(f"jac_{o}_{i}")
     nom = [ca.MX.sym(f"out_{o}", dae.sparsity_out(o)) for o in names_out]
     jac = ca.Function("jac_dae", ins + nom, outs, names_in + [f"out_{o}" for o in names_out], onames)
+    return jac, _plain_c_helpers(dae, jac, sys_dae)
+
+
+def _plain_c_helpers(dae: ca.Function, jac: ca.Function, sys_dae: SystemDAE) -> tuple:
+    """``rhs(t, x, p)``, ``rhs_jac(t, x, p)`` (dense), ``tip(t, x, p)``, ``work_rate(t, x, p)``
+    and the readout of the explicit form, for use from plain C: calls of ``dae``, ``jac_dae``
+    and ``readout`` (their code is written once)."""
+    tm, xm, pm = ca.MX.sym("t"), ca.MX.sym("x", sys_dae.n_x), ca.MX.sym("p", len(sys_dae.p_names))
+    none = ca.MX(0, 1)
+    ode, alg, quad, zero = dae.call([tm, xm, none, pm, none])
+    jx = jac.call([tm, xm, none, pm, none, ode, alg, quad, zero])[jac.name_out().index("jac_ode_x")]
     rhs = ca.Function("rhs", [tm, xm, pm], [ode], ["t", "x", "p"], ["xdot"])
     rhs_jac = ca.Function("rhs_jac", [tm, xm, pm], [ca.densify(jx)], ["t", "x", "p"], ["J"])
     work_rate = ca.Function("work_rate", [tm, xm, pm], [quad], ["t", "x", "p"], ["work_rate"])
-    outs = sys_dae.readout(tm, xm, zm, pm)
+    outs = sys_dae.readout.call([tm, xm, none, pm])
     tip = ca.Function("tip", [tm, xm, pm], outs[3:6], ["t", "x", "p"], ["tip_ux", "tip_uy", "tip_vy"])
-    return jac, (rhs, rhs_jac, tip, work_rate, sys_dae.readout)
+    return rhs, rhs_jac, tip, work_rate, sys_dae.readout
 
 
 _FORM_DOC = {"implicit": "IDAS: x' = ode, 0 = alg, z = accelerations",
@@ -238,6 +253,10 @@ def write_sources(model: HubBeamModel, drive, out: str | Path, form: str = "impl
     # cell functions the Jacobian is assembled from: written once, in the Jacobian's unit
     groups = (("dae", [gen.dae] + [h for h in gen.helpers if h.name() not in ("rhs_jac", "readout")]),
               ("jac", [gen.jac] + [h for h in gen.helpers if h.name() in ("rhs_jac", "readout")]))
+    if gen.form == "explicit" and gen.sys_dae.jacobian is not None:
+        # solved from the implicit form, whose Jacobian (the mass matrix) the right-hand side
+        # needs too: one translation unit, not the implicit form's code twice
+        groups = (("dae", [gen.dae, gen.jac, *gen.helpers]),)
     decls = []
     for part, funs in groups:
         fname = f"{name}_{part}.c"

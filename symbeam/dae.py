@@ -26,6 +26,7 @@ from scipy.sparse.csgraph import reverse_cuthill_mckee
 
 from .compact import COMPACT_COUPLINGS, Stages, compact_equations, gathering
 from .errors import bad_value
+from .explicit import solved_explicit
 from .beam import BeamSymbols
 from .model import HubBeamModel, stiffness_scale
 
@@ -197,6 +198,9 @@ def build_dae(model: HubBeamModel, drive, form: str = "implicit", running_sums: 
     kind = getattr(drive, "kind", None)
     if kind not in ("prescribed", "torque"):
         raise bad_value("drive", drive, "a drive from symbeam.drive (PrescribedSpin, SpinUp, AppliedTorque, SineTorque)")
+    if form == "explicit" and compact and compactable(model, form):   # solved from the implicit form
+        implicit = build_dae(model, drive, "implicit", running_sums, True)
+        return dataclasses.replace(implicit, form=form, **solved_explicit(implicit))
     n, eom, outputs = model.n, model.equations, model.output_function
     labels = (("theta",) + eom.labels[1:] + tuple("d" + s for s in eom.labels[1:]) if kind == "prescribed"
               else eom.labels + tuple("d" + s for s in eom.labels))
@@ -340,8 +344,8 @@ def _assembled(dae: dict, ce, CO, CI, read: list, qqp, scaling):
 
 def compactable(model: HubBeamModel, form: str = "implicit", running_sums: bool = True) -> bool:
     """Whether :func:`build_dae` can assemble this DAE from cells (``compact=True``)."""
-    return (form == "implicit" and model.parametric and model.coupling in COMPACT_COUPLINGS
-            and (model.equations.chained is None or running_sums))
+    return (model.parametric and model.coupling in COMPACT_COUPLINGS
+            and (model.equations.chained is None or form == "implicit" and running_sums))
 
 
 def _chained_equations(eom, q, qd, qdd, a, u, pm, skip: int, X):
