@@ -46,13 +46,21 @@ def solved_explicit(implicit) -> dict:
     # jac_*: the blocks d(ode, alg)/d(t, x, z, p) of the implicit form at z*
     names = ["t", "x", "z", "p"]
     blocks = dict(zip(jac_i.name_out(), jac))
-    Gz = blocks["jac_alg_z"]
-    # one solve for the three right-hand sides alg_t, alg_x (without the work), alg_p
-    ay = [blocks["jac_alg_t"], blocks["jac_alg_x"][:, :nx], blocks["jac_alg_p"]]
-    dz = ca.horzsplit(-ca.solve(Gz, ca.densify(ca.horzcat(*ay)), "ldl"),
+    # ode = (q', a, work') with a = z[inv]: the accelerations' rows of dF/dy are dz*/dy in the
+    # natural order, the other rows ode_y's alone; solved in the natural order (M's own,
+    # symmetric), one solve for alg_t, alg_x (without the work) and alg_p, everything dense
+    # (M^-1 couples every coordinate), so that no dense pattern is written into the code
+    inv = np.argsort(implicit.z_order).tolist()
+    n_a, first = len(inv), nx - len(inv)
+    if ca.depends_on(implicit.dae["ode"][:first], implicit.dae["z"]):
+        raise ValueError("implicit: its ode must see the accelerations only as x' = (q', a, work')")
+    ay = [blocks["jac_alg_t"][inv, :], blocks["jac_alg_x"][inv, :nx], blocks["jac_alg_p"][inv, :]]
+    M = blocks["jac_alg_z"][inv, inv]
+    dz = ca.horzsplit(-ca.solve(M, ca.densify(ca.horzcat(*ay)), "ldl"),
                       np.cumsum([0] + [a.size2() for a in ay]).tolist())
     oy = [blocks["jac_ode_t"][:nx, :], blocks["jac_ode_x"][:nx, :nx], blocks["jac_ode_p"][:nx, :]]
-    out = {f"jac_ode_{v}": o + ca.mtimes(blocks["jac_ode_z"][:nx, :], d) for v, o, d in zip("txp", oy, dz)}
+    out = {f"jac_ode_{v}": ca.densify(o) + ca.vertcat(ca.DM.zeros(first, d.size2()), d)
+           for v, o, d in zip("txp", oy, dz)}
     outs = [out.get(f"jac_ode_{v}", ca.MX(nx, 0)) for v in names] + \
         [ca.MX(0, n) for n in (1, nx, 0, p.numel())]
     zs, algs = ca.MX.sym("z", 0, 1), ca.MX.sym("alg", 0, 1)
