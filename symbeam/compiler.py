@@ -18,6 +18,8 @@ from pathlib import Path
 
 #: Optimisation flags of the translation units: the equations; their Jacobian and the readout.
 FLAGS = {"dae": "-O1", "jac": "-O1"}
+#: The flags of other units (the integrator of :mod:`symbeam.radau`).
+OTHER_FLAGS = "-O2"
 #: Longest Jacobian unit compiled with ``-O1`` (the Jacobian at ``-O0`` is two to three times slower).
 OPTIMISE_MAX_LINES = 60_000
 
@@ -27,7 +29,7 @@ def flags(src: Path) -> str:
     part = src.stem.rsplit("_", 1)[-1]
     if part == "jac" and src.read_text().count("\n") > OPTIMISE_MAX_LINES:
         return "-O0"
-    return FLAGS[part]
+    return FLAGS.get(part, OTHER_FLAGS)
 
 
 def find_compiler() -> str | None:

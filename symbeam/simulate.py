@@ -26,7 +26,8 @@ import warnings
 import casadi as ca
 import numpy as np
 
-from .codegen import compiled_dae
+from . import radau
+from .codegen import compiled_dae, find_compiler
 from .dae import READOUT, SystemDAE, build_dae, system  # noqa: F401 (build_dae: importable from here, as before)
 from .errors import Interrupted, SimulationError, bad_value, is_interrupt, watch_interrupts
 from .checks import check_drive, check_tolerances, time_grid, validity_notes
@@ -35,7 +36,7 @@ from .model import HubBeamModel, acceleration_roundoff
 from .start import initial_algebraic
 from .result import SimulationResult
 
-SOLVERS = ("idas", "cvodes")
+SOLVERS = ("idas", "cvodes", "radau")
 #: Least absolute tolerance of IDAS's algebraic variables (see :func:`simulate`).
 ALGEBRAIC_ATOL = 1e-8
 #: Factor on the roundoff of the accelerations for their least tolerance (:func:`~symbeam.model.acceleration_roundoff`).
@@ -165,17 +166,19 @@ def simulate(model: HubBeamModel, drive, t_end: float = 20.0, dt: float = 0.01, 
     for name, v in (("q0", q0), ("qd0", qd0)):
         if v.shape != (model.n,) or not np.all(np.isfinite(v)):
             raise bad_value(name, v, f"{model.n} finite numbers, ordered as {model.eom.labels}")
-    form = "implicit" if solver == "idas" else "explicit"
+    form = "explicit" if solver == "cvodes" else "implicit"
     # the virtual machine runs the flat scalar expressions (faster there); generated C comes
     # from the equations assembled from cells (compact code, quick to compile; compiled_dae)
     sys_dae = system(model, drive, form, running_sums)
     P = sys_dae.parameters(model, drive)
     check_drive(drive, sys_dae, grid, P)
     oracle, readout, codegen_s = sys_dae.dae, sys_dae.readout, 0.0
-    if compiled:
-        lib = compiled_dae(model, drive, sys_dae.form, sys_dae=sys_dae)
-        if lib is not None:
-            oracle, readout, codegen_s = lib.dae, lib.readout, lib.codegen_s
+    lib = compiled_dae(model, drive, sys_dae.form, sys_dae=sys_dae) if compiled or solver == "radau" else None
+    if lib is not None:
+        oracle, readout, codegen_s = lib.dae, lib.readout, lib.codegen_s
+    elif solver == "radau":                      # radau is C: without a compiler, IDAS
+        warnings.warn("symbeam: the radau solver needs a C compiler; running IDAS", RuntimeWarning, stacklevel=2)
+        solver = "idas"
     if sys_dae.kind == "torque" and q0[0] == 0 and qd0[0] == 0:
         q0[0], qd0[0] = drive.theta0, drive.rate0
     elif sys_dae.kind == "prescribed":
@@ -193,41 +196,23 @@ def simulate(model: HubBeamModel, drive, t_end: float = 20.0, dt: float = 0.01, 
             # the SimulationError says, once per retried chunk
             "disable_internal_warnings": True}
     if solver == "idas":
-        # The algebraic variables (accelerations, running sums, their recurrences) are kept out
-        # of the error test; their tolerance enters only IDAS's Newton convergence test, where
-        # at tight tolerances the roundoff of the stiff axial forces in them exceeds atol and
-        # the corrector never converges (NS-PIM 41 at rtol 1e-10, atol 1e-12: 15331 convergence
-        # failures, 37 s for 5 s of spin-up; with 1e-10 or more on them: none, 0.3 s, the same
-        # result). A floor, so that the default tolerances keep their accuracy. The roundoff
-        # grows with the mesh: NS-PIM 161 at rtol 1e-10 needs 1e-6 on the accelerations
-        # (options={"abstolv": [...]}, as benchmarks/speed.py does for its references).
         opts["suppress_algebraic"] = True
-        # atol is in metres (m/s) of beam displacement: a coordinate moving the beam by s metres
-        # a unit (a Hermite slope, a normalised mode) gets atol / s (ShapeBasis.coordinate_scales)
-        tol = atol / sys_dae.x_scale
-        # the axial rates move at the axial frequencies (~1e4 rad/s): a rate error dv there
-        # displaces the beam by about dv / omega_axial, so they get AXIAL_RATE_TOLERANCE x atol
-        # (the exact model, whose u1 carries the foreshortening, excites them: 3235 instead of
-        # 9880 steps for FEM 10 at 4 rad/s, the tip as accurate; other models: no change)
-        first = model.n if sys_dae.kind == "prescribed" else model.n + 1
-        tol[first:first + model.basis.n_axial] *= AXIAL_RATE_TOLERANCE
-        ztol = np.full(sys_dae.n_z, max(atol, ALGEBRAIC_ATOL))
-        accelerations = np.arange(sys_dae.n_z) if sys_dae.z_order is None else sys_dae.z_order
-        n_a = model.n - 1 if sys_dae.kind == "prescribed" else model.n
-        # the exact model forms its strains from positions (|r'| - 1, of order L): their roundoff
-        # is acceleration_roundoff; the linear strains of the others round off with the displacements
-        floor = ROUNDOFF_MARGIN * acceleration_roundoff(model.beam, model.basis) if model.coupling == "exact" else 0.0
-        ztol[accelerations < n_a] = max(atol, ALGEBRAIC_ATOL, floor)
-        opts["abstolv"] = list(tol) + list(ztol)
+        opts["abstolv"] = list(absolute_tolerances(model, sys_dae, atol))
     else:
         opts["abstol"] = atol / sys_dae.x_scale.max()      # CVODES takes one: the strictest
-    opts.update(options or {})
+    opts.update(options or {} if solver != "radau" else {})
     label = label or f"{model.basis.name} {solver}"
     # a deformation coordinate beyond 1000 beam lengths has left any meaning: stop as a failure
     with watch_interrupts():
-        X, Z, W, err, steps = _integrate(sys_dae, oracle, solver, grid, x0, z0, opts,
-                                         _Progress(label, grid[-1], progress), P, n_q=model.n,
-                                         diverged=1e3 * model.beam.length, chunks=chunks)
+        if solver == "radau":                    # the C integrator of symbeam.radau on the library
+            X, Z, W, err, steps = radau.run(sys_dae, lib.library, find_compiler(), grid, x0, z0, P, rtol,
+                                            absolute_tolerances(model, sys_dae, atol), options,
+                                            _Progress(label, grid[-1], progress), model.n, 1e3 * model.beam.length,
+                                            INTERRUPTED)
+        else:
+            X, Z, W, err, steps = _integrate(sys_dae, oracle, solver, grid, x0, z0, opts,
+                                             _Progress(label, grid[-1], progress), P, n_q=model.n,
+                                             diverged=1e3 * model.beam.length, chunks=chunks)
     res = _collect(model, sys_dae, readout, grid[:len(X)], X, Z, W, solver, rtol, atol, P)
     res.meta.update(codegen_s=codegen_s, compiled=oracle is not sys_dae.dae, steps=steps,
                     simulate_s=time.perf_counter() - start - codegen_s,
@@ -246,6 +231,37 @@ def simulate(model: HubBeamModel, drive, t_end: float = 20.0, dt: float = 0.01, 
             "be integrated; otherwise try tighter rtol/atol or the other solver.", t_fail, partial=res,
             reason=why)
     return res
+
+
+def absolute_tolerances(model: HubBeamModel, sys_dae: SystemDAE, atol: float) -> np.ndarray:
+    """The absolute tolerance of every state and algebraic variable of the implicit form.
+
+    The algebraic variables (accelerations, running sums, their recurrences) are kept out of
+    the error test; their tolerance enters only the Newton iterations' convergence test, where
+    at tight tolerances the roundoff of the stiff axial forces in them exceeds atol and the
+    corrector never converges (NS-PIM 41 at rtol 1e-10, atol 1e-12: 15331 convergence failures
+    of IDAS, 37 s for 5 s of spin-up; with 1e-10 or more on them: none, 0.3 s, the same result).
+    A floor, so that the default tolerances keep their accuracy. The roundoff grows with the
+    mesh: NS-PIM 161 at rtol 1e-10 needs 1e-6 on the accelerations (options={"abstolv": [...]},
+    as benchmarks/speed.py does for its references).
+    """
+    # atol is in metres (m/s) of beam displacement: a coordinate moving the beam by s metres
+    # a unit (a Hermite slope, a normalised mode) gets atol / s (ShapeBasis.coordinate_scales)
+    tol = atol / sys_dae.x_scale
+    # the axial rates move at the axial frequencies (~1e4 rad/s): a rate error dv there
+    # displaces the beam by about dv / omega_axial, so they get AXIAL_RATE_TOLERANCE x atol
+    # (the exact model, whose u1 carries the foreshortening, excites them: 3235 instead of
+    # 9880 steps for FEM 10 at 4 rad/s, the tip as accurate; other models: no change)
+    first = model.n if sys_dae.kind == "prescribed" else model.n + 1
+    tol[first:first + model.basis.n_axial] *= AXIAL_RATE_TOLERANCE
+    ztol = np.full(sys_dae.n_z, max(atol, ALGEBRAIC_ATOL))
+    accelerations = np.arange(sys_dae.n_z) if sys_dae.z_order is None else sys_dae.z_order
+    n_a = model.n - 1 if sys_dae.kind == "prescribed" else model.n
+    # the exact model forms its strains from positions (|r'| - 1, of order L): their roundoff
+    # is acceleration_roundoff; the linear strains of the others round off with the displacements
+    floor = ROUNDOFF_MARGIN * acceleration_roundoff(model.beam, model.basis) if model.coupling == "exact" else 0.0
+    ztol[accelerations < n_a] = max(atol, ALGEBRAIC_ATOL, floor)
+    return np.r_[tol, ztol]
 
 
 def _integrate(sys_dae: SystemDAE, oracle, solver, grid, x0, z0, opts, progress, P, n_q: int = 1,

@@ -1,0 +1,212 @@
+"""The Radau IIA integrator in C (``symbeam/c/symbeam_radau.c``) on a model's compiled library.
+
+``simulate(..., solver="radau")`` runs here: the implicit DAE that IDAS integrates, compiled
+(:func:`symbeam.codegen.compiled_dae`), integrated by a three-stage Radau IIA method (order 5,
+L-stable: the undamped axial and high bending modes are damped, not resolved) with the step
+control of Hairer & Wanner's RADAU5: simplified Newton iterations whose Jacobian and
+factorisations are reused across steps, the stage system split by the eigenvalues of the
+Runge-Kutta matrix into one real and one complex sparse system of the DAE's size, an embedded
+error estimate on the states and dense output between steps. The integrator is compiled once
+(cached beside the models' libraries) and calls the model's ``dae`` and ``jac_dae`` through
+function pointers (``ctypes``); the outputs come back in blocks whose length grows while a
+block takes less than :data:`BLOCK_S` seconds, so that Ctrl-C is honoured between blocks.
+
+The same C file, with its header, is what :mod:`symbeam.commands.codegen` copies next to
+generated sources for plain C programs (``generated/``).
+"""
+
+from __future__ import annotations
+
+import ctypes
+import functools
+import hashlib
+import time
+from pathlib import Path
+
+import numpy as np
+
+from .compiler import OTHER_FLAGS, compile_library
+
+#: The integrator's C source and header.
+SOURCE_DIR = Path(__file__).resolve().parent / "c"
+SOURCES = ("symbeam_radau.c", "symbeam_radau.h")
+#: Wall time of one block of outputs (s): the longest a Ctrl-C waits.
+BLOCK_S = 0.05
+#: Steps allowed between two output times.
+MAX_STEPS = 100_000
+#: RADAU5's threshold of Newton contraction above which a new Jacobian is computed after a step.
+JACOBIAN_REUSE = 0.001
+MESSAGES = {-1: "out of memory", -2: "the model's functions failed or gave values that are not finite",
+            -3: "too much work (step limit reached)", -4: "the step size collapsed",
+            -5: "the Newton matrix stayed singular", -6: "no consistent accelerations at the start",
+            -7: "bad input"}
+
+
+class _Model(ctypes.Structure):
+    _fields_ = [("dae", ctypes.c_void_p), ("dae_work", ctypes.c_void_p), ("jac", ctypes.c_void_p),
+                ("jac_work", ctypes.c_void_p), ("jac_sparsity_out", ctypes.c_void_p),
+                ("nx", ctypes.c_int), ("nz", ctypes.c_int), ("np", ctypes.c_int)]
+
+
+class _Options(ctypes.Structure):
+    _fields_ = [("rtol", ctypes.c_double), ("atol", ctypes.POINTER(ctypes.c_double)), ("h0", ctypes.c_double),
+                ("hmax", ctypes.c_double), ("max_steps", ctypes.c_long), ("algebraic_error", ctypes.c_int),
+                ("radau5_tolerances", ctypes.c_int), ("jacobian_reuse", ctypes.c_double)]
+
+
+class _Stats(ctypes.Structure):
+    _fields_ = [(nm, ctypes.c_long) for nm in ("steps", "accepted", "rejected", "fevals", "jevals",
+                                               "factorisations", "solves", "newton", "size", "matrix_nnz",
+                                               "factor_nnz")]
+
+
+@functools.lru_cache(maxsize=None)
+def integrator_library(compiler: str, directory: str) -> ctypes.CDLL:
+    """The compiled integrator (built into ``directory`` once per source and compiler)."""
+    h = hashlib.sha256()
+    for name in SOURCES:
+        h.update((SOURCE_DIR / name).read_bytes())
+    h.update(f"{compiler}|{OTHER_FLAGS}".encode())
+    target = Path(directory) / f"symbeam_radau_{h.hexdigest()[:16]}.so"
+    if not target.exists():
+        target.parent.mkdir(parents=True, exist_ok=True)
+        compile_library([SOURCE_DIR / SOURCES[0]], target, compiler)
+    lib = ctypes.CDLL(str(target))
+    P, D = ctypes.POINTER, ctypes.POINTER(ctypes.c_double)
+    lib.sb_radau_new.restype, lib.sb_radau_new.argtypes = ctypes.c_void_p, [P(_Model), P(_Options)]
+    lib.sb_radau_init.argtypes = [ctypes.c_void_p, ctypes.c_double, ctypes.c_double, D, D, D]
+    lib.sb_radau_outputs.argtypes = [ctypes.c_void_p, ctypes.c_int, D, D, D, P(ctypes.c_int)]
+    lib.sb_radau_stats.restype, lib.sb_radau_stats.argtypes = P(_Stats), [ctypes.c_void_p]
+    lib.sb_radau_time.restype, lib.sb_radau_time.argtypes = ctypes.c_double, [ctypes.c_void_p]
+    lib.sb_radau_free.argtypes = [ctypes.c_void_p]
+    return lib
+
+
+def _pointer(a: np.ndarray):
+    return a.ctypes.data_as(ctypes.POINTER(ctypes.c_double))
+
+
+class Radau:
+    """One integration of a compiled DAE: ``start``, then ``outputs`` block by block.
+
+    Parameters
+    ----------
+    integrator : ctypes.CDLL
+        :func:`integrator_library`.
+    library : pathlib.Path
+        The model's compiled library (exporting ``dae``, ``jac_dae`` and their work and
+        sparsity functions).
+    n_x, n_z, n_p : int
+        Sizes of the states, algebraic variables and parameters.
+    rtol : float
+    atol : numpy.ndarray
+        ``n_x + n_z`` absolute tolerances; the algebraic variables' enter only the Newton
+        iterations' convergence test (as IDAS's with ``suppress_algebraic``).
+    """
+
+    def __init__(self, integrator: ctypes.CDLL, library: Path, n_x: int, n_z: int, n_p: int, rtol: float,
+                 atol: np.ndarray, jacobian_reuse: float = JACOBIAN_REUSE, radau5_tolerances: bool = False):
+        self.lib, self.n_x, self.n_z = integrator, n_x, n_z
+        self.model_lib = ctypes.CDLL(str(library))
+        addr = lambda name: ctypes.cast(getattr(self.model_lib, name), ctypes.c_void_p).value
+        self._model = _Model(addr("dae"), addr("dae_work"), addr("jac_dae"), addr("jac_dae_work"),
+                             addr("jac_dae_sparsity_out"), n_x, n_z, n_p)
+        self._atol = np.ascontiguousarray(atol, dtype=float)
+        if self._atol.size != n_x + n_z:
+            raise ValueError(f"atol: {self._atol.size} values, expected {n_x + n_z}")
+        self._options = _Options(rtol, _pointer(self._atol), 0.0, 0.0, MAX_STEPS, 0, int(radau5_tolerances),
+                                 jacobian_reuse)
+        self._s = integrator.sb_radau_new(ctypes.byref(self._model), ctypes.byref(self._options))
+        if not self._s:
+            raise RuntimeError("the Radau integrator could not be set up for this library (sizes or memory)")
+
+    def start(self, t0: float, t_end: float, x0, z0, p) -> None:
+        """From ``x0`` (and ``z0``, or ``None`` to solve the algebraic equations for it) at ``t0``."""
+        self._x0, self._p = np.ascontiguousarray(x0, dtype=float), np.ascontiguousarray(p, dtype=float)
+        self._z0 = None if z0 is None else np.ascontiguousarray(z0, dtype=float)
+        status = self.lib.sb_radau_init(self._s, t0, t_end, _pointer(self._x0),
+                                        None if self._z0 is None else _pointer(self._z0), _pointer(self._p))
+        if status:
+            raise RuntimeError(MESSAGES.get(status, f"status {status}"))
+
+    def outputs(self, times: np.ndarray) -> tuple[np.ndarray, np.ndarray, int]:
+        """States and algebraic variables at ``times`` (rows); the status (0 or a failure,
+        then the rows are those reached)."""
+        times = np.ascontiguousarray(times, dtype=float)
+        X, Z = np.zeros((times.size, self.n_x)), np.zeros((times.size, self.n_z))
+        done = ctypes.c_int(0)
+        status = self.lib.sb_radau_outputs(self._s, times.size, _pointer(times), _pointer(X), _pointer(Z),
+                                           ctypes.byref(done))
+        return X[:done.value], Z[:done.value], status
+
+    @property
+    def stats(self) -> dict:
+        st = self.lib.sb_radau_stats(self._s).contents
+        return {name: int(getattr(st, name)) for name, _ in _Stats._fields_}
+
+    @property
+    def time(self) -> float:
+        return float(self.lib.sb_radau_time(self._s))
+
+    def __del__(self):
+        if getattr(self, "_s", None):
+            self.lib.sb_radau_free(self._s)
+            self._s = None
+
+
+#: The ``options`` of ``simulate(..., solver="radau")``.
+OPTIONS = ("jacobian_reuse", "radau5_tolerances", "max_steps")
+
+
+def run(sys_dae, library: Path, compiler: str, grid: np.ndarray, x0, z0, P, rtol: float, atol: np.ndarray,
+        options: dict | None, progress, n_q: int, diverged: float, interrupted: str):
+    """:func:`integrate` with a new :class:`Radau` on ``library`` (``options``: :data:`OPTIONS`)."""
+    options = dict(options or {})
+    unknown = sorted(set(options) - set(OPTIONS))
+    if unknown:
+        raise ValueError(f"options: {unknown} are not options of the radau solver (allowed: {OPTIONS})")
+    radau = Radau(integrator_library(compiler, str(Path(library).parent)), library, sys_dae.n_x, sys_dae.n_z,
+                  len(sys_dae.p_names), rtol, atol, options.get("jacobian_reuse", JACOBIAN_REUSE),
+                  bool(options.get("radau5_tolerances", False)))
+    if "max_steps" in options:
+        radau._options.max_steps = int(options["max_steps"])
+    return integrate(radau, grid, x0, z0, P, progress, n_q, diverged, sys_dae.work_in_state, interrupted)
+
+
+def integrate(radau: Radau, grid: np.ndarray, x0, z0, P, progress, n_q: int, diverged: float,
+              work_in_state: bool, interrupted: str):
+    """Integrate over ``grid`` (``simulate``'s ``_integrate`` contract): states, algebraic
+    variables, work, ``None`` or ``(t_fail, reason)``, and the steps taken."""
+    X, Z = [np.asarray(x0, dtype=float)], [np.asarray(z0, dtype=float)]
+    W = [0.0]
+    radau.start(grid[0], grid[-1], x0, z0, P)
+    i, size = 1, 8
+    try:
+        while i < len(grid):
+            began = time.perf_counter()
+            xs, zs, status = radau.outputs(grid[i:i + size])
+            finite = np.all(np.isfinite(xs), axis=1)
+            bad = ~finite | (np.abs(np.where(finite[:, None], xs[:, 1:n_q], 0)).max(axis=1, initial=0) > diverged)
+            if bad.any():
+                first = int(np.argmax(bad))
+                X.extend(xs[:first]), Z.extend(zs[:first])
+                why = ("the solution is no longer finite (NaN or inf)" if not finite[first] else
+                       f"the solution diverged (a deformation coordinate exceeds {diverged:g})")
+                return X, Z, _work(X, work_in_state), (grid[i + first], why), radau.stats["accepted"]
+            X.extend(xs), Z.extend(zs)
+            i += len(xs)
+            if status:
+                return X, Z, _work(X, work_in_state), (radau.time, MESSAGES.get(status, f"status {status}")), \
+                    radau.stats["accepted"]
+            progress.update(grid[i - 1])
+            if time.perf_counter() - began < BLOCK_S / 2:
+                size *= 2
+    except KeyboardInterrupt:
+        progress.close()
+        return X, Z, _work(X, work_in_state), (grid[min(i, len(grid) - 1)], interrupted), radau.stats["accepted"]
+    progress.close()
+    return X, Z, _work(X, work_in_state), None, radau.stats["accepted"]
+
+
+def _work(X: list, work_in_state: bool) -> list:
+    return [x[-1] for x in X] if work_in_state else [0.0] * len(X)
