@@ -32,10 +32,12 @@ SOURCE_DIR = Path(__file__).resolve().parent / "c"
 SOURCES = ("symbeam_radau.c", "symbeam_radau.h")
 #: Wall time of one block of outputs (s): the longest a Ctrl-C waits.
 BLOCK_S = 0.05
-#: Steps allowed between two output times.
-MAX_STEPS = 100_000
-#: RADAU5's threshold of Newton contraction above which a new Jacobian is computed after a step.
-JACOBIAN_REUSE = 0.001
+#: Defaults of the options, chosen by measurement (case A, FEM 8 and NS-PIM 21 exact; case B):
+#: RADAU5's mapping of the tolerances to its order (``rtol -> 0.1 rtol^(2/3)``); a new Jacobian
+#: after a step whose Newton iterations contracted by more than 0.1 (it costs about nine
+#: evaluations of the equations here; RADAU5's default is 0.001); the Newton iterations
+#: stopped at a tenth of the error test (RADAU5: ``min(0.03, sqrt(rtol))``).
+DEFAULTS = {"radau5_tolerances": 1, "jacobian_reuse": 0.1, "newton_tolerance": 0.1, "max_steps": 100_000}
 MESSAGES = {-1: "out of memory", -2: "the model's functions failed or gave values that are not finite",
             -3: "too much work (step limit reached)", -4: "the step size collapsed",
             -5: "the Newton matrix stayed singular", -6: "no consistent accelerations at the start",
@@ -51,12 +53,14 @@ class _Model(ctypes.Structure):
 class _Options(ctypes.Structure):
     _fields_ = [("rtol", ctypes.c_double), ("atol", ctypes.POINTER(ctypes.c_double)), ("h0", ctypes.c_double),
                 ("hmax", ctypes.c_double), ("max_steps", ctypes.c_long), ("algebraic_error", ctypes.c_int),
-                ("radau5_tolerances", ctypes.c_int), ("jacobian_reuse", ctypes.c_double)]
+                ("radau5_tolerances", ctypes.c_int), ("jacobian_reuse", ctypes.c_double),
+                ("newton_tolerance", ctypes.c_double), ("zero_start", ctypes.c_int)]
 
 
 class _Stats(ctypes.Structure):
     _fields_ = [(nm, ctypes.c_long) for nm in ("steps", "accepted", "rejected", "fevals", "jevals",
-                                               "factorisations", "solves", "newton", "size", "matrix_nnz",
+                                               "factorisations", "solves", "newton", "slow", "diverged",
+                                               "size", "matrix_nnz",
                                                "factor_nnz")]
 
 
@@ -105,7 +109,7 @@ class Radau:
     """
 
     def __init__(self, integrator: ctypes.CDLL, library: Path, n_x: int, n_z: int, n_p: int, rtol: float,
-                 atol: np.ndarray, jacobian_reuse: float = JACOBIAN_REUSE, radau5_tolerances: bool = False):
+                 atol: np.ndarray, options: dict | None = None):
         self.lib, self.n_x, self.n_z = integrator, n_x, n_z
         self.model_lib = ctypes.CDLL(str(library))
         addr = lambda name: ctypes.cast(getattr(self.model_lib, name), ctypes.c_void_p).value
@@ -114,8 +118,8 @@ class Radau:
         self._atol = np.ascontiguousarray(atol, dtype=float)
         if self._atol.size != n_x + n_z:
             raise ValueError(f"atol: {self._atol.size} values, expected {n_x + n_z}")
-        self._options = _Options(rtol, _pointer(self._atol), 0.0, 0.0, MAX_STEPS, 0, int(radau5_tolerances),
-                                 jacobian_reuse)
+        given = {**DEFAULTS, **(options or {})}
+        self._options = _Options(rtol=rtol, atol=_pointer(self._atol), **given)
         self._s = integrator.sb_radau_new(ctypes.byref(self._model), ctypes.byref(self._options))
         if not self._s:
             raise RuntimeError("the Radau integrator could not be set up for this library (sizes or memory)")
@@ -154,8 +158,9 @@ class Radau:
             self._s = None
 
 
-#: The ``options`` of ``simulate(..., solver="radau")``.
-OPTIONS = ("jacobian_reuse", "radau5_tolerances", "max_steps")
+#: The ``options`` of ``simulate(..., solver="radau")``: the fields of ``sb_options`` (see
+#: ``symbeam_radau.h``) but the tolerances.
+OPTIONS = tuple(name for name, _ in _Options._fields_ if name not in ("rtol", "atol"))
 
 
 def run(sys_dae, library: Path, compiler: str, grid: np.ndarray, x0, z0, P, rtol: float, atol: np.ndarray,
@@ -166,10 +171,7 @@ def run(sys_dae, library: Path, compiler: str, grid: np.ndarray, x0, z0, P, rtol
     if unknown:
         raise ValueError(f"options: {unknown} are not options of the radau solver (allowed: {OPTIONS})")
     radau = Radau(integrator_library(compiler, str(Path(library).parent)), library, sys_dae.n_x, sys_dae.n_z,
-                  len(sys_dae.p_names), rtol, atol, options.get("jacobian_reuse", JACOBIAN_REUSE),
-                  bool(options.get("radau5_tolerances", False)))
-    if "max_steps" in options:
-        radau._options.max_steps = int(options["max_steps"])
+                  len(sys_dae.p_names), rtol, atol, options)
     return integrate(radau, grid, x0, z0, P, progress, n_q, diverged, sys_dae.work_in_state, interrupted)
 
 

@@ -256,9 +256,6 @@ static const double TI11 = 4.3255798900631553510, TI12 = 0.33919925181580986954,
 #define FACR 0.125
 #define QUOT1 1.0
 #define QUOT2 1.2
-#ifndef NEWTON_N
-#define NEWTON_N s->nx
-#endif
 
 sb_options sb_default_options(double rtol, const double* atol) {
   sb_options o;
@@ -395,7 +392,7 @@ sb_radau* sb_radau_new(const sb_model* model, const sb_options* options) {
     s->rtol = r;
   }
   s->thet = options->jacobian_reuse > 0 ? options->jacobian_reuse : 0.001;
-  s->fnewt = fmax(10 * UROUND / s->rtol, fmin(0.03, sqrt(s->rtol)));
+  s->fnewt = options->newton_tolerance > 0 ? options->newton_tolerance : fmax(10 * UROUND / s->rtol, fmin(0.03, sqrt(s->rtol)));
   ok = 1;
 done:
   free(er); free(ec); free(perm);
@@ -514,7 +511,7 @@ static int step(sb_radau* s) {
     s->st.steps++;
     if (0.1 * fabs(s->h) <= fabs(s->t) * UROUND) return SB_ERR_STEP_SMALL;
     /* starting values: the last step's collocation polynomial, extrapolated */
-    if (s->first) {
+    if (s->first || s->o.zero_start) {
       memset(s->z1, 0, n * sizeof(double)); memset(s->z2, 0, n * sizeof(double)); memset(s->z3, 0, n * sizeof(double));
       memset(s->f1, 0, n * sizeof(double)); memset(s->f2, 0, n * sizeof(double)); memset(s->f3, 0, n * sizeof(double));
     } else {
@@ -567,11 +564,13 @@ static int step(sb_radau* s) {
       newt++;
       {
         double sum = 0.0;
-        for (i = 0; i < NEWTON_N; ++i) {
+        /* the states' increments: the algebraic variables follow them (index 1), and the
+         * accelerations of the stiff axial modes carry the roundoff of their forces */
+        for (i = 0; i < s->nx; ++i) {
           double d = 1.0 / s->scal[i];
           sum += (s->z1[i] * d) * (s->z1[i] * d) + (s->z2[i] * d) * (s->z2[i] * d) + (s->z3[i] * d) * (s->z3[i] * d);
         }
-        dyno = sqrt(sum / (3.0 * NEWTON_N));
+        dyno = sqrt(sum / (3.0 * s->nx));
       }
       if (newt > 1 && newt < NIT) {
         thq = dyno / dynold;
@@ -587,6 +586,7 @@ static int step(sb_radau* s) {
             s->reject = 1; s->last = 0; s->need_dec = 1;
             if (!s->caljac) s->need_jac = 1;
             newt = -1;
+            s->st.slow++;
             break;
           }
         } else {
@@ -606,6 +606,7 @@ static int step(sb_radau* s) {
     }
     if (newt < 0) continue;                                    /* retry with the smaller step */
     if (newt >= NIT) {
+      s->st.diverged++;
       if (++bad_values > 60) return SB_ERR_STEP_SMALL;
       unexpected(s);
       continue;

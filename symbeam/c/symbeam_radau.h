@@ -70,10 +70,14 @@ typedef struct {
   int radau5_tolerances;  /* 1: RADAU5's mapping rtol -> 0.1 rtol^(2/3) (atol in proportion) */
   double jacobian_reuse;  /* RADAU5's THET: a new Jacobian after a step whose Newton iterations
                              contracted more slowly than this (0: 0.001) */
+  double newton_tolerance;/* RADAU5's FNEWT, the Newton iterations' stop in units of the error
+                             test (0: max(10 uround / rtol, min(0.03, sqrt(rtol)))) */
+  int zero_start;         /* 1: Newton iterations from zero stage increments, not extrapolated */
 } sb_options;
 
 typedef struct {
   long steps, accepted, rejected, fevals, jevals, factorisations, solves, newton;
+  long slow, diverged;    /* attempts abandoned: Newton too slow (a smaller step), not converging */
   long size, matrix_nnz, factor_nnz;   /* the Newton matrix: its order, its entries, those of its LU factors */
 } sb_stats;
 
