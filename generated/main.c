@@ -1,111 +1,88 @@
 /* Standalone use of the generated C: the 21-node NS-PIM spin-up (Omega0 = 4 rad/s, Ts = 15 s)
- * integrated for 1 s with a fixed step, printing the tip deflection every 0.1 s.
+ * integrated in plain C by symbeam's Radau IIA integrator (symbeam_radau.h: three stages,
+ * order 5, L-stable, variable step with error control, sparse LU of the Newton matrix),
+ * printing the tip deflection every 0.1 s:
  *
- * Scheme: the explicit form x' = F(t, x) is stiff (undamped axial modes up to ~2e4 rad/s), so an
- * explicit fixed-step method would need h < ~1e-4 s. We use the linearly implicit trapezoidal
- * rule (a one-stage Rosenbrock method, 2nd order, A-stable, no Newton iterations):
+ *     ./spinup T_END [name=value ...]
  *
- *     (I - h/2 J(t_n, x_n)) dx = h F(t_n + h/2, x_n),   x_{n+1} = x_n + dx,
+ * prints "t tip_uy tip_ux" (s, m, m) at t = 0, 0.1, ..., T_END, and on stderr the run's time
+ * and the integrator's work. The parameters (beam, hub, drive: p[] in MODEL.h) default to
+ * SYMBEAM_P_DEFAULTS, the values the sources were generated with, and the tolerances to the
+ * library's defaults (SYMBEAM_RTOL, SYMBEAM_ATOL); name=value arguments override them:
+ *     ./spinup 20 omega0=6 E=50e9          (one library for every value)
+ *     ./spinup 20 rtol=1e-8 atol=1e-10     (atol scales every absolute tolerance by atol / 1e-8)
+ * Exit status 0 done, 1 the integration failed (what was printed stands), 2 bad input.
  *
- * with J = dF/dx from the generated rhs_jac and a dense LU with partial pivoting, h = 1e-3 s.
- *
- * The parameters (beam, hub, drive: p[] in MODEL.h) default to SYMBEAM_P_DEFAULTS, the values
- * the sources were generated with; name=value arguments override them, e.g.
- *     ./spinup 1.0 1e-3 omega0=6 E=50e9
- * (one library for every value: the beam's length and the mesh are the only structural inputs).
- *
- * Build: make            (or: cc -O2 main.c MODEL_dae.c MODEL_jac.c -lm -o spinup)
+ * Build: make             (cc and libm; `make spinup_float` for float model functions)
  */
-#include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <time.h>
 
 #include MODEL_HEADER
 
 #define NX SYMBEAM_NX
+#define NZ SYMBEAM_NZ
 
-typedef int (*casadi_fun)(const casadi_real**, casadi_real**, casadi_int*, casadi_real*, int);
-typedef int (*casadi_work_fun)(casadi_int*, casadi_int*, casadi_int*, casadi_int*);
-
-/* Call a generated function with freshly sized work arrays (small, so allocate per call site). */
-typedef struct { casadi_fun f; const casadi_real** arg; casadi_real** res; casadi_int* iw; casadi_real* w; } call_t;
-
-static call_t make_call(casadi_fun f, casadi_work_fun work) {
-  casadi_int n_arg, n_res, n_iw, n_w;
-  call_t c;
-  work(&n_arg, &n_res, &n_iw, &n_w);
-  c.f = f;
-  c.arg = calloc(n_arg, sizeof(casadi_real*));
-  c.res = calloc(n_res, sizeof(casadi_real*));
-  c.iw = calloc(n_iw > 0 ? n_iw : 1, sizeof(casadi_int));
-  c.w = calloc(n_w > 0 ? n_w : 1, sizeof(casadi_real));
-  return c;
-}
-
-/* Solve A y = b in place (A dense, row-major, n x n) by LU with partial pivoting. */
-static int lu_solve(int n, double* A, double* b) {
-  for (int k = 0; k < n; ++k) {
-    int p = k;
-    for (int i = k + 1; i < n; ++i) if (fabs(A[i * n + k]) > fabs(A[p * n + k])) p = i;
-    if (A[p * n + k] == 0.0) return 1;
-    if (p != k) {
-      for (int j = 0; j < n; ++j) { double t = A[k * n + j]; A[k * n + j] = A[p * n + j]; A[p * n + j] = t; }
-      double t = b[k]; b[k] = b[p]; b[p] = t;
-    }
-    for (int i = k + 1; i < n; ++i) {
-      double m = A[i * n + k] / A[k * n + k];
-      if (m == 0.0) continue;
-      for (int j = k; j < n; ++j) A[i * n + j] -= m * A[k * n + j];
-      b[i] -= m * b[k];
-    }
-  }
-  for (int i = n - 1; i >= 0; --i) {
-    double s = b[i];
-    for (int j = i + 1; j < n; ++j) s -= A[i * n + j] * b[j];
-    b[i] = s / A[i * n + i];
-  }
-  return 0;
+static double now(void) {
+  struct timespec t;
+  clock_gettime(CLOCK_MONOTONIC, &t);
+  return t.tv_sec + 1e-9 * t.tv_nsec;
 }
 
 int main(int argc, char** argv) {
-  double t_end = argc > 1 ? atof(argv[1]) : 1.0;
-  double h = argc > 2 ? atof(argv[2]) : 1e-3;
-  static double x[NX], f[NX], J[NX * NX], A[NX * NX];
-  double t = 0.0, th, ux, uy, vy;
-  double p[SYMBEAM_NP] = SYMBEAM_P_DEFAULTS;
   static const char* names[SYMBEAM_NP] = SYMBEAM_P_NAMES;
-  for (int a = 3; a < argc; ++a) {                   /* name=value: a parameter */
+  double p[SYMBEAM_NP] = SYMBEAM_P_DEFAULTS, atol[NX + NZ] = SYMBEAM_ATOL;
+  double rtol = SYMBEAM_RTOL, atol_scale = 1.0, x[NX], z[NZ + 1], ux, uy, t_end, started;
+  sb_model model = SYMBEAM_MODEL;
+  sb_options options;
+  sb_radau* s;
+  const sb_stats* st;
+  int a, i, k, n, status;
+  char* end;
+  if (argc < 2 || !((t_end = strtod(argv[1], &end)) >= 0) || *end) {
+    fprintf(stderr, "usage: %s T_END [name=value ...] (T_END >= 0 in s; names: rtol, atol and p[] of %s)\n",
+            argv[0], MODEL_HEADER);
+    return 2;
+  }
+  for (a = 2; a < argc; ++a) {                       /* name=value */
     const char* eq = strchr(argv[a], '=');
-    int k = 0;
-    while (eq && k < SYMBEAM_NP && (strncmp(argv[a], names[k], eq - argv[a]) || names[k][eq - argv[a]])) ++k;
-    if (!eq || k == SYMBEAM_NP) { fprintf(stderr, "unknown parameter %s (name=value; see %s)\n", argv[a], MODEL_HEADER); return 1; }
-    p[k] = atof(eq + 1);
+    size_t len = eq ? (size_t)(eq - argv[a]) : 0;
+    double value = eq ? strtod(eq + 1, &end) : 0.0;
+    if (!eq || *end || eq[1] == 0) { fprintf(stderr, "bad argument %s (name=value)\n", argv[a]); return 2; }
+    if (len == 4 && !strncmp(argv[a], "rtol", 4)) { rtol = value; continue; }
+    if (len == 4 && !strncmp(argv[a], "atol", 4)) { atol_scale = value / 1e-8; continue; }
+    for (k = 0; k < SYMBEAM_NP && (strncmp(argv[a], names[k], len) || names[k][len]); ++k) {}
+    if (k == SYMBEAM_NP) { fprintf(stderr, "unknown parameter %s (see %s)\n", argv[a], MODEL_HEADER); return 2; }
+    p[k] = value;
   }
-  call_t rhs_c = make_call(rhs, rhs_work), jac_c = make_call(rhs_jac, rhs_jac_work), tip_c = make_call(tip, tip_work);
-  int steps = (int)floor(t_end / h + 0.5), every = (int)floor(0.1 / h + 0.5);
-  memset(x, 0, sizeof x);                            /* at rest, hub angle 0 */
+  if (!(rtol > 0 && rtol < 1 && atol_scale > 0)) { fprintf(stderr, "bad tolerances rtol=%g atol=%g\n", rtol, 1e-8 * atol_scale); return 2; }
+  for (i = 0; i < NX + NZ; ++i) atol[i] *= atol_scale;
+  options = sb_default_options(rtol, atol);
+  if (!(s = sb_radau_new(&model, &options))) { fprintf(stderr, "cannot set up the integrator\n"); return 1; }
+  memset(x, 0, sizeof x);                            /* at rest, hub angle 0; z solved at the start */
+  started = now();
+  if ((status = sb_radau_init(s, 0.0, t_end, x, NULL, p))) {
+    fprintf(stderr, "start: %s\n", sb_radau_message(status));
+    return 1;
+  }
   printf("# t  tip_uy  tip_ux  (m)\n");
-  for (int n = 0; n <= steps; ++n) {
-    if (n % every == 0) {
-      tip_c.arg[0] = &t; tip_c.arg[1] = x; tip_c.arg[2] = p;
-      tip_c.res[0] = &ux; tip_c.res[1] = &uy; tip_c.res[2] = &vy;
-      tip_c.f(tip_c.arg, tip_c.res, tip_c.iw, tip_c.w, 0);
-      printf("%.4f %.12e %.12e\n", t, uy, ux);
+  n = (int)(t_end / 0.1 + 1e-9);
+  for (k = 0; k <= n; ++k) {
+    double t = k == n && t_end - 0.1 * k < 1e-9 ? t_end : 0.1 * k;
+    if (k > 0 && (status = sb_radau_advance(s, t, x, z))) {
+      fprintf(stderr, "failed after t = %.4f s: %s\n", sb_radau_time(s), sb_radau_message(status));
+      return 1;
     }
-    if (n == steps) break;
-    th = t + 0.5 * h;                                /* F at the midpoint time */
-    rhs_c.arg[0] = &th; rhs_c.arg[1] = x; rhs_c.arg[2] = p; rhs_c.res[0] = f;
-    if (rhs_c.f(rhs_c.arg, rhs_c.res, rhs_c.iw, rhs_c.w, 0)) return 2;
-    jac_c.arg[0] = &t; jac_c.arg[1] = x; jac_c.arg[2] = p; jac_c.res[0] = J;
-    if (jac_c.f(jac_c.arg, jac_c.res, jac_c.iw, jac_c.w, 0)) return 2;
-    /* J is column-major (CasADi); A = I - h/2 J row-major */
-    for (int i = 0; i < NX; ++i)
-      for (int j = 0; j < NX; ++j) A[i * NX + j] = (i == j) - 0.5 * h * J[j * NX + i];
-    for (int i = 0; i < NX; ++i) f[i] *= h;
-    if (lu_solve(NX, A, f)) { fprintf(stderr, "singular matrix at t = %g\n", t); return 3; }
-    for (int i = 0; i < NX; ++i) x[i] += f[i];
-    t = (n + 1) * h;
+    if (k == 0) sb_radau_advance(s, 0.0, x, z);
+    sb_radau_tip(s, t, x, z, &ux, &uy, NULL);
+    printf("%.4f %.12e %.12e\n", t, uy, ux);
   }
+  st = sb_radau_stats(s);
+  fprintf(stderr, "# %g s of spin-up in %.4f s: %ld steps (%ld rejected), %ld evaluations of the equations, "
+          "%ld of their Jacobian, %ld factorisations\n", t_end, now() - started, st->accepted, st->rejected,
+          st->fevals, st->jevals, st->factorisations);
+  sb_radau_free(s);
   return 0;
 }

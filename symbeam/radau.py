@@ -20,6 +20,7 @@ from __future__ import annotations
 import ctypes
 import functools
 import hashlib
+import shutil
 import time
 from pathlib import Path
 
@@ -32,12 +33,6 @@ SOURCE_DIR = Path(__file__).resolve().parent / "c"
 SOURCES = ("symbeam_radau.c", "symbeam_radau.h")
 #: Wall time of one block of outputs (s): the longest a Ctrl-C waits.
 BLOCK_S = 0.05
-#: Defaults of the options, chosen by measurement (case A, FEM 8 and NS-PIM 21 exact; case B):
-#: RADAU5's mapping of the tolerances to its order (``rtol -> 0.1 rtol^(2/3)``); a new Jacobian
-#: after a step whose Newton iterations contracted by more than 0.1 (it costs about nine
-#: evaluations of the equations here; RADAU5's default is 0.001); the Newton iterations
-#: stopped at a tenth of the error test (RADAU5: ``min(0.03, sqrt(rtol))``).
-DEFAULTS = {"radau5_tolerances": 1, "jacobian_reuse": 0.1, "newton_tolerance": 0.1, "max_steps": 100_000}
 MESSAGES = {-1: "out of memory", -2: "the model's functions failed or gave values that are not finite",
             -3: "too much work (step limit reached)", -4: "the step size collapsed",
             -5: "the Newton matrix stayed singular", -6: "no consistent accelerations at the start",
@@ -46,8 +41,8 @@ MESSAGES = {-1: "out of memory", -2: "the model's functions failed or gave value
 
 class _Model(ctypes.Structure):
     _fields_ = [("dae", ctypes.c_void_p), ("dae_work", ctypes.c_void_p), ("jac", ctypes.c_void_p),
-                ("jac_work", ctypes.c_void_p), ("jac_sparsity_out", ctypes.c_void_p),
-                ("nx", ctypes.c_int), ("nz", ctypes.c_int), ("np", ctypes.c_int)]
+                ("jac_work", ctypes.c_void_p), ("jac_sparsity_out", ctypes.c_void_p), ("readout", ctypes.c_void_p),
+                ("readout_work", ctypes.c_void_p), ("nx", ctypes.c_int), ("nz", ctypes.c_int), ("np", ctypes.c_int)]
 
 
 class _Options(ctypes.Structure):
@@ -77,6 +72,7 @@ def integrator_library(compiler: str, directory: str) -> ctypes.CDLL:
         compile_library([SOURCE_DIR / SOURCES[0]], target, compiler)
     lib = ctypes.CDLL(str(target))
     P, D = ctypes.POINTER, ctypes.POINTER(ctypes.c_double)
+    lib.sb_default_options.restype, lib.sb_default_options.argtypes = _Options, [ctypes.c_double, D]
     lib.sb_radau_new.restype, lib.sb_radau_new.argtypes = ctypes.c_void_p, [P(_Model), P(_Options)]
     lib.sb_radau_init.argtypes = [ctypes.c_void_p, ctypes.c_double, ctypes.c_double, D, D, D]
     lib.sb_radau_outputs.argtypes = [ctypes.c_void_p, ctypes.c_int, D, D, D, P(ctypes.c_int)]
@@ -114,12 +110,13 @@ class Radau:
         self.model_lib = ctypes.CDLL(str(library))
         addr = lambda name: ctypes.cast(getattr(self.model_lib, name), ctypes.c_void_p).value
         self._model = _Model(addr("dae"), addr("dae_work"), addr("jac_dae"), addr("jac_dae_work"),
-                             addr("jac_dae_sparsity_out"), n_x, n_z, n_p)
+                             addr("jac_dae_sparsity_out"), None, None, n_x, n_z, n_p)
         self._atol = np.ascontiguousarray(atol, dtype=float)
         if self._atol.size != n_x + n_z:
             raise ValueError(f"atol: {self._atol.size} values, expected {n_x + n_z}")
-        given = {**DEFAULTS, **(options or {})}
-        self._options = _Options(rtol=rtol, atol=_pointer(self._atol), **given)
+        self._options = integrator.sb_default_options(rtol, _pointer(self._atol))   # symbeam's defaults
+        for name, value in (options or {}).items():
+            setattr(self._options, name, value)
         self._s = integrator.sb_radau_new(ctypes.byref(self._model), ctypes.byref(self._options))
         if not self._s:
             raise RuntimeError("the Radau integrator could not be set up for this library (sizes or memory)")
@@ -212,3 +209,27 @@ def integrate(radau: Radau, grid: np.ndarray, x0, z0, P, progress, n_q: int, div
 
 def _work(X: list, work_in_state: bool) -> list:
     return [x[-1] for x in X] if work_in_state else [0.0] * len(X)
+
+
+def write_integrator(out: str | Path, rtol: float, atol: np.ndarray) -> list[Path]:
+    """Copy the integrator's source and header into ``out`` (the folder of a model's sources,
+    :func:`symbeam.codegen.write_sources` of the implicit form) and write ``<name>_radau.h``:
+    the model's header, the integrator's, ``SYMBEAM_MODEL`` (the ``sb_model`` of the generated
+    functions) and the library's default tolerances, ``SYMBEAM_RTOL`` and ``SYMBEAM_ATOL`` (one a
+    state and algebraic variable, :func:`symbeam.simulate.absolute_tolerances`). Returns the paths."""
+    out = Path(out)
+    name = out.name.replace("-", "_")
+    paths = [Path(shutil.copy(SOURCE_DIR / f, out / f)) for f in SOURCES]
+    header = out / f"{name}_radau.h"
+    values = ", ".join(f"{v:.17g}" for v in np.asarray(atol, dtype=float))
+    header.write_text(
+        f"/* {header.name}: the model {name} for symbeam's Radau IIA integrator (symbeam_radau.h). */\n"
+        f"#ifndef SYMBEAM_{name.upper()}_RADAU_H\n#define SYMBEAM_{name.upper()}_RADAU_H\n"
+        f'#include "symbeam_radau.h"\n#include "{name}.h"\n\n'
+        "/* sb_model m = SYMBEAM_MODEL; */\n"
+        "#define SYMBEAM_MODEL {dae, dae_work, jac_dae, jac_dae_work, jac_dae_sparsity_out, readout, readout_work, "
+        "SYMBEAM_NX, SYMBEAM_NZ, SYMBEAM_NP}\n"
+        "/* The library's default tolerances: rtol, and atol (1e-8 m of beam displacement) for each of the\n"
+        " * SYMBEAM_NX states and SYMBEAM_NZ algebraic variables (simulate's absolute_tolerances). */\n"
+        f"#define SYMBEAM_RTOL {rtol:.17g}\n#define SYMBEAM_ATOL {{{values}}}\n#endif\n")
+    return paths + [header]

@@ -37,6 +37,8 @@ from .start import initial_algebraic
 from .result import SimulationResult
 
 SOLVERS = ("idas", "cvodes", "radau")
+#: Default tolerances of :func:`simulate` (``atol`` in metres of beam displacement).
+DEFAULT_RTOL, DEFAULT_ATOL = 1e-6, 1e-8
 #: Least absolute tolerance of IDAS's algebraic variables (see :func:`simulate`).
 ALGEBRAIC_ATOL = 1e-8
 #: Factor on the roundoff of the accelerations for their least tolerance (:func:`~symbeam.model.acceleration_roundoff`).
@@ -68,7 +70,7 @@ class _Progress:
 
 
 def simulate(model: HubBeamModel, drive, t_end: float = 20.0, dt: float = 0.01, t=None,
-             solver: str = "idas", rtol: float = 1e-6, atol: float = 1e-8, q0=None, qd0=None,
+             solver: str = "idas", rtol: float = DEFAULT_RTOL, atol: float = DEFAULT_ATOL, q0=None, qd0=None,
              progress: bool | None = None, options: dict | None = None, label: str | None = None,
              compiled: bool = False, running_sums: bool = True, chunks: int | None = None) -> SimulationResult:
     """Integrate the hub-beam equations and collect the named outputs.

@@ -4,7 +4,7 @@
  * Model: hub-beam model, coupling exact, nspim: 21 raw DOFs, 20 transverse + 20 axial coordinates, bc clamped-free
  * q = (theta, A[20], B[20]): theta, u[1], u[2], u[3], u[4], u[5], u[6], u[7], u[8], u[9], u[10], u[11], u[12], u[13], u[14], u[15], u[16], u[17], u[18], u[19], u[20], v[1], v[2], v[3], v[4], v[5], v[6], v[7], v[8], v[9], v[10], v[11], v[12], v[13], v[14], v[15], v[16], v[17], v[18], v[19], v[20]
  * p = (E, rho, S, I, J_h, a)
- * Form: explicit (CVODES: x' = ode = F(t, x, p), mass-matrix solve inside)
+ * Form: implicit (IDAS: x' = ode, 0 = alg, z = accelerations)
  *
  * Calling convention (CasADi): int f(const casadi_real** arg, casadi_real** res,
  *   casadi_int* iw, casadi_real* w, int mem); sizes from f_work(); NULL inputs read as 0.
@@ -22,9 +22,9 @@
  *   p[  6] = a
  *   p[  7] = omega0
  *   p[  8] = ts
- * quad : rate of work of the hub torque (W).
+ * quad : none (the work of the hub torque is the last state).
  * readout(t, x, z, p) -> (q, qd, torque, tip_ux, tip_uy, tip_vy, kinetic, strain, angular_momentum).
- * x[81] (state layout):
+ * x[82] (state layout):
  *   x[  0] = theta
  *   x[  1] = u[1]
  *   x[  2] = u[2]
@@ -106,9 +106,11 @@
  *   x[ 78] = dv[18]
  *   x[ 79] = dv[19]
  *   x[ 80] = dv[20]
+ *   x[ 81] = work
+ * z[40] = accelerations of x[42..81]'s coordinates (d/dt of the rates)
  */
-#define SYMBEAM_NX 81
-#define SYMBEAM_NZ 0
+#define SYMBEAM_NX 82
+#define SYMBEAM_NZ 40
 #define SYMBEAM_NP 9
 #define SYMBEAM_P_DEFAULTS {0, 68952000000, 2766.6999999999998, 7.2967999999999997e-05, 8.2189000000000002e-09, 1, 0, 4, 15}
 #define SYMBEAM_P_NAMES {"t_shift", "E", "rho", "S", "I", "J_h", "a", "omega0", "ts"}

@@ -31,64 +31,10 @@ const casadi_int* dae_sparsity_in(casadi_int i);
 const casadi_int* dae_sparsity_out(casadi_int i);
 int dae_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 int dae_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-#define dae_SZ_ARG 10
-#define dae_SZ_RES 8
+#define dae_SZ_ARG 20
+#define dae_SZ_RES 9
 #define dae_SZ_IW 0
-#define dae_SZ_W 872
-int rhs(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
-int rhs_checkout(void);
-void rhs_release(int mem);
-void rhs_incref(void);
-void rhs_decref(void);
-casadi_int rhs_n_in(void);
-casadi_int rhs_n_out(void);
-casadi_real rhs_default_in(casadi_int i);
-const char* rhs_name_in(casadi_int i);
-const char* rhs_name_out(casadi_int i);
-const casadi_int* rhs_sparsity_in(casadi_int i);
-const casadi_int* rhs_sparsity_out(casadi_int i);
-int rhs_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-int rhs_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-#define rhs_SZ_ARG 13
-#define rhs_SZ_RES 9
-#define rhs_SZ_IW 0
-#define rhs_SZ_W 1045
-int tip(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
-int tip_checkout(void);
-void tip_release(int mem);
-void tip_incref(void);
-void tip_decref(void);
-casadi_int tip_n_in(void);
-casadi_int tip_n_out(void);
-casadi_real tip_default_in(casadi_int i);
-const char* tip_name_in(casadi_int i);
-const char* tip_name_out(casadi_int i);
-const casadi_int* tip_sparsity_in(casadi_int i);
-const casadi_int* tip_sparsity_out(casadi_int i);
-int tip_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-int tip_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-#define tip_SZ_ARG 12
-#define tip_SZ_RES 18
-#define tip_SZ_IW 0
-#define tip_SZ_W 968
-int work_rate(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
-int work_rate_checkout(void);
-void work_rate_release(int mem);
-void work_rate_incref(void);
-void work_rate_decref(void);
-casadi_int work_rate_n_in(void);
-casadi_int work_rate_n_out(void);
-casadi_real work_rate_default_in(casadi_int i);
-const char* work_rate_name_in(casadi_int i);
-const char* work_rate_name_out(casadi_int i);
-const casadi_int* work_rate_sparsity_in(casadi_int i);
-const casadi_int* work_rate_sparsity_out(casadi_int i);
-int work_rate_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-int work_rate_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-#define work_rate_SZ_ARG 13
-#define work_rate_SZ_RES 9
-#define work_rate_SZ_IW 0
-#define work_rate_SZ_W 964
+#define dae_SZ_W 2874
 void nspim21_dae__casadi_version(int* major, int* minor, int* patch);
 int nspim21_dae__casadi_int_size(void);
 int nspim21_dae__casadi_real_size(void);

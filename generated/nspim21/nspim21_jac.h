@@ -31,28 +31,10 @@ const casadi_int* jac_dae_sparsity_in(casadi_int i);
 const casadi_int* jac_dae_sparsity_out(casadi_int i);
 int jac_dae_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 int jac_dae_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-#define jac_dae_SZ_ARG 19
-#define jac_dae_SZ_RES 28
-#define jac_dae_SZ_IW 82
-#define jac_dae_SZ_W 16595
-int rhs_jac(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
-int rhs_jac_checkout(void);
-void rhs_jac_release(int mem);
-void rhs_jac_incref(void);
-void rhs_jac_decref(void);
-casadi_int rhs_jac_n_in(void);
-casadi_int rhs_jac_n_out(void);
-casadi_real rhs_jac_default_in(casadi_int i);
-const char* rhs_jac_name_in(casadi_int i);
-const char* rhs_jac_name_out(casadi_int i);
-const casadi_int* rhs_jac_sparsity_in(casadi_int i);
-const casadi_int* rhs_jac_sparsity_out(casadi_int i);
-int rhs_jac_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-int rhs_jac_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-#define rhs_jac_SZ_ARG 13
-#define rhs_jac_SZ_RES 9
-#define rhs_jac_SZ_IW 82
-#define rhs_jac_SZ_W 21344
+#define jac_dae_SZ_ARG 26
+#define jac_dae_SZ_RES 43
+#define jac_dae_SZ_IW 0
+#define jac_dae_SZ_W 11006
 int readout(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
 int readout_checkout(void);
 void readout_release(int mem);
@@ -67,10 +49,10 @@ const casadi_int* readout_sparsity_in(casadi_int i);
 const casadi_int* readout_sparsity_out(casadi_int i);
 int readout_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 int readout_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-#define readout_SZ_ARG 9
-#define readout_SZ_RES 15
+#define readout_SZ_ARG 24
+#define readout_SZ_RES 19
 #define readout_SZ_IW 0
-#define readout_SZ_W 872
+#define readout_SZ_W 2477
 void nspim21_jac__casadi_version(int* major, int* minor, int* patch);
 int nspim21_jac__casadi_int_size(void);
 int nspim21_jac__casadi_real_size(void);

@@ -224,7 +224,7 @@ struct sb_radau {
   sb_model m;
   sb_options o;
   int nx, nz, n, n_test;
-  call_t dae, jac;
+  call_t dae, jac, readout;
   casadi_real ct, *cx, *cz, *cp, *code, *calg;
   block_t blk[4];
   lu_t lu, luz;                     /* the Newton matrices; alg_z alone (the start) */
@@ -257,12 +257,20 @@ static const double TI11 = 4.3255798900631553510, TI12 = 0.33919925181580986954,
 #define QUOT1 1.0
 #define QUOT2 1.2
 
+/* Chosen by measurement on symbeam's models (the paper's spin-ups, FEM 8 and NS-PIM 21, exact):
+ * RADAU5's mapping of the tolerances to its order; a new Jacobian after a step whose Newton
+ * iterations contracted by more than 0.1 (the Jacobian costs about nine evaluations of the
+ * equations there; RADAU5's default is 0.001); the Newton iterations stopped at a tenth of
+ * the error test (RADAU5: min(0.03, sqrt(rtol))). */
 sb_options sb_default_options(double rtol, const double* atol) {
   sb_options o;
   memset(&o, 0, sizeof o);
   o.rtol = rtol;
   o.atol = atol;
-  o.jacobian_reuse = 0.001;
+  o.max_steps = 100000;
+  o.radau5_tolerances = 1;
+  o.jacobian_reuse = 0.1;
+  o.newton_tolerance = 0.1;
   return o;
 }
 
@@ -353,6 +361,7 @@ sb_radau* sb_radau_new(const sb_model* model, const sb_options* options) {
   s->nx = model->nx; s->nz = model->nz; n = s->n = model->nx + model->nz;
   s->n_test = options->algebraic_error ? n : s->nx;
   if (call_init(&s->dae, model->dae, model->dae_work) || call_init(&s->jac, model->jac, model->jac_work)) goto done;
+  if (model->readout && call_init(&s->readout, model->readout, model->readout_work)) goto done;
   if (s->jac.n_res < 8 || s->jac.n_arg < 9 || s->dae.n_arg < 4 || s->dae.n_res < 2 || !model->jac_sparsity_out) goto done;
   for (b = 0; b < 4; ++b) {
     int nr = rows[b] ? s->nz : s->nx, nc = cols[b] ? s->nz : s->nx;
@@ -403,7 +412,7 @@ done:
 void sb_radau_free(sb_radau* s) {
   int b;
   if (!s) return;
-  call_free(&s->dae); call_free(&s->jac);
+  call_free(&s->dae); call_free(&s->jac); call_free(&s->readout);
   for (b = 0; b < 4; ++b) block_free(&s->blk[b]);
   lu_free(&s->lu); lu_free(&s->luz);
   free(s->cx); free(s->cz); free(s->cp); free(s->p); free(s->code); free(s->calg); free(s->atol); free(s->y);
@@ -708,4 +717,21 @@ int sb_radau_outputs(sb_radau* s, int n_out, const double* t_out, double* x_out,
 }
 
 double sb_radau_time(const sb_radau* s) { return s->t; }
+
+int sb_radau_tip(sb_radau* s, double t, const double* x, const double* z, double* ux, double* uy, double* vy) {
+  int i;
+  casadi_real out[3];
+  if (!s || !s->readout.f || s->readout.n_res < 6) return SB_ERR_INPUT;
+  s->ct = (casadi_real)t;
+  for (i = 0; i < s->nx; ++i) s->cx[i] = (casadi_real)x[i];
+  for (i = 0; i < s->nz; ++i) s->cz[i] = (casadi_real)z[i];
+  s->readout.arg[0] = &s->ct; s->readout.arg[1] = s->cx; s->readout.arg[2] = s->cz; s->readout.arg[3] = s->cp;
+  for (i = 0; i < s->readout.n_res; ++i) s->readout.res[i] = 0;
+  for (i = 0; i < 3; ++i) s->readout.res[3 + i] = out + i;
+  if (s->readout.f(s->readout.arg, s->readout.res, s->readout.iw, s->readout.w, 0)) return SB_ERR_MODEL;
+  if (ux) *ux = out[0];
+  if (uy) *uy = out[1];
+  if (vy) *vy = out[2];
+  return SB_OK;
+}
 const sb_stats* sb_radau_stats(const sb_radau* s) { return &s->st; }

@@ -18,7 +18,7 @@
  *
  * Usage (see symbeam's generated/main.c):
  *
- *     sb_model m = {dae, dae_work, jac_dae, jac_dae_work, jac_dae_sparsity_out, NX, NZ, NP};
+ *     sb_model m = SYMBEAM_MODEL;                        // from the model's generated header
  *     sb_options o = sb_default_options(rtol, atol);    // atol: NX + NZ values
  *     sb_radau* s = sb_radau_new(&m, &o);
  *     sb_radau_init(s, 0.0, t_end, x0, NULL, p);        // NULL: z0 solved from alg = 0
@@ -50,13 +50,16 @@ typedef int (*sb_eval_t)(const casadi_real** arg, casadi_real** res, casadi_int*
 typedef int (*sb_work_t)(casadi_int* sz_arg, casadi_int* sz_res, casadi_int* sz_iw, casadi_int* sz_w);
 typedef const casadi_int* (*sb_sparsity_t)(casadi_int i);
 
-/* The model: the generated dae and jac_dae, and the sizes of x, z and p. */
+/* The model: the generated dae, jac_dae and (optional, for sb_radau_tip) readout, and the
+ * sizes of x, z and p. symbeam's generated headers define SYMBEAM_MODEL, its initialiser. */
 typedef struct {
   sb_eval_t dae;
   sb_work_t dae_work;
   sb_eval_t jac;
   sb_work_t jac_work;
   sb_sparsity_t jac_sparsity_out;
+  sb_eval_t readout;      /* readout(t, x, z, p) -> (q, qd, torque, tip_ux, tip_uy, tip_vy, ...) */
+  sb_work_t readout_work;
   int nx, nz, np;
 } sb_model;
 
@@ -95,6 +98,7 @@ enum {
   SB_ERR_INPUT = -7         /* t_out before the last output or after t_end, or bad sizes */
 };
 
+/* The options symbeam uses (below their fields' own zero defaults: see symbeam_radau.c). */
 sb_options sb_default_options(double rtol, const double* atol);
 sb_radau* sb_radau_new(const sb_model* model, const sb_options* options);
 /* Start at t0 from x0 (and z0, or NULL to solve alg(t0, x0, z, p) = 0 for z by Newton),
@@ -107,6 +111,9 @@ int sb_radau_advance(sb_radau* s, double t_out, double* x, double* z);
  * z_out (n_out x nz); *done: the rows written (all of them unless the status is an error). */
 int sb_radau_outputs(sb_radau* s, int n_out, const double* t_out, double* x_out, double* z_out, int* done);
 double sb_radau_time(const sb_radau* s);          /* the end of the last step */
+/* The tip's motion at (t, x, z) by the model's readout: u_x, u_y (m) and du_y/dt (m/s) in the
+ * floating frame (any pointer may be NULL). */
+int sb_radau_tip(sb_radau* s, double t, const double* x, const double* z, double* ux, double* uy, double* vy);
 const sb_stats* sb_radau_stats(const sb_radau* s);
 const char* sb_radau_message(int status);
 void sb_radau_free(sb_radau* s);

@@ -1,12 +1,17 @@
 """``symbeam codegen``: write the hub-beam equations as self-contained C.
 
-Example::
+Examples::
 
-    symbeam codegen --basis nspim --nodes 21 --form explicit --out generated/nspim21
+    symbeam codegen --basis nspim --nodes 21 --out nspim21                 # the explicit form
+    symbeam codegen --basis nspim --nodes 21 --integrator --out generated/nspim21
 
-writes ``nspim21_dae.c`` (the equations, ``-O2``), ``nspim21_jac.c`` (their Jacobian and the
-readout, ``-O0``) and ``nspim21.h`` (state and parameter layout, prototypes). ``--compile`` also builds the
-shared library that :func:`symbeam.simulate.simulate` loads with ``compiled=True``.
+The explicit form (the default) is one translation unit, ``nspim21_dae.c``: ``rhs``,
+``rhs_jac``, ``tip`` and the DAE layout CVODES takes; the implicit form two, ``_dae.c`` (the
+equations) and ``_jac.c`` (their Jacobian and the readout); ``nspim21.h`` documents the state
+and parameter layout. ``--integrator`` writes the implicit form with the Radau IIA integrator
+(``symbeam_radau.c``, ``symbeam_radau.h``) and ``nspim21_radau.h``, the model for it, as
+``generated/`` holds them. ``--compile`` also builds the shared library that
+:func:`symbeam.simulate.simulate` loads with ``compiled=True``.
 """
 
 from __future__ import annotations
@@ -22,6 +27,8 @@ from ..energies import COUPLINGS, DEFAULT_COUPLING, PAPER_COUPLING
 from ..dae import compactable, system
 from ..errors import bad_value
 from ..model import HubBeamModel
+from ..radau import write_integrator
+from ..simulate import DEFAULT_ATOL, DEFAULT_RTOL, absolute_tolerances
 from ._common import add_beam_arguments, basis_size, beam_from, output_path
 
 
@@ -37,9 +44,13 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     p.add_argument("--modes", type=int, help=f"AMM modes (default {PAPER_SIZES['amm']})")
     p.add_argument("--model", default=DEFAULT_COUPLING, choices=COUPLINGS,
                    help=f"model of the hierarchy (default {DEFAULT_COUPLING}; the paper's: {PAPER_COUPLING})")
-    p.add_argument("--form", default="explicit", choices=FORMS,
-                   help="explicit: x' = F(t, x, p) with the mass-matrix solve inside (CVODES, plain C); "
-                        "implicit: x' = ode, 0 = M a - f (IDAS)")
+    p.add_argument("--form", default=None, choices=FORMS,
+                   help="explicit: x' = F(t, x, p) with the mass-matrix solve inside (CVODES, plain C; the default); "
+                        "implicit: x' = ode, 0 = M a - f (IDAS, and the integrator of --integrator)")
+    p.add_argument("--integrator", action="store_true",
+                   help="also write the Radau IIA integrator (symbeam_radau.c/.h) and DIR/<name>_radau.h, the model "
+                        "for it with the library's default tolerances, for a plain-C program (see generated/); "
+                        "implies --form implicit")
     p.add_argument("--case", default="spinup-slow", choices=sorted(CASES), help="beam and drive (default spinup-slow)")
     p.add_argument("--out", type=Path, required=True, metavar="DIR",
                    help="output directory; its last part names the files (generated/nspim21 -> nspim21_dae.c)")
@@ -55,18 +66,24 @@ def run(args: argparse.Namespace) -> int:
     if args.out.name == "" or args.out.exists() and not args.out.is_dir():
         raise bad_value("--out", str(args.out), "a folder to write the sources into (its last part names them)")
     output_path("--out", args.out / "x.c" if args.out.is_dir() else args.out)
+    if args.integrator and args.form == "explicit":
+        raise bad_value("--form", args.form, "implicit (the form the integrator of --integrator takes) or none")
+    args.form = args.form or ("implicit" if args.integrator else "explicit")
     start = time.perf_counter()
     model = HubBeamModel.build(args.basis, size, beam_from(args, case.beam), args.model)
     # the implicit form from the equations assembled from cells (compact code), as compiled=True
     cells = compactable(model, args.form)
     gen = functions(model, case.drive, args.form, system(model, case.drive, args.form, compact=cells))
     paths = write_sources(model, case.drive, args.out, args.form, gen)
+    if args.integrator:
+        paths += write_integrator(args.out, DEFAULT_RTOL, absolute_tolerances(model, gen.sys_dae, DEFAULT_ATOL))
     print(f"# {model.describe().splitlines()[0]}; case {case.name}; form {args.form}")
     print(f"# {gen.sys_dae.n_x} states, {gen.sys_dae.n_z} algebraic; generated in "
           f"{time.perf_counter() - start:.2f} s")
     for path in paths:
         print(f"wrote {path}")
     if args.compile:
+        paths = [p for p in paths if not p.name.startswith("symbeam_radau")]
         compiler = find_compiler()
         if compiler is None:
             print("no C compiler found (set $CC); sources only")
