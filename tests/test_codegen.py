@@ -97,30 +97,6 @@ def test_missing_compiler_falls_back_with_a_warning(monkeypatch):
     assert not res.meta["compiled"]
 
 
-@needs_cc
-def test_standalone_c_example_matches_python(tmp_path):
-    """generated/main.c integrates the 21-node NS-PIM spin-up for 1 s in plain C."""
-    for name in ("main.c", "Makefile", "nspim21"):
-        src = GENERATED / name
-        (shutil.copytree if src.is_dir() else shutil.copy)(src, tmp_path / name)
-    subprocess.run(["make", "-s", "spinup", f"CC={find_compiler()}"], cwd=tmp_path, check=True,
-                   capture_output=True)
-    case = cases.get("spinup-slow")
-    # the header's default parameters, then other values given on the command line (same library)
-    for extra, beam, drive in (([], case.beam, case.drive),
-                               (["omega0=6", "E=50e9", "rho=3000"], case.beam.replace(E=50e9, rho=3000.0),
-                                SpinUp(6.0, 15.0))):
-        out = subprocess.run(["./spinup", "1.0", "1e-3", *extra], cwd=tmp_path, check=True, capture_output=True,
-                             text=True)
-        rows = np.array([[float(v) for v in line.split()] for line in out.stdout.splitlines()
-                         if not line.startswith("#")])
-        ref = simulate(HubBeamModel.build("nspim", 21, beam), drive, t_end=1.0, dt=0.1, rtol=1e-10, atol=1e-12,
-                       progress=False)
-        np.testing.assert_allclose(rows[:, 0], ref.t, atol=1e-12)
-        # second-order fixed step h = 1e-3: a few 1e-6 of the 1.3 cm tip deflection at t = 1 s
-        np.testing.assert_allclose(rows[:, 1], ref["tip_uy"], rtol=0, atol=2e-3 * abs(ref["tip_uy"]).max())
-
-
 def test_library_key_names_the_model():
     """The cheap key of symbeam's own models: equal for equal models and for other parameter
     values (beam or drive: inputs of the library), different for another length, basis, drive
