@@ -27,6 +27,7 @@ from ..energies import COUPLINGS, DEFAULT_COUPLING, PAPER_COUPLING
 from ..dae import compactable, system
 from ..errors import bad_value
 from ..model import HubBeamModel
+from ..fmu import write_fmu
 from ..radau import write_integrator
 from ..simulate import DEFAULT_ATOL, DEFAULT_RTOL, absolute_tolerances
 from ._common import add_beam_arguments, basis_size, beam_from, output_path
@@ -54,6 +55,9 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     p.add_argument("--case", default="spinup-slow", choices=sorted(CASES), help="beam and drive (default spinup-slow)")
     p.add_argument("--out", type=Path, required=True, metavar="DIR",
                    help="output directory; its last part names the files (generated/nspim21 -> nspim21_dae.c)")
+    p.add_argument("--fmu", action="store_true",
+                   help="also write DIR/<name>.fmu, an FMI 3.0 model-exchange FMU of the explicit form (needs the FMI 3 "
+                        "headers: $FMI3_INCLUDE, or pip install fmpy)")
     p.add_argument("--compile", action="store_true", help="also compile DIR/<name>.so with the system C compiler")
     add_beam_arguments(p, default=None, title="beam (the case's by default")
     p.set_defaults(func=run)
@@ -77,6 +81,8 @@ def run(args: argparse.Namespace) -> int:
     paths = write_sources(model, case.drive, args.out, args.form, gen)
     if args.integrator:
         paths += write_integrator(args.out, DEFAULT_RTOL, absolute_tolerances(model, gen.sys_dae, DEFAULT_ATOL))
+    if args.fmu:
+        paths.append(write_fmu(model, case.drive, args.out))
     print(f"# {model.describe().splitlines()[0]}; case {case.name}; form {args.form}")
     print(f"# {gen.sys_dae.n_x} states, {gen.sys_dae.n_z} algebraic; generated in "
           f"{time.perf_counter() - start:.2f} s")
