@@ -52,8 +52,11 @@ def solved_explicit(implicit) -> dict:
     # (M^-1 couples every coordinate), so that no dense pattern is written into the code
     inv = np.argsort(implicit.z_order).tolist()
     n_a, first = len(inv), nx - len(inv)
-    if ca.depends_on(implicit.dae["ode"][:first], implicit.dae["z"]):
-        raise ValueError("implicit: its ode must see the accelerations only as x' = (q', a, work')")
+    d, rng = implicit.dae, np.random.default_rng(0)
+    probe = rng.normal(size=n_a)
+    picked = dae_i(0.3, 1e-3 * rng.normal(size=nx + 1), probe, np.ones(len(implicit.p_names)), [])[0][first:nx]
+    if ca.depends_on(d["ode"][:first], d["z"]) or not np.array_equal(np.asarray(picked).ravel(), probe[inv]):
+        raise ValueError("implicit: its ode must see the accelerations only as x' = (q', a, work'), a = z[inv]")
     ay = [blocks["jac_alg_t"][inv, :], blocks["jac_alg_x"][inv, :nx], blocks["jac_alg_p"][inv, :]]
     M = blocks["jac_alg_z"][inv, inv]
     dz = ca.horzsplit(-ca.solve(M, ca.densify(ca.horzcat(*ay)), "ldl"),

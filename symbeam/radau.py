@@ -21,6 +21,7 @@ import ctypes
 import functools
 import hashlib
 import shutil
+import tempfile
 import time
 from pathlib import Path
 
@@ -69,7 +70,9 @@ def integrator_library(compiler: str, directory: str) -> ctypes.CDLL:
     target = Path(directory) / f"symbeam_radau_{h.hexdigest()[:16]}.so"
     if not target.exists():
         target.parent.mkdir(parents=True, exist_ok=True)
-        compile_library([SOURCE_DIR / SOURCES[0]], target, compiler)
+        with tempfile.TemporaryDirectory(dir=target.parent) as tmp:   # objects beside a copy, not the package
+            sources = [Path(shutil.copy(SOURCE_DIR / name, Path(tmp) / name)) for name in SOURCES]
+            compile_library(sources[:1], target, compiler)
     lib = ctypes.CDLL(str(target))
     P, D = ctypes.POINTER, ctypes.POINTER(ctypes.c_double)
     lib.sb_default_options.restype, lib.sb_default_options.argtypes = _Options, [ctypes.c_double, D]

@@ -1,12 +1,14 @@
-"""Integration of the hub-beam equations with CasADi's SUNDIALS interface.
+"""Integration of the hub-beam equations: CasADi's SUNDIALS interface, or symbeam's Radau IIA in C.
 
-Two forms of the same equations:
+Two forms of the same equations, three solvers:
 
 * ``idas`` integrates the implicit form: states ``x = (q, qd)``, algebraic variables
   ``z = qdd`` and the residual ``M(q) qdd - f(q, qd, t) = 0`` (formed by AD, no dense
   mass matrix);
 * ``cvodes`` integrates the explicit form ``qdd = M(q)^-1 f`` with a sparse LDL solve
-  inside the right-hand side.
+  inside the right-hand side;
+* ``radau`` integrates the implicit form, compiled, by the Radau IIA method in C of
+  :mod:`symbeam.radau`.
 
 With a prescribed hub rate the states are ``x = (theta, A, B, dA, dB)`` and ``theta'``,
 ``theta''`` come from the drive; with an applied torque ``x = (theta, A, B, dtheta, dA, dB)``.
@@ -81,8 +83,10 @@ def simulate(model: HubBeamModel, drive, t_end: float = 20.0, dt: float = 0.01, 
     drive : PrescribedSpin, SpinUp, AppliedTorque or SineTorque
     t_end, dt : float
         Output grid ``0, dt, ..., t_end`` (s); or give ``t``, any increasing grid.
-    solver : {"idas", "cvodes"}
-        IDAS on the implicit form ``M qdd = f``, or CVODES on the explicit form.
+    solver : {"idas", "cvodes", "radau"}
+        IDAS on the implicit form ``M qdd = f``, CVODES on the explicit form, or the Radau IIA
+        integrator of :mod:`symbeam.radau` (C, on the compiled implicit form: implies
+        ``compiled=True``; its ``options`` are :data:`symbeam.radau.OPTIONS`).
     rtol, atol : float
         Integrator tolerances. ``atol`` is in metres of beam displacement (m/s for the rates,
         rad for the hub angle): each coordinate gets ``atol`` divided by the largest
@@ -142,7 +146,8 @@ def simulate(model: HubBeamModel, drive, t_end: float = 20.0, dt: float = 0.01, 
     Notes
     -----
     ``meta["simulate_s"]`` is the wall time of the call without code generation: building
-    the DAE and the integrator, integrating and reading the channels out. The DAE, the
+    the DAE and the integrator, integrating and reading the channels out;
+    ``meta["integrate_s"]`` that of the integration alone. The DAE, the
     integrators and the loaded library are kept with the model, so a second run of the same
     model and drive (a sweep, a repeated run) pays only the integration and the readout.
 
@@ -205,6 +210,7 @@ def simulate(model: HubBeamModel, drive, t_end: float = 20.0, dt: float = 0.01, 
     opts.update(options or {} if solver != "radau" else {})
     label = label or f"{model.basis.name} {solver}"
     # a deformation coordinate beyond 1000 beam lengths has left any meaning: stop as a failure
+    began = time.perf_counter()
     with watch_interrupts():
         if solver == "radau":                    # the C integrator of symbeam.radau on the library
             X, Z, W, err, steps = radau.run(sys_dae, lib.library, find_compiler(), grid, x0, z0, P, rtol,
@@ -215,8 +221,9 @@ def simulate(model: HubBeamModel, drive, t_end: float = 20.0, dt: float = 0.01, 
             X, Z, W, err, steps = _integrate(sys_dae, oracle, solver, grid, x0, z0, opts,
                                              _Progress(label, grid[-1], progress), P, n_q=model.n,
                                              diverged=1e3 * model.beam.length, chunks=chunks)
+    integrate_s = time.perf_counter() - began
     res = _collect(model, sys_dae, readout, grid[:len(X)], X, Z, W, solver, rtol, atol, P)
-    res.meta.update(codegen_s=codegen_s, compiled=oracle is not sys_dae.dae, steps=steps,
+    res.meta.update(codegen_s=codegen_s, compiled=oracle is not sys_dae.dae, steps=steps, integrate_s=integrate_s,
                     simulate_s=time.perf_counter() - start - codegen_s,
                     warnings=notes + validity_notes(model, res), status="complete" if err is None else "failed")
     for note in res.meta["warnings"]:
