@@ -14,7 +14,7 @@ from symbeam.codegen import find_compiler
 
 GENERATED = Path(__file__).resolve().parent.parent / "generated"
 MODEL = "nspim21"
-pytestmark = pytest.mark.skipif(find_compiler() is None, reason="no C compiler found (set $CC): the generated "
+needs_cc = pytest.mark.skipif(find_compiler() is None, reason="no C compiler found (set $CC): the generated "
                                 "program is not built")
 
 
@@ -48,6 +48,7 @@ def run(exe: Path, *args: str) -> tuple[np.ndarray, str]:
     return rows, out.stderr
 
 
+@needs_cc
 def test_the_program_follows_the_library_at_every_printed_time(programs):
     """The 20 s spin-up (the header's parameters, default tolerances): every 0.1 s within 1e-4 m
     of the library's IDAS run (the library's own promise against a run at rtol 1e-10) in u_y
@@ -71,6 +72,7 @@ def test_the_program_follows_the_library_at_every_printed_time(programs):
     assert np.abs(other[:, 1] - ref["tip_uy"]).max() < 1e-5
 
 
+@needs_cc
 def test_bad_arguments_exit_2(programs):
     exe = programs[0]
     for args in ([], ["x"], ["1", "nonsense=3"], ["1", "E"], ["1", "rtol=-1"]):
@@ -78,6 +80,7 @@ def test_bad_arguments_exit_2(programs):
         assert out.returncode == 2 and out.stderr.strip(), args
 
 
+@needs_cc
 def test_float_build_at_loose_tolerances(programs):
     """Model functions in float (casadi_real float), the integrator in double. The roundoff of
     float in the stiff axial forces (E S ~ 5e6 N) swamps the error test at the default
@@ -88,3 +91,11 @@ def test_float_build_at_loose_tolerances(programs):
     got, log = run(exe_f, "5", "rtol=1e-3", "atol=1e-5")
     assert got.shape == rows.shape and "steps" in log
     assert np.abs(got[:, 1] - rows[:, 1]).max() < 3e-4
+
+
+def test_the_programs_integrator_is_the_librarys():
+    """generated/ carries a copy of the integrator: the package's own (regenerate with
+    ``symbeam codegen --basis nspim --nodes 21 --integrator --out generated/nspim21``)."""
+    from symbeam.radau import SOURCE_DIR, SOURCES
+    for name in SOURCES:
+        assert (GENERATED / MODEL / name).read_text() == (SOURCE_DIR / name).read_text(), name

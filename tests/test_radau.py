@@ -20,15 +20,6 @@ needs_cc = pytest.mark.skipif(find_compiler() is None, reason="no C compiler: th
 pytestmark = needs_cc
 
 
-@pytest.fixture(scope="module", autouse=True)
-def private_cache(tmp_path_factory):
-    """Compile into a cache of this test session, not the user's."""
-    mp = pytest.MonkeyPatch()
-    mp.setenv("SYMBEAM_CACHE", str(tmp_path_factory.mktemp("symbeam-cache")))
-    yield
-    mp.undo()
-
-
 # --- a linear DAE with a closed-form solution ----------------------------------------------
 M = np.array([[2.0, 0.3], [0.3, 1.0]])
 
@@ -154,7 +145,7 @@ def test_ctrl_c_stops_a_run_with_its_partial_trajectory():
     timer.start()
     try:
         with pytest.raises(KeyboardInterrupt) as info:
-            simulate(model, SineTorque(), t_end=5000.0, dt=0.1, solver="radau", progress=False)
+            simulate(model, SineTorque(), t_end=5000.0, dt=1.0, solver="radau", progress=False)
     finally:
         timer.cancel()
     err = info.value
