@@ -93,7 +93,7 @@ def build_program(folder: Path, basis: str, size: int, float_build: bool) -> Pat
         subprocess.run([cc, opt, *(defs if "radau" not in unit else defs[:1]), "-c", str(folder / unit), "-o", str(obj)],
                        check=True)
         objs.append(str(obj))
-    exe = folder.parent / (name + ("_float" if float_build else ""))
+    exe = folder.parent / ("spinup_" + name + ("_float" if float_build else ""))
     subprocess.run([cc, "-O2", *defs[:1], f"-I{folder}", f'-DMODEL_HEADER="{name}_radau.h"', str(ROOT / "generated" / "main.c"),
                     *objs, "-lm", "-o", str(exe)], check=True)
     return exe
@@ -107,7 +107,6 @@ def run_program(exe: Path, args: list[str], timeout: float):
         return None, None, None, f"did not finish in {timeout:g} s"
     wall = time.perf_counter() - start
     rows = np.array([[float(v) for v in ln.split()] for ln in out.stdout.splitlines() if not ln.startswith("#")])
-    reported = [float(w) for w in out.stderr.split() if w.replace(".", "", 1).isdigit()]
     run_s = float(out.stderr.split(" in ")[1].split(" s")[0]) if " in " in out.stderr else None
     return rows, run_s, wall, (out.stderr.strip().splitlines() or [""])[-1] if out.returncode else "ok"
 
@@ -173,6 +172,7 @@ def main(argv=None) -> int:
     result = {"meta": meta}
     if not args.skip_library:
         result["library"] = library_part(args.repeats)
+        args.json.write_text(json.dumps(result, indent=1) + "\n")
     if not args.skip_program:
         result["program"] = program_part(args.repeats, args.float_timeout)
     meta["load_after"] = os.getloadavg()

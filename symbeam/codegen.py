@@ -315,7 +315,10 @@ def compiled_dae(model: HubBeamModel, drive, form: str = "implicit", directory: 
     sys_dae = sys_dae if sys_dae is not None and sys_dae.form == form else system(model, drive, form)
     n_a = model.n - 1 if sys_dae.kind == "prescribed" else model.n      # accelerations solved for
     running_sums = model.equations.chained is None or sys_dae.n_z > n_a
-    cells = sys_dae.jacobian is not None or (cells and compactable(model, form, running_sums))
+    # the explicit form solved from the cells' implicit one is compact but evaluates the implicit
+    # form's Jacobian in every right-hand side (CVODES, NS-PIM 21: 1.49 s a run against 0.38 s):
+    # CVODES keeps the flat explicit form unless given the solved one
+    cells = sys_dae.jacobian is not None or (cells and form == "implicit" and compactable(model, form, running_sums))
     key = sys_dae.cache.get(("library_key", compiler, cells))
     if key is None:
         key = (model_key(model, drive, sys_dae, compiler, cells)

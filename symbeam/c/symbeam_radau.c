@@ -201,7 +201,7 @@ static int block_init(block_t* b, const casadi_int* sp, int rows, int cols) {
   if (!sp || sp[0] != rows || sp[1] != cols) return SB_ERR_INPUT;
   dense = cols > 0 && sp[2] == 1;               /* CasADi's abbreviation of a dense pattern */
   b->rows = rows; b->cols = cols;
-  b->nnz = dense ? rows * cols : (int)sp[2 + cols];
+  b->nnz = cols == 0 ? 0 : dense ? rows * cols : (int)sp[2 + cols];   /* no column: [rows, 0, 0 or 1] */
   b->r = malloc((b->nnz + 1) * sizeof(int)); b->c = malloc((b->nnz + 1) * sizeof(int));
   b->pos = malloc((b->nnz + 1) * sizeof(int));
   b->cv = malloc((b->nnz + 1) * sizeof(casadi_real)); b->v = malloc((b->nnz + 1) * sizeof(double));
