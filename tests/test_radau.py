@@ -86,7 +86,7 @@ def test_rejects_an_output_time_outside_the_integration(tmp_path):
 
 
 # --- the hub-beam models ------------------------------------------------------------------
-@pytest.mark.parametrize("basis,size", [("nspim", 6), ("fem", 3)])
+@pytest.mark.parametrize("basis,size", [("nspim", 7), ("fem", 3)])
 def test_spin_up_agrees_with_idas_in_every_channel(basis, size):
     """Case A's spin-up (5 s) by radau and by IDAS at tight tolerances: every output channel,
     the accelerations' channel (the hub torque of the prescribed drive) included."""
