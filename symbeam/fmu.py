@@ -9,9 +9,9 @@ An importer integrates it with its own solver (FMI model exchange): it should be
 undamped axial modes (BDF of order 2 at most, or an L-stable implicit Runge-Kutta method; see
 the guide's "Generated C").
 
-Only the explicit form: FMI model exchange asks for ``x' = f(t, x)``; the implicit form's
-algebraic accelerations would need the FMI-LS-DAE layered standard, which importers do not
-read. The FMI 3 headers (``fmi3Functions.h``) are taken from ``$FMI3_INCLUDE`` or, where it is
+Only the explicit form: FMI model exchange asks for ``x' = f(t, x)``; CasADi exports the
+implicit form's algebraic accelerations only with the FMI-LS-DAE layered standard, an
+extension an importer has to implement. The FMI 3 headers (``fmi3Functions.h``) are taken from ``$FMI3_INCLUDE`` or, where it is
 installed, from FMPy's copy.
 """
 
