@@ -1,12 +1,14 @@
-"""Integration of the hub-beam equations with CasADi's SUNDIALS interface.
+"""Integration of the hub-beam equations: CasADi's SUNDIALS interface, or symbeam's Radau IIA in C.
 
-Two forms of the same equations:
+Two forms of the same equations, three solvers:
 
 * ``idas`` integrates the implicit form: states ``x = (q, qd)``, algebraic variables
   ``z = qdd`` and the residual ``M(q) qdd - f(q, qd, t) = 0`` (formed by AD, no dense
   mass matrix);
 * ``cvodes`` integrates the explicit form ``qdd = M(q)^-1 f`` with a sparse LDL solve
-  inside the right-hand side.
+  inside the right-hand side;
+* ``radau`` integrates the implicit form, compiled, by the Radau IIA method in C of
+  :mod:`symbeam.radau`.
 
 With a prescribed hub rate the states are ``x = (theta, A, B, dA, dB)`` and ``theta'``,
 ``theta''`` come from the drive; with an applied torque ``x = (theta, A, B, dtheta, dA, dB)``.
@@ -26,7 +28,8 @@ import warnings
 import casadi as ca
 import numpy as np
 
-from .codegen import compiled_dae
+from . import radau
+from .codegen import compiled_dae, find_compiler
 from .dae import READOUT, SystemDAE, build_dae, system  # noqa: F401 (build_dae: importable from here, as before)
 from .errors import Interrupted, SimulationError, bad_value, is_interrupt, watch_interrupts
 from .checks import check_drive, check_tolerances, time_grid, validity_notes
@@ -35,7 +38,9 @@ from .model import HubBeamModel, acceleration_roundoff
 from .start import initial_algebraic
 from .result import SimulationResult
 
-SOLVERS = ("idas", "cvodes")
+SOLVERS = ("idas", "cvodes", "radau")
+#: Default tolerances of :func:`simulate` (``atol`` in metres of beam displacement).
+DEFAULT_RTOL, DEFAULT_ATOL = 1e-6, 1e-8
 #: Least absolute tolerance of IDAS's algebraic variables (see :func:`simulate`).
 ALGEBRAIC_ATOL = 1e-8
 #: Factor on the roundoff of the accelerations for their least tolerance (:func:`~symbeam.model.acceleration_roundoff`).
@@ -67,7 +72,7 @@ class _Progress:
 
 
 def simulate(model: HubBeamModel, drive, t_end: float = 20.0, dt: float = 0.01, t=None,
-             solver: str = "idas", rtol: float = 1e-6, atol: float = 1e-8, q0=None, qd0=None,
+             solver: str = "idas", rtol: float = DEFAULT_RTOL, atol: float = DEFAULT_ATOL, q0=None, qd0=None,
              progress: bool | None = None, options: dict | None = None, label: str | None = None,
              compiled: bool = False, running_sums: bool = True, chunks: int | None = None) -> SimulationResult:
     """Integrate the hub-beam equations and collect the named outputs.
@@ -78,8 +83,10 @@ def simulate(model: HubBeamModel, drive, t_end: float = 20.0, dt: float = 0.01, 
     drive : PrescribedSpin, SpinUp, AppliedTorque or SineTorque
     t_end, dt : float
         Output grid ``0, dt, ..., t_end`` (s); or give ``t``, any increasing grid.
-    solver : {"idas", "cvodes"}
-        IDAS on the implicit form ``M qdd = f``, or CVODES on the explicit form.
+    solver : {"idas", "cvodes", "radau"}
+        IDAS on the implicit form ``M qdd = f``, CVODES on the explicit form, or the Radau IIA
+        integrator of :mod:`symbeam.radau` (C, on the compiled implicit form: implies
+        ``compiled=True``; its ``options`` are :data:`symbeam.radau.OPTIONS`).
     rtol, atol : float
         Integrator tolerances. ``atol`` is in metres of beam displacement (m/s for the rates,
         rad for the hub angle): each coordinate gets ``atol`` divided by the largest
@@ -139,7 +146,8 @@ def simulate(model: HubBeamModel, drive, t_end: float = 20.0, dt: float = 0.01, 
     Notes
     -----
     ``meta["simulate_s"]`` is the wall time of the call without code generation: building
-    the DAE and the integrator, integrating and reading the channels out. The DAE, the
+    the DAE and the integrator, integrating and reading the channels out;
+    ``meta["integrate_s"]`` that of the integration alone. The DAE, the
     integrators and the loaded library are kept with the model, so a second run of the same
     model and drive (a sweep, a repeated run) pays only the integration and the readout.
 
@@ -165,17 +173,19 @@ def simulate(model: HubBeamModel, drive, t_end: float = 20.0, dt: float = 0.01, 
     for name, v in (("q0", q0), ("qd0", qd0)):
         if v.shape != (model.n,) or not np.all(np.isfinite(v)):
             raise bad_value(name, v, f"{model.n} finite numbers, ordered as {model.eom.labels}")
-    form = "implicit" if solver == "idas" else "explicit"
+    form = "explicit" if solver == "cvodes" else "implicit"
     # the virtual machine runs the flat scalar expressions (faster there); generated C comes
     # from the equations assembled from cells (compact code, quick to compile; compiled_dae)
     sys_dae = system(model, drive, form, running_sums)
     P = sys_dae.parameters(model, drive)
     check_drive(drive, sys_dae, grid, P)
     oracle, readout, codegen_s = sys_dae.dae, sys_dae.readout, 0.0
-    if compiled:
-        lib = compiled_dae(model, drive, sys_dae.form, sys_dae=sys_dae)
-        if lib is not None:
-            oracle, readout, codegen_s = lib.dae, lib.readout, lib.codegen_s
+    lib = compiled_dae(model, drive, sys_dae.form, sys_dae=sys_dae) if compiled or solver == "radau" else None
+    if lib is not None:
+        oracle, readout, codegen_s = lib.dae, lib.readout, lib.codegen_s
+    elif solver == "radau":                      # radau is C: without a compiler, IDAS
+        warnings.warn("symbeam: the radau solver needs a C compiler; running IDAS", RuntimeWarning, stacklevel=2)
+        solver = "idas"
     if sys_dae.kind == "torque" and q0[0] == 0 and qd0[0] == 0:
         q0[0], qd0[0] = drive.theta0, drive.rate0
     elif sys_dae.kind == "prescribed":
@@ -193,35 +203,11 @@ def simulate(model: HubBeamModel, drive, t_end: float = 20.0, dt: float = 0.01, 
             # the SimulationError says, once per retried chunk
             "disable_internal_warnings": True}
     if solver == "idas":
-        # The algebraic variables (accelerations, running sums, their recurrences) are kept out
-        # of the error test; their tolerance enters only IDAS's Newton convergence test, where
-        # at tight tolerances the roundoff of the stiff axial forces in them exceeds atol and
-        # the corrector never converges (NS-PIM 41 at rtol 1e-10, atol 1e-12: 15331 convergence
-        # failures, 37 s for 5 s of spin-up; with 1e-10 or more on them: none, 0.3 s, the same
-        # result). A floor, so that the default tolerances keep their accuracy. The roundoff
-        # grows with the mesh: NS-PIM 161 at rtol 1e-10 needs 1e-6 on the accelerations
-        # (options={"abstolv": [...]}, as benchmarks/speed.py does for its references).
         opts["suppress_algebraic"] = True
-        # atol is in metres (m/s) of beam displacement: a coordinate moving the beam by s metres
-        # a unit (a Hermite slope, a normalised mode) gets atol / s (ShapeBasis.coordinate_scales)
-        tol = atol / sys_dae.x_scale
-        # the axial rates move at the axial frequencies (~1e4 rad/s): a rate error dv there
-        # displaces the beam by about dv / omega_axial, so they get AXIAL_RATE_TOLERANCE x atol
-        # (the exact model, whose u1 carries the foreshortening, excites them: 3235 instead of
-        # 9880 steps for FEM 10 at 4 rad/s, the tip as accurate; other models: no change)
-        first = model.n if sys_dae.kind == "prescribed" else model.n + 1
-        tol[first:first + model.basis.n_axial] *= AXIAL_RATE_TOLERANCE
-        ztol = np.full(sys_dae.n_z, max(atol, ALGEBRAIC_ATOL))
-        accelerations = np.arange(sys_dae.n_z) if sys_dae.z_order is None else sys_dae.z_order
-        n_a = model.n - 1 if sys_dae.kind == "prescribed" else model.n
-        # the exact model forms its strains from positions (|r'| - 1, of order L): their roundoff
-        # is acceleration_roundoff; the linear strains of the others round off with the displacements
-        floor = ROUNDOFF_MARGIN * acceleration_roundoff(model.beam, model.basis) if model.coupling == "exact" else 0.0
-        ztol[accelerations < n_a] = max(atol, ALGEBRAIC_ATOL, floor)
-        opts["abstolv"] = list(tol) + list(ztol)
+        opts["abstolv"] = list(absolute_tolerances(model, sys_dae, atol))
     else:
         opts["abstol"] = atol / sys_dae.x_scale.max()      # CVODES takes one: the strictest
-    opts.update(options or {})
+    opts.update(options or {} if solver != "radau" else {})
     label = label or f"{model.basis.name} {solver}"
     # a deformation coordinate beyond 1000 beam lengths has left any meaning: stop as a failure
     # IDAS starts from x0' = 0 unless told: right from rest, not under a load at t0 (a torque that
@@ -229,12 +215,20 @@ def simulate(model: HubBeamModel, drive, t_end: float = 20.0, dt: float = 0.01, 
     xdot0 = None
     if solver == "idas" and z0 is not None and np.any(z0 != 0):
         xdot0 = np.array(sys_dae.function()(grid[0], x0, z0, np.r_[grid[0], P[1:]], [])[0]).ravel()
+    began = time.perf_counter()
     with watch_interrupts():
-        X, Z, W, err, steps = _integrate(sys_dae, oracle, solver, grid, x0, z0, opts,
-                                         _Progress(label, grid[-1], progress), P, n_q=model.n,
-                                         diverged=1e3 * model.beam.length, chunks=chunks, xdot0=xdot0)
+        if solver == "radau":                    # the C integrator of symbeam.radau on the library
+            X, Z, W, err, steps = radau.run(sys_dae, lib.library, find_compiler(), grid, x0, z0, P, rtol,
+                                            absolute_tolerances(model, sys_dae, atol), options,
+                                            _Progress(label, grid[-1], progress), model.n, 1e3 * model.beam.length,
+                                            INTERRUPTED)
+        else:
+            X, Z, W, err, steps = _integrate(sys_dae, oracle, solver, grid, x0, z0, opts,
+                                             _Progress(label, grid[-1], progress), P, n_q=model.n,
+                                             diverged=1e3 * model.beam.length, chunks=chunks, xdot0=xdot0)
+    integrate_s = time.perf_counter() - began
     res = _collect(model, sys_dae, readout, grid[:len(X)], X, Z, W, solver, rtol, atol, P)
-    res.meta.update(codegen_s=codegen_s, compiled=oracle is not sys_dae.dae, steps=steps,
+    res.meta.update(codegen_s=codegen_s, compiled=oracle is not sys_dae.dae, steps=steps, integrate_s=integrate_s,
                     simulate_s=time.perf_counter() - start - codegen_s,
                     warnings=notes + validity_notes(model, res), status="complete" if err is None else "failed")
     for note in res.meta["warnings"]:
@@ -251,6 +245,37 @@ def simulate(model: HubBeamModel, drive, t_end: float = 20.0, dt: float = 0.01, 
             "be integrated; otherwise try tighter rtol/atol or the other solver.", t_fail, partial=res,
             reason=why)
     return res
+
+
+def absolute_tolerances(model: HubBeamModel, sys_dae: SystemDAE, atol: float) -> np.ndarray:
+    """The absolute tolerance of every state and algebraic variable of the implicit form.
+
+    The algebraic variables (accelerations, running sums, their recurrences) are kept out of
+    the error test; their tolerance enters only the Newton iterations' convergence test, where
+    at tight tolerances the roundoff of the stiff axial forces in them exceeds atol and the
+    corrector never converges (NS-PIM 41 at rtol 1e-10, atol 1e-12: 15331 convergence failures
+    of IDAS, 37 s for 5 s of spin-up; with 1e-10 or more on them: none, 0.3 s, the same result).
+    A floor, so that the default tolerances keep their accuracy. The roundoff grows with the
+    mesh: NS-PIM 161 at rtol 1e-10 needs 1e-6 on the accelerations (options={"abstolv": [...]},
+    as benchmarks/speed.py does for its references).
+    """
+    # atol is in metres (m/s) of beam displacement: a coordinate moving the beam by s metres
+    # a unit (a Hermite slope, a normalised mode) gets atol / s (ShapeBasis.coordinate_scales)
+    tol = atol / sys_dae.x_scale
+    # the axial rates move at the axial frequencies (~1e4 rad/s): a rate error dv there
+    # displaces the beam by about dv / omega_axial, so they get AXIAL_RATE_TOLERANCE x atol
+    # (the exact model, whose u1 carries the foreshortening, excites them: 3235 instead of
+    # 9880 steps for FEM 10 at 4 rad/s, the tip as accurate; other models: no change)
+    first = model.n if sys_dae.kind == "prescribed" else model.n + 1
+    tol[first:first + model.basis.n_axial] *= AXIAL_RATE_TOLERANCE
+    ztol = np.full(sys_dae.n_z, max(atol, ALGEBRAIC_ATOL))
+    accelerations = np.arange(sys_dae.n_z) if sys_dae.z_order is None else sys_dae.z_order
+    n_a = model.n - 1 if sys_dae.kind == "prescribed" else model.n
+    # the exact model forms its strains from positions (|r'| - 1, of order L): their roundoff
+    # is acceleration_roundoff; the linear strains of the others round off with the displacements
+    floor = ROUNDOFF_MARGIN * acceleration_roundoff(model.beam, model.basis) if model.coupling == "exact" else 0.0
+    ztol[accelerations < n_a] = max(atol, ALGEBRAIC_ATOL, floor)
+    return np.r_[tol, ztol]
 
 
 def _integrate(sys_dae: SystemDAE, oracle, solver, grid, x0, z0, opts, progress, P, n_q: int = 1,
