@@ -30,12 +30,13 @@ import numpy as np
 
 from . import radau
 from .codegen import compiled_dae, find_compiler
-from .dae import READOUT, SystemDAE, build_dae, system  # noqa: F401 (build_dae: importable from here, as before)
+from .dae import READOUT, SystemDAE, build_dae, system  # noqa: F401 (READOUT, build_dae: importable from here, as before)
 from .errors import Interrupted, SimulationError, bad_value, is_interrupt, watch_interrupts
 from .checks import check_drive, check_tolerances, time_grid, validity_notes
-from .evaluation import evaluate, evaluate_columns
+from .evaluation import evaluate
 from .model import HubBeamModel, acceleration_roundoff
 from .start import initial_algebraic
+from .readout import collect
 from .result import SimulationResult
 
 SOLVERS = ("idas", "cvodes", "radau")
@@ -227,7 +228,7 @@ def simulate(model: HubBeamModel, drive, t_end: float = 20.0, dt: float = 0.01, 
                                              _Progress(label, grid[-1], progress), P, n_q=model.n,
                                              diverged=1e3 * model.beam.length, chunks=chunks, xdot0=xdot0)
     integrate_s = time.perf_counter() - began
-    res = _collect(model, sys_dae, readout, grid[:len(X)], X, Z, W, solver, rtol, atol, P)
+    res = collect(model, sys_dae, readout, grid[:len(X)], X, Z, W, solver, rtol, atol, P)
     res.meta.update(codegen_s=codegen_s, compiled=oracle is not sys_dae.dae, steps=steps, integrate_s=integrate_s,
                     simulate_s=time.perf_counter() - start - codegen_s,
                     warnings=notes + validity_notes(model, res), status="complete" if err is None else "failed")
@@ -377,36 +378,3 @@ def _reason(err: Exception) -> str:
                     "ERR_FAIL": "repeated error-test failures (the step size collapsed)"}.get(flag, flag) \
                 + f" [{flag}]"
     return text.strip().splitlines()[-1][:300] if text.strip() else type(err).__name__
-
-
-def _collect(model, sys_dae, readout, grid, X, Z, W, solver, rtol, atol, P) -> SimulationResult:
-    """The named channels at the output times, from mapped calls of ``readout``."""
-    N = len(grid)
-    X, Z = np.array(X), np.array(Z).reshape(N, sys_dae.n_z)
-    q, qd, *channels = evaluate_columns(readout, grid, X, Z, np.tile(P, (N, 1)), cache=sys_dae.cache)
-    named = dict(zip(READOUT, (c.ravel() for c in channels)))
-    qdd = _accelerations(model, sys_dae, grid, X, Z, P)
-    named = {"theta": q[:, 0], "omega": qd[:, 0], "torque": named.pop("torque"), **named,
-             "work": np.asarray(W, dtype=float)}
-    meta = {"basis": model.basis.name, "dofs": model.dofs, "raw_dofs": model.basis.raw_dofs,
-            "coupling": model.coupling, "solver": solver, "rtol": rtol, "atol": atol,
-            "derive_s": model.derive_s, "labels": list(model.eom.labels)}
-    return SimulationResult(t=grid, q=q, qd=qd, qdd=qdd, channels=named, meta=meta)
-
-
-def _accelerations(model, sys_dae, grid, X, Z, P) -> np.ndarray:
-    """``qdd`` at the output times: the accelerations among the algebraic variables (implicit
-    form; ``z`` is ``(a, ...)`` permuted by ``z_order``) or from the right-hand side (explicit),
-    after the hub's acceleration of a prescribed drive."""
-    n, N = model.n, len(grid)
-    n_a = n - 1 if sys_dae.kind == "prescribed" else n
-    if sys_dae.n_z:
-        a = Z[:, np.argsort(sys_dae.z_order)][:, :n_a] if sys_dae.z_order is not None else Z[:, :n_a]
-    else:
-        ode = evaluate_columns(sys_dae.function(), grid, X, Z, np.tile(P, (N, 1)), np.zeros((N, 0)),
-                               cache=sys_dae.cache)[0]
-        a = ode[:, n:n + n_a]
-    if sys_dae.kind == "torque":
-        return a
-    alpha = evaluate_columns(sys_dae.drive_terms, grid, np.tile(P, (N, 1)), cache=sys_dae.cache)[1]
-    return np.hstack([alpha.reshape(N, 1), a])

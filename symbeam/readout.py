@@ -1,0 +1,42 @@
+"""The named channels of a run read out of its states at the output times."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .dae import READOUT
+from .evaluation import evaluate_columns
+from .result import SimulationResult
+
+
+def collect(model, sys_dae, readout, grid, X, Z, W, solver, rtol, atol, P) -> SimulationResult:
+    """The named channels at the output times, from mapped calls of ``readout``."""
+    N = len(grid)
+    X, Z = np.array(X), np.array(Z).reshape(N, sys_dae.n_z)
+    q, qd, *channels = evaluate_columns(readout, grid, X, Z, np.tile(P, (N, 1)), cache=sys_dae.cache)
+    named = dict(zip(READOUT, (c.ravel() for c in channels)))
+    qdd = accelerations(model, sys_dae, grid, X, Z, P)
+    named = {"theta": q[:, 0], "omega": qd[:, 0], "torque": named.pop("torque"), **named,
+             "work": np.asarray(W, dtype=float)}
+    meta = {"basis": model.basis.name, "dofs": model.dofs, "raw_dofs": model.basis.raw_dofs,
+            "coupling": model.coupling, "solver": solver, "rtol": rtol, "atol": atol,
+            "derive_s": model.derive_s, "labels": list(model.eom.labels)}
+    return SimulationResult(t=grid, q=q, qd=qd, qdd=qdd, channels=named, meta=meta)
+
+
+def accelerations(model, sys_dae, grid, X, Z, P) -> np.ndarray:
+    """``qdd`` at the output times: the accelerations among the algebraic variables (implicit
+    form; ``z`` is ``(a, ...)`` permuted by ``z_order``) or from the right-hand side (explicit),
+    after the hub's acceleration of a prescribed drive."""
+    n, N = model.n, len(grid)
+    n_a = n - 1 if sys_dae.kind == "prescribed" else n
+    if sys_dae.n_z:
+        a = Z[:, np.argsort(sys_dae.z_order)][:, :n_a] if sys_dae.z_order is not None else Z[:, :n_a]
+    else:
+        ode = evaluate_columns(sys_dae.function(), grid, X, Z, np.tile(P, (N, 1)), np.zeros((N, 0)),
+                               cache=sys_dae.cache)[0]
+        a = ode[:, n:n + n_a]
+    if sys_dae.kind == "torque":
+        return a
+    alpha = evaluate_columns(sys_dae.drive_terms, grid, np.tile(P, (N, 1)), cache=sys_dae.cache)[1]
+    return np.hstack([alpha.reshape(N, 1), a])
