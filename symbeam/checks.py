@@ -97,7 +97,7 @@ def check_drive(drive, sys_dae: SystemDAE, grid: np.ndarray, P=None) -> None:
         if not (isinstance(value, (int, float)) and math.isfinite(value)):
             raise bad_value(f"drive.{name}", value, "a finite number")
     values = np.vstack([np.asarray(v, dtype=float).ravel() for v in sys_dae.drive_terms.map(len(grid))(
-        grid, np.zeros(len(sys_dae.p_names)) if P is None else P)])
+        grid, np.zeros(sys_dae.drive_terms.nnz_in("x")), np.zeros(len(sys_dae.p_names)) if P is None else P)])
     bad = ~np.all(np.isfinite(values), axis=0)
     if bad.any():
         what = "hub rate" if sys_dae.kind == "prescribed" else "hub torque"

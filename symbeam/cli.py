@@ -17,7 +17,7 @@ from .errors import SymbeamError, watch_interrupts
 
 #: Subcommands, each a module of symbeam.commands with ``add_parser(subparsers)``
 #: (which sets ``func`` to the function that runs it).
-COMMANDS = ["static", "spinup", "torque", "codegen", "modes", "optimize", "sweep"]
+COMMANDS = ["static", "spinup", "torque", "codegen", "modes", "linearize", "optimize", "sweep"]
 #: Exit statuses.
 OK, FAILED, BAD_INPUT, INTERRUPTED = 0, 1, 2, 130
 

@@ -56,7 +56,7 @@ class SystemDAE:
     kind: str
     n_x: int
     readout: ca.Function       # (t, x, z, p) -> q, qd and the named channels of READOUT
-    drive_terms: ca.Function   # (t) -> (hub rate or torque, hub acceleration of a prescribed drive)
+    drive_terms: ca.Function   # (t, x, p) -> (hub rate or torque, hub acceleration of a prescribed drive)
     x_names: tuple[str, ...]
     #: metres of displacement per unit of each state (1 for the hub angle and the work): the
     #: integrators' absolute tolerance is ``atol / x_scale``
@@ -139,16 +139,16 @@ def coordinates(model: HubBeamModel, drive, X):
     t, p = X.sym("t"), X.sym("p", len(names))
     nm = len(model.parameter_names)
     pm, pd = p[1:1 + nm], p[1 + nm:]
-    drv = drive.symbolic(t + p[0], pd) if len(names) > 1 + nm else drive.expression(t + p[0])
+    law = drive.symbolic(t + p[0], pd) if len(names) > 1 + nm else drive.expression(t + p[0])
     if drive.kind == "prescribed":
         theta, qf, vf = X.sym("theta"), X.sym("qf", n - 1), X.sym("vf", n - 1)
         x = ca.vertcat(theta, qf, vf)
-        q, qd = ca.vertcat(theta, qf), ca.vertcat(drv, vf)
-        alpha = ca.jacobian(drv, t)
-    else:
-        q, qd = X.sym("q", n), X.sym("qd", n)
-        x, alpha = ca.vertcat(q, qd), None
-    return x, t, p, pm, drv, q, qd, alpha
+        q, qd = ca.vertcat(theta, qf), ca.vertcat(law, vf)
+        return x, t, p, pm, law, q, qd, ca.jacobian(law, t)
+    q, qd = X.sym("q", n), X.sym("qd", n)
+    # a feedback law of the state (symbeam.feedback) sees the coordinates and rates as well
+    drv = drive.feedback(t + p[0], q, qd, pd) if hasattr(drive, "feedback") else law
+    return ca.vertcat(q, qd), t, p, pm, drv, q, qd, None
 
 
 def parameter_names(model: HubBeamModel, drive) -> tuple[str, ...]:
@@ -214,7 +214,7 @@ def build_dae(model: HubBeamModel, drive, form: str = "implicit", running_sums: 
         ce = compact_equations(model.basis, model.beam.length, model.coupling)
         outputs = ce.outputs
     x, t, P, pm, drv, q, qd, alpha = coordinates(model, drive, X)
-    drive_terms = ca.Function("drive_terms", [t, P], [drv, alpha if alpha is not None else X(0)], ["t", "p"],
+    drive_terms = ca.Function("drive_terms", [t, x, P], [drv, alpha if alpha is not None else X(0)], ["t", "x", "p"],
                               ["drive", "alpha"])
     layout = dict(p_names=parameter_names(model, drive), n_model_p=pm.numel())
     n_a = n - 1 if kind == "prescribed" else n          # accelerations solved for

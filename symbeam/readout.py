@@ -38,5 +38,6 @@ def accelerations(model, sys_dae, grid, X, Z, P) -> np.ndarray:
         a = ode[:, n:n + n_a]
     if sys_dae.kind == "torque":
         return a
-    alpha = evaluate_columns(sys_dae.drive_terms, grid, np.tile(P, (N, 1)), cache=sys_dae.cache)[1]
+    alpha = evaluate_columns(sys_dae.drive_terms, grid, X[:, :sys_dae.drive_terms.nnz_in("x")], np.tile(P, (N, 1)),
+                             cache=sys_dae.cache)[1]
     return np.hstack([alpha.reshape(N, 1), a])

@@ -191,7 +191,7 @@ def simulate(model: HubBeamModel, drive, t_end: float = 20.0, dt: float = 0.01, 
         q0[0], qd0[0] = drive.theta0, drive.rate0
     elif sys_dae.kind == "prescribed":
         q0[0] = drive.theta0 if q0[0] == 0 else q0[0]
-        qd0[0] = float(sys_dae.drive_terms(grid[0], P)[0])
+        qd0[0] = float(sys_dae.drive_terms(grid[0], np.zeros(sys_dae.drive_terms.nnz_in("x")), P)[0])
     x0 = sys_dae.initial_state(q0, qd0)
     z0 = initial_algebraic(model, sys_dae, q0, qd0, grid[0], P) if sys_dae.n_z else None
     # BDF orders 3-5 are not A-stable: the undamped axial and high bending modes (eigenvalues

@@ -21,7 +21,8 @@ def initial_algebraic(model: HubBeamModel, sys_dae: SystemDAE, q0, qd0, t0: floa
     """The algebraic variables consistent with ``(q0, qd0)`` at ``t0``: the accelerations from
     ``M a = f`` (solved once; a singular ``M`` is refused, :func:`symbeam.checks.check_mass`),
     then the running sums (implicit form in running sums); ``P`` the DAE's parameters."""
-    drv, alpha = (float(v) for v in sys_dae.drive_terms(t0, P))
+    x0 = sys_dae.initial_state(q0, qd0)[:sys_dae.drive_terms.nnz_in("x")]
+    drv, alpha = (float(v) for v in sys_dae.drive_terms(t0, x0, P))
     eom, pm = model.equations, P[1:1 + sys_dae.n_model_p]
     M = mass_matrix_at(eom, q0, qd0, pm, sys_dae.cache)
     u = 0.0 if sys_dae.kind == "prescribed" else drv

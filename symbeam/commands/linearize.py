@@ -1,0 +1,80 @@
+"""``symbeam linearize``: the state-space model ``A, B, C, D`` of a hub-beam system about rest,
+steady spin or a state, with its eigenvalues (see :mod:`symbeam.linear`).
+
+Example::
+
+    symbeam linearize --basis fem --elements 10 --json out/lin.json
+    symbeam linearize --about spin --omega 4 --hub prescribed --nodes 21
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+
+import numpy as np
+
+from ..bases import BASES
+from ..energies import COUPLINGS, DEFAULT_COUPLING
+from ..errors import bad_value
+from ..linear import ABOUT, HUBS, linearize
+from ..model import HubBeamModel
+from ._common import add_beam_arguments, basis_size, beam_from, output_paths, write_all
+
+
+def add_parser(subparsers) -> argparse.ArgumentParser:
+    """Register ``linearize`` on the CLI's subparsers."""
+    p = subparsers.add_parser(
+        "linearize", help="state-space model (A, B, C, D) about rest, steady spin or a state",
+        description="Linearise the derived equations by AD: x' = A x + B u, y = C x + D u with the hub "
+                    "torque as input when the hub is free, and outputs hub angle, hub rate, tip deflection "
+                    "and root bending strain (the curvature at the root, 1/m). Prints the lowest modes.")
+    g = p.add_argument_group("discretisation")
+    g.add_argument("--basis", default="nspim", choices=sorted(BASES), help="shape basis (default nspim)")
+    g.add_argument("--nodes", type=int, help="NS-PIM nodes (default the paper's)")
+    g.add_argument("--elements", type=int, help="FEM elements (default the paper's)")
+    g.add_argument("--modes", type=int, help="AMM modes (default the paper's)")
+    g.add_argument("--model", default=DEFAULT_COUPLING, choices=COUPLINGS,
+                   help=f"model of the hierarchy (default {DEFAULT_COUPLING})")
+    add_beam_arguments(p)
+    s = p.add_argument_group("linearisation")
+    s.add_argument("--about", choices=ABOUT[:2], default="rest",
+                   help="rest (default) or steady spin at --omega")
+    s.add_argument("--omega", type=float, default=None, help="spin rate of --about spin (rad/s)")
+    s.add_argument("--hub", choices=HUBS, default="free",
+                   help="free: the hub angle a state, the torque the input (default); prescribed: the "
+                        "deformation alone")
+    s.add_argument("--show", type=int, default=6, help="modes printed (default 6)")
+    o = p.add_argument_group("output")
+    o.add_argument("--json", metavar="PATH", help="write A, B, C, D, states, inputs, outputs, eigenvalues as JSON")
+    p.set_defaults(func=run)
+    return p
+
+
+def run(args: argparse.Namespace) -> int:
+    outputs = output_paths(args, {"json": ()})
+    if args.about == "spin" and args.omega is None:
+        raise bad_value("--omega", None, "the spin rate (rad/s) with --about spin")
+    if args.about == "rest" and args.omega is not None:
+        raise bad_value("--omega", args.omega, "only with --about spin")
+    if not (isinstance(args.show, int) and args.show >= 0):
+        raise bad_value("--show", args.show, "an integer >= 0")
+    model = HubBeamModel.build(args.basis, basis_size(args), beam_from(args), args.model)
+    lin = linearize(model, args.about, Omega=args.omega, hub=args.hub)
+    print(f"{model.describe().splitlines()[0]}")
+    print(lin.describe())
+    omega, zeta = lin.modes()
+    print(f"  {'mode':>4}  {'f (Hz)':>12}  {'omega (rad/s)':>14}  {'zeta':>10}")
+    for i, (w, z) in enumerate(zip(omega[:args.show], zeta[:args.show]), 1):
+        print(f"  {i:>4}  {w / (2 * np.pi):12.6g}  {w:14.6g}  {z:10.3g}")
+    writers = {"json": lambda path: _write(path, lin.to_dict())}
+    for path in write_all(outputs, writers):
+        print(f"wrote {path}")
+    return 0
+
+
+def _write(path, data: dict) -> None:
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(json.dumps(data))
