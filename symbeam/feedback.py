@@ -53,7 +53,7 @@ class FeedbackTorque:
     >>> model = HubBeamModel.build("nspim", 4)
     >>> pd = FeedbackTorque.pd(model, kp=40.0, kd=40.0, reference=1.0)
     >>> res = simulate(model, pd, t_end=20.0, dt=0.1)
-    >>> abs(res["theta"][-1] - 1.0) < 0.01
+    >>> bool(abs(res["theta"][-1] - 1.0) < 0.01)
     True
     """
 

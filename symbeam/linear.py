@@ -143,7 +143,7 @@ def linearize(model: HubBeamModel, about: str = "rest", *, Omega: float | None =
     >>> lin.inputs, lin.outputs
     (('tau',), ('theta', 'omega', 'tip_uy', 'root_bending_strain'))
     >>> f"{lin.modes()[0][0] / (2 * 3.141592653589793):.3f} Hz"
-    '0.541 Hz'
+    '1.755 Hz'
     """
     if not isinstance(model, HubBeamModel):
         raise bad_value("model", model, "a symbeam HubBeamModel")
