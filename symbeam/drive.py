@@ -30,7 +30,9 @@ def _checked(value: float, name: str, allowed: str = "a finite number > 0", mini
     return float(value)
 
 
-def _expression(fn: Callable, name: str) -> Callable[[ca.SX], ca.SX]:
+def law_of_t(fn: Callable | float, name: str) -> Callable[[ca.SX], ca.SX]:
+    """A number or a callable of the CasADi symbol ``t`` as a law of ``t`` (a callable returning one
+    scalar expression), checked: ``ValueError`` naming ``name`` for anything else."""
     if isinstance(fn, (int, float)):
         value = float(fn)
         return lambda t: ca.SX(value)
@@ -103,7 +105,7 @@ class PrescribedSpin(_GivenByCallable):
     kind = "prescribed"
 
     def expression(self, t: ca.SX) -> ca.SX:
-        return _expression(self.omega, "omega")(t)
+        return law_of_t(self.omega, "omega")(t)
 
     def describe(self) -> str:
         return "prescribed hub angular velocity"
@@ -176,7 +178,7 @@ class AppliedTorque(_GivenByCallable):
     kind = "torque"
 
     def expression(self, t):
-        return _expression(self.torque, "torque")(t)
+        return law_of_t(self.torque, "torque")(t)
 
     def describe(self) -> str:
         return "applied hub torque"

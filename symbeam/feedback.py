@@ -23,7 +23,7 @@ import casadi as ca
 import numpy as np
 import scipy.linalg
 
-from .drive import _expression
+from .drive import law_of_t
 from .errors import bad_value
 from .linear import linearize
 from .model import HubBeamModel
@@ -74,7 +74,7 @@ class FeedbackTorque:
                                              and self.tau_max > 0):
             raise bad_value("tau_max", self.tau_max, "None or a finite torque > 0 (N m)")
         for name in ("reference", "feedforward"):
-            _expression(getattr(self, name), name)(ca.SX.sym("t"))      # a usable law of t
+            law_of_t(getattr(self, name), name)(ca.SX.sym("t"))      # a usable law of t
 
     @classmethod
     def pd(cls, model: HubBeamModel, kp: float, kd: float, reference=0.0, **options) -> "FeedbackTorque":
@@ -95,7 +95,7 @@ class FeedbackTorque:
 
     def expression(self, t):
         """The feed-forward torque (the law at the reference state)."""
-        return _expression(self.feedforward, "feedforward")(t)
+        return law_of_t(self.feedforward, "feedforward")(t)
 
     def symbolic(self, t, p):
         return self.expression(t)
@@ -108,7 +108,7 @@ class FeedbackTorque:
         if len(self.gains) != 2 * n:
             raise bad_value("gains", f"{len(self.gains)} gains", f"{2 * n}: one a coordinate and rate of the model")
         s = ca.SX.sym("s")
-        law = _expression(self.reference, "reference")(s)
+        law = law_of_t(self.reference, "reference")(s)
         theta_r, rate_r = ca.Function("reference", [s], [law, ca.jacobian(law, s)])(t)
         x_ref = [theta_r] + [0] * (n - 1) + [rate_r] + [0] * (n - 1)
         x = ca.vertcat(q, qd)
