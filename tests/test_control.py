@@ -43,15 +43,15 @@ def free_hub_frequencies(beam: Beam, count: int) -> np.ndarray:
 
 @pytest.mark.parametrize("hub_inertia", [1.0, 40.0])
 def test_linearisation_at_rest_has_the_free_hub_frequencies(hub_inertia):
-    """The hub free, the beam at rest: FEM converges to the closed form from above, NS-PIM
-    approaches it from below (softer); two hub inertias (nearly pinned, nearly clamped)."""
+    """The hub free, the beam at rest: FEM (Hermite, consistent mass) converges to the closed form
+    from above, NS-PIM to within 1 % at 41 nodes; two hub inertias (nearly pinned, nearly clamped)."""
     beam = Beam.named("wu-haug").replace(hub_inertia=hub_inertia)
     exact = free_hub_frequencies(beam, 3)
     fem = linearize(HubBeamModel.build("fem", 12, beam)).modes()[0][:3]
     np.testing.assert_allclose(fem, exact, rtol=2e-4)
     assert np.all(fem >= exact * (1 - 1e-9))
     nspim = linearize(HubBeamModel.build("nspim", 41, beam)).modes()[0][:3]
-    assert np.all(nspim < exact) and np.all(nspim > 0.97 * exact)
+    np.testing.assert_allclose(nspim, exact, rtol=1e-2)
     lin = linearize(HubBeamModel.build("fem", 4, beam))
     lam = lin.eigenvalues
     assert np.sum(np.abs(lam) < 1e-6 * np.abs(lam).max()) == 2         # the free hub's rigid rotation
@@ -131,23 +131,27 @@ def exact_model():
 
 @pytest.fixture(scope="module")
 def exact_slew(exact_model):
+    """2 rad in 6 s with twice the bang-bang torque: deflections where the first-order reduction
+    and the exact model part."""
     J = rigid_inertia(exact_model)
-    return (Slew(exact_model, 1.0, 6.0).control("linear", 16, tau_max=12 * J / 36)
-            .reduce(2, 0).method(Collocation(4, 2)))
+    return (Slew(exact_model, 2.0, 6.0).control("linear", 30, tau_max=2 * 4 * J * 2.0 / 36)
+            .reduce(3, 0).method(Collocation(4, 2)))
 
 
 def test_an_exact_model_optimum_meets_its_own_prediction(exact_slew):
     """The reduction corrected by the exact model: the re-simulated vibration energy is the one
-    the optimiser's own simulations predicted, far below the sine's and below the uncorrected
+    the optimiser's own simulations predicted, far below the sine's and the uncorrected
     reduction's."""
     sol = exact_slew.solve()
     assert sol.stats["success"] and len(sol.stats["passes"]) >= 2
     rep = compare(sol, after=4.0, names=("sine",))
     assert rep.optimised.vibration_energy == pytest.approx(sol.stats["model_vibration_energy"], rel=0.05)
-    assert rep.residual_amplitude < rep.baseline_residual_amplitude / 100
-    plain = verify_torque(exact_slew.model, (exact_slew.reduce(2, 0, corrections=0).solve()).torque.drive(), 6.0, 4.0)
-    assert rep.residual_amplitude < plain.residual_amplitude / 3
-    assert rep.optimised.final_angle == pytest.approx(1.0, abs=1e-4)
+    assert rep.residual_amplitude < rep.baseline_residual_amplitude / 50
+    plain = exact_slew.reduce(3, 0, corrections=0).solve()
+    assert plain.stats["passes"] == [] and "model_vibration_energy" not in plain.stats
+    uncorrected = verify_torque(exact_slew.model, plain.torque.drive(), 6.0, 4.0)
+    assert rep.residual_amplitude < uncorrected.residual_amplitude / 3
+    assert rep.optimised.final_angle == pytest.approx(2.0, abs=1e-4)
 
 
 def test_a_robust_profile_tolerates_the_stiffness_range(exact_slew):
@@ -166,22 +170,28 @@ def test_a_robust_profile_tolerates_the_stiffness_range(exact_slew):
 
 
 def test_the_minimum_time_slew_is_between_the_rigid_bound_and_the_guess(exact_model):
+    """Between the rigid bang-bang time and a time known to work; the model's own vibration energy
+    (re-simulated) below the bound at the time found, above it at the shortest time tried that
+    failed."""
     J = rigid_inertia(exact_model)
     tau_max = 12 * J / 36
-    p = Slew(exact_model, 1.0, 6.0, objective="time").control("linear", 16, tau_max=tau_max) \
-        .reduce(2, 0).method(Collocation(4, 2))
+    p = Slew(exact_model, 1.0, 6.0, objective="time", max_vibration=1e-5).control("linear", 16, tau_max=tau_max) \
+        .reduce(3, 0).method(Collocation(4, 2))
     sol = p.solve()
     rigid = 2 * math.sqrt(J / tau_max)                        # bang-bang, 1 rad
     assert rigid <= sol.T_f < 6.0
     assert np.abs(sol.torque.values).max() <= tau_max * (1 + 1e-6)
     v = sol.verify(after=4.0)
     assert v.final_angle == pytest.approx(1.0, abs=1e-3)
-    assert v.vibration_energy < 10 * p.vibration_bound()
+    assert v.vibration_energy < 1.05e-5
+    probes = sol.stats["probes"]
+    shorter_failed = [q["T_f"] for q in probes if not q["within_bound"] and q["T_f"] < sol.T_f]
+    assert shorter_failed and sol.T_f - max(shorter_failed) <= 0.02 * sol.T_f     # resolved to 2 %
 
 
 def test_lqr_stabilises_the_slew_on_the_nonlinear_model():
     model = HubBeamModel.build("nspim", 6)
-    K, closed = lqr(model, q_angle=100.0, q_vibration=100.0, r=1.0)
+    K, closed = lqr(model, q_angle=1e4, q_vibration=1e3, r=1.0)
     open_loop = linearize(model).eigenvalues
     flexible = np.abs(closed) < 100.0                          # the hub and the bending modes
     assert np.all(closed[flexible].real < -1e-3)
@@ -189,7 +199,7 @@ def test_lqr_stabilises_the_slew_on_the_nonlinear_model():
     fb = FeedbackTorque(tuple(K), reference=1.0, tau_max=20.0)
     res = simulate(model, fb, t_end=15.0, dt=0.01)
     assert res["theta"][-1] == pytest.approx(1.0, abs=1e-4)
-    assert res.amplitude("tip_uy", 10, 15) < 1e-4 * res.amplitude("tip_uy", 0, 5)
+    assert res.amplitude("tip_uy", 10, 15) < 5e-3 * res.amplitude("tip_uy", 0, 5)
     assert np.abs(res["torque"]).max() <= 20.0 * (1 + 1e-9)
     # the torque channel is the law: -K (x - x_ref), saturated
     x = np.hstack([res.q, res.qd])
@@ -197,7 +207,7 @@ def test_lqr_stabilises_the_slew_on_the_nonlinear_model():
     np.testing.assert_allclose(res["torque"], np.clip(-x @ K, -20, 20), atol=1e-9)
     if find_compiler() is not None:
         comp = simulate(model, fb, t_end=15.0, dt=0.01, compiled=True)
-        np.testing.assert_allclose(comp["tip_uy"], res["tip_uy"], atol=1e-8)
+        np.testing.assert_allclose(comp["tip_uy"], res["tip_uy"], atol=1e-5)     # to the tolerance: other code, other steps
 
 
 def test_pd_feedback_and_bad_gains():

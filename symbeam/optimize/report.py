@@ -126,7 +126,7 @@ class SlewReport:
                 "baseline_residual_amplitude": self.baseline_residual_amplitude,
                 "status": st["status"], "iterations": st["iterations"],
                 "solve_s": st["solve_s"], "build_s": st["build_s"], "simulate_s": st["simulate_s"],
-                "passes": st.get("passes", []),
+                "passes": st.get("passes", []), "probes": st.get("probes", []),
                 "reduction": self.reduction, "baseline_tau0": self.baseline_tau0,
                 "control": {"profile": p.profile, "intervals": p.intervals,
                             "edges": self.solution.torque.edges.tolist(),
@@ -153,7 +153,9 @@ class SlewReport:
             f"{st['solve_s']:.1f} s (build {st['build_s']:.1f} s, guess {st['guess_s']:.1f} s, the model's "
             f"simulations {st['simulate_s']:.1f} s; {st['variables']} variables; optimiser's model: "
             f"{p.optimiser_model.dofs} DOFs, verified on {p.model.dofs} DOFs)",
-            f"manoeuvre time {self.solution.T_f:.6g} s; effort int tau^2 dt: optimised {st['effort']:.4g}, "
+            (f"minimum time: {self.solution.T_f:.6g} s ({len(st['probes'])} times tried; the reduction's own "
+             f"estimate {st['estimate_T_f']:.6g} s; vibration bound {st['vibration_bound']:.3g} J)"
+             if "probes" in st else f"manoeuvre time {self.solution.T_f:.6g} s") + f"; effort int tau^2 dt: optimised {st['effort']:.4g}, "
             f"sine {self.baseline_tau0**2 * p.T_f / 2:.4g} N^2 m^2 s",
             f"verification (IDAS, {self.optimised.after:g} s after T_f): final angle optimised "
             f"{self.optimised.final_angle:.6f} rad, sine {self.baseline.final_angle:.6f} rad",

@@ -16,6 +16,7 @@ from .collocation import Collocation
 from .measures import rigid_inertia
 from .profile import PROFILES, TorqueProfile
 from .reduction import Reduction
+from .mintime import minimum_time
 from .solve import GUESSES, InfeasibleSlewError, solve
 
 OBJECTIVES = ("effort", "vibration", "mixed", "time")
@@ -347,15 +348,17 @@ class Slew:
 
     def solve(self, guess: str = "sine", check: bool = True, verbose: bool = False, ipopt: dict | None = None,
               max_iter: int = 300, max_time: float = 600.0, accept_unconverged: bool = False, progress=None):
-        """Transcribe, solve with IPOPT and correct (see :func:`symbeam.optimize.solve.solve`)."""
+        """Transcribe, solve with IPOPT and correct (see :func:`symbeam.optimize.solve.solve`; a
+        minimum-time problem by :func:`symbeam.optimize.mintime.minimum_time`)."""
         if guess not in GUESSES:
             raise bad_value("guess", guess, f"one of {GUESSES}")
         if self.objective == "time" and self.tau_max is None:
             raise bad_value("tau_max", self.tau_max, "a torque bound (N m) with objective='time'")
         if check:
             self.check_feasible()
-        return solve(self, guess=guess, verbose=verbose, ipopt=ipopt, max_iter=max_iter, max_time=max_time,
-                     accept_unconverged=accept_unconverged, progress=progress)
+        run = minimum_time if self.objective == "time" else solve
+        return run(self, guess=guess, verbose=verbose, ipopt=ipopt, max_iter=max_iter, max_time=max_time,
+                   accept_unconverged=accept_unconverged, progress=progress)
 
 
 def optimize_slew(model: HubBeamModel, dtheta: float, T_f: float, **options):
