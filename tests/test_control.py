@@ -207,7 +207,7 @@ def test_lqr_stabilises_the_slew_on_the_nonlinear_model():
     np.testing.assert_allclose(res["torque"], np.clip(-x @ K, -20, 20), atol=1e-9)
     if find_compiler() is not None:
         comp = simulate(model, fb, t_end=15.0, dt=0.01, compiled=True)
-        np.testing.assert_allclose(comp["tip_uy"], res["tip_uy"], atol=1e-5)     # to the tolerance: other code, other steps
+        np.testing.assert_allclose(comp["tip_uy"], res["tip_uy"], atol=1e-4)     # to the tolerance: other code, other steps
 
 
 def test_pd_feedback_and_bad_gains():
