@@ -28,6 +28,24 @@ class Beam:
         Hub radius ``a`` (m); the beam root sits at ``x = 0`` on the rim.
     hub_inertia : float
         Rotary inertia ``J_h`` of the hub (kg m^2).
+    tip_mass, tip_inertia : float
+        A rigid body fixed to the free end: its mass ``m_t`` (kg) and rotary inertia ``J_t``
+        about its centre (kg m^2); 0 (no body) by default.
+    tip_offset : float
+        ``d_t`` (m): the body's centre lies at this distance from the beam's end along the end
+        tangent (0: at the end).
+    axial_damping, bending_damping : float
+        Kelvin-Voigt damping of the strains: ``d_eps`` (N s) of the axial strain, ``d_K``
+        (N m^2 s) of the curvature (a bending mode of frequency ``omega`` gets the damping ratio
+        ``d_K omega / (2 E I)`` at rest); 0 (undamped) by default.
+    gravity : float
+        ``g`` (m/s^2), uniform, in the plane of motion; 0 (none) by default.
+    gravity_angle : float
+        Direction of gravity (rad): 0 is ``-Y`` of the inertial frame (the hub angle 0 puts
+        the beam along ``+X``, horizontal), turned counter-clockwise by this angle.
+
+    A tip body, damping or gravity of non-zero value adds its terms to the energies of a
+    model (:data:`TERMS`; each term's values are then parameters of the derivation, like ``E``).
 
     Examples
     --------
@@ -36,6 +54,8 @@ class Beam:
     566.71
     >>> beam.replace(E=50e9).E
     50000000000.0
+    >>> sorted(beam.replace(tip_mass=2.0, gravity=9.81).terms)
+    ['gravity', 'tip']
     """
 
     length: float
@@ -45,16 +65,28 @@ class Beam:
     rho: float
     hub_radius: float = 0.0
     hub_inertia: float = 1.0
+    tip_mass: float = 0.0
+    tip_inertia: float = 0.0
+    tip_offset: float = 0.0
+    axial_damping: float = 0.0
+    bending_damping: float = 0.0
+    gravity: float = 0.0
+    gravity_angle: float = 0.0
 
     def __post_init__(self):
         for name in ("length", "E", "S", "I", "rho"):
             value = getattr(self, name)
             if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
                 raise bad_value(name, value, "a finite number > 0")
-        for name in ("hub_radius", "hub_inertia"):
+        for name in ("hub_radius", "hub_inertia", "tip_mass", "tip_inertia", "axial_damping", "bending_damping",
+                     "gravity"):
             value = getattr(self, name)
             if not (isinstance(value, (int, float)) and math.isfinite(value) and value >= 0):
                 raise bad_value(name, value, "a finite number >= 0")
+        for name in ("tip_offset", "gravity_angle"):
+            value = getattr(self, name)
+            if not (isinstance(value, (int, float)) and math.isfinite(value)):
+                raise bad_value(name, value, "a finite number")
         # the derived quantities must be finite too (E I, E S, rho S ((a + L)^3 - a^3) / 3)
         for names, derive in ((("E", "I"), lambda: self.EI), (("E", "S"), lambda: self.ES),
                               (("rho", "S"), lambda: self.mass_per_length),
@@ -90,6 +122,13 @@ class Beam:
         return self.mass_per_length * ((a + L) ** 3 - a**3) / 3.0
 
     @property
+    def terms(self) -> frozenset[str]:
+        """The terms of :data:`TERMS` whose values are not zero: what a model of this beam has
+        besides the bare beam on its hub."""
+        return frozenset(term for term, fields in TERMS.items()
+                         if any(getattr(self, field) != 0 for field in list(fields.values())[:ACTIVE[term]]))
+
+    @property
     def omega_ref(self) -> float:
         """``sqrt(EI/(rho S L^4))`` (rad/s): the unit of the dimensionless frequencies."""
         return math.sqrt(self.EI / (self.mass_per_length * self.length**4))
@@ -97,6 +136,10 @@ class Beam:
     def parameter_values(self) -> tuple[float, ...]:
         """The values of :data:`PARAMETERS`, in that order."""
         return tuple(float(getattr(self, field)) for field in PARAMETERS.values())
+
+    def term_values(self, term: str) -> tuple[float, ...]:
+        """The values of the parameters of one of :data:`TERMS`, in their order."""
+        return tuple(float(getattr(self, field)) for field in TERMS[term].values())
 
     def replace(self, **changes) -> "Beam":
         """A copy with some parameters changed (validated again)."""
@@ -116,6 +159,17 @@ class Beam:
 #: length is structural: it fixes the mesh, so another length is another model.
 PARAMETERS = {"E": "E", "rho": "rho", "S": "S", "I": "I", "J_h": "hub_inertia", "a": "hub_radius"}
 
+#: What else a model may hold, each with its parameters (symbol -> :class:`Beam` field), in
+#: their documented order: a tip body, Kelvin-Voigt damping of the strains, gravity. A term is
+#: in a model when its values are not zero (:attr:`Beam.terms`) or when it is asked for (a
+#: sweep from zero); its parameters then follow the beam's in ``p``.
+TERMS = {"tip": {"m_t": "tip_mass", "J_t": "tip_inertia", "d_t": "tip_offset"},
+         "damping": {"d_eps": "axial_damping", "d_K": "bending_damping"},
+         "gravity": {"g": "gravity", "g_angle": "gravity_angle"}}
+#: How many of a term's parameters give it an effect when not zero (an offset without a body,
+#: a direction without gravity have none).
+ACTIVE = {"tip": 2, "damping": 2, "gravity": 1}
+
 
 @dataclasses.dataclass(frozen=True)
 class BeamSymbols:
@@ -129,11 +183,19 @@ class BeamSymbols:
     I: object
     hub_inertia: object
     hub_radius: object
+    tip_mass: object = 0.0
+    tip_inertia: object = 0.0
+    tip_offset: object = 0.0
+    axial_damping: object = 0.0
+    bending_damping: object = 0.0
+    gravity: object = 0.0
+    gravity_angle: object = 0.0
 
     @classmethod
-    def of(cls, length: float, p) -> "BeamSymbols":
-        """Symbols ``p`` (ordered as :data:`PARAMETERS`) for a beam of ``length``."""
-        return cls(length, *(p[i] for i in range(len(PARAMETERS))))
+    def of(cls, length: float, p, **terms) -> "BeamSymbols":
+        """Symbols ``p`` (ordered as :data:`PARAMETERS`) for a beam of ``length``; ``terms`` the
+        symbols of the fields of :data:`TERMS` (0 for a term the model does not have)."""
+        return cls(length, *(p[i] for i in range(len(PARAMETERS))), **terms)
 
     EI = property(lambda self: self.E * self.I)
     ES = property(lambda self: self.E * self.S)

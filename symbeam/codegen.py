@@ -90,13 +90,13 @@ def model_key(model: HubBeamModel, drive, sys_dae: SystemDAE, compiler: str = ""
     ``None`` (use the serialised equations) for a basis or drive defined outside symbeam, whose
     code the source hash would not cover, and for drives holding a callable.
     """
-    if not (type(model.basis).__module__.startswith("symbeam.") and type(drive).__module__ == "symbeam.drive"):
+    if not (all(type(m.basis).__module__.startswith("symbeam.") for m in model.structure.mounts)
+            and type(drive).__module__ == "symbeam.drive"):
         return None
     if any(callable(v) for v in vars(drive).values()):
         return None
     try:
-        beam = model.beam.length if model.parametric else model.beam
-        state = pickle.dumps((beam, model.basis, model.coupling, structure(model, drive)), protocol=4)
+        state = pickle.dumps((model.structure_key(), structure(model, drive)), protocol=4)
     except (pickle.PicklingError, TypeError, AttributeError):
         return None
     h = hashlib.sha256(_source_digest())
@@ -156,16 +156,23 @@ def _explicit_jacobian(model, drive, dae, sys_dae):
         r = eom.residual(q, qd, a, drv, pmod)
         M = eom.mass_matrix(q, qd, pmod)
         structural = qd
+    # the states after the coordinates and rates (the energy the damping took): their rates are
+    # the power the damping takes, differentiated as they are
+    spent = ca.SX.sym("spent", len(sys_dae.energy_states))
+    power = [model.dissipation_function(q, qd, pmod)] if spent.numel() else []
+    extra = [ca.jacobian(e, v) for e in power for v in (x, t, P)]
     pieces = ca.Function("pieces", [x, t, P, a],
-                         [M, *(ca.jacobian(e, v) for e in (r, structural) for v in (x, t, P))])
-    nx = sys_dae.n_x
+                         [M, *(ca.jacobian(e, v) for e in (r, structural) for v in (x, t, P)), *extra])
+    nx, nq = sys_dae.n_x, x.numel()
     xm, tm, pm = ca.MX.sym("x", nx), ca.MX.sym("t"), ca.MX.sym("p", P.numel())
     zm, um = ca.MX(0, 1), ca.MX(0, 1)
     ode, _, quad, _ = dae(tm, xm, zm, pm, um)
-    acc = ode[nx - a.numel():]
-    Mm, rx, rt, rp, sx, st, sp = pieces(xm, tm, pm, acc)
+    acc = ode[nq - a.numel():nq]
+    Mm, rx, rt, rp, sx, st, sp, *ex = pieces(xm[:nq], tm, pm, acc)
     solve = lambda b: -ca.solve(Mm, ca.densify(b), "ldl")      # da/dv = -M^-1 dr/dv
-    jx, jt, jp = ca.vertcat(sx, solve(rx)), ca.vertcat(st, solve(rt)), ca.vertcat(sp, solve(rp))
+    jx, jt, jp = ca.vertcat(sx, solve(rx), *ex[0:1]), ca.vertcat(st, solve(rt), *ex[1:2]), \
+        ca.vertcat(sp, solve(rp), *ex[2:3])
+    jx = ca.horzcat(jx, ca.MX(jx.size1(), nx - nq))             # nothing depends on the spent energy
     blocks = {("ode", "t"): jt, ("ode", "x"): jx, ("ode", "p"): jp}
     ins = [tm, xm, zm, pm, um]
     names_in, names_out = dae.name_in(), dae.name_out()
@@ -206,8 +213,7 @@ def _layout_header(model: HubBeamModel, drive, gen: GeneratedFunctions, name: st
              *(f" *   p[{i:3d}] = {nm}" for i, nm in enumerate(s.p_names)),
              (" * quad : none (the work of the hub torque is the last state)." if s.work_in_state
               else " * quad : rate of work of the hub torque (W)."),
-             " * readout(t, x, z, p) -> (q, qd, torque, tip_ux, tip_uy, tip_vy, kinetic, strain,"
-             " angular_momentum).",
+             f" * readout(t, x, z, p) -> (q, qd, {', '.join(s.channels)}).",
              f" * x[{s.n_x}] (state layout):"]
     lines += [f" *   x[{i:3d}] = {nm}" for i, nm in enumerate(s.x_names)]
     if s.n_z:

@@ -18,6 +18,12 @@ whose strains go in the cells as the basis states them
 Function of their gradient. :func:`compact_equations` gives the residual and the running-sum
 equations with the signatures of :class:`~symbeam.lagrange.EquationsOfMotion`'s ``residual``
 and ``chained`` (``MX`` Functions; the same equations to roundoff).
+
+Several beams of one basis kind and model share the cell function: their cells are columns
+side by side (:mod:`symbeam.cell_data`). A tip body, gravity and the damping of the linear
+strains are a few terms of the tip's and the beam's coordinates, added to the assembled
+equations as glue (:mod:`symbeam.attachments`); the damping of the exact strains goes in the
+cells, with the strains.
 """
 
 from __future__ import annotations
@@ -28,11 +34,11 @@ import casadi as ca
 import numpy as np
 import scipy.sparse as sp
 
+from . import attachments
 from .bases.base import ShapeBasis, sparse_dm
-from .bases.strains import quadratic_stiffness
-from .beam import PARAMETERS, BeamSymbols
-from .energies import quadrature
-from .gathers import gather_matrix, local_rows, local_dofs, padded, gathering
+from .cell_data import CellLayout, cell_layout
+from .cells import cell_function
+from .gathers import gathering, run_shift
 
 
 @dataclasses.dataclass(frozen=True)
@@ -59,6 +65,9 @@ class CompactEquations:
     data: ca.DM
     #: ``(q, qd, p, stages) -> outputs`` with the cells of the readout staged (:class:`Stages`)
     staged_outputs: object = None
+    #: with damping: ``(q, qd, p) -> power``, the power the damping takes (``given_cells`` has it
+    #: as its output ``power``)
+    dissipation: ca.Function | None = None
 
 
 class Stages:
@@ -104,98 +113,81 @@ class Stages:
 COMPACT_COUPLINGS = ("exact", "full", "zero")
 
 
-def compact_equations(basis: ShapeBasis, length: float, coupling: str) -> CompactEquations:
-    """The equations of a parametric hub-beam model of ``coupling`` (one of
-    :data:`COMPACT_COUPLINGS`) on ``basis`` assembled from cells; their last input ``p`` the
-    parameters ordered as :data:`symbeam.beam.PARAMETERS`."""
+def compact_equations(structure, layout) -> CompactEquations:
+    """The equations of a parametric model of a :class:`~symbeam.structure.Structure` (its beams
+    of one basis kind and one model of :data:`COMPACT_COUPLINGS`) assembled from cells; their
+    last input ``p`` the parameters of ``layout`` (:class:`~symbeam.structure.ParameterLayout`)."""
+    coupling = structure.mounts[0].coupling
     with_wc = coupling == "full"
-    quad = quadrature(basis, with_wc)
-    fs = quad.foreshortening
-    nA, nB = basis.n_axial, basis.n_transverse
-    n = 1 + nA + nB
-    n_cells = len(basis.breakpoints) - 1
-    npc = len(quad.x) // n_cells
-    phi1, phi2 = basis.axial(quad.x), basis.transverse(quad.x)
-    slope = np.array(fs.slope)
-    total, partial = sp.csr_matrix(np.array(fs.total)), sp.csr_matrix(np.array(fs.partial))
-    ns = total[0].nnz
-    pts = [np.arange(j * npc, (j + 1) * npc) for j in range(n_cells)]
-    tot_subs = [total[j].indices for j in range(n_cells)]
-    part_subs = [np.concatenate([partial[k].indices for k in r]) for r in pts]
-    # the strains in the cells (a basis's StrainCells: the linear ones their quadratic part, when
-    # that is the basis's stiffness), or one expression of all coordinates
-    sc = basis.strain_cells()
-    if sc is not None and coupling != "exact" and not _linear_strains_match(basis, sc):
-        sc = None
-    Ma, Mb = ([m.toarray() for m in ms] for ms in (sc.axial, sc.transverse)) if sc else ([], [])
-    srows = sc.rows if sc else [np.zeros(0, int)] * n_cells
-    # a cell's local coordinates: first those of its kinetic energy (``ka``, ``kb`` of them), then
-    # those only its strains see, so that its mass and gyroscopic blocks stay as narrow
-    kin1 = padded(local_dofs([phi1], [[r] for r in pts]))
-    kin2 = padded(local_dofs([phi2, slope, slope], [[r, t, s] for r, t, s in zip(pts, tot_subs, part_subs)]))
-    ka, kb = len(kin1[0]), len(kin2[0])
-    cols1 = local_dofs(Ma, [[t] * len(Ma) for t in srows], kin1) if sc else kin1
-    cols2 = local_dofs(Mb, [[t] * len(Mb) for t in srows], kin2) if sc else kin2
-    la, lb = len(cols1[0]), len(cols2[0])
-    data = [np.stack([quad.x[r] for r in pts], 1), np.stack([quad.w[r] for r in pts], 1),
-            np.stack([local_rows(phi1, r, c, ka) for r, c in zip(pts, cols1)], 1),
-            np.stack([local_rows(phi2, r, c, kb) for r, c in zip(pts, cols2)], 1)]
-    if with_wc:
-        data += [np.stack([local_rows(slope, s, c, kb) for s, c in zip(part_subs, cols2)], 1),
-                 np.stack([np.concatenate([partial[k].data for k in r]) for r in pts], 1),
-                 np.stack([local_rows(slope, s, c, kb) for s, c in zip(tot_subs, cols2)], 1),
-                 np.stack([total[j].data for j in range(n_cells)], 1)]
-    strain_data = [sc.data] + [np.stack([local_rows(m, r, c, n_loc) for r, c in zip(srows, cols)], 1)
-                               for ms, cols, n_loc in ((Ma, cols1, la), (Mb, cols2, lb)) for m in ms] if sc else []
-    cell, cell_jac, cell_jac_sp, energy, stiffness_data = _cell_function(
-        npc, ns, (ka, la), (kb, lb), with_wc, sc, linear=np.vstack(strain_data) if sc and coupling != "exact" else None)
-    strain_data = stiffness_data if stiffness_data is not None else strain_data
-    G1, G2 = sparse_dm(gather_matrix(cols1, la, nA)), sparse_dm(gather_matrix(cols2, lb, nB))
+    cl = cell_layout(structure.mounts, coupling)
+    damped = any("damping" in t for t in layout.terms)
+    in_cells = damped and coupling == "exact" and cl.sc is not None       # the exact strains' damping
+    linear = np.vstack(cl.strain_data) if cl.sc and coupling != "exact" else None
+    cell, cell_jac, cell_jac_sp, energy, stiffness_data = cell_function(
+        cl.npc, cl.ns, (cl.ka, cl.la), (cl.kb, cl.lb), with_wc, cl.sc, linear, in_cells)
+    strain_data = stiffness_data if stiffness_data is not None else cl.strain_data
+    G1, G2, la, lb, N, n = cl.G1, cl.G2, cl.la, cl.lb, cl.n_cells, structure.n
 
     X = ca.SX
     q, qd, qdd, u = X.sym("q", n), X.sym("qd", n), X.sym("qdd", n), X.sym("u", 1)
-    P = X.sym("p", len(PARAMETERS))
-    beam = BeamSymbols.of(length, P)
-    local = lambda G, v, m: ca.reshape(ca.mtimes(G, v), m, n_cells)
-    A, B = q[1:1 + nA], q[1 + nA:]
-    ins = [qd[0], local(G1, A, la), local(G2, B, lb), local(G1, qd[1:1 + nA], la), local(G2, qd[1 + nA:], lb),
-           qdd[0], local(G1, qdd[1:1 + nA], la), local(G2, qdd[1 + nA:], lb)]
-    params = ca.vertcat(beam.mass_per_length, beam.hub_radius)
+    P = X.sym("p", len(layout.names))
+    beams = layout.symbols(structure, P)
+    local = cl.local
+    ins = [qd[0], local(G1, q[1:], la), local(G2, q[1:], lb), local(G1, qd[1:], la), local(G2, qd[1:], lb),
+           qdd[0], local(G1, qdd[1:], la), local(G2, qdd[1:], lb)]
+    per_cell = lambda f: ca.horzcat(*[ca.repmat(ca.vertcat(*f(b)), 1, r) for b, r in zip(beams, cl.runs)])
+    params = per_cell(lambda b: (b.mass_per_length, b.hub_radius))
     args = [q, qd, qdd]
+    c = cd = cdd = None
     if with_wc:
-        c, cd, cdd, sigma = (X.sym(s, n_cells) for s in ("c", "cd", "cdd", "sigma"))
-        before = lambda v: ca.vertcat(0, v[:-1]).T
+        c, cd, cdd, sigma = (X.sym(s, N) for s in ("c", "cd", "cdd", "sigma"))
+        shift = ca.DM(run_shift(cl.runs))        # each beam's integrals from its own root
+        before = lambda v: ca.mtimes(shift, v).T
         ins += [before(c), before(cd), before(cdd), sigma.T]
         args += [c, cd, cdd, sigma]
     args += [u, P]
     names = ["q", "qd", "qdd"] + (["c", "cd", "cdd", "sigma"] if with_wc else []) + ["u", "p"]
-    stiffness = [ca.vertcat(beam.ES, beam.EI)] if sc else []
-    CI = ca.vertcat(*[v if v.size2() == n_cells else ca.repmat(v, 1, n_cells) for v in ins + [params] + stiffness])
-    DATA = ca.DM(np.vstack(data + strain_data))
-    CO = X.sym("co", cell.nnz_out(0), n_cells)
+    stiffness = [per_cell(lambda b: (b.ES, b.EI) + ((b.axial_damping, b.bending_damping) if in_cells else ()))] \
+        if cl.sc else []
+    CI = ca.vertcat(*[v if v.size2() == N else ca.repmat(v, 1, N) for v in ins + [params] + stiffness])
+    DATA = ca.DM(np.vstack(cl.data + strain_data))
+    CO = X.sym("co", cell.nnz_out(0), N)
     rq = CO[:1 + la + lb, :]
-    res = ca.vertcat(ca.sum2(rq[0, :]), ca.mtimes(G1.T, ca.vec(rq[1:1 + la, :])),
-                     ca.mtimes(G2.T, ca.vec(rq[1 + la:, :])))
-    res[0] += beam.hub_inertia * qdd[0]
-    if not sc:
-        res = res + _strain_gradient(basis, coupling, A, B, beam)
-    res = res - ca.vertcat(u, X(nA + nB, 1))
+    res = ca.vertcat(ca.sum2(rq[0, :]), ca.mtimes(G1.T, ca.vec(rq[1:1 + la, :])) + ca.mtimes(G2.T, ca.vec(rq[1 + la:, :])))
+    res[0] += beams[0].hub_inertia * qdd[0]
+    terms = _terms(structure, layout, cl, q, qd, beams, c, cd)
+    Z = ca.vertcat(q, qd, *([c, cd] if with_wc else []))
+    Zd = ca.vertcat(qd, qdd, *([cd, cdd] if with_wc else []))
+    T_tip = sum(t["T"] for t in terms)
+    outside = sum(t["V"] for t in terms) + (sum(t["strain"] for t in terms) if cl.sc is None else 0)
+    res = res + ca.jtimes(ca.gradient(T_tip, qd), Z, Zd) - ca.gradient(T_tip, q) + ca.gradient(outside, q) \
+        + ca.gradient(sum(t["R"] for t in terms), qd)
+    res = res - ca.vertcat(u, X(n - 1, 1))
     outs, out_names = [res], ["res"]
     if with_wc:
         k = 1 + la + lb
-        outs += [ca.vertcat(CO[k, 1:].T, 0), CO[k + 1, :].T, CO[k + 2, :].T, CO[k + 3, :].T]   # cell j's E_c is c_{j-1}'s
+        starts = np.cumsum((0,) + cl.runs)     # cell j's E_c is c_{j-1}'s; a beam's last c is its tip's
+        Ec = ca.vertcat(*[ca.vertcat(CO[k, a + 1:b].T, 0) for a, b in zip(starts[:-1], starts[1:])])
+        Ec = Ec + ca.jtimes(ca.gradient(T_tip, cd), Z, Zd) - ca.gradient(T_tip, c)
+        outs += [Ec, CO[k + 1, :].T, CO[k + 2, :].T, CO[k + 3, :].T]
         out_names += ["Ec", "inc", "dinc", "ddinc"]
+    if damped:
+        power = 2 * sum(t["R"] for t in terms) + (ca.sum2(CO[-1, :]) if in_cells else 0)
+        outs, out_names = outs + [power], out_names + ["power"]
     given = ca.Function("given_cells", args + [CO], outs + [CI], names + ["co"], out_names + ["ci"])
-    cells = cell.map(n_cells)
-    closed = given.call(args + [_each(cell, [CI, DATA], n_cells)[0]])[:-1]
-    equations = ca.Function("chained" if with_wc else "residual", args, closed, names, out_names)
-    layout = (G1, G2, la, lb, n_cells, strain_data)
-    outputs = _outputs(basis, coupling, energy, q, qd, P, beam, local, layout, data)
-    staged = lambda q, qd, P, stages: _outputs(basis, coupling, energy, q, qd, P, BeamSymbols.of(length, P), local,
-                                               layout, data, stages)
-    return CompactEquations(staged_outputs=staged, residual=None if with_wc else equations, chained=equations if with_wc else None,
-                            outputs=outputs, given_cells=given, cells=cells, cell=cell, cell_jacobian=cell_jac.map(n_cells),
-                            blocks=ca.diagcat(*[cell_jac_sp] * n_cells), data=DATA)
+    closed = given.call(args + [_each(cell, [CI, DATA], N)[0]])[:-1]
+    equations = ca.Function("chained" if with_wc else "residual", args, closed[:len(closed) - damped], names,
+                            out_names[:len(out_names) - damped])
+    dissipation = ca.Function("dissipation", [q, qd, P], [ca.substitute(closed[-1], ca.vertcat(qdd, *args[3:-2]),
+                              ca.DM.zeros(n + (4 * N if with_wc else 0)))], ["q", "qd", "p"], ["power"]) \
+        if damped else None
+    parts = (structure, layout, cl, energy, strain_data)
+    outputs = _outputs(parts, q, qd, P)
+    return CompactEquations(staged_outputs=lambda q, qd, P, stages: _outputs(parts, q, qd, P, stages),
+                            residual=None if with_wc else equations, chained=equations if with_wc else None,
+                            outputs=outputs, given_cells=given, cells=cell.map(N), cell=cell,
+                            cell_jacobian=cell_jac.map(N), blocks=ca.diagcat(*[cell_jac_sp] * N), data=DATA,
+                            dissipation=dissipation)
 
 
 def _each(fun: ca.Function, args: list, n_cells: int) -> list:
@@ -207,167 +199,106 @@ def _each(fun: ca.Function, args: list, n_cells: int) -> list:
     return [ca.horzcat(*[o[k] for o in outs]) for k in range(fun.n_out())]
 
 
-def _outputs(basis, coupling, energy, q, qd, P, beam, local, layout, data, stages=None):
+def _terms(structure, layout, cl: CellLayout, q, qd, beams, c=None, cd=None) -> list[dict]:
+    """Each beam's terms outside the cells: the tip body's kinetic energy ``T`` (in the running
+    integral at the tip, with ``wc``), gravity's potential ``V``, Rayleigh's ``R`` of the damping
+    the cells do not hold, the strain energy ``strain`` when the cells do not hold it, and the
+    beam's tip motion ``tip``."""
+    out, end = [], np.cumsum(cl.runs) - 1
+    for k, (m, beam) in enumerate(zip(structure.mounts, beams)):
+        basis, coupling, terms = m.basis, m.coupling, layout.terms[k]
+        first, nA, nB = structure.first_index(k), basis.n_axial, basis.n_transverse
+        A, B, Ad, Bd = q[first:first + nA], q[first + nA:first + m.n], qd[first:first + nA], qd[first + nA:first + m.n]
+        wc = -0.5 * c[end[k]] if c is not None else 0
+        X, Xd = (ca.vertcat(q, c), ca.vertcat(qd, cd)) if c is not None else (q, qd)
+        T = V = R = 0.0
+        if "tip" in terms:
+            P, t = attachments.tip_centre(beam, basis, coupling, A, B, wc)
+            T = attachments.tip_kinetic(beam, qd[0], P, t, X, Xd)
+        if layout.gravity:
+            angle = q[0] + m.angle - beam.gravity_angle
+            V = attachments.beam_gravity(beam, basis, coupling, A, B, angle)
+            if "tip" in terms:
+                P, _ = attachments.tip_centre(beam, basis, coupling, A, B,
+                                              attachments.wc_at_end(basis, B) if m.with_wc else 0)
+                V = V + attachments.gravity_potential(beam.tip_mass, beam.gravity, P, angle)
+        strains = exact_strains(basis)(A, B, Ad, Bd, beam.ES, beam.EI, beam.axial_damping, beam.bending_damping) \
+            if coupling == "exact" and cl.sc is None else None
+        if "damping" in terms and not (coupling == "exact" and cl.sc is not None):
+            R = strains[1] if strains is not None else attachments.dissipation(beam, basis, coupling, Ad, Bd)
+        if cl.sc is not None:
+            strain = None
+        elif strains is not None:
+            strain = strains[0]
+        else:
+            K1, K2 = (sparse_dm(K(1.0)) for K in (basis.axial_stiffness, basis.bending_stiffness))
+            strain = 0.5 * beam.ES * ca.dot(A, ca.mtimes(K1, A)) + 0.5 * beam.EI * ca.dot(B, ca.mtimes(K2, B))
+        end_rows = [sparse_dm(f(np.array([basis.length]))) for f in (basis.axial, basis.transverse)]
+        tip = (ca.mtimes(end_rows[0], A) + wc, ca.mtimes(end_rows[1], B), ca.mtimes(end_rows[1], Bd))
+        out.append({"T": T, "V": V, "R": R, "strain": strain, "tip": tip})
+    return out
+
+
+def _outputs(parts, q, qd, P, stages=None):
     """The readout channels from cells: ``T`` and the angular momentum summed over the cells
-    (the running integrals from the cells' increments), ``V`` and the tip motion; as a
-    Function (cells by call nodes), or with ``stages`` the expressions with the cells staged."""
-    G1, G2, la, lb, n_cells, strain_data = layout
+    (the running integrals from the cells' increments, beam by beam) and the tip bodies, ``V``,
+    gravity's potential and the tip motion; as a Function (cells by call nodes), or with
+    ``stages`` the expressions with the cells staged."""
+    structure, layout, cl, energy, strain_data = parts
+    beams = layout.symbols(structure, P)
+    G1, G2, la, lb, N = cl.G1, cl.G2, cl.la, cl.lb, cl.n_cells
     each = (lambda f, args, n: stages.apply(f, args)) if stages is not None else _each
-    nA = basis.n_axial
-    A, B, Ad, Bd = q[1:1 + nA], q[1 + nA:], qd[1:1 + nA], qd[1 + nA:]
-    ins = [qd[0], local(G1, A, la), local(G2, B, lb), local(G1, Ad, la), local(G2, Bd, lb)]
-    params = ca.vertcat(beam.mass_per_length, beam.hub_radius)
-    dm = [ca.DM(d) for d in data]
-    end = np.array([basis.length])
-    tip_ux = ca.mtimes(sparse_dm(basis.axial(end)), A)
-    if coupling == "full":
-        inc, dinc = each(energy[1], [ins[2], ins[4], *dm[-2:]], n_cells)
-        c, cd = ca.cumsum(inc.T), ca.cumsum(dinc.T)
-        ins += [ca.vertcat(0, c[:-1]).T, ca.vertcat(0, cd[:-1]).T]
-        tip_ux = tip_ux - 0.5 * c[-1]
-    T, H = each(energy[0], ins + [params] + dm, n_cells)
-    kinetic = 0.5 * beam.hub_inertia * qd[0] ** 2 + ca.sum2(T)
-    momentum = beam.hub_inertia * qd[0] + ca.sum2(H)
-    tip = sparse_dm(basis.transverse(end))
+    local = cl.local
+    ins = [qd[0], local(G1, q[1:], la), local(G2, q[1:], lb), local(G1, qd[1:], la), local(G2, qd[1:], lb)]
+    params = ca.horzcat(*[ca.repmat(ca.vertcat(b.mass_per_length, b.hub_radius), 1, r) for b, r in zip(beams, cl.runs)])
+    dm = [ca.DM(d) for d in cl.data]
+    c = cd = None
+    if structure.mounts[0].coupling == "full":
+        inc, dinc = each(energy[1], [ins[2], ins[4], *dm[-2:]], N)
+        starts = np.cumsum((0,) + cl.runs)
+        sums = lambda v: ca.vertcat(*[ca.cumsum(v.T[a:b]) for a, b in zip(starts[:-1], starts[1:])])
+        c, cd = sums(inc), sums(dinc)
+        shift = ca.DM(run_shift(cl.runs))
+        ins += [ca.mtimes(shift, c).T, ca.mtimes(shift, cd).T]
+    T, H = each(energy[0], ins + [params] + dm, N)
+    # the terms outside the cells on symbols of their own (q, qd may be expressions of a DAE's
+    # states), then of q, qd and the tips' running integrals, the cells' sums
+    n = structure.n
+    qs, qds, cs, cds = ca.SX.sym("q", n), ca.SX.sym("qd", n), ca.SX.sym("c", N), ca.SX.sym("cd", N)
+    wc = c is not None
+    terms = _terms(structure, layout, cl, qs, qds, beams, cs if wc else None, cds if wc else None)
+    T_tip = sum(t["T"] for t in terms)
+    glue = [T_tip, ca.gradient(T_tip, qds)[0], sum(t["V"] for t in terms),
+            sum(t["strain"] for t in terms) if not strain_data else 0, *[v for t in terms for v in t["tip"]]]
+    glue = ca.substitute(glue, [qs, qds] + ([cs, cds] if wc else []), [q, qd] + ([c, cd] if wc else []))
+    tips = [tuple(glue[4 + 3 * k:7 + 3 * k]) for k in range(len(terms))]
+    kinetic = 0.5 * beams[0].hub_inertia * qd[0] ** 2 + ca.sum2(T) + glue[0]
+    momentum = beams[0].hub_inertia * qd[0] + ca.sum2(H) + glue[1]
     if not strain_data:
-        strain = _strain_energy(basis, coupling, A, B, beam)
-    else:                                # the exact strains in the cells (the last cell function)
-        strain = ca.sum2(each(energy[-1], [ins[1], ins[2], ca.vertcat(beam.ES, beam.EI)]
-                              + [ca.DM(d) for d in strain_data], n_cells)[0])
-    outs = [tip_ux, ca.mtimes(tip, B), ca.mtimes(tip, Bd), kinetic, strain, momentum]
+        strain = glue[3]
+    else:                                # the strains in the cells (the last cell function)
+        stiff = ca.horzcat(*[ca.repmat(ca.vertcat(b.ES, b.EI), 1, r) for b, r in zip(beams, cl.runs)])
+        strain = ca.sum2(each(energy[-1], [ins[1], ins[2], stiff] + [ca.DM(d) for d in strain_data], N)[0])
+    outs = [*tips[0], kinetic, strain, momentum]
+    names = ["tip_ux", "tip_uy", "tip_vy", "kinetic", "strain", "angular_momentum"]
+    if layout.gravity:
+        outs, names = outs + [glue[2]], names + ["potential"]
+    if len(terms) > 1:
+        outs, names = outs + [ca.vertcat(*[v for tip in tips for v in tip])], names + ["beams"]
     if stages is not None:
         return outs
-    return ca.Function("outputs", [q, qd, P], outs,
-                       ["q", "qd", "p"], ["tip_ux", "tip_uy", "tip_vy", "kinetic", "strain", "angular_momentum"])
+    return ca.Function("outputs", [q, qd, P], outs, ["q", "qd", "p"], names)
 
 
-def _exact_strain(basis: ShapeBasis) -> ca.Function:
-    """``(A, B, p) -> (V, dV/dq)`` of the exact model's strains, one ``SX`` Function."""
-    a, b, ps = ca.SX.sym("A", basis.n_axial), ca.SX.sym("B", basis.n_transverse), ca.SX.sym("p", len(PARAMETERS))
-    sym = BeamSymbols.of(basis.length, ps)
-    V = basis.centreline_strains(a, b).energy(sym.ES, sym.EI)
-    return ca.Function("exact_strain", [a, b, ps], [V, ca.vertcat(0, ca.gradient(V, ca.vertcat(a, b)))],
-                       ["A", "B", "p"], ["V", "dVdq"])
-
-
-def _stiffness(basis: ShapeBasis):
-    return sparse_dm(basis.axial_stiffness(1.0)), sparse_dm(basis.bending_stiffness(1.0))
-
-
-def _strain_gradient(basis: ShapeBasis, coupling: str, A, B, beam):
-    """``dV/dq``: sparse products for the linear strains, one ``SX`` Function for the exact ones."""
-    if coupling == "exact":
-        return _exact_strain(basis)(A, B, ca.vertcat(beam.E, beam.rho, beam.S, beam.I, beam.hub_inertia,
-                                                     beam.hub_radius))[1]
-    K1, K2 = _stiffness(basis)
-    return ca.vertcat(0, beam.ES * ca.mtimes(K1, A), beam.EI * ca.mtimes(K2, B))
-
-
-def _strain_energy(basis: ShapeBasis, coupling: str, A, B, beam):
-    if coupling == "exact":
-        return _exact_strain(basis)(A, B, ca.vertcat(beam.E, beam.rho, beam.S, beam.I, beam.hub_inertia,
-                                                     beam.hub_radius))[0]
-    K1, K2 = _stiffness(basis)
-    return 0.5 * beam.ES * ca.dot(A, ca.mtimes(K1, A)) + 0.5 * beam.EI * ca.dot(B, ca.mtimes(K2, B))
-
-
-def _linear_strains_match(basis: ShapeBasis, sc) -> bool:
-    """Whether the quadratic part of ``sc`` is the basis's axial and bending stiffness."""
-    K1, K2 = (np.asarray(k) for k in (basis.axial_stiffness(1.0), basis.bending_stiffness(1.0)))
-    want = [sp.block_diag([K1, np.zeros_like(K2)]), sp.block_diag([np.zeros_like(K1), K2])]
-    got = quadratic_stiffness(sc)
-    return all(abs(g - w).max() <= 1e-9 * abs(w).max() for g, w in zip(got, want))
-
-
-def _cell_function(npc: int, ns: int, la: tuple, lb: tuple, with_wc: bool, sc=None, linear=None) -> tuple:
-    """Lagrange's equations of one generic cell (its kinetic energy ``T_j`` and, with ``sc``
-    (:class:`~symbeam.bases.strains.StrainCells`), the exact model's strain energy ``V_j``), by AD.
-
-    Inputs: the hub rate and acceleration, the cell's local coordinates, rates and
-    accelerations, (with ``wc``) the running integral at the cell's start with its two rates
-    and the cell's ``sigma``, the parameters ``(rho S, a)`` and the cell's data (points,
-    weights, axial and transverse functions there, and the Gauss rules of the foreshortening).
-    Outputs: ``E_(theta, a, b)[T_j]`` (plus ``d(sigma inc_j)/d(a, b)``) and, with ``wc``,
-    ``E_c[T_j]``, the increment ``inc_j`` and its two rates. Also returns the readout's cell
-    functions: ``T_j`` with ``dT_j/dtheta'`` and (with ``wc``) ``inc_j`` with its rate.
-    With ``sc``: the inputs end with ``(E S, E I)``, the data with the cell's strain data and
-    its rows of the strain matrices in local coordinates (axial, then transverse); with
-    ``linear`` (those data, for the linear strains) the data are instead the entries of the
-    cell's stiffness per unit ``E S`` and ``E I``, returned last (``None`` otherwise)."""
+def exact_strains(basis: ShapeBasis) -> ca.Function:
+    """``(A, B, A', B', E S, E I, d_eps, d_K) -> (V, R)``: the exact model's strain energy and
+    Rayleigh's function of its strains' damping, one ``SX`` Function (a basis of global
+    functions, whose strains are not in cells)."""
     S = ca.SX.sym
-    (ka, la), (kb, lb) = la, lb           # the kinetic energy sees the first ka, kb local coordinates
-    thd, a, b, ad, bd, thdd, add, bdd = (S("thd"), S("a", la), S("b", lb), S("ad", la), S("bd", lb), S("thdd"),
-                                         S("add", la), S("bdd", lb))
-    params, x, w, P1, P2 = S("params", 2), S("x", npc), S("w", npc), S("P1", npc * ka), S("P2", npc * kb)
-    rhoS, hub = params[0], params[1]
-    w1 = ca.mtimes(ca.reshape(P1, npc, ka), a[:ka])
-    w2 = ca.mtimes(ca.reshape(P2, npc, kb), b[:kb])
-    theta = S("theta")
-    Q, Qd, Qdd = ca.vertcat(theta, a, b), ca.vertcat(thd, ad, bd), ca.vertcat(thdd, add, bdd)
-    ins = [thd, a, b, ad, bd, thdd, add, bdd]
-    names = ["thd", "a", "b", "ad", "bd", "thdd", "add", "bdd"]
-    if with_wc:
-        cb, cbd, cbdd, sig = S("c"), S("cd"), S("cdd"), S("sigma")
-        Sp, Wp, St, Wt = S("Sp", npc * ns * kb), S("Wp", npc * ns), S("St", ns * kb), S("Wt", ns)
-        part = ca.mtimes(ca.reshape(Wp * ca.mtimes(ca.reshape(Sp, npc * ns, kb), b[:kb]) ** 2, ns, npc).T,
-                         ca.DM.ones(ns))
-        inc = ca.dot(Wt, ca.mtimes(ca.reshape(St, ns, kb), b[:kb]) ** 2)
-        wc = -0.5 * (cb + part)
-        Z, Zd = ca.vertcat(Q, cb, Qd, cbd), ca.vertcat(Qd, cbd, Qdd, cbdd)
-        ins += [cb, cbd, cbdd, sig]
-        names += ["c", "cd", "cdd", "sigma"]
-        data, data_names = [x, w, P1, P2, Sp, Wp, St, Wt], ["x", "w", "P1", "P2", "Sp", "Wp", "St", "Wt"]
-    else:
-        wc, Z, Zd = 0, ca.vertcat(Q, Qd), ca.vertcat(Qd, Qdd)
-        data, data_names = [x, w, P1, P2], ["x", "w", "P1", "P2"]
-    px, py = hub + x + w1 + wc, w2
-    vel = ca.vertcat(ad, bd, cbd) if with_wc else ca.vertcat(ad, bd)
-    pos = ca.vertcat(a, b, cb) if with_wc else ca.vertcat(a, b)
-    pxd = ca.jtimes(px, pos, vel)
-    pyd = ca.mtimes(ca.reshape(P2, npc, kb), bd[:kb])
-    speed2 = thd**2 * (px**2 + py**2) + 2 * thd * (px * pyd - py * pxd) + pxd**2 + pyd**2
-    T = 0.5 * rhoS * ca.dot(w, speed2)
-    rq = ca.jtimes(ca.gradient(T, Qd), Z, Zd) - ca.gradient(T, Q)
-    outs, out_names = [], ["rq"]
-    stiff, sdata, snames, stiffness_data = S("stiff", 2 if sc else 0), [], [], None
-    if sc:
-        nr, na = sc.n_rows, len(sc.axial)
-        snames = ["sd"] + [f"Ma{k}" for k in range(na)] + [f"Mb{k}" for k in range(len(sc.transverse))]
-        sdata = [S("sd", sc.data.shape[0])] + [S(nm, nr * (la if nm[1] == "a" else lb)) for nm in snames[1:]]
-        at = lambda M, v: ca.mtimes(ca.reshape(M, nr, v.numel()), v)
-        V = sc.energy([at(M, a) for M in sdata[1:1 + na]], [at(M, b) for M in sdata[1 + na:]], sdata[0],
-                      stiff[0], stiff[1])
-        if linear is not None:           # the linear strains: the quadratic part at zero, its entries
-            ab = ca.vertcat(a, b)        # per unit EA and EI the cells' data (``linear``: their strain data)
-            H = ca.Function("h", [stiff, *sdata], [ca.vec(ca.substitute(ca.hessian(V, ab)[0], ab, ca.DM.zeros(ab.numel())))])
-            split = np.vsplit(linear, np.cumsum([v.numel() for v in sdata])[:-1])
-            per_unit = [np.array(H.map(linear.shape[1])(np.tile(e, (linear.shape[1], 1)).T, *split))
-                        for e in ((1.0, 0.0), (0.0, 1.0))]
-            used = np.flatnonzero(np.abs(per_unit[0]).max(axis=1) + np.abs(per_unit[1]).max(axis=1) >
-                                  1e-12 * max(np.abs(h).max() for h in per_unit))
-            stiffness_data = [h[used] for h in per_unit]
-            sdata, snames = [S("K1", len(used)), S("K2", len(used))], ["K1", "K2"]
-            products = ca.vec(ca.mtimes(ab, ab.T))[used.tolist()]
-            V = 0.5 * (stiff[0] * ca.dot(sdata[0], products) + stiff[1] * ca.dot(sdata[1], products))
-        rq = rq + ca.gradient(V, Q)
-    if with_wc:
-        rq = rq + ca.gradient(sig * inc, Q)
-        Ec = ca.jtimes(ca.gradient(T, cbd), Z, Zd) - ca.gradient(T, cb)
-        dinc = ca.jtimes(inc, b, bd)
-        ddinc = ca.jtimes(dinc, ca.vertcat(b, bd), ca.vertcat(bd, bdd))
-        outs, out_names = [Ec, inc, dinc, ddinc], ["rq", "Ec", "inc", "dinc", "ddinc"]
-    ci, d, co = ca.vertcat(*ins, params, stiff), ca.vertcat(*data, *sdata), ca.vertcat(rq, *outs)
-    opts = {"never_inline": True}
-    cell = ca.Function("cell", [ci, d], [co], ["ci", "data"], ["co"], opts)
-    J = ca.jacobian(co, ci)
-    jac = ca.Function("cell_jacobian", [ci, d], [ca.vertcat(*J.nonzeros())], ["ci", "data"], ["nz"])
-    # the readout's cell: T_j and its share of the angular momentum, dT_j/dtheta'
-    e_ins = ins[:5] + (ins[8:10] if with_wc else [])
-    energy = [ca.Function("cell_energy", e_ins + [params] + data, [T, ca.gradient(T, thd)],
-                          names[:5] + (names[8:10] if with_wc else []) + ["params"] + data_names, ["T", "H"], opts)]
-    if with_wc:
-        energy.append(ca.Function("cell_increment", [b, bd, St, Wt], [inc, dinc], ["b", "bd", "St", "Wt"],
-                                  ["inc", "dinc"], opts))
-    if sc:
-        energy.append(ca.Function("cell_strain", [a, b, stiff, *sdata], [V], ["a", "b", "stiff", *snames], ["V"], opts))
-    return cell, jac, J.sparsity(), energy, stiffness_data
+    a, b, ad, bd, k = S("A", basis.n_axial), S("B", basis.n_transverse), S("Ad", basis.n_axial), \
+        S("Bd", basis.n_transverse), S("k", 4)
+    strains = basis.centreline_strains(a, b)
+    ab, abd = ca.vertcat(a, b), ca.vertcat(ad, bd)
+    return ca.Function("exact_strains", [a, b, ad, bd, k[0], k[1], k[2], k[3]],
+                       [strains.energy(k[0], k[1]), strains.dissipation(ab, abd, k[2], k[3])],
+                       ["A", "B", "Ad", "Bd", "ES", "EI", "d_eps", "d_K"], ["V", "R"])

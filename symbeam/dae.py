@@ -22,12 +22,13 @@ import dataclasses
 import casadi as ca
 import numpy as np
 import scipy.sparse
-from scipy.sparse.csgraph import reverse_cuthill_mckee
 
-from .compact import COMPACT_COUPLINGS, Stages, compact_equations, gathering
+from .cell_data import alike
+from .compact import COMPACT_COUPLINGS, Stages, compact_equations
+from .gathers import gathering, run_shift
 from .errors import bad_value
-from .beam import BeamSymbols
-from .model import HubBeamModel, stiffness_scale
+from .model import HubBeamModel
+from .ordering import banded_order
 
 
 @dataclasses.dataclass(frozen=True)
@@ -61,13 +62,16 @@ class SystemDAE:
     #: integrators' absolute tolerance is ``atol / x_scale``
     x_scale: np.ndarray = dataclasses.field(compare=False)
     n_z: int = 0
-    z_order: np.ndarray | None = None   # how the algebraic variables are ordered (see _banded_order)
+    z_order: np.ndarray | None = None   # how the algebraic variables are ordered (see symbeam.ordering)
     cache: dict = dataclasses.field(default_factory=dict, compare=False, repr=False)
     p_names: tuple[str, ...] = ("t_shift",)
     n_model_p: int = 0
     #: assembled from cells (``compact``): ``(t, x, z, p, alg) -> jac_ode_t, ..., jac_alg_p``, the
     #: blocks of ``d(ode, alg)/d(t, x, z, p)``, ``alg`` the nominal algebraic equations
     jacobian: ca.Function | None = None
+    #: states after the coordinates and rates (before the implicit form's work), from 0:
+    #: ``("dissipated",)``, the energy the damping took, for a damped model
+    energy_states: tuple[str, ...] = ()
 
     def parameters(self, model: HubBeamModel, drive, t_shift: float = 0.0) -> np.ndarray:
         """The values of ``p`` for ``model`` moved by ``drive`` (which must have the structure of
@@ -87,8 +91,16 @@ class SystemDAE:
     def work_in_state(self) -> bool:
         return "quad" not in self.dae
 
+    @property
+    def channels(self) -> tuple[str, ...]:
+        """The outputs of :attr:`readout` after ``q`` and ``qd``: :data:`READOUT`, then the
+        model's own (:attr:`HubBeamModel.channels <symbeam.model.HubBeamModel.channels>`) and
+        :attr:`energy_states`."""
+        return tuple(self.readout.name_out()[2:])
+
     def initial_state(self, q0: np.ndarray, qd0: np.ndarray) -> np.ndarray:
         x0 = np.concatenate([q0, qd0[1:]] if self.kind == "prescribed" else [q0, qd0])
+        x0 = np.append(x0, np.zeros(len(self.energy_states)))
         return np.append(x0, 0.0) if self.work_in_state else x0
 
     def function(self) -> ca.Function:
@@ -200,19 +212,23 @@ def build_dae(model: HubBeamModel, drive, form: str = "implicit", running_sums: 
     n, eom, outputs = model.n, model.equations, model.output_function
     labels = (("theta",) + eom.labels[1:] + tuple("d" + s for s in eom.labels[1:]) if kind == "prescribed"
               else eom.labels + tuple("d" + s for s in eom.labels))
-    scale = np.r_[1.0, model.basis.coordinate_scales()]
+    scale = model.coordinate_scales()
     x_scale = np.r_[scale, scale[1:]] if kind == "prescribed" else np.r_[scale, scale]
+    energy = ("dissipated",) if model.damped else ()
+    channels = READOUT + model.channels + energy
+    labels, x_scale = labels + energy, np.r_[x_scale, np.ones(len(energy))]
     # a drive written with MX operations cannot enter an SX graph
     probe = drive.expression(ca.SX.sym("t"))
     X = ca.SX if isinstance(probe, ca.SX) else ca.MX
     ce = None
     if compact and compactable(model, form, running_sums):
-        ce = compact_equations(model.basis, model.beam.length, model.coupling)
+        ce = compact_equations(model.structure, model.layout)
         outputs = ce.outputs
     x, t, P, pm, drv, q, qd, alpha = coordinates(model, drive, X)
     drive_terms = ca.Function("drive_terms", [t, P], [drv, alpha if alpha is not None else X(0)], ["t", "p"],
                               ["drive", "alpha"])
-    layout = dict(p_names=parameter_names(model, drive), n_model_p=pm.numel())
+    layout = dict(p_names=parameter_names(model, drive), n_model_p=pm.numel(), energy_states=energy)
+    spent = [X.sym(name) for name in energy]            # the energy the damping took
     n_a = n - 1 if kind == "prescribed" else n          # accelerations solved for
     if form == "implicit":
         a = X.sym("a", n_a)
@@ -233,12 +249,12 @@ def build_dae(model: HubBeamModel, drive, form: str = "implicit", running_sums: 
         # see HubBeamModel.stiffness_scale; a parametric model's is that expression of its
         # parameters; assembled from cells, the symbol ``s`` until the DAE is closed (_assembled
         # differentiates around it)
-        scale = X(stiffness_scale(BeamSymbols.of(model.beam.length, pm) if pm.numel() else model.beam, model.basis))
+        scale = X(model.scale_of(pm) if pm.numel() else model.stiffness_scale)
         s = X.sym("s") if ce is not None else scale
         alg = alg / s
         # the basis orders its coordinates field by field (A, then B): banded once interleaved
         cells = (CO, given.ci, ce.blocks) if ce is not None else None
-        order = _banded_order(alg, z, ca.vertcat(q[n - n_a:], qd[n - n_a:]), n_a, cells)
+        order = banded_order(alg, z, ca.vertcat(q[n - n_a:], qd[n - n_a:]), n_a, cells)
         z, alg = z[order], alg[order]
         if ce is not None:
             CI = given.ci
@@ -250,15 +266,17 @@ def build_dae(model: HubBeamModel, drive, form: str = "implicit", running_sums: 
             CI, z = (CI[0] if CI else None), zs
         tau = res[0] if kind == "prescribed" else drv
         work = X.sym("work")
-        xw = ca.vertcat(x, work)
+        xw = ca.vertcat(x, *spent, work)
+        power = [given.power if ce is not None else model.dissipation_function(q, qd, pm)] if spent else []
         dae = {"x": xw, "z": z, "p": P, "t": t, "alg": alg,
-               "ode": ca.vertcat(qd, a, tau * qd[0])}
+               "ode": ca.vertcat(qd, a, *power, tau * qd[0])}
         jacobian = None
         if ce is None:
-            readout = ca.Function("readout", [t, xw, z, P], [q, qd, tau, *outputs(q, qd, pm)],
-                                  ["t", "x", "z", "p"], ["q", "qd", *READOUT])
+            readout = ca.Function("readout", [t, xw, z, P], [q, qd, tau, *outputs(q, qd, pm), *spent],
+                                  ["t", "x", "z", "p"], ["q", "qd", *channels])
         else:
-            dae, jacobian, readout = _assembled(dae, ce, CO, CI, [q, qd, tau], (q, qd, pm), (s, scale))
+            dae, jacobian, readout = _assembled(dae, ce, CO, CI, [q, qd, tau], (q, qd, pm), (s, scale), spent,
+                                                channels)
         return SystemDAE(dae=dae, form=form, kind=kind, n_x=xw.numel(), readout=readout,
                          drive_terms=drive_terms, x_names=labels + ("work",), n_z=z.numel(), z_order=order,
                          x_scale=np.r_[x_scale, 1.0], jacobian=jacobian, **layout)
@@ -268,16 +286,18 @@ def build_dae(model: HubBeamModel, drive, form: str = "implicit", running_sums: 
         mats = ca.Function("mf", [x, t, P], [M[1:, 1:], f[1:] - M[1:, 0] * alpha, alpha])
     else:
         mats = ca.Function("mf", [x, t, P], [M, f, X(0, 1)])
-    xm, tm, sm = ca.MX.sym("x", x.numel()), ca.MX.sym("t"), ca.MX.sym("p", P.numel())
-    Mm, fm, am = mats(xm, tm, sm)
+    xm, tm, sm = ca.MX.sym("x", x.numel() + len(spent)), ca.MX.sym("t"), ca.MX.sym("p", P.numel())
+    Mm, fm, am = mats(xm[:x.numel()], tm, sm)
     acc = ca.solve(Mm, fm, "ldl")
-    qm, qdm, drvm, pmm = ca.Function("state", [x, t, P], [q, qd, drv, pm])(xm, tm, sm)
+    qm, qdm, drvm, pmm = ca.Function("state", [x, t, P], [q, qd, drv, pm])(xm[:x.numel()], tm, sm)
     qddm = ca.vertcat(am, acc)
     torque = eom.residual(qm, qdm, qddm, 0, pmm)[0] if kind == "prescribed" else drvm
-    dae = {"x": xm, "p": sm, "t": tm, "ode": ca.vertcat(qdm, acc), "quad": torque * qdm[0]}
+    power = [model.dissipation_function(qm, qdm, pmm)] if spent else []
+    dae = {"x": xm, "p": sm, "t": tm, "ode": ca.vertcat(qdm, acc, *power), "quad": torque * qdm[0]}
     zm = ca.MX(0, 1)
-    readout = ca.Function("readout", [tm, xm, zm, sm], [qm, qdm, torque, *model.output_function(qm, qdm, pmm)],
-                          ["t", "x", "z", "p"], ["q", "qd", *READOUT])
+    readout = ca.Function("readout", [tm, xm, zm, sm], [qm, qdm, torque, *model.output_function(qm, qdm, pmm),
+                                                        *ca.vertsplit(xm[x.numel():])],
+                          ["t", "x", "z", "p"], ["q", "qd", *channels])
     return SystemDAE(dae=dae, form=form, kind=kind, n_x=xm.numel(), readout=readout,
                      drive_terms=drive_terms, x_names=labels, x_scale=x_scale, **layout)
 
@@ -287,18 +307,20 @@ class _GivenCells:
     ``eom.chained`` are, the cells' outputs the symbols ``CO``; keeps the cells' inputs ``ci``."""
 
     def __init__(self, given: ca.Function, CO):
-        self.given, self.CO, self.ci = given, CO, None
+        self.given, self.CO, self.ci, self.power = given, CO, None, None
 
     def size1_in(self, name: str) -> int:
         return self.given.size1_in(name)
 
     def __call__(self, *args):
-        *outs, _ = self.given(*args, self.CO)
+        outs = dict(zip(self.given.name_out(), self.given(*args, self.CO)))
         self.ci = self.given(*args, ca.DM.zeros(self.CO.sparsity()))[-1]     # not a function of CO
-        return outs[0] if len(outs) == 1 else outs
+        self.power = outs.pop("power", None)          # of a damped model: the power the damping takes
+        outs.pop("ci")
+        return outs["res"] if len(outs) == 1 else list(outs.values())
 
 
-def _assembled(dae: dict, ce, CO, CI, read: list, qqp, scaling):
+def _assembled(dae: dict, ce, CO, CI, read: list, qqp, scaling, spent: list, names_out: tuple):
     """The DAE, its Jacobian and its readout with the cells evaluated by one mapped Function
     (:class:`symbeam.compact.Stages`). The Jacobian is assembled as a finite-element code
     assembles a stiffness matrix, ``dF/dy = dF/dy|_co + dF/dco blockdiag(d co_j/d ci_j) dci/dy``
@@ -307,7 +329,8 @@ def _assembled(dae: dict, ce, CO, CI, read: list, qqp, scaling):
     for the readout's channels. ``scaling = (s, scale)``: the algebraic equations are divided by
     the symbol ``s``, to be ``scale(p)``; the glue is differentiated at fixed ``s`` and the
     scale's own derivative, ``-alg ds/dp / s``, added from the nominal ``alg`` (an input of
-    the Jacobian, as of CasADi's ``jac_dae``): the glue's code is not repeated for it."""
+    the Jacobian, as of CasADi's ``jac_dae``): the glue's code is not repeated for it.
+    ``spent``: the states of the energy the damping took, read out last (``names_out``)."""
     s, scale = scaling
     ins, names = [dae["t"], dae["x"], dae["z"], dae["p"]], ["t", "x", "z", "p"]
     stages = Stages(ce.data.shape[1])
@@ -315,7 +338,7 @@ def _assembled(dae: dict, ce, CO, CI, read: list, qqp, scaling):
     raw = ca.substitute(dae["alg"], s, 1)                # divided by the scale in MX, one operation
     closed = stages.lower("dae_cells", ins, [dae["ode"], raw], names, ["ode", "alg"])
     channels = ce.staged_outputs(*qqp, stages)
-    readout = stages.lower("readout", ins, read + channels, names, ["q", "qd", *READOUT])
+    readout = stages.lower("readout", ins, read + channels + spent, names, ["q", "qd", *names_out])
     y, ci = ca.vertcat(*ins), ca.vec(CI)
     F = [dae["ode"], raw]
     glue = gathering("glue_jacobians", ins + [CO], [ca.jacobian(f, v) for f in F for v in ins]
@@ -341,7 +364,7 @@ def _assembled(dae: dict, ce, CO, CI, read: list, qqp, scaling):
 def compactable(model: HubBeamModel, form: str = "implicit", running_sums: bool = True) -> bool:
     """Whether :func:`build_dae` can assemble this DAE from cells (``compact=True``)."""
     return (form == "implicit" and model.parametric and model.coupling in COMPACT_COUPLINGS
-            and (model.equations.chained is None or running_sums))
+            and (model.equations.chained is None or running_sums) and alike(model.structure.mounts))
 
 
 def _chained_equations(eom, q, qd, qdd, a, u, pm, skip: int, X):
@@ -355,40 +378,8 @@ def _chained_equations(eom, q, qd, qdd, a, u, pm, skip: int, X):
     m = eom.chained.size1_in("c")
     c, cd, cdd, sigma = (X.sym(name, m) for name in ("c", "cd", "cdd", "sigma"))
     res, Ec, inc, dinc, ddinc = eom.chained(q, qd, qdd, c, cd, cdd, sigma, u, pm)
-    shift = ca.DM(scipy.sparse.eye(m, k=-1, format="csc"))     # (shift v)_j = v_{j-1}, 0 for j = 0
+    shift = ca.DM(run_shift(eom.runs or (m,)))     # (shift v)_j = v_{j-1}, 0 at the start of a run
     before, after = (lambda v: ca.mtimes(shift, v)), (lambda v: ca.mtimes(shift.T, v))
     alg = ca.vertcat(res[skip:], c - before(c) - inc, cd - before(cd) - dinc, cdd - before(cdd) - ddinc,
                      sigma - after(sigma) - Ec)
     return ca.vertcat(a, c, cd, cdd, sigma), res, alg, [a, c, cd, cdd, sigma]
-
-
-def _banded_order(alg, z, qv, n_a: int, cells=None) -> np.ndarray:
-    """A permutation of the algebraic variables (and their equations) that keeps the LU factors
-    of the integrator's Newton matrix narrow: reverse Cuthill-McKee on the pattern the matrix
-    has once the states are eliminated (``dalg/dz``, with ``dalg/dq`` and ``dalg/dq'`` folded
-    onto the accelerations). ``cells = (CO, CI, blocks)`` when ``alg`` sees the cells through
-    the symbols ``CO`` of their outputs: their inputs ``CI`` and the pattern of ``dCO/dCI``."""
-    def pattern(v):
-        S = _pattern(ca.jacobian_sparsity(alg, v))
-        if cells is not None:
-            CO, CI, blocks = cells
-            through = _pattern(ca.jacobian_sparsity(alg, CO)).tocsr() @ _pattern(blocks).tocsr() \
-                @ _pattern(ca.jacobian_sparsity(ca.vec(CI), v)).tocsr()
-            S = (S.tocsr() + through).tolil()
-        return S
-    S, Sqv = pattern(z), pattern(qv)
-    S[:, :n_a] = S[:, :n_a] + Sqv[:, :n_a] + Sqv[:, n_a:]
-    S = (S + S.T).tocsr()
-    # the hub's acceleration (an applied torque) couples to every other one: a node adjacent
-    # to all would put them all in one level of the breadth-first search, and the band is lost
-    # (FEM 120: factors 8.6 times the matrix instead of 1.5). It goes last, out of the search.
-    degree = np.diff(S.indptr)
-    dense = np.flatnonzero(degree > max(16, 10 * np.sqrt(S.shape[0])))
-    keep = np.setdiff1d(np.arange(S.shape[0]), dense)
-    order = keep[reverse_cuthill_mckee(S[keep][:, keep].tocsr(), symmetric_mode=True)]
-    return np.r_[order, dense].astype(int)
-
-
-def _pattern(sp: ca.Sparsity):
-    rows, cols = sp.get_triplet()
-    return scipy.sparse.csc_matrix((np.ones(len(rows)), (rows, cols)), shape=sp.shape).tolil()

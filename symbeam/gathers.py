@@ -72,9 +72,9 @@ def local_dofs(mats: list[np.ndarray], rows: list[np.ndarray], first=None) -> li
 
 
 def padded(cols: list[np.ndarray] | np.ndarray, n: int | None = None):
-    """Columns padded with ``-1`` (no coordinate) to ``n`` (a list: to the longest)."""
+    """Columns padded with ``-1`` (no coordinate) to ``n`` (a list: by default to the longest)."""
     if not isinstance(cols, np.ndarray):
-        n = max(len(c) for c in cols)
+        n = max(len(c) for c in cols) if n is None else n
         return [padded(c, n) for c in cols]
     return np.r_[cols, -np.ones(n - len(cols), int)].astype(int)
 
@@ -97,3 +97,13 @@ def local_rows(mat: np.ndarray, rows: np.ndarray, cols: np.ndarray, n_loc: int) 
     at = np.flatnonzero(cols[:n_loc] >= 0)
     out[:, at] = mat[np.ix_(rows, cols[at])]
     return out.ravel(order="F")
+
+
+def run_shift(runs) -> sp.csc_matrix:
+    """``(S v)_j = v_{j-1}`` within each run of ``runs`` (their lengths, one after the other),
+    0 at a run's start: the step of a running sum that starts again with each beam."""
+    n = int(sum(runs))
+    S = sp.eye(n, k=-1, format="lil")
+    for start in np.cumsum(runs)[:-1]:
+        S[int(start), int(start) - 1] = 0
+    return S.tocsc()

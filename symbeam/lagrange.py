@@ -25,13 +25,21 @@ class Cumulative:
     """``T`` written in running sums ``c = cumsum(increments(q))`` and their rates ``cd``.
 
     ``T`` is ``T_aux(q, qd, c, cd)``; substituting ``c = cumsum(increments)`` and
-    ``cd = dc/dq qd`` gives the kinetic energy in ``(q, qd)`` alone.
+    ``cd = dc/dq qd`` gives the kinetic energy in ``(q, qd)`` alone. ``segments``: the lengths
+    of the runs, one after the other in ``c`` (several beams: one a beam), each summed from its
+    own start; by default one run.
     """
 
     c: ca.SX
     cd: ca.SX
     T: ca.SX
     increments: ca.SX
+    segments: tuple[int, ...] | None = None
+
+    @property
+    def runs(self) -> tuple[int, ...]:
+        """:attr:`segments`, or the one run of all of ``c``."""
+        return self.segments if self.segments is not None else (self.c.numel(),)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -89,6 +97,8 @@ class EquationsOfMotion:
     residual: ca.Function
     chained: ca.Function | None = None
     p: ca.SX | None = None
+    #: with running sums: the lengths of the runs of ``c`` (:attr:`Cumulative.runs`)
+    runs: tuple[int, ...] | None = None
 
     @functools.cached_property
     def mass_matrix(self) -> ca.Function:
@@ -163,7 +173,7 @@ def derive(T: ca.SX, V: ca.SX, q: ca.SX, qd: ca.SX, Q: ca.SX | None = None, u: c
         momenta=p, mass_times=fun("mass_times", [("q", q), ("qd", qd), ("v", v)], (["Mv"], [ca.jtimes(p, qd, v)])),
         forcing=fun("forcing", [("q", q), ("qd", qd), ("u", u)], (["f"], [f])),
         residual=fun("residual", [("q", q), ("qd", qd), ("qdd", qdd), ("u", u)], (["res"], [res])),
-        chained=chained, p=params,
+        chained=chained, p=params, runs=cumulative.runs if cumulative is not None else None,
     )
 
 

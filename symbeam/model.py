@@ -1,4 +1,5 @@
-"""The hub-beam model: beam + basis + coupling -> equations of motion (derived on construction)."""
+"""The hub-beam model: beam + basis + coupling (or a structure of several beams) -> equations of
+motion (derived on construction)."""
 
 from __future__ import annotations
 
@@ -10,24 +11,28 @@ import casadi as ca
 import numpy as np
 
 from .bases import ShapeBasis, make_basis
-from .bc import End
 from .beam import Beam, BeamSymbols
-from .energies import DEFAULT_COUPLING, hub_beam_energies
+from .energies import DEFAULT_COUPLING, structure_energies
 from .errors import bad_value
 from .lagrange import EquationsOfMotion, derive
 from .limits import MAX_AMM_MODES, check_memory, model_bytes
+from .structure import Structure
 
 
 class HubBeamModel:
-    """Equations of motion of a rigid hub with a flexible beam clamped to its rim.
+    """Equations of motion of a rigid hub with a flexible beam clamped to its rim (or several:
+    :meth:`of` a :class:`~symbeam.structure.Structure`).
 
     Coordinates ``q = (theta, A, B)``: hub angle, axial coordinates ``A`` and transverse
-    coordinates ``B`` of the basis. The equations ``M(q, qd) qdd = f(q, qd, tau)`` are
-    derived once, on construction, by :func:`symbeam.lagrange.derive`.
+    coordinates ``B`` of the basis (then those of each further beam). The equations
+    ``M(q, qd) qdd = f(q, qd, tau)`` are derived once, on construction, by
+    :func:`symbeam.lagrange.derive`.
 
     Parameters
     ----------
     beam : Beam
+        Its non-zero tip body, damping or gravity (:data:`symbeam.beam.TERMS`) add their terms
+        to the energies.
     basis : ShapeBasis
         Clamped at x = 0 (the hub), usually free at x = L. The model keeps
         ``basis.for_coupling(coupling)`` (Hermite FEM takes Hermite axial functions under
@@ -37,11 +42,15 @@ class HubBeamModel:
         strains (the default), ``full`` and ``first-order`` (the paper's) foreshortening, or
         ``zero``.
     parametric : bool
-        ``True`` (default): the beam's parameters ``E, rho, S, I, J_h, a``
-        (:data:`symbeam.beam.PARAMETERS`) are symbols, the inputs ``p`` of
+        ``True`` (default): the parameters ``E, rho, S, I, J_h, a``
+        (:data:`symbeam.beam.PARAMETERS`, then those of its terms:
+        :class:`~symbeam.structure.ParameterLayout`) are symbols, the inputs ``p`` of
         :attr:`equations`; ``beam`` gives their values (:attr:`parameter_values`), and
         :meth:`with_beam` gives the model of another beam of the same length without deriving
         again. ``False``: the numbers are baked into the expressions (as a reference).
+    terms : sequence of str
+        Terms to include whatever their values (``"tip"``, ``"damping"``, ``"gravity"``): a
+        model for a sweep that starts from zero.
 
     Attributes
     ----------
@@ -50,6 +59,9 @@ class HubBeamModel:
     eom : EquationsOfMotion
         The same equations at this model's parameter values, without ``p`` (derived on first
         use; what :mod:`symbeam.modal`, :mod:`symbeam.optimize` and :mod:`symbeam.static` use).
+    structure : Structure
+        The hub and its beams (one, at the mount angle 0, for this constructor); ``beam``,
+        ``basis`` and ``coupling`` are the first beam's.
 
     Examples
     --------
@@ -58,20 +70,40 @@ class HubBeamModel:
     >>> model = HubBeamModel(beam, NSPIM(5, beam.length))
     >>> model.eom.n
     9
+    >>> HubBeamModel(beam.replace(tip_mass=2.0), NSPIM(5, beam.length)).parameter_names[6:]
+    ('m_t', 'J_t', 'd_t')
     """
 
-    def __init__(self, beam: Beam, basis: ShapeBasis, coupling: str = DEFAULT_COUPLING, parametric: bool = True):
-        if basis.bc[0] is not End.CLAMPED:
-            raise bad_value("basis.bc", basis.bc, "a basis clamped at x = 0 (the hub rim)")
-        basis = basis.for_coupling(coupling)
-        _check_size(basis)
-        self.beam, self.basis, self.coupling, self.parametric = beam, basis, coupling, bool(parametric)
+    def __init__(self, beam: Beam, basis: ShapeBasis, coupling: str = DEFAULT_COUPLING, parametric: bool = True,
+                 terms=()):
+        self._derive(Structure.single(beam, basis, coupling), parametric, terms)
+
+    @classmethod
+    def of(cls, structure: Structure, parametric: bool = True, terms=()) -> "HubBeamModel":
+        """The model of a hub with several beams (:class:`~symbeam.structure.Structure`); its
+        parameters named by :class:`~symbeam.structure.ParameterLayout`."""
+        if not isinstance(structure, Structure):
+            raise bad_value("structure", structure, "a symbeam.structure.Structure")
+        model = cls.__new__(cls)
+        model._derive(structure, parametric, terms)
+        return model
+
+    def _derive(self, structure: Structure, parametric: bool, terms) -> None:
+        for mount in structure.mounts:
+            _check_size(mount.basis)
+        first = structure.mounts[0]
+        self.structure, self.parametric = structure, bool(parametric)
+        self.beam, self.basis, self.coupling = first.beam, first.basis, first.coupling
         start = time.perf_counter()
-        e = hub_beam_energies(beam, basis, coupling, parametric)
-        self.symbolic = e
+        e = structure_energies(structure, parametric, terms)
+        self.terms = tuple(sorted(set(terms) if not isinstance(terms, str) else {terms}))
+        self.symbolic, self.layout = e, e.layout
         self.equations: EquationsOfMotion = derive(e.T, e.V, e.q, e.qd, e.Q, e.tau, e.labels,
                                                    cumulative=e.cumulative, p=e.p)
         self.output_function = _outputs(e, [e.p])
+        #: ``(q, qd, p) -> power``: the power the damping takes, ``2 R = -Q_d . q'`` (``None`` undamped)
+        self.dissipation_function = ca.Function("dissipation", [e.q, e.qd, e.p], [2 * e.R], ["q", "qd", "p"],
+                                                ["power"]) if not isinstance(e.R, float) else None
         self.derive_s = time.perf_counter() - start
         #: what is built from the derivation (DAEs, integrators, libraries): shared by :meth:`with_beam`
         self.cache: dict = {}
@@ -79,9 +111,54 @@ class HubBeamModel:
     @property
     def stiffness_scale(self) -> float:
         """The stiffness the implicit form divides its algebraic equations by
-        (:func:`stiffness_scale` of this model's beam; a parametric model's DAE divides by the
-        same expression of its parameters, so that one DAE serves every beam)."""
-        return stiffness_scale(self.beam, self.basis)
+        (:func:`stiffness_scale` of this model's beam, the largest of its beams'; a parametric
+        model's DAE divides by the same expression of its parameters, :meth:`scale_of`, so that
+        one DAE serves every beam)."""
+        return max(stiffness_scale(m.beam, m.basis) for m in self.structure.mounts)
+
+    def scale_of(self, pm):
+        """:attr:`stiffness_scale` as an expression of the parameter symbols ``pm``."""
+        beams = self.layout.symbols(self.structure, pm)
+        scales = [stiffness_scale(b, m.basis) for b, m in zip(beams, self.structure.mounts)]
+        out = scales[0]
+        for s in scales[1:]:
+            out = ca.fmax(out, s)
+        return out
+
+    @property
+    def acceleration_roundoff(self) -> float:
+        """The largest :func:`acceleration_roundoff` of its exact-model beams (0 without one)."""
+        return max([acceleration_roundoff(m.beam, m.basis) for m in self.structure.mounts
+                    if m.coupling == "exact"], default=0.0)
+
+    def coordinate_scales(self) -> np.ndarray:
+        """Metres of displacement a unit of each coordinate gives (1 for the hub angle; each
+        beam's :meth:`~symbeam.bases.ShapeBasis.coordinate_scales`)."""
+        return np.concatenate([[1.0]] + [m.basis.coordinate_scales() for m in self.structure.mounts])
+
+    @property
+    def axial_coordinates(self) -> np.ndarray:
+        """Indices in ``q`` of every beam's axial coordinates."""
+        s = self.structure
+        return np.concatenate([s.first_index(k) + np.arange(m.basis.n_axial) for k, m in enumerate(s.mounts)])
+
+    @property
+    def damped(self) -> bool:
+        """Whether a beam has the damping term (the DAE then integrates the energy dissipated)."""
+        return any("damping" in t for t in self.layout.terms)
+
+    @property
+    def channels(self) -> tuple[str, ...]:
+        """The outputs of :attr:`output_function` after the six of every model: ``potential``
+        (gravity's) with gravity, ``beams`` (each beam's ``tip_ux, tip_uy, tip_vy``) for several."""
+        return (("potential",) if self.layout.gravity else ()) + (("beams",) if len(self.structure.mounts) > 1 else ())
+
+    def structure_key(self) -> tuple:
+        """What the derivation depends on, picklable (a compiled library's name): each beam's
+        length (its whole :class:`~symbeam.beam.Beam` if the numbers are baked in), basis,
+        model and mount angle, and the parameters' names (the terms)."""
+        return (tuple((m.beam.length if self.parametric else m.beam, m.basis, m.coupling, m.angle)
+                      for m in self.structure.mounts), self.layout.names, self.layout.terms, self.layout.gravity)
 
     @property
     def parameter_names(self) -> tuple[str, ...]:
@@ -91,19 +168,34 @@ class HubBeamModel:
     @property
     def parameter_values(self) -> np.ndarray:
         """This model's values of :attr:`parameter_names`."""
-        return np.array(self.beam.parameter_values()[:len(self.parameter_names)])
+        return self.layout.values(self.structure) if self.parametric else np.zeros(0)
 
     def with_beam(self, beam: Beam) -> "HubBeamModel":
-        """This model for another beam of the same length: the same derivation (and the same
-        DAEs, integrators and compiled libraries), other parameter values."""
+        """This model for another beam of the same length (the first, of several): the same
+        derivation (and the same DAEs, integrators and compiled libraries), other parameter values."""
         if not isinstance(beam, Beam):
             raise bad_value("beam", beam, "a symbeam.Beam")
-        if not self.parametric and beam != self.beam:
+        return self.with_structure(self.structure.replaced([beam] + list(self.structure.beams[1:])))
+
+    def with_structure(self, structure: Structure) -> "HubBeamModel":
+        """This model for other parameter values of its beams (:meth:`Structure.replaced
+        <symbeam.structure.Structure.replaced>`), without deriving again."""
+        beam = structure.beams[0]
+        if not self.parametric and structure.beams != self.structure.beams:
             raise bad_value("beam", beam, "this model's beam (its numbers are baked in: build it with parametric=True)")
-        if abs(beam.length - self.beam.length) > 1e-12 * self.beam.length:
-            raise bad_value("beam.length", beam.length, f"{self.beam.length} (the length is structural: "
-                            "another length needs another model)")
+        if len(structure.mounts) != len(self.structure.mounts) or any(
+                (a.basis is not b.basis and a.basis.describe() != b.basis.describe()) or a.coupling != b.coupling
+                or a.angle != b.angle for a, b in zip(structure.mounts, self.structure.mounts)):
+            raise bad_value("structure", structure.describe(), "this model's beams, bases, models and mount angles")
+        for a, b in zip(structure.beams, self.structure.beams):
+            if abs(a.length - b.length) > 1e-12 * b.length:
+                raise bad_value("beam.length", a.length, f"{b.length} (the length is structural: "
+                                "another length needs another model)")
+        if not self.layout.covers(structure):
+            raise bad_value("beam", beam, f"a beam without terms this model lacks (it has {self.layout.terms}, "
+                            f"gravity {self.layout.gravity}): derive a model with them (terms=...)")
         other = copy.copy(self)
+        other.structure = structure
         other.beam = beam
         for name in ("energies", "eom", "outputs"):
             other.__dict__.pop(name, None)
@@ -113,25 +205,31 @@ class HubBeamModel:
     def energies(self):
         """The energies with this model's parameter values as numbers (no symbols ``p``; derived
         anew, so that everything built on them is what a model with baked numbers gives)."""
-        return self.symbolic if not self.parametric else hub_beam_energies(self.beam, self.basis, self.coupling)
+        return self.symbolic if not self.parametric else structure_energies(self.structure, False, self.layout_terms)
+
+    @property
+    def layout_terms(self) -> tuple[str, ...]:
+        """The terms this model's derivation holds, as ``terms`` for another derivation of it."""
+        return tuple(sorted(set().union(*self.layout.terms) | ({"gravity"} if self.layout.gravity else set())))
 
     @functools.cached_property
     def eom(self) -> EquationsOfMotion:
         e = self.energies
-        return derive(e.T, e.V, e.q, e.qd, e.Q, e.tau, e.labels)
+        return derive(e.T, e.V, e.q, e.qd, e.Q, e.tau, e.labels, cumulative=None)
 
     @functools.cached_property
     def outputs(self) -> ca.Function:
-        """``(q, qd) -> tip_ux, tip_uy, tip_vy, kinetic, strain, angular_momentum`` at this
-        model's parameter values (:attr:`output_function` takes them as a third input ``p``)."""
+        """``(q, qd) -> tip_ux, tip_uy, tip_vy, kinetic, strain, angular_momentum`` (and
+        :attr:`channels`) at this model's parameter values (:attr:`output_function` takes them
+        as a third input ``p``)."""
         return _outputs(self.energies, [])
 
     @classmethod
     def build(cls, basis: str, size, beam: Beam | str = "wu-haug", coupling: str = DEFAULT_COUPLING,
-              parametric: bool = True) -> "HubBeamModel":
+              parametric: bool = True, terms=()) -> "HubBeamModel":
         """Model of a named basis on a clamped-free beam: ``HubBeamModel.build("nspim", 21)``."""
         beam = Beam.named(beam) if isinstance(beam, str) else beam
-        return cls(beam, make_basis(basis, size, beam.length, "cantilever"), coupling, parametric)
+        return cls(beam, make_basis(basis, size, beam.length, "cantilever"), coupling, parametric, terms)
 
     @property
     def n(self) -> int:
@@ -150,19 +248,29 @@ class HubBeamModel:
 
     def describe(self) -> str:
         names = ", ".join(self.parameter_names) or "none (numbers baked in)"
+        if len(self.structure.mounts) > 1:
+            return (f"hub with {len(self.structure.mounts)} beams, {self.dofs} DOFs\n{self.structure.describe()}\n"
+                    f"p = ({names})")
         return (f"hub-beam model, coupling {self.coupling}, {self.basis.describe()}\n"
                 f"q = (theta, A[{self.symbolic.n_axial}], B[{self.symbolic.n_transverse}]): "
                 + ", ".join(self.equations.labels) + f"\np = ({names})")
 
     def __repr__(self) -> str:
+        if len(self.structure.mounts) > 1:
+            return f"<HubBeamModel {len(self.structure.mounts)} beams {self.dofs} DOFs>"
         return f"<HubBeamModel {self.basis.name} {self.dofs} DOFs coupling={self.coupling}>"
 
 
 def _outputs(e, p: list) -> ca.Function:
     momentum = ca.gradient(e.T, e.qd)[0]        # angular momentum about the hub axis
-    return ca.Function("outputs", [e.q, e.qd, *p], [e.tip_ux, e.tip_uy, e.tip_vy, e.T, e.V, momentum],
+    extra, names = [], []
+    if e.layout.gravity:
+        extra, names = extra + [e.potential], names + ["potential"]
+    if len(e.tips) > 1:
+        extra, names = extra + [ca.vertcat(*[v for tip in e.tips for v in tip])], names + ["beams"]
+    return ca.Function("outputs", [e.q, e.qd, *p], [e.tip_ux, e.tip_uy, e.tip_vy, e.T, e.strain, momentum, *extra],
                        ["q", "qd", *(["p"] if p else [])],
-                       ["tip_ux", "tip_uy", "tip_vy", "kinetic", "strain", "angular_momentum"])
+                       ["tip_ux", "tip_uy", "tip_vy", "kinetic", "strain", "angular_momentum", *names])
 
 
 def _check_size(basis: ShapeBasis) -> None:

@@ -31,9 +31,9 @@ from .dae import READOUT, SystemDAE, build_dae, system  # noqa: F401 (build_dae:
 from .errors import Interrupted, SimulationError, bad_value, is_interrupt, watch_interrupts
 from .checks import check_drive, check_tolerances, time_grid, validity_notes
 from .evaluation import evaluate, evaluate_columns
-from .model import HubBeamModel, acceleration_roundoff
+from .model import HubBeamModel
 from .start import initial_algebraic
-from .result import SimulationResult
+from .result import SimulationResult, beam_channels
 
 SOLVERS = ("idas", "cvodes")
 #: Least absolute tolerance of IDAS's algebraic variables (see :func:`simulate`).
@@ -210,17 +210,21 @@ def simulate(model: HubBeamModel, drive, t_end: float = 20.0, dt: float = 0.01, 
         # (the exact model, whose u1 carries the foreshortening, excites them: 3235 instead of
         # 9880 steps for FEM 10 at 4 rad/s, the tip as accurate; other models: no change)
         first = model.n if sys_dae.kind == "prescribed" else model.n + 1
-        tol[first:first + model.basis.n_axial] *= AXIAL_RATE_TOLERANCE
+        tol[first - 1 + model.axial_coordinates] *= AXIAL_RATE_TOLERANCE
         ztol = np.full(sys_dae.n_z, max(atol, ALGEBRAIC_ATOL))
         accelerations = np.arange(sys_dae.n_z) if sys_dae.z_order is None else sys_dae.z_order
         n_a = model.n - 1 if sys_dae.kind == "prescribed" else model.n
         # the exact model forms its strains from positions (|r'| - 1, of order L): their roundoff
         # is acceleration_roundoff; the linear strains of the others round off with the displacements
-        floor = ROUNDOFF_MARGIN * acceleration_roundoff(model.beam, model.basis) if model.coupling == "exact" else 0.0
+        floor = ROUNDOFF_MARGIN * model.acceleration_roundoff
         ztol[accelerations < n_a] = max(atol, ALGEBRAIC_ATOL, floor)
         opts["abstolv"] = list(tol) + list(ztol)
     else:
         opts["abstol"] = atol / sys_dae.x_scale.max()      # CVODES takes one: the strictest
+    if model.layout.gravity and solver == "idas":
+        # gravity loads the beam at once at t = 0: IDAS's own first step is then too long at tight
+        # tolerances (the error test fails down to 1e-10 s); the time a free fall takes to move atol
+        opts["step0"] = min(math.sqrt(2 * atol / max(model.structure.gravity, 1e-300)), 1e-3 * (grid[1] - grid[0]))
     opts.update(options or {})
     label = label or f"{model.basis.name} {solver}"
     # a deformation coordinate beyond 1000 beam lengths has left any meaning: stop as a failure
@@ -351,10 +355,15 @@ def _collect(model, sys_dae, readout, grid, X, Z, W, solver, rtol, atol, P) -> S
     N = len(grid)
     X, Z = np.array(X), np.array(Z).reshape(N, sys_dae.n_z)
     q, qd, *channels = evaluate_columns(readout, grid, X, Z, np.tile(P, (N, 1)), cache=sys_dae.cache)
-    named = dict(zip(READOUT, (c.ravel() for c in channels)))
+    named = dict(zip(sys_dae.channels, channels))
+    beams = named.pop("beams", None)            # several beams: each one's tip, in its own frame
+    named = {k: v.ravel() for k, v in named.items()}
     named = {"theta": q[:, 0], "omega": qd[:, 0], "torque": named.pop("torque"), **named,
-             "work": np.asarray(W, dtype=float)}
+             "work": np.asarray(W, dtype=float), **beam_channels(beams)}
     meta = {"basis": model.basis.name, "dofs": model.dofs, "raw_dofs": model.basis.raw_dofs,
             "coupling": model.coupling, "solver": solver, "rtol": rtol, "atol": atol,
             "derive_s": model.derive_s, "labels": list(model.eom.labels)}
+    if beams is not None:
+        meta["mounts"] = [{"basis": m.basis.name, "dofs": m.n, "coupling": m.coupling, "angle": m.angle}
+                          for m in model.structure.mounts]
     return SimulationResult(t=grid, q=q, qd=qd, channels=named, meta=meta)

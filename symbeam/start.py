@@ -37,9 +37,12 @@ def initial_algebraic(model: HubBeamModel, sys_dae: SystemDAE, q0, qd0, t0: floa
     m = eom.chained.size1_in("c")
     zero = np.zeros(m)
     _, _, inc, dinc, ddinc = (np.array(v).ravel() for v in eom.chained(q0, qd0, qdd, zero, zero, zero, zero, u, pm))
-    c, cd, cdd = np.cumsum(inc), np.cumsum(dinc), np.cumsum(ddinc)
+    runs = np.cumsum(eom.runs or (m,))[:-1]         # each beam's sums from its own start
+    total = lambda v, back=False: np.concatenate([np.cumsum(r[::-1])[::-1] if back else np.cumsum(r)
+                                                  for r in np.split(v, runs)])
+    c, cd, cdd = total(inc), total(dinc), total(ddinc)
     Ec = np.array(eom.chained(q0, qd0, qdd, c, cd, cdd, zero, u, pm)[1]).ravel()
-    return np.concatenate([a, c, cd, cdd, np.cumsum(Ec[::-1])[::-1]])[sys_dae.z_order]
+    return np.concatenate([a, c, cd, cdd, total(Ec, back=True)])[sys_dae.z_order]
 
 
 def mass_matrix_at(eom, q0, qd0, pm, cache: dict) -> scipy.sparse.csc_matrix:

@@ -48,3 +48,39 @@ def chain_spinup(beam, omega, t, links: int = 40, rtol: float = 1e-7, atol: floa
     tip = ca.Function("tip", [al], [cx[-1] - L, cy[-1]])
     ux, uy = (np.array(v).ravel() for v in tip.map(X.shape[1])(X[:N]))
     return ux, uy
+
+
+def chain_sag(length, EI, rhoS, g, links: int = 200, tip_mass: float = 0.0, tip_offset: float = 0.0,
+              steps: int = 8):
+    """Tip displacement ``(u_x, u_y)`` of a horizontal cantilever sagging under gravity (``-y``),
+    a tip body of mass ``tip_mass`` whose centre is ``tip_offset`` beyond the tip along the end
+    tangent: the same chain of rigid links (the links' absolute angles ``alpha_k``, springs of
+    the discrete elastica), at the minimum of its potential, by Newton's method on the exact
+    gradient and Hessian (numpy only) under ``steps`` load increments. The end tangent's angle
+    is the last link's extrapolated to the tip, ``(3 alpha_N - alpha_{N-1}) / 2`` (second order,
+    as the chain)."""
+    N, h = links, length / links
+    k = np.r_[2.0, np.ones(N - 1)] * EI / h
+    # the weight below each link's start: the links beyond it, half its own, the tip body
+    lever = rhoS * h * (N - np.arange(N) - 0.5) + tip_mass
+    c = np.zeros(N)
+    c[-2:] = (-0.5, 1.5)                    # the end tangent's angle from the last two links
+
+    def grad_hess(al, gk):
+        turn = np.diff(np.r_[0.0, al])
+        f = k * turn
+        end = c @ al
+        gs = f - np.r_[f[1:], 0.0] + gk * h * lever * np.cos(al) + gk * tip_mass * tip_offset * np.cos(end) * c
+        H = np.diag(k + np.r_[k[1:], 0.0] - gk * h * lever * np.sin(al)) - np.diag(k[1:], 1) - np.diag(k[1:], -1)
+        H -= gk * tip_mass * tip_offset * np.sin(end) * np.outer(c, c)
+        return gs, H
+
+    al = np.zeros(N)
+    for s in range(1, steps + 1):
+        for _ in range(50):
+            gs, H = grad_hess(al, g * s / steps)
+            d = np.linalg.solve(H, -gs)
+            al = al + d
+            if np.abs(d).max() < 1e-14:
+                break
+    return float(h * np.cos(al).sum() - length), float(h * np.sin(al).sum())

@@ -7,7 +7,8 @@ import numpy as np
 import pytest
 
 from symbeam import Beam, HermiteFEM, HubBeamModel, SineTorque, SpinUp
-from symbeam.compact import _linear_strains_match, compact_equations
+from symbeam.cell_data import linear_strains_match
+from symbeam.compact import compact_equations
 from symbeam.dae import system
 
 
@@ -39,13 +40,13 @@ def test_linear_strains_stay_products_where_the_cells_strains_are_not_the_stiffn
     the basis's stiffness: a basis with another bending energy keeps the products (and the
     same equations as the flat derivation)."""
     basis = _StifferFEM(4, 1.0)
-    assert not _linear_strains_match(basis, basis.strain_cells())
-    assert _linear_strains_match(HermiteFEM(4, 1.0), HermiteFEM(4, 1.0).strain_cells())
+    assert not linear_strains_match(basis, basis.strain_cells())
+    assert linear_strains_match(HermiteFEM(4, 1.0), HermiteFEM(4, 1.0).strain_cells())
     _compare(HubBeamModel(Beam.named("unit"), basis, coupling), coupling)
 
 
 def _compare(model, coupling):
-    ce = compact_equations(model.basis, model.beam.length, coupling)
+    ce = compact_equations(model.structure, model.layout)
     eq, p = model.equations, model.parameter_values * np.r_[1.3, 0.8, 1.1, 0.9, 1.5, 1.0] + np.r_[0, 0, 0, 0, 0, 0.3]
     rng = np.random.default_rng(5)
     q, qd, qdd = (rng.normal(0, 0.05, model.n) for _ in range(3))

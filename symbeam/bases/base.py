@@ -294,13 +294,24 @@ class CentrelineStrains:
         return cls(eps=ca.sqrt(stretch2) - 1, eps_weights=w, kappa=(px * u2pp - py * u1pp) / stretch2, kappa_weights=w)
 
     def energy(self, EA: float, EI: float) -> ca.SX:
+        return self._weighted(self.eps, self.kappa, EA, EI)
+
+    def dissipation(self, x, xd, d_eps, d_K) -> ca.SX:
+        """Rayleigh's dissipation function of Kelvin-Voigt damping of these strains,
+        ``1/2 d_eps sum(w_eps eps'^2) + 1/2 d_K sum(w_kappa kappa'^2)``, the rates along
+        ``x' = xd`` (``x`` the symbols the strains are expressions of): the ANCF cable's
+        damping, whose virtual work is ``int (d_eps eps' d eps + d_K kappa' d kappa) dx``."""
+        return self._weighted(ca.jtimes(self.eps, x, xd), ca.jtimes(self.kappa, x, xd), d_eps, d_K)
+
+    def _weighted(self, eps, kappa, a, b):
         w_eps, w_kappa = (w if isinstance(w, ca.SX) else ca.DM(w) for w in (self.eps_weights, self.kappa_weights))
-        return 0.5 * EA * ca.dot(w_eps, self.eps**2) + 0.5 * EI * ca.dot(w_kappa, self.kappa**2)
+        return 0.5 * a * ca.dot(w_eps, eps**2) + 0.5 * b * ca.dot(w_kappa, kappa**2)
 
 
 def sparse_dm(a) -> ca.DM:
     """A numpy (or scipy.sparse) matrix as a CasADi DM that keeps only its non-zeros."""
     a = sp.csc_matrix(a)
+    a.sum_duplicates()                   # sorted, as CasADi's compressed columns must be
     a.eliminate_zeros()
     return ca.DM(a)
 

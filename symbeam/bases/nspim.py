@@ -147,7 +147,7 @@ class NSPIM(ShapeBasis):
         ls = self.smoothing_lengths()
         data = np.vstack([h, 1 / ls[:-1], np.r_[np.zeros(n - 2), 1 / ls[-1]]])
         return StrainCells(axial=[slopes[:, self._free_axial]], transverse=[slopes[:, self._free]],
-                           rows=[np.array(r) for r in zip(left, range(n - 1), right)], data=data, energy=_cell_energy)
+                           rows=[np.array(r) for r in zip(left, range(n - 1), right)], data=data, strains=_cell_strains)
 
     def smoothing_lengths(self) -> np.ndarray:
         """``l_s,n``: each node's smoothing domain, the nearer halves of its cells."""
@@ -173,13 +173,16 @@ class NSPIM(ShapeBasis):
         return EI * B.T @ (ls[:, None] * B)
 
 
-def _cell_energy(ua, ub, d, EA, EI):
+def _cell_strains(ua, ub, d) -> CentrelineStrains:
     """A cell's share of :meth:`NSPIM.centreline_strains`: ``ua``, ``ub`` the slopes of the left
-    neighbour, the cell and the right neighbour; ``d = (h, 1/l_s left, 1/l_s right or 0)``."""
+    neighbour, the cell and the right neighbour; ``d = (h, 1/l_s left, 1/l_s right or 0)``. Its
+    bar strain (weight ``h``) and the turning angles at its left and right nodes (weights
+    ``1/l_s``: ``l_s kappa^2 = turn^2 / l_s``, and so for their rates)."""
     tx, ty = 1 + ua[0], ub[0]
     turn = lambda i, k: _turning_angle(tx[i], ty[i], tx[k], ty[k])
     eps = ca.sqrt(tx[1] ** 2 + ty[1] ** 2) - 1
-    return 0.5 * EA * d[0] * eps**2 + 0.5 * EI * (d[1] * turn(0, 1) ** 2 + d[2] * turn(1, 2) ** 2)
+    return CentrelineStrains(eps=eps, eps_weights=d[0], kappa=ca.vertcat(turn(0, 1), turn(1, 2)),
+                             kappa_weights=d[1:3])
 
 
 def _turning_angle(lx, ly, rx, ry):

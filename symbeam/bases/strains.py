@@ -2,7 +2,8 @@
 
 :class:`StrainCells` says how: cell ``j`` sees a few rows of some sparse matrices applied to the
 axial and transverse coordinates (slopes and curvatures at its points, say), and a function
-gives its strain energy from them and from its data. :mod:`symbeam.compact` evaluates that
+gives its strains from them and from its data (whence its strain energy and, with damping, its
+dissipation). :mod:`symbeam.compact` evaluates that
 function, written once, in every cell; a basis states its own with
 :meth:`ShapeBasis.strain_cells <symbeam.bases.base.ShapeBasis.strain_cells>`.
 """
@@ -19,20 +20,25 @@ import scipy.sparse as sp
 
 @dataclasses.dataclass(frozen=True)
 class StrainCells:
-    """``V = sum_j energy(ua_j, ub_j, data_j, EA, EI)``.
+    """``V = sum_j strains(ua_j, ub_j, data_j).energy(EA, EI)``.
 
     ``ua_j[k] = axial[k][rows[j]] @ A`` and ``ub_j[k] = transverse[k][rows[j]] @ B`` (CasADi
-    column vectors, as many rows a cell in every cell), ``data_j = data[:, j]``."""
+    column vectors, as many rows a cell in every cell), ``data_j = data[:, j]``; ``strains``
+    returns the cell's :class:`~symbeam.bases.base.CentrelineStrains`."""
 
     axial: list[sp.csr_matrix]
     transverse: list[sp.csr_matrix]
     rows: list[np.ndarray]
     data: np.ndarray
-    energy: Callable
+    strains: Callable
 
     @property
     def n_rows(self) -> int:
         return len(self.rows[0])
+
+    def energy(self, ua, ub, data, EA, EI):
+        """The strain energy of one cell."""
+        return self.strains(ua, ub, data).energy(EA, EI)
 
 
 def point_strains(basis, xs: np.ndarray, ws: np.ndarray, at_points) -> StrainCells:
@@ -45,7 +51,7 @@ def point_strains(basis, xs: np.ndarray, ws: np.ndarray, at_points) -> StrainCel
     return StrainCells(axial=[basis.axial_sparse(xs, d) for d in (1, 2)],
                        transverse=[basis.transverse_sparse(xs, d) for d in (1, 2)], rows=rows,
                        data=np.stack([ws[r] for r in rows], 1),
-                       energy=lambda ua, ub, w, EA, EI: at_points(ua[0], ua[1], ub[0], ub[1], w).energy(EA, EI))
+                       strains=lambda ua, ub, w: at_points(ua[0], ua[1], ub[0], ub[1], w))
 
 
 def quadratic_stiffness(cells: StrainCells) -> list[sp.csr_matrix]:

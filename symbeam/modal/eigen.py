@@ -28,7 +28,9 @@ class Linearisation:
 
     ``K_elastic`` is ``K`` at the same ``y`` with ``Omega = 0`` (the strain energy Hessian);
     ``K_softening = -Omega^2 M0`` with ``M0`` the mass matrix (exact at ``B_s = 0``);
-    ``K_centrifugal = K - K_elastic - K_softening``, the geometric stiffening.
+    ``K_centrifugal = K - K_elastic - K_softening``, the geometric stiffening. ``G = dR/dy'`` is
+    the gyroscopic matrix, skew, plus with structural damping the damping matrix :attr:`D`, its
+    symmetric part (for the linear strains ``D = (d_eps / E S) K_axial + (d_K / E I) K_bending``).
     """
 
     steady: SteadyState
@@ -50,8 +52,13 @@ class Linearisation:
         return self.K - self.K_elastic - self.K_softening
 
     @property
+    def D(self) -> np.ndarray:
+        """The damping matrix, ``(G + G^T) / 2``: 0 up to round-off without damping."""
+        return 0.5 * (self.G + self.G.T)
+
+    @property
     def skew_defect(self) -> float:
-        """``||G + G^T|| / ||G||``: 0 up to round-off for this conservative system."""
+        """``||G + G^T|| / ||G||``: 0 up to round-off for an undamped (conservative) system."""
         n = np.linalg.norm(self.G)
         return float(np.linalg.norm(self.G + self.G.T) / n) if n > 0 else 0.0
 
@@ -125,9 +132,10 @@ class ModalAnalysis:
     ----------
     linearisation : Linearisation
     omega : ndarray
-        Natural frequencies (rad/s), ascending: ``Im lambda`` of ``lambda = growth + i omega``.
+        Natural frequencies (rad/s), ascending: ``Im lambda`` of ``lambda = growth + i omega``
+        (damped: the damped frequencies; a mode damped past oscillation is left out).
     growth : ndarray
-        ``Re lambda`` (1/s): 0 for a stable mode.
+        ``Re lambda`` (1/s): 0 for an undamped stable mode, negative for a damped one.
     vectors : ndarray
         Complex mode vectors in ``y`` (one column a mode), scaled so that the larger field is
         1 (real, positive) where its magnitude is largest; the motion is ``Re(phi e^{i omega t})``.
@@ -174,8 +182,19 @@ class ModalAnalysis:
 
     @property
     def stable(self) -> bool:
-        """All modes oscillate without growth (``K`` positive definite, or gyroscopically stable)."""
-        return bool(np.all(np.abs(self.growth) <= 1e-9 * max(np.max(self.omega, initial=0.0), 1e-300)))
+        """No mode grows (``K`` positive definite, or gyroscopically stable; damped modes decay)."""
+        return bool(np.all(self.growth <= 1e-9 * max(np.max(self.omega, initial=0.0), 1e-300)))
+
+    @property
+    def damping_ratio(self) -> np.ndarray:
+        """``zeta = -Re lambda / |lambda|`` of each mode (0 undamped): a bending mode of the linear
+        strains at rest has ``zeta = d_K omega_n / (2 E I)``."""
+        return -self.growth / np.hypot(self.growth, self.omega)
+
+    def damping_ratios(self, count: int | None = None, kind: str = "bending") -> np.ndarray:
+        """:attr:`damping_ratio` of the first ``count`` modes of ``kind`` (see :meth:`frequencies`)."""
+        idx = self.indices(kind)
+        return self.damping_ratio[idx[:len(idx) if count is None else count]]
 
     # ---- classification -----------------------------------------------------------------
     @property
@@ -229,12 +248,14 @@ class ModalAnalysis:
 
     def table(self, count: int = 6) -> str:
         count = min(count, len(self.omega))
+        damped = bool(np.any(self.growth < 0))
         lines = [f"# gamma = {self.gamma:.4g} (Omega = {self.Omega:.6g} rad/s), delta = {self.delta:g}, "
                  f"{'gyroscopic' if self.gyroscopic else 'without gyroscopic matrix'}",
-                 f"{'mode':>4} {'kind':>8} {'omega_bar':>12} {'omega rad/s':>12} {'bending share':>14}"]
+                 f"{'mode':>4} {'kind':>8} {'omega_bar':>12} {'omega rad/s':>12} {'bending share':>14}"
+                 + (f" {'zeta':>10}" if damped else "")]
         for i in range(count):
             lines.append(f"{i + 1:4d} {self.kinds[i]:>8} {self.omega_bar[i]:12.5f} {self.omega[i]:12.5f} "
-                         f"{self.bending_share[i]:14.6f}")
+                         f"{self.bending_share[i]:14.6f}" + (f" {self.damping_ratio[i]:10.3e}" if damped else ""))
         return "\n".join(lines)
 
 
@@ -250,7 +271,10 @@ def modal_analysis(model: HubBeamModel, Omega: float | None = None, *, gamma: fl
         Spin rate in rad/s, or dimensionless (exactly one of them).
     gyroscopic : bool
         Keep the gyroscopic matrix (default). ``False`` solves ``K phi = omega^2 M phi``
-        instead: the common simplification, offered to measure what it changes.
+        instead: the common simplification, offered to measure what it changes (a damped model
+        keeps its damping matrix). With damping the eigenproblem is
+        ``(lambda^2 M + lambda G + K) phi = 0`` in state-space form: complex eigenvalues
+        ``lambda = growth + i omega`` and the damping ratios :attr:`ModalAnalysis.damping_ratio`.
     linearisation : Linearisation, optional
         Reuse matrices already computed at this spin rate.
 
@@ -262,8 +286,12 @@ def modal_analysis(model: HubBeamModel, Omega: float | None = None, *, gamma: fl
     lin = linearisation if linearisation is not None else linearise(model, W)
     if not math.isclose(lin.Omega, W, rel_tol=1e-14, abs_tol=1e-14):
         raise bad_value("linearisation", f"at Omega={lin.Omega}", f"a linearisation at Omega={W}")
+    damped = np.abs(lin.D).max(initial=0.0) > 1e-12 * max(np.abs(lin.G).max(initial=0.0), 1e-300) \
+        and getattr(model, "damped", False)
     with blas_threads(len(lin.M)):
-        if gyroscopic:
+        if damped:                     # complex eigenvalues: the state-space form (the damping is kept)
+            omega, growth, phi = _general_eig(lin.M, lin.G if gyroscopic else lin.D, lin.K)
+        elif gyroscopic:
             omega, growth, phi = _gyroscopic_eig(lin.M, lin.G, lin.K)
         else:
             omega, growth, phi = _symmetric_eig(lin.M, lin.K)

@@ -19,8 +19,9 @@ def plot_campbell(diagrams: Sequence[CampbellDiagram], path=None, labels: Sequen
 
     from ..plotting import save_figure
 
-    fig = Figure(figsize=(6.4, 4.8))
-    ax = fig.add_subplot()
+    damped = any(getattr(d, "damped", False) for d in diagrams)
+    fig = Figure(figsize=(6.4, 7.2 if damped else 4.8))
+    ax = fig.add_subplot(2, 1, 1) if damped else fig.add_subplot()
     styles = ["-", "--", "-.", ":"]
     labels = labels or [d.label for d in diagrams]
     for j, (d, lab) in enumerate(zip(diagrams, labels)):
@@ -40,4 +41,14 @@ def plot_campbell(diagrams: Sequence[CampbellDiagram], path=None, labels: Sequen
     ax.set_title("Campbell diagram: in-plane bending modes about steady spin", fontsize=10)
     ax.grid(True, alpha=0.3)
     ax.legend(fontsize=8)
+    if damped:                              # the damping ratio of each mode below
+        az = fig.add_subplot(2, 1, 2, sharex=ax)
+        for j, (d, lab) in enumerate(zip(diagrams, labels)):
+            for i in range(d.omega_bar.shape[1] if d.damping_ratio is not None else 0):
+                az.plot(d.gamma, d.damping_ratio[:, i], styles[j % 4], color=f"C{i}", marker="o", ms=3,
+                        label=f"{lab} mode {i + 1}")
+        az.set_xlabel(r"spin rate $\gamma$")
+        az.set_ylabel(r"damping ratio $\zeta$")
+        az.grid(True, alpha=0.3)
+        az.legend(fontsize=7)
     return save_figure(fig, path, dpi=120)

@@ -11,7 +11,7 @@ import scipy.linalg
 
 from ..bases import ShapeBasis
 from ..beam import Beam
-from ..errors import SymbeamError
+from ..errors import SymbeamError, bad_value
 from ..model import HubBeamModel
 from .spin import blas_threads, spin_functions, spin_rate
 
@@ -31,7 +31,8 @@ class SteadyState:
     residual : float
         ``max |R(y, 0, 0)|`` at the solution (N, the generalised forces).
     torque : float
-        Hub torque that holds the spin (0 for this undamped system).
+        Hub torque that holds the spin (0 without gravity: the damping takes nothing at rest
+        relative to the hub).
     """
 
     Omega: float
@@ -100,6 +101,9 @@ def steady_state(model: HubBeamModel, Omega: float | None = None, *, gamma: floa
     ``(Omega L / c)^2`` with ``c = sqrt(E / rho)`` (:func:`exact_axial_stretch`).
     """
     W = spin_rate(model, Omega, gamma)
+    if W != 0 and model.layout.gravity:
+        raise bad_value("Omega", W, "0 for a model with gravity (gravity turns in the hub's frame: a spinning hub "
+                                    "has no steady state; at rest the steady state is the sagged equilibrium)")
     fns = spin_functions(model)
     m, L = model.n - 1, model.beam.length
     y = np.zeros(m)

@@ -25,7 +25,8 @@ def _campbell_point(spec: ModelSpec, gamma: float, modes: int, gyroscopic: bool)
     axial = m.indices("axial")
     return {"omega_bar": m.frequencies(modes).tolist(), "dofs": model.dofs, "raw_dofs": model.basis.raw_dofs,
             "first_axial": float(m.omega_bar[axial[0]]) if len(axial) else None,
-            "tip_stretch": m.steady.tip_stretch, "stable": m.stable}
+            "tip_stretch": m.steady.tip_stretch, "stable": m.stable,
+            "damping_ratio": m.damping_ratios(modes).tolist()}
 
 
 @dataclasses.dataclass(frozen=True)
@@ -44,6 +45,8 @@ class CampbellDiagram:
     gyroscopic : bool
     sweep : SweepResult
         Where and how long the points ran.
+    damping_ratio : ndarray
+        Shape ``(len(gamma), k)``: the damping ratio of each mode (0 without structural damping).
     """
 
     gamma: np.ndarray
@@ -56,6 +59,11 @@ class CampbellDiagram:
     stable: np.ndarray
     sweep: SweepResult
     errors: tuple = ()      # None, or why the point at that gamma has no frequencies (NaN)
+    damping_ratio: np.ndarray | None = None
+
+    @property
+    def damped(self) -> bool:
+        return self.damping_ratio is not None and bool(np.nanmax(self.damping_ratio, initial=0.0) > 0)
 
     @property
     def omega_ref(self) -> float:
@@ -83,6 +91,9 @@ class CampbellDiagram:
                 + f"; omega_bar = omega / {self.omega_ref:.6g} rad/s",
                 f"{'gamma':>7} " + " ".join(f"{f'mode {i + 1}':>10}" for i in range(k))]
         rows = [f"{g:7.3f} " + " ".join(f"{w:10.4f}" for w in ws) for g, ws in zip(self.gamma, self.omega_bar)]
+        if self.damped:
+            head[1] += "   " + " ".join(f"{f'zeta {i + 1}':>10}" for i in range(k))
+            rows = [r + "   " + " ".join(f"{z:10.3e}" for z in zs) for r, zs in zip(rows, self.damping_ratio)]
         return "\n".join(head + rows)
 
     def to_dict(self) -> dict:
@@ -92,6 +103,7 @@ class CampbellDiagram:
                 "delta": self.spec.delta, "gyroscopic": self.gyroscopic, "coupling": self.spec.coupling,
                 "omega_ref": self.omega_ref, "stable": self.stable.tolist(),
                 "first_axial_omega_bar": [None if np.isnan(v) else float(v) for v in self.first_axial],
+                "damping_ratio": None if self.damping_ratio is None else self.damping_ratio.tolist(),
                 "sweep": {"executor": self.sweep.executor, "seconds": self.sweep.seconds,
                           "workers": len(self.sweep.workers)},
                 "errors": [None if e is None else str(e) for e in self.errors]}
@@ -143,14 +155,16 @@ def campbell(spec: ModelSpec, gamma: Sequence[float], modes: int = 3, *, gyrosco
 def _diagram(spec, gamma, modes, gyroscopic, res: SweepResult) -> CampbellDiagram:
     if len(res.failed) == len(res.points) and not isinstance(res.errors[0], KeyboardInterrupt):
         res.raise_errors()
-    gap = {"omega_bar": [np.nan] * modes, "first_axial": None, "stable": False, "dofs": 0, "raw_dofs": 0}
+    gap = {"omega_bar": [np.nan] * modes, "first_axial": None, "stable": False, "dofs": 0, "raw_dofs": 0,
+           "damping_ratio": [np.nan] * modes}
     values = [gap if v is None else v for v in res.values]
     some = next((v for v in values if v is not gap), gap)
     return CampbellDiagram(
         gamma=gamma, omega_bar=np.array([v["omega_bar"] for v in values]), spec=spec, dofs=some["dofs"],
         raw_dofs=some["raw_dofs"], gyroscopic=bool(gyroscopic),
         first_axial=np.array([np.nan if v["first_axial"] is None else v["first_axial"] for v in values]),
-        stable=np.array([v["stable"] for v in values]), sweep=res, errors=res.errors)
+        stable=np.array([v["stable"] for v in values]), sweep=res, errors=res.errors,
+        damping_ratio=np.array([v["damping_ratio"] for v in values], dtype=float))
 
 
 def _convergence_point(basis: str, size, gamma: float, beam: Beam, coupling: str, modes: int,
