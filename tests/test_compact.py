@@ -7,9 +7,14 @@ import numpy as np
 import pytest
 
 from symbeam import Beam, HermiteFEM, HubBeamModel, SineTorque, SpinUp
+from symbeam.bases import make_basis
+from symbeam.structure import Mount, Structure
 from symbeam.cell_data import linear_strains_match
 from symbeam.compact import compact_equations
 from symbeam.dae import system
+
+
+WU_HAUG = Beam.named("wu-haug")
 
 
 def _rel(a, b) -> float:
@@ -45,9 +50,10 @@ def test_linear_strains_stay_products_where_the_cells_strains_are_not_the_stiffn
     _compare(HubBeamModel(Beam.named("unit"), basis, coupling), coupling)
 
 
-def _compare(model, coupling):
+def _compare(model, coupling, p=None):
     ce = compact_equations(model.structure, model.layout)
-    eq, p = model.equations, model.parameter_values * np.r_[1.3, 0.8, 1.1, 0.9, 1.5, 1.0] + np.r_[0, 0, 0, 0, 0, 0.3]
+    eq = model.equations
+    p = model.parameter_values * np.r_[1.3, 0.8, 1.1, 0.9, 1.5, 1.0] + np.r_[0, 0, 0, 0, 0, 0.3] if p is None else p
     rng = np.random.default_rng(5)
     q, qd, qdd = (rng.normal(0, 0.05, model.n) for _ in range(3))
     if ce.chained is not None:
@@ -57,6 +63,7 @@ def _compare(model, coupling):
     else:
         assert _rel(ce.residual(q, qd, qdd, 0.3, p), eq.residual(q, qd, qdd, 0.3, p)) < 1e-13
     assert max(_rel(a, b) for a, b in zip(ce.outputs(q, qd, p), model.output_function(q, qd, p))) < 1e-13
+    return p
 
 
 @pytest.mark.parametrize("coupling", ["exact", "full", "zero"])
@@ -66,7 +73,37 @@ def test_the_assembled_jacobian_is_the_flat_one(basis, size, drive, coupling):
     """The Jacobian assembled from the cells' Jacobians equals AD of the flat DAE, on the same
     sparsity (the banded Newton matrix of the running sums), and so does the DAE, with its
     algebraic variables in the same order (the compiled library's layout is the VM's)."""
-    model = HubBeamModel.build(basis, size, coupling=coupling)
+    _compare_systems(HubBeamModel.build(basis, size, coupling=coupling), drive)
+
+
+#: every term on: a payload with its inertia and offset, both dampings, gravity turned off -Y
+LOADED = WU_HAUG.replace(tip_mass=2.0, tip_inertia=0.3, tip_offset=0.4, axial_damping=1e3, bending_damping=5.0,
+                         gravity=9.81, gravity_angle=0.3)
+
+
+@pytest.mark.parametrize("basis,sizes,coupling", [("nspim", (6, 7), "exact"), ("fem", (4, 5), "full"),
+                                                  ("amm", (3, 2), "zero"), ("fem", (4,), "exact"),
+                                                  ("nspim", (6,), "full")])
+def test_the_cells_carry_tip_bodies_damping_gravity_and_several_beams(basis, sizes, coupling):
+    """With a tip body, damping and gravity, and with a second beam of its own size, parameters
+    and mount angle (its cells beside the first's, one cell function): the residual (or the
+    running-sum equations), the readout channels, the power the damping takes, the DAE and its
+    assembled Jacobian equal the flat derivation's to round-off."""
+    mounts = [Mount(LOADED, make_basis(basis, sizes[0], 8.0), coupling)]
+    if len(sizes) > 1:
+        mounts.append(Mount(LOADED.replace(E=5e10, tip_mass=0.5, hub_radius=0.3, bending_damping=2.0),
+                            make_basis(basis, sizes[1], 8.0), coupling, 2.0))
+    model = HubBeamModel.of(Structure(tuple(mounts), hub_inertia=3.0))
+    p = _compare(model, coupling, model.parameter_values * np.random.default_rng(1).uniform(0.8, 1.2, len(model.parameter_values)))
+    rng = np.random.default_rng(2)
+    ce = compact_equations(model.structure, model.layout)
+    q, qd = rng.normal(0, 0.05, model.n), rng.normal(0, 0.05, model.n)
+    assert _rel(ce.dissipation(q, qd, p), model.dissipation_function(q, qd, p)) < 1e-13
+    for drive in (SpinUp(4.0, 15.0), SineTorque(10.0, 10.0)):
+        _compare_systems(model, drive)
+
+
+def _compare_systems(model, drive):
     flat, cells = system(model, drive), system(model, drive, compact=True)
     assert cells.jacobian is not None and np.array_equal(flat.z_order, cells.z_order)
     f, g = flat.function(), cells.function()
