@@ -221,10 +221,13 @@ def simulate(model: HubBeamModel, drive, t_end: float = 20.0, dt: float = 0.01, 
         opts["abstolv"] = list(tol) + list(ztol)
     else:
         opts["abstol"] = atol / sys_dae.x_scale.max()      # CVODES takes one: the strictest
-    if model.layout.gravity and solver == "idas":
-        # gravity loads the beam at once at t = 0: IDAS's own first step is then too long at tight
-        # tolerances (the error test fails down to 1e-10 s); the time a free fall takes to move atol
-        opts["step0"] = min(math.sqrt(2 * atol / max(model.structure.gravity, 1e-300)), 1e-3 * (grid[1] - grid[0]))
+    if model.layout.gravity and solver == "idas" and z0 is not None:
+        # gravity loads the structure at once at t = 0 (a sagged start: its hub): IDAS's own first
+        # step is then too long at tight tolerances (the error test fails down to 1e-11 s); a
+        # thousandth of the time the start's largest acceleration takes to move by atol
+        a0 = float(np.abs(z0[accelerations < n_a]).max(initial=0.0))
+        if a0 > 0:
+            opts["step0"] = min(1e-3 * math.sqrt(2 * atol / a0), 1e-3 * (grid[1] - grid[0]))
     opts.update(options or {})
     label = label or f"{model.basis.name} {solver}"
     # a deformation coordinate beyond 1000 beam lengths has left any meaning: stop as a failure

@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import casadi as ca
 import numpy as np
+from scipy.linalg import solve_banded
 
 
 def chain_spinup(beam, omega, t, links: int = 40, rtol: float = 1e-7, atol: float = 1e-9):
@@ -67,19 +68,24 @@ def chain_sag(length, EI, rhoS, g, links: int = 200, tip_mass: float = 0.0, tip_
     c[-2:] = (-0.5, 1.5)                    # the end tangent's angle from the last two links
 
     def grad_hess(al, gk):
+        """The gradient and the tridiagonal Hessian (rows: above, diagonal, below the diagonal)."""
         turn = np.diff(np.r_[0.0, al])
         f = k * turn
         end = c @ al
         gs = f - np.r_[f[1:], 0.0] + gk * h * lever * np.cos(al) + gk * tip_mass * tip_offset * np.cos(end) * c
-        H = np.diag(k + np.r_[k[1:], 0.0] - gk * h * lever * np.sin(al)) - np.diag(k[1:], 1) - np.diag(k[1:], -1)
-        H -= gk * tip_mass * tip_offset * np.sin(end) * np.outer(c, c)
+        tip = gk * tip_mass * tip_offset * np.sin(end)
+        H = np.zeros((3, N))
+        H[1] = k + np.r_[k[1:], 0.0] - gk * h * lever * np.sin(al) - tip * c**2
+        H[0, 1:] = H[2, :-1] = -k[1:]
+        H[0, -1] -= tip * c[-2] * c[-1]
+        H[2, -2] -= tip * c[-2] * c[-1]
         return gs, H
 
     al = np.zeros(N)
     for s in range(1, steps + 1):
         for _ in range(50):
             gs, H = grad_hess(al, g * s / steps)
-            d = np.linalg.solve(H, -gs)
+            d = solve_banded((1, 1), H, -gs)
             al = al + d
             if np.abs(d).max() < 1e-14:
                 break
