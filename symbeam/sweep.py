@@ -45,7 +45,7 @@ from typing import Any, Callable, Iterable, Mapping, Sequence
 import numpy as np
 
 from .bases import BASES
-from .beam import Beam
+from .beam import TERMS, Beam
 from .energies import DEFAULT_COUPLING
 from .errors import Interrupted, bad_value
 from .limits import MAX_SWEEP_POINTS
@@ -67,6 +67,10 @@ class ModelSpec:
         The beam (a named one is looked up); ``"wu-haug"`` by default.
     coupling : {"exact", "full", "first-order", "zero"}
         The model of the hierarchy (default :data:`symbeam.energies.DEFAULT_COUPLING`).
+    terms : sequence of str
+        Terms of :data:`symbeam.beam.TERMS` the derivation holds whatever the beam's values
+        (those its non-zero values need come anyway): a sweep of the tip mass from 0 has
+        ``("tip",)``, so that every point shares one derivation.
 
     Examples
     --------
@@ -79,8 +83,13 @@ class ModelSpec:
     size: Any
     beam: Beam | str = "wu-haug"
     coupling: str = DEFAULT_COUPLING
+    terms: tuple = ()
 
     def __post_init__(self):
+        terms = (self.terms,) if isinstance(self.terms, str) else tuple(self.terms)
+        if not all(t in TERMS for t in terms):
+            raise bad_value("terms", self.terms, f"names from {tuple(TERMS)}")
+        object.__setattr__(self, "terms", tuple(sorted(set(terms))))
         if self.basis not in BASES:
             raise bad_value("basis", self.basis, f"one of {sorted(BASES)}")
         if isinstance(self.beam, str):
@@ -108,7 +117,7 @@ class ModelSpec:
     def build(self) -> HubBeamModel:
         """Derive the model (uncached; see :func:`model_for`)."""
         size = np.asarray(self.size) if isinstance(self.size, tuple) else self.size
-        return HubBeamModel.build(self.basis, size, self.beam, self.coupling)
+        return HubBeamModel.build(self.basis, size, self.beam, self.coupling, terms=self.terms)
 
     def label(self) -> str:
         unit = {"nspim": "nodes", "fem": "elements", "amm": "modes"}.get(self.basis, "")
@@ -117,23 +126,25 @@ class ModelSpec:
 
 
 @functools.lru_cache(maxsize=32)
-def _derivation(basis: str, size, length: float, coupling: str) -> HubBeamModel:
-    """One derivation for every beam of this length (the parameters are symbols)."""
+def _derivation(basis: str, size, length: float, coupling: str, terms: tuple = ()) -> HubBeamModel:
+    """One derivation for every beam of this length and these terms (the parameters are symbols)."""
     beam = Beam(length=length, E=1.0, S=1.0, I=1.0, rho=1.0)
-    return ModelSpec(basis, size, beam, coupling).build()
+    return ModelSpec(basis, size, beam, coupling, terms).build()
 
 
 @functools.lru_cache(maxsize=256)
 def _cached_model(spec: ModelSpec) -> HubBeamModel:
-    return _derivation(spec.basis, spec.size, spec.beam.length, spec.coupling).with_beam(spec.beam)
+    terms = tuple(sorted(set(spec.terms) | spec.beam.terms))
+    return _derivation(spec.basis, spec.size, spec.beam.length, spec.coupling, terms).with_beam(spec.beam)
 
 
 def model_for(spec: ModelSpec) -> HubBeamModel:
     """The model of ``spec``: derived at most once in this process for every beam of the same
     length (the beam's other parameters are symbols, :meth:`HubBeamModel.with_beam
-    <symbeam.model.HubBeamModel.with_beam>`), so that the models of a sweep over ``E`` or the
-    hub share one derivation, one DAE per drive and one compiled library (LRU caches of 32
-    derivations and 256 models)."""
+    <symbeam.model.HubBeamModel.with_beam>`), so that the models of a sweep over ``E``, the hub,
+    the tip body, the damping or gravity share one derivation, one DAE per drive and one
+    compiled library (LRU caches of 32 derivations and 256 models; the derivation holds the
+    spec's terms and those its beam's values need)."""
     if not isinstance(spec, ModelSpec):
         raise bad_value("spec", spec, "a symbeam.sweep.ModelSpec")
     return _cached_model(spec)

@@ -142,3 +142,30 @@ def test_library_key_names_the_model():
                 key(HubBeamModel.build("fem", 2)), key(baked), key(baked_stiffer),
                 key(baked, SpinUp(5.0, 15.0))}) == 8
     assert key(a, PrescribedSpin(lambda t: 2 * t)) is None
+
+
+@needs_cc
+def test_one_library_serves_every_tip_body_damping_and_gravity():
+    """The terms' parameters are inputs of the generated C: a library compiled for one payload,
+    damping and gravity runs another (no code generation the second time) and gives what the
+    virtual machine gives (to the integrator's tolerance), with the cells' code (implicit) and the
+    explicit form's."""
+    from symbeam import Beam
+    beam = Beam.named("wu-haug").replace(tip_mass=1.0, tip_inertia=0.2, tip_offset=0.3, bending_damping=5.0,
+                                         axial_damping=1e3, gravity=9.81)
+    other = beam.replace(tip_mass=2.5, tip_inertia=0.05, bending_damping=9.0, gravity=1.6, gravity_angle=0.4)
+    model = HubBeamModel.build("nspim", 5, beam)
+    drive = SineTorque(5.0, 3.0)
+    for solver in ("idas", "cvodes"):
+        runs = []
+        for b in (beam, other):
+            m = model.with_beam(b)
+            vm = simulate(m, drive, t_end=1.0, dt=0.1, progress=False, solver=solver, rtol=1e-8, atol=1e-10)
+            cc = simulate(m, drive, t_end=1.0, dt=0.1, progress=False, solver=solver, compiled=True, rtol=1e-8,
+                          atol=1e-10)
+            # the same equations to round-off (test_compact): the runs to the integrator's tolerance,
+            # its step sequence moved by round-off under gravity's load at t = 0 (1.1e-7 m measured)
+            assert cc.meta["compiled"] and np.abs(cc["tip_uy"] - vm["tip_uy"]).max() < 1e-6
+            assert np.abs(cc["dissipated"] - vm["dissipated"]).max() < 1e-6 * max(vm["dissipated"].max(), 1.0)
+            runs.append(cc)
+        assert runs[1].meta["codegen_s"] == 0.0 and np.abs(runs[1]["tip_uy"] - runs[0]["tip_uy"]).max() > 1e-3

@@ -101,3 +101,63 @@ def test_any_beam_from_the_command_line():
     assert own == Beam(length=6.0, E=7.1e10, S=3e-4, I=1e-7, rho=2700.0, hub_radius=0.5, hub_inertia=2.0)
     assert beam_from(p.parse_args([])) == WU_HAUG
     assert kane.length == 10.0 and kane.EI == pytest.approx(1.4e4) and kane.mass_per_length == pytest.approx(1.2)
+
+
+#: a payload, both dampings and gravity (values of every term's parameters), and others of them
+LOADED = WU_HAUG.replace(tip_mass=2.0, tip_inertia=0.3, tip_offset=0.4, axial_damping=1e3, bending_damping=5.0,
+                         gravity=9.81, gravity_angle=0.3)
+LOADED_OTHER = OTHER.replace(tip_mass=0.7, tip_inertia=0.1, tip_offset=-0.2, axial_damping=3e3, bending_damping=2.0,
+                             gravity=3.7, gravity_angle=-0.5)
+
+
+@pytest.mark.parametrize("basis,coupling", [("nspim", "exact"), ("fem", "full"), ("amm", "first-order")])
+def test_the_terms_parameters_are_symbols_like_the_beams(basis, coupling):
+    """m_t, J_t, d_t, d_eps, d_K, g and the gravity angle are inputs p of one derivation: derived
+    with some values and given others (with_beam), the DAE and its Jacobian are those of a model
+    with the others baked in, to 1e-13; named after the beam's six, in their documented order."""
+    parametric = HubBeamModel.build(basis, SIZES[basis], LOADED, coupling).with_beam(LOADED_OTHER)
+    assert parametric.parameter_names == ("E", "rho", "S", "I", "J_h", "a", "m_t", "J_t", "d_t", "d_eps", "d_K",
+                                          "g", "g_angle")
+    np.testing.assert_array_equal(parametric.parameter_values[6:], [0.7, 0.1, -0.2, 3e3, 2.0, 3.7, -0.5])
+    baked = HubBeamModel.build(basis, SIZES[basis], LOADED_OTHER, coupling, parametric=False)
+    for drive in (SpinUp(9.0, 6.0), SineTorque(20.0, 3.0)):
+        sa, sb = system(parametric, drive), system(baked, drive)
+        fa, fb = sa.function(), sb.function()
+        rng = np.random.default_rng(4)
+        t, x, z = rng.uniform(0, 5), rng.normal(0, 1e-2, sa.n_x), rng.normal(0, 1, sa.n_z)
+        outs_a, outs_b = fa(t, x, z, sa.parameters(parametric, drive), []), fb(t, x, z, sb.parameters(baked, drive), [])
+        assert max(_rel(u, v) for u, v in zip(outs_a, outs_b)) < 1e-13
+        jac = dict(zip(fa.jacobian().name_out(), fa.jacobian()(t, x, z, sa.parameters(parametric, drive), [], *outs_a)))
+        for name, v in zip(fb.jacobian().name_out(), fb.jacobian()(t, x, z, sb.parameters(baked, drive), [], *outs_b)):
+            if not name.endswith("_p"):
+                assert _rel(jac[name], v) < 1e-13, name
+
+
+def test_a_model_without_a_term_refuses_values_that_need_it():
+    bare = HubBeamModel.build("nspim", 4)
+    with pytest.raises(ValueError, match="terms"):
+        bare.with_beam(WU_HAUG.replace(tip_mass=1.0))
+    assert HubBeamModel.build("nspim", 4, terms=("tip",)).with_beam(WU_HAUG.replace(tip_mass=1.0)).parameter_values[6] == 1.0
+    assert bare.with_beam(WU_HAUG.replace(tip_offset=0.5)).parameter_names == bare.parameter_names   # no body: no term
+
+
+def test_a_sweep_of_the_tip_mass_shares_one_derivation(tmp_path):
+    """``symbeam sweep spinup --tip-mass 0:2:1``: one derivation for every point (the tip term
+    from zero mass up), the rows those of direct runs, the tip lagging more with more mass."""
+    import json
+
+    from symbeam.cli import main
+    from symbeam.sweep import cache_stats, clear_model_cache
+    clear_model_cache()
+    out = tmp_path / "tip.json"
+    assert main(["sweep", "spinup", "--basis", "nspim", "--nodes", "5", "--tip-mass", "0:2:1", "--t-end", "4",
+                 "--dt", "0.5", "--json", str(out)]) == 0
+    rows = json.loads(out.read_text())["rows"]
+    assert [r["parameters"]["tip_mass"] for r in rows] == [0.0, 1.0, 2.0] and cache_stats()["builds"] == 1
+    for r in rows:
+        beam = WU_HAUG.replace(tip_mass=r["parameters"]["tip_mass"])
+        ref = simulate(HubBeamModel.build("nspim", 5, beam, terms=("tip",)), SpinUp(4.0, 15.0), t_end=4.0, dt=0.5,
+                       progress=False)
+        assert r["peak_tip_uy"] == np.abs(ref["tip_uy"]).max()
+    peaks = [r["peak_tip_uy"] for r in rows]
+    assert peaks[0] < peaks[1] < peaks[2]

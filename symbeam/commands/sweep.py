@@ -4,7 +4,8 @@
     symbeam sweep spinup --basis nspim --nodes 21 --omega0 2:20:2 --E 20e9,50e9,68.952e9 --json out.json
 
 Each axis is a comma list (``20e9,50e9``) or a range ``start:stop:step`` (``stop`` included);
-the points are their Cartesian product. One row a point: its parameters, the peak tip
+the points are their Cartesian product (the beam's own axes include its tip body, damping and
+gravity: ``--tip-mass 0:4:1``, ``--bending-damping``, ``--gravity 9.81``). One row a point: its parameters, the peak tip
 deflection, the residual amplitude over the case's window (after the manoeuvre), the final hub
 angle, ``ok`` or ``failed`` with the error, and the wall time. A failing point is recorded and
 the sweep goes on; an existing ``--json`` file is resumed (its ``ok`` points are skipped).
@@ -21,7 +22,7 @@ from pathlib import Path
 import numpy as np
 
 from ..bases import BASES
-from ..beam import NAMED_BEAMS, Beam
+from ..beam import NAMED_BEAMS, TERMS, Beam
 from ..energies import COUPLINGS, DEFAULT_COUPLING
 from ..errors import bad_value
 from ..sweep import ModelSpec, model_for, process_pool, sweep
@@ -29,7 +30,10 @@ from ._common import basis_size
 
 #: The axes of each kind of sweep: command-line option -> (parameter, what it moves).
 AXES = {"spinup": {"omega0": "omega0", "ts": "ts"}, "torque": {"tau0": "tau0", "tt": "tt"}}
-BEAM_AXES = {"E": "E", "rho": "rho", "S": "S", "I": "I", "jh": "hub_inertia", "hub_radius": "hub_radius"}
+BEAM_AXES = {"E": "E", "rho": "rho", "S": "S", "I": "I", "jh": "hub_inertia", "hub_radius": "hub_radius",
+             "tip_mass": "tip_mass", "tip_inertia": "tip_inertia", "tip_offset": "tip_offset",
+             "axial_damping": "axial_damping", "bending_damping": "bending_damping", "gravity": "gravity",
+             "gravity_angle": "gravity_angle"}
 DEFAULTS = {"spinup": {"omega0": 4.0, "ts": 15.0}, "torque": {"tau0": 10.0, "tt": 10.0}}
 
 
@@ -52,7 +56,7 @@ def point(spec: ModelSpec, kind: str, t_end: float, dt: float, compiled: bool, *
     from ..drive import SineTorque, SpinUp
     from ..simulate import simulate
     beam = spec.beam.replace(**{BEAM_AXES[k]: v for k, v in params.items() if k in BEAM_AXES})
-    model = model_for(ModelSpec(spec.basis, spec.size, beam, spec.coupling))
+    model = model_for(ModelSpec(spec.basis, spec.size, beam, spec.coupling, spec.terms))
     drive_params = {**DEFAULTS[kind], **{k: v for k, v in params.items() if k in AXES[kind]}}
     drive = SpinUp(**drive_params) if kind == "spinup" else SineTorque(**drive_params)
     res = simulate(model, drive, t_end=t_end, dt=dt, progress=False, compiled=compiled)
@@ -100,7 +104,9 @@ def run(args) -> int:
     if not axes:
         raise bad_value("axes", "none", f"at least one of --{', --'.join(list(AXES[args.kind]) + list(BEAM_AXES))}")
     beam = Beam.named(args.beam) if args.length is None else Beam.named(args.beam).replace(length=args.length)
-    spec = ModelSpec(args.basis, basis_size(args), beam, args.model)
+    # the terms an axis moves are in the one derivation of every point (a tip mass from 0 too)
+    terms = {t for t, fields in TERMS.items() for name in axes if BEAM_AXES.get(name) in fields.values()}
+    spec = ModelSpec(args.basis, basis_size(args), beam, args.model, tuple(terms))
     path = Path(args.json)
     rows = json.loads(path.read_text())["rows"] if path.exists() else []
     done = {tuple(sorted(r["parameters"].items())) for r in rows if r["status"] == "ok"}
