@@ -137,10 +137,19 @@ class HubBeamModel:
         return np.concatenate([[1.0]] + [m.basis.coordinate_scales() for m in self.structure.mounts])
 
     @property
+    def field_blocks(self) -> tuple[tuple[np.ndarray, np.ndarray], ...]:
+        """Each beam's axial and transverse coordinates, as indices into the deformation
+        coordinates ``y = q[1:]``."""
+        s, out = self.structure, []
+        for k, m in enumerate(s.mounts):
+            first = s.first_index(k) - 1
+            out.append((first + np.arange(m.basis.n_axial), first + m.basis.n_axial + np.arange(m.basis.n_transverse)))
+        return tuple(out)
+
+    @property
     def axial_coordinates(self) -> np.ndarray:
         """Indices in ``q`` of every beam's axial coordinates."""
-        s = self.structure
-        return np.concatenate([s.first_index(k) + np.arange(m.basis.n_axial) for k, m in enumerate(s.mounts)])
+        return 1 + np.concatenate([a for a, _ in self.field_blocks])
 
     @property
     def damped(self) -> bool:

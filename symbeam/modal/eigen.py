@@ -143,6 +143,9 @@ class ModalAnalysis:
         Share of each mode's kinetic energy in the transverse field.
     gyroscopic : bool
         False when ``G`` was dropped on request.
+    mounts, blocks : tuple
+        The beams (:class:`~symbeam.structure.Mount`) and their axial and transverse coordinates
+        in ``y`` (:attr:`HubBeamModel.field_blocks <symbeam.model.HubBeamModel.field_blocks>`).
     """
 
     linearisation: Linearisation
@@ -153,6 +156,8 @@ class ModalAnalysis:
     vectors: np.ndarray
     bending_share: np.ndarray
     gyroscopic: bool
+    mounts: tuple = ()
+    blocks: tuple = ()
 
     # ---- spin and units ---------------------------------------------------------------
     @property
@@ -217,17 +222,21 @@ class ModalAnalysis:
         return values[idx[:count]]
 
     # ---- shapes ---------------------------------------------------------------------------
-    def shape(self, mode: int, x, kind: str = "bending") -> tuple[np.ndarray, np.ndarray]:
-        """``(w1(x), w2(x))`` of the ``mode``-th (0-based) mode of ``kind``, complex.
+    def shape(self, mode: int, x, kind: str = "bending", beam: int = 0) -> tuple[np.ndarray, np.ndarray]:
+        """``(w1(x), w2(x))`` of the ``mode``-th (0-based) mode of ``kind``, complex, on the beam
+        of index ``beam`` (0: the first).
 
         Bending modes are real up to the small axial part that the gyroscopic coupling puts
-        in quadrature (imaginary); ``w2`` of bending mode 0 is 1 at the tip.
+        in quadrature (imaginary); ``w2`` of bending mode 0 is 1 at the tip (of the beam that
+        moves most, of several).
         """
         i = self._index(mode, kind)
         x = np.atleast_1d(np.asarray(x, dtype=float))
-        nA = self.steady.n_axial
-        phi = self.vectors[:, i]
-        return self.basis.axial(x) @ phi[:nA], self.basis.transverse(x) @ phi[nA:]
+        if not (isinstance(beam, (int, np.integer)) and 0 <= beam < len(self.blocks)):
+            raise bad_value("beam", beam, f"an index in [0, {len(self.blocks) - 1}]")
+        ia, ib = self.blocks[beam]
+        basis, phi = self.mounts[beam].basis, self.vectors[:, i]
+        return basis.axial(x) @ phi[ia], basis.transverse(x) @ phi[ib]
 
     def initial_state(self, mode: int, amplitude: float, kind: str = "bending") -> tuple[np.ndarray, np.ndarray]:
         """``(q0, qd0)`` of the model: the steady state plus ``amplitude * Re(phi e^{i omega t})`` at ``t = 0``.
@@ -297,19 +306,23 @@ def modal_analysis(model: HubBeamModel, Omega: float | None = None, *, gamma: fl
             omega, growth, phi = _symmetric_eig(lin.M, lin.K)
     order = np.lexsort((growth, omega))
     omega, growth, phi = omega[order], growth[order], phi[:, order]
-    nA = lin.steady.n_axial
-    MA, MB = lin.M[:nA, :nA], lin.M[nA:, nA:]
-    eA = np.real(np.einsum("ij,ik,kj->j", phi[:nA].conj(), MA, phi[:nA]))
-    eB = np.real(np.einsum("ij,ik,kj->j", phi[nA:].conj(), MB, phi[nA:]))
+    blocks, mounts = model.field_blocks, model.structure.mounts
+    ax, tr = (np.concatenate([b[f] for b in blocks]) for f in (0, 1))
+    energy = lambda idx: np.real(np.einsum("ij,ik,kj->j", phi[idx].conj(), lin.M[np.ix_(idx, idx)], phi[idx]))
+    eA, eB = energy(ax), energy(tr)
     share = eB / np.where(eA + eB > 0, eA + eB, 1.0)
-    phi = _normalise(model.basis, phi, nA, share)
+    phi = _normalise(mounts, blocks, phi, share)
     return ModalAnalysis(linearisation=lin, beam=model.beam, basis=model.basis, omega=omega, growth=growth,
-                         vectors=phi, bending_share=share, gyroscopic=bool(gyroscopic))
+                         vectors=phi, bending_share=share, gyroscopic=bool(gyroscopic), mounts=mounts, blocks=blocks)
 
 
-def _normalise(basis: ShapeBasis, phi: np.ndarray, nA: int, share: np.ndarray) -> np.ndarray:
-    x = np.linspace(0.0, basis.length, 401)
-    w1, w2 = basis.axial(x) @ phi[:nA], basis.transverse(x) @ phi[nA:]
+def _normalise(mounts, blocks, phi: np.ndarray, share: np.ndarray) -> np.ndarray:
+    """Each mode divided by its larger field's value where that is largest on any beam."""
+    fields = []
+    for m, (ia, ib) in zip(mounts, blocks):
+        x = np.linspace(0.0, m.basis.length, 401)
+        fields.append((m.basis.axial(x) @ phi[ia], m.basis.transverse(x) @ phi[ib]))
+    w1, w2 = (np.vstack([f[k] for f in fields]) for k in (0, 1))
     out = phi.copy()
     for j in range(phi.shape[1]):
         w = w2[:, j] if share[j] >= BENDING_SHARE else w1[:, j]

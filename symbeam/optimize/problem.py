@@ -94,6 +94,8 @@ class Slew:
     def __post_init__(self):
         if not isinstance(self.model, HubBeamModel):
             raise bad_value("model", self.model, "a HubBeamModel")
+        if len(self.model.structure.mounts) > 1:
+            raise bad_value("model", self.model, "a hub with one beam (the slew's reduction is of one beam's modes)")
         finite_number(self.dtheta, "dtheta", "a finite angle (rad)", positive=False)
         finite_number(self.T_f, "T_f")
         if self.profile not in PROFILES:
