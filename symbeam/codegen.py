@@ -213,7 +213,8 @@ def _layout_header(model: HubBeamModel, drive, gen: GeneratedFunctions, name: st
              *(f" *   p[{i:3d}] = {nm}" for i, nm in enumerate(s.p_names)),
              (" * quad : none (the work of the hub torque is the last state)." if s.work_in_state
               else " * quad : rate of work of the hub torque (W)."),
-             f" * readout(t, x, z, p) -> (q, qd, {', '.join(s.channels)}).",
+             f" * readout(t, x, z, p) -> (q, qd, {', '.join(s.channels)})"
+             + (" (beams: tip_ux, tip_uy, tip_vy of each beam in turn)." if "beams" in s.channels else "."),
              f" * x[{s.n_x}] (state layout):"]
     lines += [f" *   x[{i:3d}] = {nm}" for i, nm in enumerate(s.x_names)]
     if s.n_z:

@@ -168,8 +168,9 @@ class SimulationResult:
         beams = self.beams
         if len(beams) == 1:
             return tip_figure([self], [label], path, title=title)
-        return tip_figure([_BeamView(self, b) for b in beams], [f"{label} beam {k + 1}" for k in range(len(beams))],
-                          path, title=title)
+        mounts = self.meta.get("mounts") or [{}] * len(beams)
+        labels = [f"beam {k + 1}" + (f" ({m['basis']} {m['coupling']})" if m else "") for k, m in enumerate(mounts)]
+        return tip_figure([_BeamView(self, b) for b in beams], labels, path, title=title)
 
     def __repr__(self) -> str:
         return (f"<SimulationResult {self.meta.get('basis')} {len(self.t)} points "

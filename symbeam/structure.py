@@ -61,6 +61,13 @@ class Mount:
         The mount angle ``alpha_k`` (rad) of its undeformed axis from the hub's reference
         line (counter-clockwise). Only gravity sees it: without gravity the beams' equations
         do not depend on where they sit round the hub.
+
+    Examples
+    --------
+    >>> from symbeam import Beam, HermiteFEM
+    >>> m = Mount(Beam.named("wu-haug"), HermiteFEM(4, 8.0), "exact", angle=1.5)
+    >>> m.basis.describe()                     # the exact model's basis: Hermite axial functions
+    'fem: 10 raw DOFs, 8 transverse + 9 axial coordinates, bc clamped-free, Hermite axial'
     """
 
     beam: Beam
@@ -108,6 +115,20 @@ class Structure:
         The hub's ``J_h`` (kg m^2) and the gravity ``g`` (m/s^2) and its direction (rad, see
         :class:`~symbeam.beam.Beam`); by default the first beam's. They are written into every
         mount's beam, so that each beam reads as the structure's.
+
+    Examples
+    --------
+    Three alike beams 120 degrees apart on a hub of 2 kg m^2 (a rotor), the model of them:
+
+    >>> import math
+    >>> from symbeam import Beam, HubBeamModel, NSPIM
+    >>> beam = Beam.named("wu-haug")
+    >>> rotor = Structure(tuple(Mount(beam, NSPIM(5, 8.0), angle=2 * math.pi * k / 3) for k in range(3)),
+    ...                   hub_inertia=2.0)
+    >>> rotor.n, rotor.beams[2].hub_inertia
+    (25, 2.0)
+    >>> HubBeamModel.of(rotor).dofs
+    24
     """
 
     mounts: tuple

@@ -10,9 +10,11 @@ from ..bases import BASES
 from ..beam import NAMED_BEAMS, Beam
 from ..cases import PAPER_SIZES
 from ..energies import COUPLINGS, DEFAULT_COUPLING, PAPER_COUPLING
+from ..equilibrium import static_equilibrium
 from ..errors import Interrupted, SimulationError, bad_value
 from ..model import HubBeamModel
 from ..simulate import SOLVERS, simulate
+from ..structure_file import read_structure
 
 #: The flag that sets each basis's size.
 SIZE_FLAGS = {"nspim": "nodes", "fem": "elements", "amm": "modes"}
@@ -81,10 +83,24 @@ def keep_partial(err: BaseException, outputs: dict, writers_of) -> None:
     err.written = write_all(outputs, writers_of(partial))
 
 
+#: The options of a beam's terms (a tip body, damping, gravity): option -> (Beam field, help).
+TERM_OPTIONS = {"tip_mass": ("tip_mass", "mass m_t of a rigid body at the tip, kg"),
+                "tip_inertia": ("tip_inertia", "its rotary inertia J_t about its centre, kg m^2"),
+                "tip_offset": ("tip_offset", "distance d_t of its centre beyond the tip along the end tangent, m"),
+                "axial_damping": ("axial_damping", "Kelvin-Voigt damping d_eps of the axial strain, N s"),
+                "bending_damping": ("bending_damping", "Kelvin-Voigt damping d_K of the curvature, N m^2 s "
+                                                       "(a bending mode gets zeta = d_K omega / (2 E I))"),
+                "gravity": ("gravity", "gravity g in the plane of motion, m/s^2 (along -Y: the hub angle 0 "
+                                       "is horizontal)"),
+                "gravity_angle": ("gravity_angle", "direction of gravity, rad counter-clockwise from -Y")}
+
+
 def add_beam_arguments(p: argparse.ArgumentParser, default: str | None = "wu-haug",
                        title: str = "beam (Wu & Haug by default") -> argparse._ArgumentGroup:
     """``--beam NAME`` and ``--length --rho --S --I --E --jh --hub-radius``, each overriding the
-    named beam (``default``; ``None``: the beam of the command's case)."""
+    named beam (``default``; ``None``: the beam of the command's case), and the terms' options
+    (:data:`TERM_OPTIONS`: ``--tip-mass --tip-inertia --tip-offset --axial-damping
+    --bending-damping --gravity --gravity-angle``)."""
     b = p.add_argument_group(f"{title}; each option overrides the named beam; --length and the mesh are "
                              "structural, the rest are parameters of one derivation)")
     b.add_argument("--beam", default=default, choices=sorted(NAMED_BEAMS),
@@ -96,7 +112,18 @@ def add_beam_arguments(p: argparse.ArgumentParser, default: str | None = "wu-hau
     b.add_argument("--E", type=float, help="Young's modulus in Pa")
     b.add_argument("--jh", "--hub-inertia", dest="jh", type=float, help="hub inertia J_h in kg m^2")
     b.add_argument("--hub-radius", type=float, help="hub radius a in m")
+    for option, (_, text) in TERM_OPTIONS.items():
+        b.add_argument(f"--{option.replace('_', '-')}", dest=option, type=float, metavar="G" if option == "gravity" else None,
+                       help=text)
     return b
+
+
+def add_structure_arguments(p: argparse.ArgumentParser) -> None:
+    """``--structure FILE.toml``: several beams on the hub (:mod:`symbeam.structure_file`)."""
+    p.add_argument("--structure", metavar="FILE.toml",
+                   help="several beams on the hub from a TOML file ([hub] inertia; a [[beam]] table a beam: angle, "
+                        "radius, length, rho, S, I, E, basis, nodes/elements/modes, model, tip_mass, tip_inertia, "
+                        "tip_offset, axial_damping, bending_damping); what a table leaves out is the command line's")
 
 
 def add_simulation_arguments(p: argparse.ArgumentParser) -> None:
@@ -109,6 +136,7 @@ def add_simulation_arguments(p: argparse.ArgumentParser) -> None:
     g.add_argument("--model", default=DEFAULT_COUPLING, choices=COUPLINGS,
                    help=f"model of the hierarchy (default {DEFAULT_COUPLING}; the paper's: {PAPER_COUPLING})")
     add_beam_arguments(p)
+    add_structure_arguments(p)
     s = p.add_argument_group("integration")
     s.add_argument("--t-end", type=float, default=20.0, help="end time in s (default 20)")
     s.add_argument("--dt", type=float, default=0.01, help="output step in s (default 0.01)")
@@ -118,6 +146,9 @@ def add_simulation_arguments(p: argparse.ArgumentParser) -> None:
                    help="absolute tolerance in m of beam displacement, m/s for rates (default 1e-8)")
     s.add_argument("--compiled", action="store_true",
                    help="run on the equations generated as C and compiled (cached; see symbeam codegen)")
+    s.add_argument("--start", choices=("rest", "static"), default="rest",
+                   help="rest: the undeformed beam at rest (gravity applied at t = 0; the default); static: "
+                        "at rest in static equilibrium under gravity (the sagged start), the hub held at its angle")
     o = p.add_argument_group("output")
     o.add_argument("--json", metavar="PATH", help="write the time series as JSON")
     o.add_argument("--csv", metavar="PATH", help="write the scalar channels as CSV")
@@ -141,21 +172,36 @@ def beam_from(args, base: Beam | None = None) -> Beam:
     """The named beam (``--beam``, or ``base`` when none is named) with the given options
     overriding it."""
     options = (("length", "length"), ("rho", "rho"), ("S", "S"), ("I", "I"), ("E", "E"), ("hub_inertia", "jh"),
-               ("hub_radius", "hub_radius"))
+               ("hub_radius", "hub_radius"), *((field, option) for option, (field, _) in TERM_OPTIONS.items()))
     changes = {field: getattr(args, opt) for field, opt in options if getattr(args, opt, None) is not None}
     name = getattr(args, "beam", None)
     beam = Beam.named(name) if name is not None or base is None else base
     return beam.replace(**changes)
 
 
+def model_from(args, base: Beam | None = None) -> HubBeamModel:
+    """The model the arguments ask for: one beam (``--basis``, its size, the beam options and
+    ``--model``), or the structure of ``--structure FILE.toml`` with them as its defaults."""
+    beam = beam_from(args, base)
+    if getattr(args, "structure", None):
+        return HubBeamModel.of(read_structure(args.structure, beam, args.basis, basis_size(args), args.model))
+    return HubBeamModel.build(args.basis, basis_size(args), beam, args.model)
+
+
 def run_and_report(args, drive, window: tuple[float, float]) -> int:
     """Derive, simulate, print a summary and write the requested files (the part computed
     when the run fails or is interrupted, marked as partial)."""
     outputs = output_paths(args, {"json": (), "csv": (), "npz": (), "plot": plot_suffixes()})
-    model = HubBeamModel.build(args.basis, basis_size(args), beam_from(args), args.model)
+    model = model_from(args)
+    q0 = None
+    if getattr(args, "start", "rest") == "static":
+        if not model.layout.gravity:
+            raise bad_value("--start", "static", "rest without gravity (--gravity G): at rest the undeformed "
+                                                 "beam is in equilibrium already")
+        q0, _ = static_equilibrium(model, theta=getattr(drive, "theta0", 0.0))
     try:
         res = simulate(model, drive, t_end=args.t_end, dt=args.dt, solver=args.solver, rtol=args.rtol,
-                       atol=args.atol, progress=False if args.quiet else None,
+                       atol=args.atol, progress=False if args.quiet else None, q0=q0,
                        compiled=getattr(args, "compiled", False), chunks=CHUNKS)
     except (SimulationError, Interrupted) as err:
         keep_partial(err, outputs, _writers)
@@ -170,6 +216,10 @@ def run_and_report(args, drive, window: tuple[float, float]) -> int:
             ("final tip u_x (m)", f"{res['tip_ux'][-1]:.6e}"),
             ("final tip u_y (m)", f"{res['tip_uy'][-1]:.6e}"),
             ("max |tip u_y| (m)", f"{abs(res['tip_uy']).max():.6e}")]
+    beams = res.beams
+    if len(beams) > 1:                   # each beam's tip, in its own frame
+        rows += [(f"beam {k + 1}: final tip u_y / max |u_y| (m)", f"{b['tip_uy'][-1]:.6e} / {abs(b['tip_uy']).max():.6e}")
+                 for k, b in enumerate(beams)]
     if inside:
         rows.append((f"tip u_y amplitude {t0:g}-{t1:g} s (m)", f"{res.amplitude('tip_uy', t0, t1):.6e}"))
     width = max(len(k) for k, _ in rows)

@@ -21,8 +21,7 @@ from ..codegen import FORMS, compile_library, find_compiler, functions, write_so
 from ..energies import COUPLINGS, DEFAULT_COUPLING, PAPER_COUPLING
 from ..dae import compactable, system
 from ..errors import bad_value
-from ..model import HubBeamModel
-from ._common import add_beam_arguments, basis_size, beam_from, output_path
+from ._common import add_beam_arguments, add_structure_arguments, basis_size, model_from, output_path
 
 
 def add_parser(subparsers) -> argparse.ArgumentParser:
@@ -45,6 +44,7 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
                    help="output directory; its last part names the files (generated/nspim21 -> nspim21_dae.c)")
     p.add_argument("--compile", action="store_true", help="also compile DIR/<name>.so with the system C compiler")
     add_beam_arguments(p, default=None, title="beam (the case's by default")
+    add_structure_arguments(p)
     p.set_defaults(func=run)
     return p
 
@@ -56,7 +56,7 @@ def run(args: argparse.Namespace) -> int:
         raise bad_value("--out", str(args.out), "a folder to write the sources into (its last part names them)")
     output_path("--out", args.out / "x.c" if args.out.is_dir() else args.out)
     start = time.perf_counter()
-    model = HubBeamModel.build(args.basis, size, beam_from(args, case.beam), args.model)
+    model = model_from(args, case.beam)
     # the implicit form from the equations assembled from cells (compact code), as compiled=True
     cells = compactable(model, args.form)
     gen = functions(model, case.drive, args.form, system(model, case.drive, args.form, compact=cells))

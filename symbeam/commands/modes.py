@@ -142,6 +142,9 @@ def run(args: argparse.Namespace) -> int:
     outputs = output_paths(args, {"json": (), "plot": plot_suffixes()})
     spec = spec_from(args)
     gamma = parse_gamma(args.gamma)
+    if spec.beam.gravity and np.any(gamma != 0):
+        raise bad_value("--gamma", args.gamma, "0 with --gravity (gravity turns in the hub's frame: a spinning hub has "
+                                               "no steady state; at rest the modes are those about the sagged beam)")
     try:
         with _executor(args) as executor:
             diagram = campbell(spec, gamma, args.modes, gyroscopic=not args.no_gyroscopic, executor=executor)
