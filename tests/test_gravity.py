@@ -72,6 +72,25 @@ def test_gravity_along_the_axis_stretches_or_shortens_the_beam(coupling):
     assert ux == pytest.approx(-ref, rel=1e-6) and abs(uy) < 1e-12
 
 
+@pytest.mark.parametrize("basis,size,tol", [("fem", 10, 5e-5), ("nspim", 41, 1.2e-3), ("amm", 5, 4e-5)])
+def test_a_hanging_beam_is_stiffened_by_the_weight_below_it(basis, size, tol):
+    """Gravity along the beam's axis (turned by pi/2: the beam hangs from the hub): the tension
+    ``rho S g (L - x)`` of the weight below raises the bending frequencies, those of
+    ``w'''' - (c (1 - xi) w')' = omega_bar^2 w``, ``c = rho S g L^3 / EI = 1.79`` (Chebyshev
+    collocation, independent of every basis: +10.8 % on the first mode); every model with the
+    foreshortening or exact kinematics gets it on the first two modes (FEM 10: 8e-7 and 3.2e-5), the
+    zero model misses it as it misses the centrifugal stiffening."""
+    from symbeam.modal import modal_analysis, reference_frequencies
+    beam = WU_HAUG.replace(gravity=9.81, gravity_angle=math.pi / 2)
+    c = beam.mass_per_length * beam.gravity * beam.length**3 / beam.EI
+    ref = reference_frequencies(math.sqrt(c / 1e8), 1e8, 2, inplane=False)     # the tension c (1 - xi)
+    for coupling in ("exact", "full", "first-order"):
+        w = modal_analysis(HubBeamModel.build(basis, size, beam, coupling), Omega=0.0).frequencies(2)
+        assert np.all(np.abs(w / ref - 1) < tol), (coupling, w / ref - 1)
+    zero = modal_analysis(HubBeamModel.build(basis, size, beam, "zero"), Omega=0.0).frequencies(1)[0]
+    assert zero < 0.92 * ref[0] and ref[0] > 1.1 * 3.5160
+
+
 def test_a_large_sag_is_that_of_a_chain_of_rigid_links():
     """A soft cantilever (``rho S g L^3 / EI = 4``, linear theory: a tip 1.27 L down) with a payload
     of half its mass 0.1 L beyond the tip: the exact model's tip against the chain of 800 rigid
@@ -119,3 +138,26 @@ def test_gravity_works_on_the_energy_balance_of_a_torque_driven_hub(coupling):
 def test_a_spinning_hub_under_gravity_has_no_steady_state():
     with pytest.raises(ValueError, match="Omega"):
         steady_state(HubBeamModel.build("nspim", 5, STIFF), 2.0)
+
+
+def test_a_stiff_arm_on_a_free_hub_swings_down_as_a_rigid_pendulum():
+    """A stiff arm (E x 100, damped) with a payload on a free hub of radius 0.5 m, let go from its
+    sagged start: the hub falls as the rigid pendulum ``J theta'' = -g M cos(theta)`` with
+    ``M = rho S L (a + L/2) + m_t (a + L + d_t)`` and ``J = J_h + rho S ((a + L)^3 - a^3)/3 +
+    m_t (a + L + d_t)^2 + J_t`` (the hub radius is 5 % of M and 6 % of J), within 1e-2 of its angle
+    (4.2e-3 measured: the arm's sag and vibration)."""
+    from scipy.integrate import solve_ivp
+
+    from symbeam import AppliedTorque
+    beam = WU_HAUG.replace(E=WU_HAUG.E * 100, bending_damping=200.0, gravity=9.81, hub_radius=0.5, hub_inertia=2.0,
+                           tip_mass=1.0, tip_offset=0.2, tip_inertia=0.1)
+    a, L, arm = beam.hub_radius, beam.length, beam.hub_radius + beam.length + beam.tip_offset
+    M = beam.mass_per_length * L * (a + L / 2) + beam.tip_mass * arm
+    J = beam.hub_inertia + beam.beam_inertia + beam.tip_mass * arm**2 + beam.tip_inertia
+    t = np.linspace(0.0, 1.5, 16)
+    rigid = solve_ivp(lambda _, y: [y[1], -beam.gravity * M * math.cos(y[0]) / J], (0, 1.5), [0.0, 0.0], t_eval=t,
+                      rtol=1e-12, atol=1e-12).y[0]
+    model = HubBeamModel.build("nspim", 5, beam)
+    res = simulate(model, AppliedTorque(0.0), t=t, q0=static_equilibrium(model)[0], rtol=1e-8, atol=1e-10,
+                   progress=False)
+    assert np.abs(res["theta"] - rigid).max() < 1e-2 * np.abs(rigid).max() and rigid[-1] < -1.0

@@ -51,13 +51,14 @@ def test_one_beam_at_any_mount_angle_is_todays_model(basis, size, coupling):
 
 
 def test_beams_on_a_prescribed_hub_are_each_their_own_model():
-    """Two different beams (NS-PIM 7 on the exact model with a payload, FEM 3 on the full model,
-    other parameters, hub radius and mount angle): under a prescribed spin each beam's equations
-    are those of its own single-beam model (to 1e-12), the hub torque the sum of theirs, and the
-    runs follow each single beam's to the integrator's tolerance."""
+    """Two different beams (NS-PIM 7 with a payload, FEM 3 with other parameters, hub radius and
+    mount angle, both on the full model: each beam's running foreshortening integrals start at
+    its own root): under a prescribed spin each beam's equations are those of its own
+    single-beam model (to 1e-12), the hub torque the sum of theirs, and the runs follow each
+    single beam's to the integrator's tolerance."""
     b1 = WU_HAUG.replace(tip_mass=1.0, tip_inertia=0.1)
     b2 = WU_HAUG.replace(E=5e10, rho=2500.0, hub_radius=0.4, bending_damping=2.0)
-    m1, m2 = Mount(b1, make_basis("nspim", 7, 8.0), "exact"), Mount(b2, make_basis("fem", 3, 8.0), "full", 2.1)
+    m1, m2 = Mount(b1, make_basis("nspim", 7, 8.0), "full"), Mount(b2, make_basis("fem", 3, 8.0), "full", 2.1)
     both = HubBeamModel.of(Structure((m1, m2), hub_inertia=3.0))
     s1, s2 = (HubBeamModel.of(Structure((m,), hub_inertia=3.0)) for m in (m1, m2))
     rng = np.random.default_rng(4)
@@ -111,6 +112,30 @@ def test_gravity_on_opposite_beams_balances_the_hub():
     assert np.all(alone["theta"][1:] < 0)
 
 
+def test_two_sagged_beams_stay_at_rest_on_a_held_hub():
+    """Two beams on the full model (each with its running foreshortening integrals from its own
+    root) started in their static equilibrium under gravity, the hub held: the start's algebraic
+    variables (the accelerations and the running sums of the deformed beams) satisfy the DAE's
+    equations, and the beams stay at rest (1e-8 m over 1 s)."""
+    from symbeam import PrescribedSpin, static_equilibrium
+    beam = WU_HAUG.replace(E=WU_HAUG.E * 100, gravity=9.81, bending_damping=50.0)
+    mounts = (Mount(beam, make_basis("nspim", 6, 8.0), "full"), Mount(beam.replace(tip_mass=0.5),
+                                                                      make_basis("nspim", 5, 8.0), "full", 2.5))
+    model = HubBeamModel.of(Structure(mounts))
+    q0, _ = static_equilibrium(model)
+    from symbeam.dae import system
+    from symbeam.start import initial_algebraic
+    hold = PrescribedSpin(0.0)
+    s = system(model, hold)
+    P = s.parameters(model, hold)
+    z0 = initial_algebraic(model, s, q0, 0 * q0, 0.0, P)          # the accelerations and the running sums
+    alg = np.array(s.function()(0.0, s.initial_state(q0, 0 * q0), z0, P, [])[1]).ravel() * model.stiffness_scale
+    assert np.abs(alg).max() < 1e-9 * np.abs(z0).max()          # (the DAE divides them by its stiffness scale)
+    res = simulate(model, hold, t_end=1.0, dt=0.1, q0=q0, rtol=1e-9, atol=1e-11, progress=False)
+    for k in (1, 2):
+        assert np.abs(res[f"tip_uy[{k}]"] - res[f"tip_uy[{k}]"][0]).max() < 1e-8 and abs(res[f"tip_uy[{k}]"][0]) > 1e-3
+
+
 def test_alike_beams_on_a_held_hub_have_the_single_beams_frequencies_twice():
     """Held at rest, two alike beams vibrate each as one: every frequency of the single beam
     twice (a symmetric and an antisymmetric mode), to 1e-10."""
@@ -132,7 +157,9 @@ def test_a_structure_names_what_is_wrong():
     with pytest.raises(ValueError, match="coupling"):
         Mount(beam, basis, "second-order")
     model = HubBeamModel.of(Structure((Mount(beam, basis), Mount(beam, make_basis("nspim", 5, 8.0), angle=1.0))))
-    assert model.parameter_names[:7] == ("E[1]", "rho[1]", "S[1]", "I[1]", "J_h", "a[1]", "E[2]")
+    names = model.parameter_names
+    assert names[:7] == ("E[1]", "rho[1]", "S[1]", "I[1]", "J_h", "a[1]", "E[2]")
+    assert len(set(names)) == len(names) and names.count("J_h") == 1
     with pytest.raises(ValueError, match="one beam"):
         from symbeam.optimize import Slew
         Slew(model, 1.0, 5.0)
