@@ -1,5 +1,5 @@
 """What several beams on one hub cost, run by hand: a hub with one beam against the same hub with
-two (at 0 and pi), bare and with a payload, structural damping and gravity on each beam.
+two (at 0 and pi), bare and with a payload and structural damping on each beam.
 
 Two drives, 0-``--t-end`` s, output every 0.01 s: the paper's spin-up to 4 rad/s (prescribed:
 the beams do not interact, and two alike beams take exactly one beam's steps, so the time
@@ -10,7 +10,10 @@ derivation time, simulate time on the CasADi virtual machine and on generated C 
 compile time (an empty cache), the lines of the generated C, IDAS's steps, residual
 evaluations (Newton iterations) and Jacobian updates, and the time a residual evaluation takes
 (everything over the evaluations); then the ratios of two beams to twice one beam. Prints a
-table and writes ``benchmarks/results_structures.json``.
+table and writes ``benchmarks/results_structures.json``. (Gravity is left out: with it two beams on
+opposite sides are another problem than one, the one pointing up a column near its buckling
+load as the hub turns, with 60 times the error-test failures; not a measure of what the
+equations cost.)
 
     python benchmarks/structures.py                          # NS-PIM 21 and FEM 10, exact model
     python benchmarks/structures.py --sizes nspim:81 --t-end 5 --repeats 3
@@ -37,7 +40,7 @@ from symbeam.structure import Mount, Structure
 
 HERE = Path(__file__).resolve().parent
 WU_HAUG = Beam.named("wu-haug")
-LOADED = WU_HAUG.replace(tip_mass=0.5, tip_inertia=0.05, bending_damping=5.0, axial_damping=1e3, gravity=9.81)
+LOADED = WU_HAUG.replace(tip_mass=0.5, tip_inertia=0.05, bending_damping=5.0, axial_damping=1e3)
 
 
 def structures(basis: str, size: int, coupling: str):
@@ -46,7 +49,7 @@ def structures(basis: str, size: int, coupling: str):
         mounts = tuple(Mount(beam, make_basis(basis, size, 8.0), coupling, k * math.pi) for k in range(n))
         return HubBeamModel.of(Structure(mounts))
     return [("1 beam", hub(WU_HAUG, 1)), ("2 beams", hub(WU_HAUG, 2)),
-            ("1 beam, payload, damping, gravity", hub(LOADED, 1)), ("2 beams, payload, damping, gravity", hub(LOADED, 2))]
+            ("1 beam, payload, damping", hub(LOADED, 1)), ("2 beams, payload, damping", hub(LOADED, 2))]
 
 
 def lines_of_c(model, drive) -> int:

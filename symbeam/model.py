@@ -201,8 +201,9 @@ class HubBeamModel:
                 raise bad_value("beam.length", a.length, f"{b.length} (the length is structural: "
                                 "another length needs another model)")
         if not self.layout.covers(structure):
-            raise bad_value("beam", beam, f"a beam without terms this model lacks (it has {self.layout.terms}, "
-                            f"gravity {self.layout.gravity}): derive a model with them (terms=...)")
+            have = ", ".join(self.layout_terms) or "none"
+            raise bad_value("beam", beam, f"values this model's terms hold (it has: {have}); derive a model with the "
+                            "others too (terms=('tip', 'damping', 'gravity'))")
         other = copy.copy(self)
         other.structure = structure
         other.beam = beam

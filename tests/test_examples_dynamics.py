@@ -6,6 +6,7 @@ import importlib.util
 import json
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from symbeam.cli import main as cli
@@ -107,3 +108,32 @@ def test_every_command_takes_any_beam(tmp_path):
     rigid = 3.0 + Beam.named("kane").beam_inertia                 # J_h + rho S L^3 / 3 of the Kane beam
     assert data["final_angle"] == pytest.approx(0.5, abs=1e-3) and data["baseline_tau0"] == pytest.approx(
         0.5 * 2 * math.pi * rigid / 6.0**2, rel=1e-2)
+
+
+def test_payload_slew_example(tmp_path):
+    """The payload slows the slew as the rigid estimate says (1e-3), the damped arm's vibration
+    decays while the undamped one's does not, and the damping takes energy."""
+    rows = load("payload_slew").main(["--nodes", "7", "--t-end", "13", "--out", str(tmp_path)])
+    bare, payload, damped = rows
+    assert all(abs(r["final_theta"] / r["rigid_theta"] - 1) < 1e-3 for r in rows)
+    assert payload["final_theta"] < 0.5 * bare["final_theta"]
+    assert damped["amplitude_last_s"] < 0.5 * damped["amplitude_first_s"] and damped["dissipated_J"] > 0
+    assert payload["amplitude_last_s"] > 0.8 * payload["amplitude_first_s"] and payload["dissipated_J"] == 0
+    assert (tmp_path / "payload_slew.png").stat().st_size > 10_000
+
+
+def test_two_beam_hub_example(tmp_path):
+    """The structure the example writes as TOML reads back as the one it ran; the two rigid arms
+    balance about the axis; the energy balance holds; each beam sags its own way."""
+    from symbeam import Beam
+    from symbeam.structure_file import read_structure
+    out = load("two_beam_hub").main(["--nodes", "7", "--elements", "3", "--t-end", "1", "--out", str(tmp_path)])
+    res, structure = out["result"], out["structure"]
+    back = read_structure(tmp_path / "two_beams.toml", Beam.named("kane"), "nspim", 7, "exact")
+    assert [b.replace(gravity=0.0) for b in back.beams] == [b.replace(gravity=0.0) for b in structure.beams]
+    assert [m.angle for m in back.mounts] == [m.angle for m in structure.mounts]
+    assert out["moments"][0] == pytest.approx(out["moments"][1], rel=1e-12)
+    balance = res["kinetic"] + res["strain"] + res["potential"] + res["dissipated"] - res["work"]
+    assert np.ptp(balance) < 1e-5 * np.ptp(res["potential"])
+    assert res["tip_uy[1]"][0] < 0 < res["tip_uy[2]"][0]
+    assert len(json.loads((tmp_path / "two_beam_hub.json").read_text())["beams"]) == 2

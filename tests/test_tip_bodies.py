@@ -136,3 +136,16 @@ def test_a_tip_mass_makes_the_tip_lag_more_in_a_spin_up():
     late = runs[0].t >= 2.0
     assert np.all(runs[1]["tip_uy"][late] < 1.3 * runs[0]["tip_uy"][late]) and np.all(runs[0]["tip_uy"][1:] < 0)
     assert np.all(runs[1]["torque"][late] > runs[0]["torque"][late])
+
+
+def test_the_small_slope_models_turn_an_offset_body_with_their_own_tangent():
+    """Spinning (gamma = 6) with a payload 1 m beyond the tip: the first two frequencies of the
+    full and first-order models, whose end tangent is ``(1 - w2'^2 / 2, w2')``, are the exact
+    model's (``p'(L) / |p'(L)|``) within 2e-4 (1.7e-4 measured). With ``(1, w2')`` the body would
+    move outwards as the end turns, a spurious softening: they would be 48 % low (measured)."""
+    beam = WU_HAUG.replace(tip_mass=0.5 * WU_HAUG.mass_per_length * WU_HAUG.length, tip_offset=1.0,
+                           tip_inertia=0.05)
+    w = {c: modal_analysis(HubBeamModel.build("fem", 8, beam, c), gamma=6.0).frequencies(2)
+         for c in ("exact", "full", "first-order")}
+    for coupling in ("full", "first-order"):
+        assert np.all(np.abs(w[coupling] / w["exact"] - 1) < 2e-4), (coupling, w[coupling] / w["exact"] - 1)
