@@ -27,6 +27,7 @@ from .cell_data import alike
 from .compact import COMPACT_COUPLINGS, Stages, compact_equations
 from .gathers import gathering, run_shift
 from .errors import bad_value
+from .explicit import solved_explicit
 from .model import HubBeamModel
 from .ordering import banded_order
 
@@ -209,6 +210,9 @@ def build_dae(model: HubBeamModel, drive, form: str = "implicit", running_sums: 
     kind = getattr(drive, "kind", None)
     if kind not in ("prescribed", "torque"):
         raise bad_value("drive", drive, "a drive from symbeam.drive (PrescribedSpin, SpinUp, AppliedTorque, SineTorque)")
+    if form == "explicit" and compact and compactable(model, form):   # solved from the implicit form
+        implicit = build_dae(model, drive, "implicit", running_sums, True)
+        return dataclasses.replace(implicit, form=form, **solved_explicit(implicit))
     n, eom, outputs = model.n, model.equations, model.output_function
     labels = (("theta",) + eom.labels[1:] + tuple("d" + s for s in eom.labels[1:]) if kind == "prescribed"
               else eom.labels + tuple("d" + s for s in eom.labels))
@@ -363,8 +367,8 @@ def _assembled(dae: dict, ce, CO, CI, read: list, qqp, scaling, spent: list, nam
 
 def compactable(model: HubBeamModel, form: str = "implicit", running_sums: bool = True) -> bool:
     """Whether :func:`build_dae` can assemble this DAE from cells (``compact=True``)."""
-    return (form == "implicit" and model.parametric and model.coupling in COMPACT_COUPLINGS
-            and (model.equations.chained is None or running_sums) and alike(model.structure.mounts))
+    return (model.parametric and model.coupling in COMPACT_COUPLINGS and alike(model.structure.mounts)
+            and (model.equations.chained is None or form == "implicit" and running_sums))
 
 
 def _chained_equations(eom, q, qd, qdd, a, u, pm, skip: int, X):
