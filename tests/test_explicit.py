@@ -76,3 +76,33 @@ def test_explicit_jacobian_against_finite_differences(basis, size, drive):
         h = 1e-4 * abs(P[k]) if P[k] else 1e-3      # t_shift (s) and the hub radius a (m) are 0
         col = central(lambda s: F(t, x, P + s * e), 0.0, h)
         assert np.abs(col - Jp[:, k]).max() <= 1e-6 * max(np.abs(col).max(), np.abs(Jp[:, k]).max(), 1e-9), name
+
+
+def test_the_solved_explicit_form_carries_the_terms_and_several_beams():
+    """Two damped beams with a payload on one hub under gravity: the explicit form solved from the
+    cells' implicit one (the energy the damping took among its states) is the flat explicit
+    form, and its Jacobian (the energy's row included) that of central differences of F."""
+    from symbeam import Beam, Mount, Structure
+    from symbeam.bases import make_basis
+    beam = Beam.named("wu-haug").replace(tip_mass=0.5, tip_inertia=0.1, bending_damping=5.0, axial_damping=1e3,
+                                         gravity=9.81)
+    model = HubBeamModel.of(Structure((Mount(beam, make_basis("nspim", 5, 8.0)),
+                                       Mount(beam.replace(tip_mass=0.2), make_basis("nspim", 6, 8.0), angle=2.0))))
+    d = DRIVES["torque"]
+    compact, flat = system(model, d, "explicit", compact=True), system(model, d, "explicit")
+    assert compact.x_names == flat.x_names and compact.x_names[-1] == "dissipated"
+    gc, gf = functions(model, d, "explicit", compact), functions(model, d, "explicit", flat)
+    rng = np.random.default_rng(7)
+    P = compact.parameters(model, d)
+    t, x = 2.1, _state(compact, rng)
+    for c, f in zip(gc.dae(t, x, [], P, []), gf.dae(t, x, [], P, [])):
+        c, f = np.asarray(c).ravel(), np.asarray(f).ravel()
+        if f.size:
+            assert np.abs(c - f).max() <= 1e-11 * np.abs(f).max()
+    F = lambda x: np.asarray(gc.dae(t, x, [], P, [])[0]).ravel()
+    Jx = np.array(dict(zip(gc.jac.name_out(), gc.jac(t, x, [], P, [], *gc.dae(t, x, [], P, []))))["jac_ode_x"])
+    for j in range(compact.n_x):
+        e = np.zeros(compact.n_x)
+        e[j] = 1e-5 * compact.x_scale.max() / compact.x_scale[j]
+        col = (4 * (F(x + e) - F(x - e)) / 2 - (F(x + 2 * e) - F(x - 2 * e)) / 4) / 3 / e[j]
+        assert np.abs(col - Jx[:, j]).max() <= 1e-6 * max(np.abs(Jx).max(), 1.0), j
