@@ -4,9 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from .dae import READOUT
 from .evaluation import evaluate_columns
-from .result import SimulationResult
+from .result import SimulationResult, beam_channels
 
 
 def collect(model, sys_dae, readout, grid, X, Z, W, solver, rtol, atol, P) -> SimulationResult:
@@ -14,13 +13,18 @@ def collect(model, sys_dae, readout, grid, X, Z, W, solver, rtol, atol, P) -> Si
     N = len(grid)
     X, Z = np.array(X), np.array(Z).reshape(N, sys_dae.n_z)
     q, qd, *channels = evaluate_columns(readout, grid, X, Z, np.tile(P, (N, 1)), cache=sys_dae.cache)
-    named = dict(zip(READOUT, (c.ravel() for c in channels)))
-    qdd = accelerations(model, sys_dae, grid, X, Z, P)
+    named = dict(zip(sys_dae.channels, channels))
+    beams = named.pop("beams", None)            # several beams: each one's tip, in its own frame
+    named = {k: v.ravel() for k, v in named.items()}
     named = {"theta": q[:, 0], "omega": qd[:, 0], "torque": named.pop("torque"), **named,
-             "work": np.asarray(W, dtype=float)}
+             "work": np.asarray(W, dtype=float), **beam_channels(beams)}
     meta = {"basis": model.basis.name, "dofs": model.dofs, "raw_dofs": model.basis.raw_dofs,
             "coupling": model.coupling, "solver": solver, "rtol": rtol, "atol": atol,
             "derive_s": model.derive_s, "labels": list(model.eom.labels)}
+    if beams is not None:
+        meta["mounts"] = [{"basis": m.basis.name, "dofs": m.n, "coupling": m.coupling, "angle": m.angle}
+                          for m in model.structure.mounts]
+    qdd = accelerations(model, sys_dae, grid, X, Z, P)
     return SimulationResult(t=grid, q=q, qd=qd, qdd=qdd, channels=named, meta=meta)
 
 

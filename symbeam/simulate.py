@@ -34,7 +34,7 @@ from .dae import READOUT, SystemDAE, build_dae, system  # noqa: F401 (READOUT, b
 from .errors import Interrupted, SimulationError, bad_value, is_interrupt, watch_interrupts
 from .checks import check_drive, check_tolerances, time_grid, validity_notes
 from .evaluation import evaluate
-from .model import HubBeamModel, acceleration_roundoff
+from .model import HubBeamModel
 from .start import initial_algebraic
 from .readout import collect
 from .result import SimulationResult
@@ -206,6 +206,15 @@ def simulate(model: HubBeamModel, drive, t_end: float = 20.0, dt: float = 0.01, 
     if solver == "idas":
         opts["suppress_algebraic"] = True
         opts["abstolv"] = list(absolute_tolerances(model, sys_dae, atol))
+        if model.layout.gravity and z0 is not None:
+            # gravity loads the structure at once at t = 0 (a sagged start: its hub): IDAS's own
+            # first step is then too long at tight tolerances (the error test fails down to
+            # 1e-11 s); a thousandth of the time the start's largest acceleration takes to move by atol
+            n_a = model.n - 1 if sys_dae.kind == "prescribed" else model.n
+            accelerations = np.arange(sys_dae.n_z) if sys_dae.z_order is None else sys_dae.z_order
+            a0 = float(np.abs(z0[accelerations < n_a]).max(initial=0.0))
+            if a0 > 0:
+                opts["step0"] = min(1e-3 * math.sqrt(2 * atol / a0), 1e-3 * (grid[1] - grid[0]))
     else:
         opts["abstol"] = atol / sys_dae.x_scale.max()      # CVODES takes one: the strictest
     opts.update(options or {} if solver != "radau" else {})
@@ -268,13 +277,13 @@ def absolute_tolerances(model: HubBeamModel, sys_dae: SystemDAE, atol: float) ->
     # (the exact model, whose u1 carries the foreshortening, excites them: 3235 instead of
     # 9880 steps for FEM 10 at 4 rad/s, the tip as accurate; other models: no change)
     first = model.n if sys_dae.kind == "prescribed" else model.n + 1
-    tol[first:first + model.basis.n_axial] *= AXIAL_RATE_TOLERANCE
+    tol[first - 1 + model.axial_coordinates] *= AXIAL_RATE_TOLERANCE
     ztol = np.full(sys_dae.n_z, max(atol, ALGEBRAIC_ATOL))
     accelerations = np.arange(sys_dae.n_z) if sys_dae.z_order is None else sys_dae.z_order
     n_a = model.n - 1 if sys_dae.kind == "prescribed" else model.n
     # the exact model forms its strains from positions (|r'| - 1, of order L): their roundoff
     # is acceleration_roundoff; the linear strains of the others round off with the displacements
-    floor = ROUNDOFF_MARGIN * acceleration_roundoff(model.beam, model.basis) if model.coupling == "exact" else 0.0
+    floor = ROUNDOFF_MARGIN * model.acceleration_roundoff
     ztol[accelerations < n_a] = max(atol, ALGEBRAIC_ATOL, floor)
     return np.r_[tol, ztol]
 

@@ -26,11 +26,10 @@ from ..codegen import FORMS, compile_library, find_compiler, functions, write_so
 from ..energies import COUPLINGS, DEFAULT_COUPLING, PAPER_COUPLING
 from ..dae import compactable, system
 from ..errors import bad_value
-from ..model import HubBeamModel
 from ..fmu import write_fmu
 from ..radau import write_integrator
 from ..simulate import DEFAULT_ATOL, DEFAULT_RTOL, absolute_tolerances
-from ._common import add_beam_arguments, basis_size, beam_from, output_path
+from ._common import add_beam_arguments, add_structure_arguments, model_from, output_path
 
 
 def add_parser(subparsers) -> argparse.ArgumentParser:
@@ -60,13 +59,13 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
                         "headers: $FMI3_INCLUDE, or pip install fmpy)")
     p.add_argument("--compile", action="store_true", help="also compile DIR/<name>.so with the system C compiler")
     add_beam_arguments(p, default=None, title="beam (the case's by default")
+    add_structure_arguments(p)
     p.set_defaults(func=run)
     return p
 
 
 def run(args: argparse.Namespace) -> int:
     case = get(args.case)
-    size = basis_size(args)
     if args.out.name == "" or args.out.exists() and not args.out.is_dir():
         raise bad_value("--out", str(args.out), "a folder to write the sources into (its last part names them)")
     output_path("--out", args.out / "x.c" if args.out.is_dir() else args.out)
@@ -74,7 +73,7 @@ def run(args: argparse.Namespace) -> int:
         raise bad_value("--form", args.form, "implicit (the form the integrator of --integrator takes) or none")
     args.form = args.form or ("implicit" if args.integrator else "explicit")
     start = time.perf_counter()
-    model = HubBeamModel.build(args.basis, size, beam_from(args, case.beam), args.model)
+    model = model_from(args, case.beam)
     # the implicit form from the equations assembled from cells (compact code), as compiled=True
     cells = compactable(model, args.form)
     gen = functions(model, case.drive, args.form, system(model, case.drive, args.form, compact=cells))
