@@ -181,7 +181,8 @@ def test_every_objective_respects_the_torque_and_rate_bounds(slew_model, objecti
     tau_max = 8 * J / T_f**2                     # twice the 4 J dtheta / T^2 of bang-bang
 
     def solve(rate_max):
-        return (Slew(slew_model, 1.0, T_f, objective=objective)
+        bound = 1e-3 if objective == "time" else None       # J: what this coarse grid can hold
+        return (Slew(slew_model, 1.0, T_f, objective=objective, max_vibration=bound)
                 .control("linear", n, tau_max=tau_max, rate_max=rate_max)
                 .reduce(2, 0).method(Collocation(3, 1, points="legendre"))).solve()
 
