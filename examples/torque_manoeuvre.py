@@ -7,7 +7,7 @@ The full runs::
     python examples/torque_manoeuvre.py --case torque-50
 
 On the paper's first-order coupling model by default (``--model exact`` for the
-geometrically exact one). The hub angle is free; J_h = 1 kg m^2 (the paper does not state it; see MODEL.md).
+geometrically exact one). The hub angle is free; J_h = 1 kg m^2 (the paper does not state it; a rigid-body estimate of its final angle gives it).
 Prints, for each method, the final hub angle, the residual tip vibration after the
 torque ends (10-20 s) and whether the integration went through.
 """

@@ -10,7 +10,7 @@ from .errors import bad_value
 
 
 class End(str, enum.Enum):
-    """Boundary condition at one end of the beam (MODEL.md section 1).
+    """Boundary condition at one end of the beam (the guide's model page, statics).
 
     Examples
     --------

@@ -1,4 +1,4 @@
-"""Symbolic kinematics and energies of the planar hub-beam system (MODEL.md section 3).
+"""Symbolic kinematics and energies of the planar hub-beam system (the guide's 'The model' page).
 
 The beam point at material coordinate ``x`` sits, in the floating frame, at
 ``p = (a + x + w1 + wc, w2)`` with ``w1 = Phi1 A``, ``w2 = Phi2 B`` and the

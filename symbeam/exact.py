@@ -1,4 +1,4 @@
-"""Closed-form references: static deflections and cantilever frequencies (MODEL.md section 1),
+"""Closed-form references: static deflections and cantilever frequencies (the guide's model page),
 and the large deflections of the cantilever under an end moment (a circular arc) and an end
 force (the elastica).
 
@@ -13,7 +13,7 @@ simply-simply      ``xi (1 - 2 xi^2 + xi^3) / 24``       ``xi (xi^2 - 1) / 6``
 clamped-simply     ``xi^2 (3 - 5 xi + 2 xi^2) / 48``     ``xi^2 (xi - 1) / 4``
 =================  ====================================  =================================
 
-The end-moment cases on a simply supported end at ``x = L`` are not in MODEL.md; they
+The end-moment cases on a simply supported end at ``x = L`` are not among the specified references; they
 follow from the same strong form and are checked in the tests like the others.
 
 Examples

@@ -1,7 +1,7 @@
 """Static deflection and free vibration of a non-rotating beam, for any shape basis.
 
 Both are the linear algebra of the energies a :class:`~symbeam.bases.ShapeBasis`
-already provides (MODEL.md sections 1-2):
+already provides (the guide's model and bases pages):
 
 * statics: ``K c = f`` with ``K`` the bending stiffness (``1/2 c^T K c`` is the strain
   energy, smoothed for NS-PIM) and ``f`` the generalised force of the loads;

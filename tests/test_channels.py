@@ -51,7 +51,7 @@ def test_hub_torque_of_a_prescribed_spin_is_the_rate_of_angular_momentum(spinup)
 
 
 def exact_strain_energy(model, A, B) -> float:
-    """The exact model's strain energy by numpy, from MODEL.md's formulas: NS-PIM's straight
+    """The exact model's strain energy by numpy, from the model's formulas: NS-PIM's straight
     cells and the turning angles of their tangents over the smoothing domains; the other bases
     at the points of the basis's strain rule (eps = |p'| - 1, kappa = p' x p'' / |p'|^2; that
     the rule is fine enough shows in the convergence to the arc and the elastica)."""

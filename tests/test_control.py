@@ -222,3 +222,30 @@ def test_pd_feedback_and_bad_gains():
         simulate(model, FeedbackTorque((1.0, 2.0)), t_end=1.0)
     with pytest.raises(ValueError, match="tau_max"):
         FeedbackTorque((1.0, 2.0), tau_max=-1.0)
+
+
+def test_the_python_control_state_space_and_the_cli(tmp_path):
+    """python-control's StateSpace has the same poles and the same step response's start
+    (a torque accelerates the hub at 1 / J at t = 0+); the CLI writes the JSON layout."""
+    import json
+
+    from symbeam.cli import main as cli
+    control = pytest.importorskip("control")
+    model = HubBeamModel.build("fem", 3)
+    lin = linearize(model)
+    sys = lin.to_control()
+    assert sys.ninputs == 1 and sys.noutputs == 4 and sys.nstates == 2 * model.n
+    np.testing.assert_allclose(np.sort_complex(control.poles(sys)), np.sort_complex(lin.eigenvalues), atol=1e-6)
+    t = np.linspace(0.0, 1e-3, 11)
+    rate = control.forced_response(sys, t, np.ones_like(t)).outputs[1]         # hub rate under 1 N m
+    J_eff = 1.0 / (np.linalg.inv(np.array(model.eom.mass_matrix(np.zeros(model.n), np.zeros(model.n))))[0, 0])
+    assert rate[-1] / t[-1] == pytest.approx(1.0 / J_eff, rel=1e-3)
+    out = tmp_path / "lin.json"
+    assert cli(["linearize", "--basis", "fem", "--elements", "3", "--json", str(out)]) == 0
+    data = json.loads(out.read_text())
+    assert set(data) >= {"A", "B", "C", "D", "states", "inputs", "outputs", "eigenvalues"}
+    np.testing.assert_allclose(np.array(data["A"]), lin.A)
+    assert data["inputs"] == ["tau"] and len(data["eigenvalues"]) == 2 * model.n
+    assert cli(["linearize", "--about", "spin"]) == 2                # --omega missing: bad input
+    assert cli(["optimize", "--angle", "1", "--time", "6", "--robust", "E=0.9-1.1"]) == 2
+    assert cli(["optimize", "--angle", "1", "--time", "6", "--baselines", "zz"]) == 2

@@ -289,7 +289,7 @@ def gauss_on(edges: np.ndarray, n: int = 8) -> tuple[np.ndarray, np.ndarray]:
 @pytest.mark.parametrize("basis,size", [("nspim", 5), ("fem", 3), ("amm", 3)])
 @pytest.mark.parametrize("coupling", ["full", "zero", "exact"])
 def test_kinetic_energy_matches_independent_quadrature(basis, size, coupling):
-    """T(q, qd) of the symbolic pipeline equals MODEL.md's integral on a finer, separate Gauss rule.
+    """T(q, qd) of the symbolic pipeline equals the model's integral on a finer, separate Gauss rule.
 
     Here ``wc(x)`` at every outer point is its own Gauss rule on ``[0, x]`` split at the cell
     edges (no cumulative sums), and every cell is cut in 8 pieces of 8 points.

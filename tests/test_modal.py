@@ -59,7 +59,7 @@ def test_steady_state_is_the_centrifugal_stretch_without_bending(basis, size, de
     assert np.max(np.abs(s.axial_stretch(x) - exact)) <= 1e-6 * np.max(np.abs(exact))
     assert np.max(np.abs(s.bending_offset(np.linspace(0, L, 41)))) < 1e-15 * L
     assert s.iterations <= 3 and s.residual < 1e-9 and abs(s.torque) < 1e-9
-    if delta == 0.0:   # MODEL.md section 4, up to the bar's own centrifugal softening (k L)^2
+    if delta == 0.0:   # the spinning bar's stretch, up to the bar's own centrifugal softening (k L)^2
         kL2 = W**2 * L**2 * beam.rho / beam.E
         tip = beam.rho * W**2 * L**3 / (3 * beam.E)
         assert 0 < s.tip_stretch / tip - 1 < kL2

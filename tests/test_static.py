@@ -1,4 +1,4 @@
-"""Statics of the three bases against the exact solutions of MODEL.md section 1."""
+"""Statics of the three bases against the exact solutions of Euler-Bernoulli statics."""
 
 import dataclasses
 import importlib.util

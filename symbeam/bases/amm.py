@@ -1,4 +1,4 @@
-"""Assumed modes: eigenfunctions of the non-rotating beam and bar (MODEL.md 2.3)."""
+"""Assumed modes: eigenfunctions of the non-rotating beam and bar."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""Hermite cubic beam elements (bending) with linear bar elements (axial) (MODEL.md 2.2)."""
+"""Hermite cubic beam elements (bending) with linear bar elements (axial)."""
 
 from __future__ import annotations
 

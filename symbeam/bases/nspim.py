@@ -1,4 +1,4 @@
-"""Node-based smoothed point interpolation (NS-PIM), rotation-free (MODEL.md 2.1)."""
+"""Node-based smoothed point interpolation (NS-PIM), rotation-free (the guide's model page, the bases)."""
 
 from __future__ import annotations
 
@@ -101,7 +101,7 @@ class NSPIM(ShapeBasis):
         Each cell ``c`` is a straight piece of the centre line with the tangent
         ``t_c = (l_c + du_c, dv_c) / l_c`` (``du_c``, ``dv_c`` the differences of its nodal
         values): its axial strain ``eps_c = |t_c| - 1`` is exact (the unsmoothed bar energy of
-        MODEL.md 2.1, weight ``l_c``). The curvature is smoothed over each node's smoothing
+        the bar energy of the guide's model page, weight ``l_c``). The curvature is smoothed over each node's smoothing
         domain ``Omega_n`` as in the linear method, but applied to the exact material
         curvature ``kappa = d theta/dx``, ``theta`` the tangent angle. By the divergence
         theorem, as for the smoothed strains of G. R. Liu's S-PIM (Liu & Zhang, *Smoothed

@@ -96,8 +96,8 @@ def steady_state(model: HubBeamModel, Omega: float | None = None, *, gamma: floa
 
     Notes
     -----
-    For ``a = 0`` the stretch tends to ``rho Omega^2 (L^2 x / 2 - x^3 / 6) / E`` (MODEL.md
-    section 4) up to the centrifugal softening of the bar itself, of relative size
+    For ``a = 0`` the stretch tends to ``rho Omega^2 (L^2 x / 2 - x^3 / 6) / E`` (the guide's
+    model page, the checks of a spinning beam) up to the centrifugal softening of the bar itself, of relative size
     ``(Omega L / c)^2`` with ``c = sqrt(E / rho)`` (:func:`exact_axial_stretch`).
     """
     W = spin_rate(model, Omega, gamma)

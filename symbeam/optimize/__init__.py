@@ -3,7 +3,8 @@
 The problem (a direct transcription of an optimal-control problem, solved by IPOPT)::
 
     find        tau(t) on N intervals (piecewise constant or continuous piecewise linear)
-    subject to  M(q, qd) qdd = f(q, qd, tau)              (the derived equations, implicit form)
+    subject to  M(q, qd) qdd = f(q, qd, tau) [+ D(t)]     (the optimiser's model, implicit form,
+                                                            corrected by the given model)
                 q(0) = 0, qd(0) = 0                        (at rest, undeformed)
                 theta(T_f) = dtheta, theta'(T_f) = 0       (rest-to-rest slew)
                 [deformation and its rates = 0 at T_f]     (default: all of them)
@@ -12,40 +13,46 @@ The problem (a direct transcription of an optimal-control problem, solved by IPO
     minimising  effort     int_0^T_f tau^2 dt / (tau_ref^2 T_f)
                 vibration  E_vib(T_f) / E_ref  (+ 1e-6 effort, which makes the optimum unique)
                 mixed      effort + weight * E_vib(T_f) / E_ref
+                time       T_f, with E_vib(T_f) <= max_vibration (a bisection on T_f)
                 [+ smoothing * T_f int tau'^2 dt / tau_ref^2]   (default smoothing 0.01)
 
 The residual vibration energy ``E_vib = V(q) + T(q, qd) - H^2 / (2 M_theta_theta(q))`` is the
 strain energy plus the kinetic energy relative to the rigid rotation with the same angular
 momentum ``H = dT/d theta'`` (the least kinetic energy any hub rate could leave): it is the
 energy of the free vibration once the torque is removed. ``tau_ref = tau_max`` and
-``E_ref = J dtheta^2 / T_f^2`` with ``J`` the rigid inertia about the hub axis.
+``E_ref = J dtheta^2 / T_f^2`` with ``J`` the rigid inertia about the hub axis. A robust problem
+has several copies of the dynamics (model parameters off nominal) that share the torque, and
+minimises their worst (or mean) vibration energy.
 
-**Optimise on a reduced model, verify on the full one.** By default the optimiser works on
-a Rayleigh-Ritz reduction of the given model (:class:`Reduction`: 3 bending modes of the
-beam on the free hub, no axial mode, through :class:`~symbeam.bases.projected.ProjectedBasis`
-and the same generic Lagrange derivation), which has exactly the full model's first three
-hub-coupled frequencies. Its equations are collocated (Gauss-Legendre by default: no
-numerical damping for the optimiser to hide vibration in; ``degree`` points on ``substeps``
-sub-intervals of each control interval) through ``casadi.nlpsol`` using the residual of
-:func:`symbeam.lagrange.derive` (no mass-matrix inverse). Neither the reduction nor the
-discretisation is trusted: :meth:`SlewSolution.verify` re-simulates the torque on the
-**given (full) model** with IDAS on a fine grid (:func:`symbeam.simulate.simulate`) and
-measures the residual tip vibration over the span after the manoeuvre, and :func:`compare`
-does the same for the paper's sine torque with the same slew.
+**Optimise on a reduced model corrected by the given one, verify on the given one.** The
+optimiser works on a Rayleigh-Ritz reduction of the given model (:class:`Reduction`: 3 bending
+modes of the beam on the free hub through :class:`~symbeam.bases.projected.ProjectedBasis`, the
+first-order model of them for an exact model), collocated (Gauss-Legendre by default; ``degree``
+points on ``substeps`` sub-intervals of each control interval) through ``casadi.nlpsol`` with
+the residual of :func:`symbeam.lagrange.derive`, rebuilt as the polynomial it is
+(:mod:`~symbeam.optimize.polynomial`). Pass after pass (:mod:`~symbeam.optimize.correction`),
+the given model's simulated response to the last torque corrects the reduced equations by the
+force ``D(t)`` they miss along it. :meth:`SlewSolution.verify` re-simulates the torque on the
+given model with IDAS on a fine grid and measures the residual tip vibration after the
+manoeuvre; :func:`compare` does the same for the paper's sine torque and the input-shaped
+commands (:mod:`~symbeam.optimize.shaping`) for the same slew.
 
-The parts, one module each: :mod:`~symbeam.optimize.profile` (the torque),
-:mod:`~symbeam.optimize.collocation` (the scheme), :mod:`~symbeam.optimize.reduction` (the
-optimiser's model), :mod:`~symbeam.optimize.measures` (rigid inertia, sine torque, vibration
-energy), :mod:`~symbeam.optimize.problem` (the builder and IPOPT),
-:mod:`~symbeam.optimize.transcription` (the NLP), :mod:`~symbeam.optimize.verify` and
-:mod:`~symbeam.optimize.report` (the re-simulation on the full model and the comparison with
-the sine torque). Every public name is importable from ``symbeam.optimize``.
+The parts, one module each, imports flowing one way: :mod:`~symbeam.optimize.profile` (the
+torque), :mod:`~symbeam.optimize.collocation` (the scheme), :mod:`~symbeam.optimize.reduction`
+(the optimiser's model), :mod:`~symbeam.optimize.measures` (rigid inertia, sine torque,
+vibration energy), :mod:`~symbeam.optimize.polynomial`, :mod:`~symbeam.optimize.transcription`
+(the NLP), :mod:`~symbeam.optimize.guess`, :mod:`~symbeam.optimize.correction`,
+:mod:`~symbeam.optimize.verify`, :mod:`~symbeam.optimize.solution`,
+:mod:`~symbeam.optimize.solve` (IPOPT and the passes), :mod:`~symbeam.optimize.mintime`,
+:mod:`~symbeam.optimize.slew` (the problem and its builder), :mod:`~symbeam.optimize.shaping`,
+:mod:`~symbeam.optimize.report` (the comparison) and :mod:`~symbeam.optimize.robustness`.
+Every public name is importable from ``symbeam.optimize``.
 
 A thin builder in the manner of rockit, each step a new immutable problem::
 
     >>> from symbeam import HubBeamModel
     >>> from symbeam.optimize import Slew, Collocation, compare
-    >>> model = HubBeamModel.build("nspim", 11)                      # doctest: +SKIP
+    >>> model = HubBeamModel.build("nspim", 21)                      # doctest: +SKIP
     >>> sol = (Slew(model, dtheta=4.49, T_f=10.0)                    # doctest: +SKIP
     ...        .control("linear", intervals=50, tau_max=10.0)
     ...        .minimize("mixed")
@@ -54,6 +61,7 @@ A thin builder in the manner of rockit, each step a new immutable problem::
     ...        .solve())
     >>> report = compare(sol)                                          # doctest: +SKIP
     >>> report.residual_amplitude, report.baseline_residual_amplitude  # doctest: +SKIP
+    >>> robust = Slew(model, 4.49, 10.0).make_robust("E=0.9:1.1:5")   # doctest: +SKIP
 """
 
 from __future__ import annotations

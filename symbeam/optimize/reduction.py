@@ -28,10 +28,10 @@ class Reduction:
     ``transverse_modes`` larger than the basis has are capped at what it has.
 
     Of an ``exact`` model the reduction is the ``first-order`` model of the reduced basis (the
-    paper's; within 1 % of the exact one at small deformation, and what the verification on
-    the full, exact model then measures): the exact strain energy needs axial functions that
-    carry the foreshortening (:class:`~symbeam.bases.projected.ProjectedBasis` with
-    ``foreshortening=True``), and their axial stiffness makes the collocation problem stiff
+    paper's; within 1 % of the exact one at small deformation), which the given model's own
+    simulations then correct (:mod:`symbeam.optimize.correction`): a reduced exact model needs
+    axial functions that carry the foreshortening (:class:`~symbeam.bases.projected.ProjectedBasis`
+    with ``foreshortening=True``), whose axial stiffness makes the collocation problem stiff
     (2 modes with their 3 foreshortening shapes: IPOPT did not converge in 300 iterations
     where the first-order reduction converges in a few seconds).
     """

@@ -1,0 +1,129 @@
+"""Vibration control of the exact model: the optimised slews of the Wu-Haug beam against the sine
+torque and the input shapers, a robust profile against the nominal one, and an LQR slew.
+
+Every row runs ``symbeam optimize`` in a fresh process with the command line's defaults (the
+exact model; the reduction corrected by it) and reads its JSON; the optimisation's wall time is
+the solve's (set-up, IPOPT and the model's simulations, the verification left out) and the
+whole command's. Prints the tables and writes ``benchmarks/results_control.json`` and the
+figures of the guide's "Vibration control" page (``docs/_static/control_*.png``)::
+
+    python benchmarks/control.py                     # both slews on NS-PIM 21 and FEM 10, robust, LQR
+    python benchmarks/control.py --cases 4.49 --bases nspim:21 --no-robust --no-lqr
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import platform
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+HERE = Path(__file__).resolve().parent
+STATIC = HERE.parent / "docs" / "_static"
+#: The two slews of the issue's table: (angle, time, torque bound).
+SLEWS = {"4.49": (4.49, 10.0, 10.0), "1": (1.0, 3.0, 40.0)}
+SIZE_FLAG = {"nspim": "--nodes", "fem": "--nodes", "amm": "--nodes"}
+
+
+def optimize(args: list[str], tmp: Path, name: str) -> dict:
+    """``symbeam optimize ARGS --json ... --plot ...`` in a fresh process: its JSON, with the
+    command's wall time."""
+    out, png = tmp / f"{name}.json", tmp / f"{name}.png"
+    start = time.perf_counter()
+    p = subprocess.run([sys.executable, "-m", "symbeam.cli", "optimize", *args, "--json", str(out),
+                        "--plot", str(png), "--quiet"], capture_output=True, text=True)
+    wall = time.perf_counter() - start
+    if p.returncode != 0:
+        raise SystemExit(f"symbeam optimize {' '.join(args)} failed ({p.returncode}): {p.stderr.strip()}")
+    data = json.loads(out.read_text())
+    data["command_s"], data["stdout"], data["png"] = wall, p.stdout, str(png)
+    return data
+
+
+def row(case: str, basis: str, size: int, d: dict) -> dict:
+    base = d["baselines"]
+    solve_s = d["build_s"] + d["solve_s"] + d["simulate_s"]
+    return {"slew": case, "basis": basis, "size": size, "residual_m": d["residual_amplitude"],
+            "sine_m": base["sine"]["residual_amplitude"], "reduction": d["reduction"],
+            "zv_m": base["zv"]["residual_amplitude"], "zvd_m": base["zvd"]["residual_amplitude"],
+            "ei_m": base["ei"]["residual_amplitude"],
+            "peak_torque": d["peak_torque"], "zvd_peak_torque": base["zvd"]["peak_torque"],
+            "passes": len(d["passes"]), "ipopt_iterations": d["iterations"], "optimise_s": solve_s,
+            "ipopt_s": d["solve_s"], "model_simulations_s": d["simulate_s"], "command_s": d["command_s"],
+            "status": d["status"]}
+
+
+def lqr_row(nodes: int) -> dict:
+    """An LQR slew (4.49 rad, tracking the rigid minimum-jerk reference with its feed-forward,
+    saturated at 10 N m) on the exact NS-PIM model: settling of the tip vibration."""
+    import numpy as np
+
+    from symbeam import HubBeamModel, simulate
+    from symbeam.feedback import FeedbackTorque, lqr
+    from symbeam.optimize import rigid_inertia
+    model = HubBeamModel.build("nspim", nodes)
+    J, dth, T = rigid_inertia(model), 4.49, 10.0
+    K, closed = lqr(model, q_angle=1e4, q_vibration=1e3, r=1.0)
+    s = lambda t: t / T                  # the rigid minimum-jerk motion: no torque step at either end
+    ref = lambda t: dth * ((10 * s(t) ** 3 - 15 * s(t) ** 4 + 6 * s(t) ** 5) * (t < T) + (t >= T))
+    ff = lambda t: J * dth / T**2 * (60 * s(t) - 180 * s(t) ** 2 + 120 * s(t) ** 3) * (t < T)
+    start = time.perf_counter()
+    res = simulate(model, FeedbackTorque(tuple(K), reference=ref, feedforward=ff, tau_max=10.0),
+                   t_end=20.0, dt=0.01, progress=False)
+    return {"nodes": nodes, "simulate_s": time.perf_counter() - start, "final_angle": float(res["theta"][-1]),
+            "residual_m": res.amplitude("tip_uy", 10, 20), "peak_torque": float(np.abs(res["torque"]).max()),
+            "slowest_closed_loop_pole": float(np.max(closed.real[np.abs(closed) < 100]))}
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.partition("\n")[0])
+    ap.add_argument("--cases", default="4.49,1", help="slews: 4.49 (rad in 10 s, 10 N m) and/or 1 (in 3 s, 40 N m)")
+    ap.add_argument("--bases", default="nspim:21,fem:10", help="BASIS:SIZE list")
+    ap.add_argument("--no-robust", action="store_true")
+    ap.add_argument("--no-lqr", action="store_true")
+    ap.add_argument("--out", type=Path, default=HERE / "results_control.json")
+    args = ap.parse_args()
+    load = os.getloadavg()[0]
+    rows, robust = [], None
+    with tempfile.TemporaryDirectory() as tmp:
+        tmp = Path(tmp)
+        for case in args.cases.split(","):
+            angle, T, tau = SLEWS[case]
+            for spec in args.bases.split(","):
+                basis, size = spec.split(":")
+                d = optimize(["--angle", str(angle), "--time", str(T), "--tau-max", str(tau), "--basis", basis,
+                              "--nodes", size], tmp, f"{case}_{basis}{size}")
+                r = row(case, basis, int(size), d)
+                rows.append(r)
+                print(f"{case:>5} rad {basis:>5} {size:>3}: residual {r['residual_m']:.3e} m, sine {r['sine_m']:.3e} m "
+                      f"({r['reduction']:.0f}x), ZV {r['zv_m']:.2e}, ZVD {r['zvd_m']:.2e}, EI {r['ei_m']:.2e}; "
+                      f"optimise {r['optimise_s']:.1f} s ({r['passes']} passes, {r['ipopt_iterations']} IPOPT "
+                      f"iterations), command {r['command_s']:.1f} s", flush=True)
+                if case == "4.49" and basis == "nspim":
+                    STATIC.mkdir(exist_ok=True)
+                    Path(d["png"]).replace(STATIC / "control_slew.png")
+        if not args.no_robust:
+            d = optimize(["--angle", "4.49", "--time", "10", "--tau-max", "10", "--basis", "nspim", "--nodes", "11",
+                          "--robust", "E=0.9:1.1:5", "--baselines", "sine", "--robust-plot",
+                          str(STATIC / "control_robust.png"), "--max-time", "600"], tmp, "robust")
+            robust = dict(d["robust"], command_s=d["command_s"], solve_s=d["build_s"] + d["solve_s"] + d["simulate_s"])
+            print(f"robust E x 0.9..1.1 (5 copies), NS-PIM 11: worst residual robust {robust['worst']['robust']:.3e} m, "
+                  f"nominal {robust['worst']['nominal']:.3e} m, ratio {robust['ratio']:.3f}; "
+                  f"command {robust['command_s']:.1f} s", flush=True)
+    lqr = None if args.no_lqr else lqr_row(21)
+    if lqr:
+        print(f"LQR slew 4.49 rad, NS-PIM 21: final angle {lqr['final_angle']:.6f} rad, residual {lqr['residual_m']:.3e} m "
+              f"over 10-20 s, peak torque {lqr['peak_torque']:.3f} N m, {lqr['simulate_s']:.1f} s", flush=True)
+    result = {"machine": f"{platform.processor() or platform.machine()}, {os.cpu_count()} cores",
+              "load_at_start": load, "python": platform.python_version(), "rows": rows, "robust": robust, "lqr": lqr}
+    args.out.write_text(json.dumps(result, indent=1))
+    print(f"wrote {args.out}")
+
+
+if __name__ == "__main__":
+    main()
