@@ -249,3 +249,33 @@ def test_the_python_control_state_space_and_the_cli(tmp_path):
     assert cli(["linearize", "--about", "spin"]) == 2                # --omega missing: bad input
     assert cli(["optimize", "--angle", "1", "--time", "6", "--robust", "E=0.9-1.1"]) == 2
     assert cli(["optimize", "--angle", "1", "--time", "6", "--baselines", "zz"]) == 2
+
+
+def test_ctrl_c_in_an_optimisation_keeps_the_best_pass(tmp_path):
+    """Ctrl-C after the first pass: exit 130 at once, the best pass's torque written, marked."""
+    import json
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    out = tmp_path / "opt.json"
+    p = subprocess.Popen([sys.executable, "-m", "symbeam.cli", "optimize", "--angle", "4.49", "--time", "10",
+                          "--tau-max", "10", "--nodes", "11", "--json", str(out)],
+                         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        line = ""
+        while "pass 0" not in line:                    # the first pass done, its torque simulated
+            line = p.stderr.readline()
+            assert line or p.poll() is None, "the command ended before its first pass"
+        p.send_signal(signal.SIGINT)
+        sent = time.perf_counter()
+        rest = p.communicate(timeout=30)[1]
+        assert time.perf_counter() - sent < 5.0
+    finally:
+        p.kill()
+    assert p.returncode == 130, rest
+    assert "partial results written" in rest, rest
+    data = json.loads(out.read_text())
+    assert data["status"] == "interrupted" and data["partial"] is True
+    assert len(data["control"]["values"]) == 51 and data["passes"]

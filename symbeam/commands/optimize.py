@@ -138,12 +138,17 @@ def run(args: argparse.Namespace) -> int:
         _keep_partial(err, outputs)
         raise
     verify = dict(after=args.after, compiled=args.compiled)
-    report = compare(solution, names=names, shaped_modes=args.shaped_modes, **verify)
+    try:
+        report = compare(solution, names=names, shaped_modes=args.shaped_modes, **verify)
+        check = robust_check(problem, {"robust": solution.torque, "nominal": nominal.torque}, **verify) \
+            if robust else None
+    except Interrupted as err:            # the verifications interrupted: the optimised torque is kept
+        err.partial = solution
+        _keep_partial(err, outputs)
+        raise
     print(report.summary())
     data = report.to_dict()
-    check = None
     if robust:
-        check = robust_check(problem, {"robust": solution.torque, "nominal": nominal.torque}, **verify)
         data["robust"] = dict(check.to_dict(), measure=args.robust_measure,
                               copies=len(problem.copies()), ratio=check.worst("robust") / check.worst("nominal"),
                               nominal_control=nominal.torque.values.tolist())
@@ -159,7 +164,8 @@ def run(args: argparse.Namespace) -> int:
 
 
 def _keep_partial(err: Interrupted, outputs: dict) -> None:
-    """On Ctrl-C during the solve: the best pass's torque (if any), marked partial, to --json."""
+    """On Ctrl-C: the optimised torque (the solution, or the best pass's of an interrupted solve),
+    unverified and marked partial, to --json."""
     sol = err.partial
     if sol is None or "json" not in outputs:
         return

@@ -107,7 +107,7 @@ def solve(p, guess: str = "sine", verbose: bool = False, ipopt: dict | None = No
     w = tr.pack(X0, u0)
     D, warm, passes, best = np.zeros(tr.n_correction), {}, [], None
     stats = {"guess": guess, "guess_s": guess_s, "build_s": build_s, "variables": tr.nw, "constraints": tr.ng,
-             "copies": tr.C, "solve_s": 0.0, "simulate_s": 0.0, "iterations": 0}
+             "copies": tr.C, "solve_s": 0.0, "simulate_s": 0.0, "iterations": 0, "passes": passes}
     for k in range(p.corrections + 1 if corrector is not None else 1):
         if k > 0 and time.perf_counter() - start > max_time:
             break
@@ -157,7 +157,6 @@ def solve(p, guess: str = "sine", verbose: bool = False, ipopt: dict | None = No
         if record["modal_vibration_energy"] > CONVERGED * last or np.allclose(c["D"], D, rtol=1e-6, atol=0):
             break
         D = c["D"]
-    stats["passes"] = passes
     return _solution(tr, *best, stats)
 
 
