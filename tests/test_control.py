@@ -279,3 +279,14 @@ def test_ctrl_c_in_an_optimisation_keeps_the_best_pass(tmp_path):
     data = json.loads(out.read_text())
     assert data["status"] == "interrupted" and data["partial"] is True
     assert len(data["control"]["values"]) == 51 and data["passes"]
+
+
+def test_the_linearisation_carries_structural_damping():
+    """Kelvin-Voigt damping of the curvature is stiffness-proportional: each bending mode of the
+    held beam gets zeta = d_K omega / (2 EI) at its own frequency."""
+    beam = Beam.named("wu-haug")
+    d_K = 2 * 0.02 * beam.EI / 2.9                      # about 2 % on the first mode (2.9 rad/s)
+    lin = linearize(HubBeamModel.build("fem", 8, beam.replace(bending_damping=d_K)), hub="prescribed")
+    omega, zeta = lin.modes()
+    np.testing.assert_allclose(zeta[:4], d_K * omega[:4] / (2 * beam.EI), rtol=1e-8)
+    assert 0.015 < zeta[0] < 0.025

@@ -126,8 +126,8 @@ def add_structure_arguments(p: argparse.ArgumentParser) -> None:
                         "tip_offset, axial_damping, bending_damping); what a table leaves out is the command line's")
 
 
-def add_simulation_arguments(p: argparse.ArgumentParser) -> None:
-    """Basis, beam, integrator and output options."""
+def add_discretisation_arguments(p: argparse.ArgumentParser) -> None:
+    """``--basis``, its size (``--nodes``, ``--elements`` or ``--modes``: :func:`basis_size`) and ``--model``."""
     g = p.add_argument_group("discretisation")
     g.add_argument("--basis", default="nspim", choices=sorted(BASES), help="shape basis (default nspim)")
     g.add_argument("--nodes", type=int, help=f"NS-PIM nodes (default {PAPER_SIZES['nspim']})")
@@ -135,6 +135,11 @@ def add_simulation_arguments(p: argparse.ArgumentParser) -> None:
     g.add_argument("--modes", type=int, help=f"AMM modes (default {PAPER_SIZES['amm']})")
     g.add_argument("--model", default=DEFAULT_COUPLING, choices=COUPLINGS,
                    help=f"model of the hierarchy (default {DEFAULT_COUPLING}; the paper's: {PAPER_COUPLING})")
+
+
+def add_simulation_arguments(p: argparse.ArgumentParser) -> None:
+    """Basis, beam, integrator and output options."""
+    add_discretisation_arguments(p)
     add_beam_arguments(p)
     add_structure_arguments(p)
     s = p.add_argument_group("integration")

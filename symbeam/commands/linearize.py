@@ -15,12 +15,10 @@ from pathlib import Path
 
 import numpy as np
 
-from ..bases import BASES
-from ..energies import COUPLINGS, DEFAULT_COUPLING
 from ..errors import bad_value
 from ..linear import ABOUT, HUBS, linearize
 from ..model import HubBeamModel
-from ._common import add_beam_arguments, basis_size, beam_from, output_paths, write_all
+from ._common import add_beam_arguments, add_discretisation_arguments, basis_size, beam_from, output_paths, write_all
 
 
 def add_parser(subparsers) -> argparse.ArgumentParser:
@@ -30,13 +28,7 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
         description="Linearise the derived equations by AD: x' = A x + B u, y = C x + D u with the hub "
                     "torque as input when the hub is free, and outputs hub angle, hub rate, tip deflection "
                     "and root bending strain (the curvature at the root, 1/m). Prints the lowest modes.")
-    g = p.add_argument_group("discretisation")
-    g.add_argument("--basis", default="nspim", choices=sorted(BASES), help="shape basis (default nspim)")
-    g.add_argument("--nodes", type=int, help="NS-PIM nodes (default the paper's)")
-    g.add_argument("--elements", type=int, help="FEM elements (default the paper's)")
-    g.add_argument("--modes", type=int, help="AMM modes (default the paper's)")
-    g.add_argument("--model", default=DEFAULT_COUPLING, choices=COUPLINGS,
-                   help=f"model of the hierarchy (default {DEFAULT_COUPLING})")
+    add_discretisation_arguments(p)
     add_beam_arguments(p)
     s = p.add_argument_group("linearisation")
     s.add_argument("--about", choices=ABOUT[:2], default="rest",
