@@ -249,6 +249,8 @@ def test_the_python_control_state_space_and_the_cli(tmp_path):
     assert cli(["linearize", "--about", "spin"]) == 2                # --omega missing: bad input
     assert cli(["optimize", "--angle", "1", "--time", "6", "--robust", "E=0.9-1.1"]) == 2
     assert cli(["optimize", "--angle", "1", "--time", "6", "--baselines", "zz"]) == 2
+    for bad in (["--after", "nan"], ["--shaped-modes", "0"], ["--nodes", "5", "--modes", "9"]):
+        assert cli(["optimize", "--angle", "1", "--time", "6", *bad]) == 2, bad
 
 
 def test_ctrl_c_in_an_optimisation_keeps_the_best_pass(tmp_path):

@@ -159,6 +159,10 @@ def test_bad_arguments_name_themselves(rigid_model):
         Slew(rigid_model, 1.0, -2.0)
     with pytest.raises(ValueError, match="profile"):
         Slew(rigid_model, 1.0, 2.0).control("cubic", 10)
+    for kwargs, name in (({"max_time": -1.0}, "max_time"), ({"max_iter": 0}, "max_iter"),
+                         ({"ipopt": {"tol": None}}, "ipopt"), ({"ipopt": {"no_such_option": 1}}, "ipopt")):
+        with pytest.raises(ValueError, match=name):
+            Slew(rigid_model, 1.0, 2.0).control("constant", 4).solve(**kwargs)
 
 
 def _frequencies(model, hub_free=True):

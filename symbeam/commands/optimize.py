@@ -24,7 +24,7 @@ from pathlib import Path
 
 from ..bases import BASES
 from ..energies import COUPLINGS, DEFAULT_COUPLING
-from ..errors import Interrupted, bad_value
+from ..errors import Interrupted, bad_value, finite_number
 from ..model import HubBeamModel
 from ..optimize import OBJECTIVES, PROFILES, Collocation, Reduction, RobustParameter, Slew, compare
 from ..optimize.report import BASELINES
@@ -107,6 +107,9 @@ def run(args: argparse.Namespace) -> int:
     for b in names:
         if b not in BASELINES:
             raise bad_value("--baselines", args.baselines, f"a comma list of {', '.join(BASELINES)} or none")
+    finite_number(args.after, "--after", "a finite span > 0 (s) after the manoeuvre")
+    if args.shaped_modes is not None and not 1 <= args.shaped_modes <= 20:
+        raise bad_value("--shaped-modes", args.shaped_modes, "an integer in 1..20")
     if "robust_plot" in outputs and not args.robust:
         raise bad_value("--robust-plot", str(outputs["robust_plot"]), "only with --robust")
     if args.time is None and not args.min_time:
@@ -120,6 +123,10 @@ def run(args: argparse.Namespace) -> int:
             raise bad_value("--tau-max", None, "a torque bound (N m) with --min-time")
         J = float(model.eom.mass_matrix([0.0] * model.n, [0.0] * model.n)[0, 0])
         T_f = 3.0 * (J * abs(args.angle) / args.tau_max) ** 0.5
+    for flag, count, top in (("--modes", args.modes, model.basis.n_transverse),
+                             ("--axial-modes", args.axial_modes, model.basis.n_axial)):
+        if not args.full_model and count > top:
+            raise bad_value(flag, count, f"at most the {top} coordinates of the model's basis ({model.basis.describe()})")
     reduction = None if args.full_model else Reduction(args.modes, args.axial_modes)
     problem = Slew(model, args.angle, T_f, profile=args.control, intervals=args.intervals,
                    tau_max=args.tau_max, rate_max=args.rate_max,

@@ -25,7 +25,8 @@ class Reduction:
     given model's first ``k`` hub-coupled frequencies at rest) or clamped to a fixed hub
     (``hub="clamped"``). The verification still simulates the given, full model.
 
-    ``transverse_modes`` larger than the basis has are capped at what it has.
+    ``transverse_modes`` larger than the basis has are capped at what it has (the command line
+    refuses them).
 
     Of an ``exact`` model the reduction is the ``first-order`` model of the reduced basis (the
     paper's; within 1 % of the exact one at small deformation), which the given model's own

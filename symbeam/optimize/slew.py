@@ -354,6 +354,13 @@ class Slew:
         minimum-time problem by :func:`symbeam.optimize.mintime.minimum_time`)."""
         if guess not in GUESSES:
             raise bad_value("guess", guess, f"one of {GUESSES}")
+        finite_number(max_time, "max_time", "a finite wall-time limit > 0 (s)")
+        if not (isinstance(max_iter, int) and not isinstance(max_iter, bool) and max_iter >= 1):
+            raise bad_value("max_iter", max_iter, "an integer >= 1")
+        if ipopt is not None and not (isinstance(ipopt, dict) and all(
+                isinstance(k, str) and isinstance(v, (str, int, float)) and not isinstance(v, bool)
+                for k, v in ipopt.items())):
+            raise bad_value("ipopt", ipopt, "a dict of IPOPT option names and their values (str, int or float)")
         if self.objective == "time" and self.tau_max is None:
             raise bad_value("tau_max", self.tau_max, "a torque bound (N m) with objective='time'")
         if check:

@@ -17,7 +17,7 @@ import time
 
 import numpy as np
 
-from ..errors import Interrupted, SimulationError, SymbeamError, raise_if_interrupted, watch_interrupts
+from ..errors import Interrupted, SimulationError, SymbeamError, bad_value, raise_if_interrupted, watch_interrupts
 from .correction import Corrector
 from .guess import initial_guess, state_scales
 from .profile import TorqueProfile
@@ -99,7 +99,12 @@ def solve(p, guess: str = "sine", verbose: bool = False, ipopt: dict | None = No
             "ipopt.acceptable_iter": 5, "ipopt.max_wall_time": float(max_time), **LINEAR_SOLVER}
     opts.update({k if k.startswith("ipopt.") else "ipopt." + k: v for k, v in (ipopt or {}).items()})
     corrector = Corrector(p, copies) if p.reduction is not None and p.corrections > 0 else None
-    solvers = {"cold": tr.solver(opts)}
+    try:
+        solvers = {"cold": tr.solver(opts)}
+    except RuntimeError as err:              # IPOPT refuses an option: name it
+        lines = [ln.strip() for ln in str(err).splitlines() if "option" in ln.lower()]
+        raise bad_value("ipopt", ipopt, f"options IPOPT knows ({lines[-1] if lines else 'see its documentation'})") \
+            from None
     if corrector is not None:                # the passes after the first start from the last one
         solvers["warm"] = tr.solver(dict(opts, **WARM_START, **{"ipopt.max_iter": WARM_ITERATIONS}))
         solvers["restart"] = tr.solver(dict(opts, **RESTART))
