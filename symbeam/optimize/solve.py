@@ -17,7 +17,7 @@ import time
 
 import numpy as np
 
-from ..errors import Interrupted, SimulationError, SymbeamError, raise_if_interrupted, watch_interrupts
+from ..errors import Interrupted, SimulationError, SymbeamError, bad_value, raise_if_interrupted, watch_interrupts
 from .correction import Corrector
 from .guess import initial_guess, state_scales
 from .profile import TorqueProfile
@@ -99,7 +99,12 @@ def solve(p, guess: str = "sine", verbose: bool = False, ipopt: dict | None = No
             "ipopt.acceptable_iter": 5, "ipopt.max_wall_time": float(max_time), **LINEAR_SOLVER}
     opts.update({k if k.startswith("ipopt.") else "ipopt." + k: v for k, v in (ipopt or {}).items()})
     corrector = Corrector(p, copies) if p.reduction is not None and p.corrections > 0 else None
-    solvers = {"cold": tr.solver(opts)}
+    try:
+        solvers = {"cold": tr.solver(opts)}
+    except RuntimeError as err:              # IPOPT refuses an option: name it
+        lines = [ln.strip() for ln in str(err).splitlines() if "option" in ln.lower()]
+        raise bad_value("ipopt", ipopt, f"options IPOPT knows ({lines[-1] if lines else 'see its documentation'})") \
+            from None
     if corrector is not None:                # the passes after the first start from the last one
         solvers["warm"] = tr.solver(dict(opts, **WARM_START, **{"ipopt.max_iter": WARM_ITERATIONS}))
         solvers["restart"] = tr.solver(dict(opts, **RESTART))
@@ -107,7 +112,7 @@ def solve(p, guess: str = "sine", verbose: bool = False, ipopt: dict | None = No
     w = tr.pack(X0, u0)
     D, warm, passes, best = np.zeros(tr.n_correction), {}, [], None
     stats = {"guess": guess, "guess_s": guess_s, "build_s": build_s, "variables": tr.nw, "constraints": tr.ng,
-             "copies": tr.C, "solve_s": 0.0, "simulate_s": 0.0, "iterations": 0}
+             "copies": tr.C, "solve_s": 0.0, "simulate_s": 0.0, "iterations": 0, "passes": passes}
     for k in range(p.corrections + 1 if corrector is not None else 1):
         if k > 0 and time.perf_counter() - start > max_time:
             break
@@ -157,7 +162,6 @@ def solve(p, guess: str = "sine", verbose: bool = False, ipopt: dict | None = No
         if record["modal_vibration_energy"] > CONVERGED * last or np.allclose(c["D"], D, rtol=1e-6, atol=0):
             break
         D = c["D"]
-    stats["passes"] = passes
     return _solution(tr, *best, stats)
 
 
