@@ -274,8 +274,12 @@ def _solve_exact(basis: ShapeBasis, EI, load: Load, EA, steps) -> StaticSolution
     V = basis.centreline_strains(A, B).energy(EA, EI)
     work = ca.dot(ca.DM(f), B) + load.end_moment * theta_end
     grad = ca.gradient(V - lam * work, c)
+    # converged when the residual forces are 1e-10 of the loads' (a tolerance of the stiffness
+    # alone took the undeformed beam as the solution of a small load), or at their roundoff
+    loads = np.abs(np.array(ca.Function("f", [c, psi], [ca.gradient(work, c)])(0, 0))).max()
     solve = ca.rootfinder("equilibrium", "newton", ca.Function("g", [c, ca.vertcat(lam, psi)], [grad]),
-                          {"abstol": 1e-12 * (EA + EI / basis.length**2), "abstolStep": 1e-12 * basis.length,
+                          {"abstol": max(1e-10 * loads, 1e-14 * (EA + EI / basis.length**2)),
+                           "abstolStep": 1e-12 * basis.length,
                            "max_iter": 50, "error_on_fail": True,
                            # a full Newton step first raises the residual of the stiff axial strain;
                            # casadi's line search on |F| then stalls the iteration
