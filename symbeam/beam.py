@@ -5,7 +5,7 @@ from __future__ import annotations
 import dataclasses
 import math
 
-from .errors import bad_value
+from .errors import bad_value, real_number
 
 
 @dataclasses.dataclass(frozen=True)
@@ -74,19 +74,12 @@ class Beam:
     gravity_angle: float = 0.0
 
     def __post_init__(self):
-        for name in ("length", "E", "S", "I", "rho"):
-            value = getattr(self, name)
-            if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
-                raise bad_value(name, value, "a finite number > 0")
-        for name in ("hub_radius", "hub_inertia", "tip_mass", "tip_inertia", "axial_damping", "bending_damping",
-                     "gravity"):
-            value = getattr(self, name)
-            if not (isinstance(value, (int, float)) and math.isfinite(value) and value >= 0):
-                raise bad_value(name, value, "a finite number >= 0")
-        for name in ("tip_offset", "gravity_angle"):
-            value = getattr(self, name)
-            if not (isinstance(value, (int, float)) and math.isfinite(value)):
-                raise bad_value(name, value, "a finite number")
+        for names, minimum, strict in ((("length", "E", "S", "I", "rho"), 0.0, True),
+                                       (("hub_radius", "hub_inertia", "tip_mass", "tip_inertia", "axial_damping",
+                                         "bending_damping", "gravity"), 0.0, False),
+                                       (("tip_offset", "gravity_angle"), None, False)):
+            for name in names:
+                object.__setattr__(self, name, real_number(getattr(self, name), name, minimum, strict))
         # the derived quantities must be finite too (E I, E S, rho S ((a + L)^3 - a^3) / 3)
         for names, derive in ((("E", "I"), lambda: self.EI), (("E", "S"), lambda: self.ES),
                               (("rho", "S"), lambda: self.mass_per_length),

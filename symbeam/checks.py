@@ -21,6 +21,10 @@ if TYPE_CHECKING:
 #: Largest ``rtol`` and ``atol / L`` accepted, and above which a result is flagged as loose.
 RTOL_MAX, RTOL_WARN = 1e-2, 1e-4
 ATOL_MAX, ATOL_WARN = 1e-2, 1e-5
+#: Smallest ``atol / L`` accepted: below the roundoff of a displacement of the beam's size
+#: (``eps L``, ``eps = 2.2e-16``) the error test asks for more digits than double precision holds
+#: once the beam deflects (``atol = 1e-300`` stalls the corrector at t = 0).
+ATOL_MIN = 1e-16
 #: A small-slope model is flagged once ``max |tip u_y|`` exceeds this fraction of ``L``; a hub
 #: radius beyond ``HUB_RADIUS_WARN L`` is flagged as far from the beam's scale.
 DEFLECTION_WARN, HUB_RADIUS_WARN = 0.1, 100.0
@@ -78,10 +82,11 @@ def time_grid(t_end, dt, t) -> np.ndarray:
 
 def check_tolerances(rtol, atol, length: float) -> list[str]:
     """Refuse tolerances that leave no accuracy; the notes of loose ones."""
-    for name, value, top, unit in (("rtol", rtol, RTOL_MAX, ""), ("atol", atol, ATOL_MAX * length, " m")):
-        if not (isinstance(value, (int, float)) and math.isfinite(value) and 0 < value <= top):
-            extra = f" ({ATOL_MAX:g} of the beam length {length:g} m; atol is in metres)" if name == "atol" else ""
-            raise bad_value(name, value, f"a number in (0, {top:g}]{extra}")
+    for name, value, low, top in (("rtol", rtol, 0.0, RTOL_MAX), ("atol", atol, ATOL_MIN * length, ATOL_MAX * length)):
+        if not (isinstance(value, (int, float)) and math.isfinite(value) and low < value <= top):
+            extra = (f" ({ATOL_MIN:g} to {ATOL_MAX:g} of the beam length {length:g} m; atol is in metres, and "
+                     "below the roundoff of a displacement of the beam's size no step can meet it)") if name == "atol" else ""
+            raise bad_value(name, value, f"a number in ({low:g}, {top:g}]{extra}")
     notes = []
     if rtol > RTOL_WARN:
         notes.append(f"rtol={rtol:g} is loose (above {RTOL_WARN:g}): expect errors of that order")

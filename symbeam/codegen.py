@@ -48,7 +48,7 @@ from pathlib import Path
 import casadi as ca
 import numpy as np
 
-from .compiler import FLAGS, compile_library, find_compiler
+from .compiler import FLAGS, c_name, compile_library, find_compiler
 from .dae import SystemDAE, build_dae, compactable, coordinates, structure, system
 from .errors import bad_value
 from .model import HubBeamModel
@@ -251,10 +251,10 @@ def write_sources(model: HubBeamModel, drive, out: str | Path, form: str = "impl
     Returns the paths written. The header documents the state and parameter layout and
     declares every exported function.
     """
+    name = c_name(out)
     gen = gen or functions(model, drive, form)
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
-    name = out.name.replace("-", "_")
     paths = []
     # the readout (the prescribed drive's torque is the hub row of the equations) shares the
     # cell functions the Jacobian is assembled from: written once, in the Jacobian's unit

@@ -11,10 +11,14 @@ than the code: AMM 7's 207,000-line Jacobian unit takes 20 s with it, 7 s withou
 from __future__ import annotations
 
 import os
+import re
 import shutil
 import signal
 import subprocess
+import warnings
 from pathlib import Path
+
+from .errors import bad_value
 
 #: Optimisation flags of the translation units: the equations; their Jacobian and the readout.
 FLAGS = {"dae": "-O1", "jac": "-O1"}
@@ -32,13 +36,48 @@ def flags(src: Path) -> str:
     return FLAGS.get(part, OTHER_FLAGS)
 
 
+def c_name(out: str | Path, flag: str = "out") -> str:
+    """The C name of the sources written to the folder ``out``: its last part with ``-`` as ``_``,
+    which must then be a C identifier (it prefixes every generated function).
+
+    >>> c_name("build/wu-haug")
+    'wu_haug'
+    >>> c_name("build/1st.try")
+    Traceback (most recent call last):
+    ...
+    ValueError: out='build/1st.try' is not allowed: a folder whose last part is a C name (letters, digits, _ or -, not starting with a digit): it names the generated functions
+    """
+    name = Path(out).name.replace("-", "_")
+    if not re.fullmatch(r"[A-Za-z_][A-Za-z0-9_]*", name):
+        raise bad_value(flag, str(out), "a folder whose last part is a C name (letters, digits, _ or -, not starting "
+                                        "with a digit): it names the generated functions")
+    return name
+
+
 def find_compiler() -> str | None:
-    """The C compiler: ``$CC`` if set, else the first of ``cc``, ``gcc``, ``clang`` on the PATH."""
-    for name in ([os.environ["CC"]] if os.environ.get("CC") else []) + ["cc", "gcc", "clang"]:
-        path = shutil.which(name.split()[0])
+    """The C compiler: ``$CC`` if set, else the first of ``cc``, ``gcc``, ``clang`` on the PATH.
+    A ``$CC`` that is not found is reported (once a process, as a warning) with the fallback taken."""
+    wanted = os.environ.get("CC", "").strip()
+    if wanted:
+        path = shutil.which(wanted.split()[0])
         if path:
             return path
-    return None
+    for name in ("cc", "gcc", "clang"):
+        path = shutil.which(name)
+        if path:
+            break
+    else:
+        path = None
+    if wanted and wanted not in _REPORTED:
+        _REPORTED.add(wanted)
+        warnings.warn(f"symbeam: the compiler $CC={wanted!r} is not found; "
+                      + (f"using {path} instead" if path else "no other C compiler (cc, gcc, clang) either"),
+                      stacklevel=2)
+    return path
+
+
+#: The ``$CC`` values already reported as missing.
+_REPORTED: set[str] = set()
 
 
 def compile_library(sources: list[Path], target: Path, compiler: str) -> Path:

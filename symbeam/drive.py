@@ -15,19 +15,22 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import numbers
 from typing import Callable, ClassVar
 
 import casadi as ca
+import numpy as np
 
-from .errors import bad_value
+from .errors import bad_value, real_number
 
 
 def _checked(value: float, name: str, allowed: str = "a finite number > 0", minimum: float = 0.0,
              strict: bool = True) -> float:
-    ok = isinstance(value, (int, float)) and math.isfinite(value) and (value > minimum if strict else value >= minimum)
+    ok = isinstance(value, (numbers.Real, np.floating, np.integer)) and not isinstance(value, (bool, np.bool_)) \
+        and math.isfinite(value) and (value > minimum if strict else value >= minimum)
     if not ok:
         raise bad_value(name, value, allowed)
-    return float(value)
+    return real_number(value, name)          # and of physical size
 
 
 def law_of_t(fn: Callable | float, name: str) -> Callable[[ca.SX], ca.SX]:

@@ -4,8 +4,11 @@ from __future__ import annotations
 
 import contextlib
 import math
+import numbers
 import signal
 import threading
+
+import numpy as np
 
 
 class SymbeamError(Exception):
@@ -56,13 +59,56 @@ def bad_value(name: str, value, allowed: str) -> ValueError:
     return ValueError(f"{name}={value!r} is not allowed: {allowed}")
 
 
+#: The largest magnitude accepted for a physical input in SI units (a length, a modulus, a load,
+#: a rate), and for one that must be > 0 the smallest: the equations multiply a few of them
+#: (``E I / L^3``, ``q L^4 / (E I)``, ``rho S L^3 Omega^2``), and those products must stay well
+#: inside the range of double precision (1e-308 to 1e308).
+MAGNITUDE = 1e30
+
+
+def real_number(value, name: str, minimum: float | None = None, strict: bool = False,
+                allowed: str | None = None) -> float:
+    """``value`` as a float if it is a real number of physical size: finite, ``|value| <=``
+    :data:`MAGNITUDE`, ``>= minimum`` (``> minimum`` when ``strict``; a value that must be > 0
+    at least ``1 / MAGNITUDE``). Numpy's scalars count as numbers; booleans, strings, lists and
+    None do not. Otherwise the :func:`bad_value` error naming ``name`` and what is allowed.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> real_number(np.float32(2.5), "E", 0.0, strict=True)
+    2.5
+    >>> real_number(True, "E")
+    Traceback (most recent call last):
+    ...
+    ValueError: E=True is not allowed: a real number (not a bool, string, list or None)
+    >>> real_number(1e308, "q")
+    Traceback (most recent call last):
+    ...
+    ValueError: q=1e+308 is not allowed: a number of physical size, |q| <= 1e+30 (products of such values must stay inside double precision)
+    """
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (numbers.Real, np.floating, np.integer)):
+        raise bad_value(name, value, allowed or "a real number (not a bool, string, list or None)")
+    x = float(value)
+    bound = minimum is not None and (x < minimum or (strict and x <= minimum))
+    if not math.isfinite(x) or bound:
+        sign = "" if minimum is None else f" {'>' if strict else '>='} {minimum:g}"
+        raise bad_value(name, value, allowed or f"a finite number{sign}")
+    tiny = strict and minimum == 0 and x < 1 / MAGNITUDE
+    if abs(x) > MAGNITUDE or tiny:
+        size = f"{1 / MAGNITUDE:g} <= {name} <= {MAGNITUDE:g}" if strict and minimum == 0 else f"|{name}| <= {MAGNITUDE:g}"
+        raise bad_value(name, value, f"a number of physical size, {size} (products of such values must stay "
+                                     "inside double precision)")
+    return x
+
+
 def finite_number(value, name: str, allowed: str = "a finite number > 0", positive: bool = True) -> float:
-    """``value`` as a float if it is a finite real number (and ``> 0`` when ``positive``);
-    otherwise the :func:`bad_value` error naming ``name`` and ``allowed``. Booleans are refused."""
-    ok = isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value)
-    if not ok or (positive and value <= 0):
+    """``value`` as a float if it is a finite real number (and ``> 0`` when ``positive``) of
+    physical size (:func:`real_number`); otherwise the :func:`bad_value` error naming ``name``."""
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (numbers.Real, np.floating, np.integer)) \
+            or not math.isfinite(value) or (positive and value <= 0):
         raise bad_value(name, value, allowed)
-    return float(value)
+    return real_number(value, name, 0.0 if positive else None, strict=positive)
 
 
 class Interrupted(KeyboardInterrupt):

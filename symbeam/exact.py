@@ -132,7 +132,12 @@ def elastica(x, P: float, EI: float = 1.0, L: float = 1.0) -> tuple[np.ndarray, 
     phi0 = lambda m: np.arcsin(1 / np.sqrt(2 * m))
     # m = k^2 in (1/2, 1): the tip angle theta_L = asin(2m - 1) from 0 to pi/2
     gap = lambda m: ellipk(m) - ellipkinc(phi0(m), m) - np.sqrt(alpha)
-    m = brentq(gap, 0.5 + 1e-15, 1 - 1e-15, xtol=1e-16, rtol=1e-15)
+    top = 1 - 1e-15
+    if not gap(top) > 0:          # the tip angle is pi/2 to double precision: no modulus resolves it
+        limit = (ellipk(top) - ellipkinc(phi0(top), top)) ** 2
+        raise bad_value("P", P, f"a force with P L^2 / EI <= {limit:.4g} (here {alpha:.4g}): beyond it the elastica's "
+                                "tip angle is pi/2 to double precision")
+    m = brentq(gap, 0.5 + 1e-15, top, xtol=1e-16, rtol=1e-15)
     p0, k, s = phi0(m), np.sqrt(m), np.sqrt(P / EI)
     F0, E0 = ellipkinc(p0, m), ellipeinc(p0, m)
     phi = ellipj(F0 + x * s, m)[3]
@@ -147,7 +152,7 @@ def cantilever_roots(count: int) -> np.ndarray:
     Solved as ``cos b + 1/cosh b = 0``, which has one root in each interval
     ``((i-1) pi, i pi)`` and stays well scaled for any ``i``.
     """
-    if not (isinstance(count, (int, np.integer)) and count >= 1):
+    if not (isinstance(count, (int, np.integer)) and not isinstance(count, bool) and count >= 1):
         raise bad_value("count", count, "an integer >= 1")
     f = lambda b: np.cos(b) + 1.0 / np.cosh(b)
     return np.array([brentq(f, (i - 1) * np.pi, i * np.pi, xtol=1e-15, rtol=1e-15)

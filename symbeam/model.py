@@ -10,12 +10,12 @@ import time
 import casadi as ca
 import numpy as np
 
-from .bases import ShapeBasis, make_basis
+from .bases import ShapeBasis
 from .beam import Beam, BeamSymbols
 from .energies import DEFAULT_COUPLING, structure_energies
 from .errors import bad_value
 from .lagrange import EquationsOfMotion, derive
-from .limits import MAX_AMM_MODES, check_memory, model_bytes
+from .limits import check_amm_modes, check_memory, model_basis, model_bytes
 from .structure import Structure
 
 
@@ -239,7 +239,7 @@ class HubBeamModel:
               parametric: bool = True, terms=()) -> "HubBeamModel":
         """Model of a named basis on a clamped-free beam: ``HubBeamModel.build("nspim", 21)``."""
         beam = Beam.named(beam) if isinstance(beam, str) else beam
-        return cls(beam, make_basis(basis, size, beam.length, "cantilever"), coupling, parametric, terms)
+        return cls(beam, model_basis(basis, size, beam.length, "cantilever"), coupling, parametric, terms)
 
     @property
     def n(self) -> int:
@@ -286,11 +286,8 @@ def _outputs(e, p: list) -> ca.Function:
 def _check_size(basis: ShapeBasis) -> None:
     """Refuse up front a model too large to derive and integrate (see :mod:`symbeam.limits`)."""
     dofs = basis.n_axial + basis.n_transverse
-    if basis.degree is None and basis.n_transverse > MAX_AMM_MODES:
-        raise bad_value("modes", basis.n_transverse,
-                        f"at most {MAX_AMM_MODES} global functions (the equations couple every pair at "
-                        f"every point: about {0.0125 * basis.n_transverse**2:.0f} s to derive, more to "
-                        "integrate); for more DOFs use nspim or fem")
+    if basis.degree is None:
+        check_amm_modes(basis.n_transverse)
     check_memory(f"size of {basis.name}", f"{basis.raw_dofs} raw DOFs ({dofs} coordinates)", model_bytes(dofs),
                  "use fewer nodes, elements or modes")
 

@@ -35,7 +35,7 @@ from .errors import Interrupted, SimulationError, bad_value, is_interrupt, watch
 from .checks import check_drive, check_tolerances, time_grid, validity_notes
 from .evaluation import evaluate
 from .model import HubBeamModel
-from .start import initial_algebraic
+from .start import initial_algebraic, start_accelerations
 from .readout import collect
 from .result import SimulationResult
 
@@ -194,6 +194,8 @@ def simulate(model: HubBeamModel, drive, t_end: float = 20.0, dt: float = 0.01, 
         qd0[0] = float(sys_dae.drive_terms(grid[0], np.zeros(sys_dae.drive_terms.nnz_in("x")), P)[0])
     x0 = sys_dae.initial_state(q0, qd0)
     z0 = initial_algebraic(model, sys_dae, q0, qd0, grid[0], P) if sys_dae.n_z else None
+    if z0 is None:                     # the explicit form: its start's mass matrix checked as the implicit's
+        start_accelerations(model, sys_dae, q0, qd0, grid[0], P)
     # BDF orders 3-5 are not A-stable: the undamped axial and high bending modes (eigenvalues
     # near the imaginary axis, up to ~1e4 rad/s) make them collapse the step; BDF2 is A-stable.
     # The Newton matrix of IDAS, [[-cj I, 0, 0], [0, -cj I, I], [dr/dq, dr/dv, M]], is solved

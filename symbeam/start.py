@@ -21,18 +21,8 @@ def initial_algebraic(model: HubBeamModel, sys_dae: SystemDAE, q0, qd0, t0: floa
     """The algebraic variables consistent with ``(q0, qd0)`` at ``t0``: the accelerations from
     ``M a = f`` (solved once; a singular ``M`` is refused, :func:`symbeam.checks.check_mass`),
     then the running sums (implicit form in running sums); ``P`` the DAE's parameters."""
-    x0 = sys_dae.initial_state(q0, qd0)[:sys_dae.drive_terms.nnz_in("x")]
-    drv, alpha = (float(v) for v in sys_dae.drive_terms(t0, x0, P))
     eom, pm = model.equations, P[1:1 + sys_dae.n_model_p]
-    M = mass_matrix_at(eom, q0, qd0, pm, sys_dae.cache)
-    u = 0.0 if sys_dae.kind == "prescribed" else drv
-    f = np.array(eom.forcing(q0, qd0, u, pm)).ravel()
-    if sys_dae.kind == "prescribed":
-        Mf = M[1:, 1:]
-        a = check_mass(model, Mf).solve(f[1:] - M[1:, [0]].toarray().ravel() * alpha)
-        qdd = np.r_[alpha, a]
-    else:
-        a = qdd = check_mass(model, M).solve(f)
+    a, qdd, u = start_accelerations(model, sys_dae, q0, qd0, t0, P)
     if sys_dae.n_z == a.size:
         return a[sys_dae.z_order]
     m = eom.chained.size1_in("c")
@@ -44,6 +34,24 @@ def initial_algebraic(model: HubBeamModel, sys_dae: SystemDAE, q0, qd0, t0: floa
     c, cd, cdd = total(inc), total(dinc), total(ddinc)
     Ec = np.array(eom.chained(q0, qd0, qdd, c, cd, cdd, zero, u, pm)[1]).ravel()
     return np.concatenate([a, c, cd, cdd, total(Ec, back=True)])[sys_dae.z_order]
+
+
+def start_accelerations(model: HubBeamModel, sys_dae: SystemDAE, q0, qd0, t0: float, P):
+    """``(a, qdd, u)`` at the start: the accelerations of the free coordinates from ``M a = f``
+    (a singular ``M`` refused, :func:`symbeam.checks.check_mass`), all of them, and the hub torque.
+    Every solver's start goes through it: the explicit form (CVODES) too, whose own solve of
+    ``M`` would not tell a singular matrix from a stiff one and stalls at t = 0."""
+    x0 = sys_dae.initial_state(q0, qd0)[:sys_dae.drive_terms.nnz_in("x")]
+    drv, alpha = (float(v) for v in sys_dae.drive_terms(t0, x0, P))
+    eom, pm = model.equations, P[1:1 + sys_dae.n_model_p]
+    M = mass_matrix_at(eom, q0, qd0, pm, sys_dae.cache)
+    u = 0.0 if sys_dae.kind == "prescribed" else drv
+    f = np.array(eom.forcing(q0, qd0, u, pm)).ravel()
+    if sys_dae.kind == "prescribed":
+        a = check_mass(model, M[1:, 1:]).solve(f[1:] - M[1:, [0]].toarray().ravel() * alpha)
+        return a, np.r_[alpha, a], u
+    a = check_mass(model, M).solve(f)
+    return a, a, u
 
 
 def mass_matrix_at(eom, q0, qd0, pm, cache: dict) -> scipy.sparse.csc_matrix:

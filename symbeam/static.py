@@ -32,19 +32,15 @@ import scipy.linalg
 
 from .bases import ShapeBasis
 from .beam import Beam
-from .errors import SymbeamError, bad_value
+from .errors import SymbeamError, bad_value, real_number
 
 
 def _finite(name: str, value) -> float:
-    if not (isinstance(value, (int, float, np.number)) and math.isfinite(value)):
-        raise bad_value(name, value, "a finite number")
-    return float(value)
+    return real_number(value, name)
 
 
 def _positive(name: str, value) -> float:
-    if not (isinstance(value, (int, float, np.number)) and math.isfinite(value) and value > 0):
-        raise bad_value(name, value, "a finite number > 0")
-    return float(value)
+    return real_number(value, name, 0.0, strict=True)
 
 
 #: Named load cases with exact references (:mod:`symbeam.exact`).
@@ -249,11 +245,26 @@ def solve_static(basis: ShapeBasis, EI: float = 1.0, load: Load | None = None, m
     if model == "exact":
         return _solve_exact(basis, EI, load, EA, steps)
     K = _stiffness(basis, EI)
-    f = load.vector(basis)
-    c = scipy.linalg.solve(K, f, assume_a="pos")
-    x = basis.sample_points
-    return StaticSolution(basis, float(EI), load, _read_only(c), _read_only(x),
-                          _read_only(basis.transverse(x) @ c), float(f @ c))
+    with np.errstate(all="ignore"):            # an overflow is reported below, naming the inputs
+        f = load.vector(basis)
+        c = scipy.linalg.solve(K, f, assume_a="pos") if np.all(np.isfinite(f)) else np.full(len(f), np.nan)
+        x = basis.sample_points
+        v = basis.transverse(x) @ c
+        energy = float(f @ c)
+    _check_finite(basis, EI, load, v, energy)
+    return StaticSolution(basis, float(EI), load, _read_only(c), _read_only(x), _read_only(v), energy)
+
+
+def _check_finite(basis: ShapeBasis, EI: float, load: Load, *results) -> None:
+    """Refuse a deflection that left double precision (an overflow of ``q L^4 / EI``): an error
+    naming the inputs, never a table of NaN."""
+    if all(np.all(np.isfinite(r)) for r in results):
+        return
+    given = ", ".join(f"{k}={v:g}" for k, v in (("EI", EI), ("length", basis.length), ("q", load.q),
+                                                ("end_moment", load.end_moment), ("end_force", load.end_force))
+                      if k in ("EI", "length") or v != 0)
+    raise SymbeamError(f"the static deflection is not finite for {given}: the loads times L^4 / EI (or L^2 / EI) "
+                       "overflow double precision; use values of a physical size")
 
 
 def _solve_exact(basis: ShapeBasis, EI, load: Load, EA, steps) -> StaticSolution:
@@ -339,7 +350,7 @@ def natural_frequencies(basis: ShapeBasis, beam: Beam | tuple[float, float] = (1
             raise bad_value("beam", beam, "a Beam or a pair (EI, rho S)") from None
     n = basis.n_transverse
     count = n if count is None else count
-    if not (isinstance(count, (int, np.integer)) and 1 <= count <= n):
+    if not (isinstance(count, (int, np.integer)) and not isinstance(count, bool) and 1 <= count <= n):
         raise bad_value("count", count, f"an integer in [1, {n}] (the basis's free coordinates)")
     K = _stiffness(basis, EI)
     M = basis.transverse_mass(_positive("rho S", rhoS))

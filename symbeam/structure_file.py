@@ -29,9 +29,10 @@ try:                                   # Python 3.11 has it; 3.10 the ``tomli`` 
 except ModuleNotFoundError:            # pragma: no cover - Python 3.10
     import tomli as tomllib
 
-from .bases import BASES, make_basis
+from .bases import BASES
 from .beam import Beam
 from .errors import bad_value
+from .limits import model_basis
 from .structure import COUPLINGS, Mount, Structure
 
 #: The keys of ``[hub]``: key -> Beam field.
@@ -109,6 +110,6 @@ def _mount(where: str, table: dict, beam: Beam, basis: str, size: int, coupling:
     angle = _number(f"{where} angle", table.get("angle", 0.0))
     try:                                 # the beam's own checks, said of this table
         own = beam.replace(**changes)
-        return Mount(own, make_basis(name, n, own.length), model, angle)
+        return Mount(own, model_basis(name, n, own.length), model, angle)
     except ValueError as err:
         raise ValueError(f"{where}: {err}") from None

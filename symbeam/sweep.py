@@ -48,7 +48,7 @@ from .bases import BASES
 from .beam import TERMS, Beam
 from .energies import DEFAULT_COUPLING
 from .errors import Interrupted, bad_value
-from .limits import MAX_SWEEP_POINTS
+from .limits import MAX_SWEEP_POINTS, check_amm_modes
 from .model import HubBeamModel
 
 
@@ -92,6 +92,8 @@ class ModelSpec:
         object.__setattr__(self, "terms", tuple(sorted(set(terms))))
         if self.basis not in BASES:
             raise bad_value("basis", self.basis, f"one of {sorted(BASES)}")
+        if self.basis == "amm":
+            check_amm_modes(self.size)           # before any point tabulates the modes
         if isinstance(self.beam, str):
             object.__setattr__(self, "beam", Beam.named(self.beam))
         elif not isinstance(self.beam, Beam):

@@ -86,7 +86,7 @@ class AssumedModes(ShapeBasis):
 
     def __init__(self, modes: int, length: float, bc=("clamped", "free"), axial_modes: int | None = None,
                  axial: str = "bar"):
-        if not (isinstance(modes, (int, np.integer)) and modes >= 1):
+        if not (isinstance(modes, (int, np.integer)) and not isinstance(modes, bool) and modes >= 1):
             raise bad_value("modes", modes, "an integer >= 1")
         if axial not in ("bar", "complete"):
             raise bad_value("axial", axial, "'bar' or 'complete'")
@@ -95,7 +95,7 @@ class AssumedModes(ShapeBasis):
                             "axially fixed at x = 0 and free at x = L)")
         self.axial_kind = axial
         axial_modes = modes if axial_modes is None else axial_modes
-        if not (isinstance(axial_modes, (int, np.integer)) and axial_modes >= 0):
+        if not (isinstance(axial_modes, (int, np.integer)) and not isinstance(axial_modes, bool) and axial_modes >= 0):
             raise bad_value("axial_modes", axial_modes, "an integer >= 0")
         super().__init__(length, bc)
         self.modes, self._n_axial = int(modes), int(axial_modes)

@@ -11,7 +11,7 @@ import numpy as np
 import scipy.sparse as sp
 
 from ..bc import End, parse_bc
-from ..errors import bad_value
+from ..errors import bad_value, real_number
 from .strains import point_strains
 
 
@@ -65,9 +65,7 @@ class ShapeBasis(abc.ABC):
     degree: ClassVar[int | None]
 
     def __init__(self, length: float, bc=("clamped", "free")):
-        if not (np.isfinite(length) and length > 0):
-            raise bad_value("length", length, "a finite number > 0")
-        self.length = float(length)
+        self.length = real_number(length, "length", 0.0, strict=True)
         self.bc: tuple[End, End] = parse_bc(bc)
 
     # --- what a basis implements -------------------------------------------------

@@ -62,7 +62,7 @@ class HermiteFEM(ShapeBasis):
             raise bad_value("axial", axial, f"one of {AXIAL_KINDS}")
         self.axial_kind = axial
         if np.ndim(elements) == 0:
-            if not (isinstance(elements, (int, np.integer)) and elements >= 1):
+            if not (isinstance(elements, (int, np.integer)) and not isinstance(elements, bool) and elements >= 1):
                 raise bad_value("elements", elements, "an integer >= 1 or an array of node coordinates")
             if length is None:
                 raise bad_value("length", length, "a number > 0 when elements is a count")

@@ -47,7 +47,7 @@ class NSPIM(ShapeBasis):
 
     def __init__(self, nodes, length: float | None = None, bc=("clamped", "free")):
         if np.ndim(nodes) == 0:
-            if not (isinstance(nodes, (int, np.integer)) and nodes >= 3):
+            if not (isinstance(nodes, (int, np.integer)) and not isinstance(nodes, bool) and nodes >= 3):
                 raise bad_value("nodes", nodes, "an integer >= 3 or an array of node coordinates")
             if length is None:
                 raise bad_value("length", length, "a number > 0 when nodes is a count")

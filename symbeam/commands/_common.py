@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import os
+import tempfile
 from pathlib import Path
 
 from ..bases import BASES
@@ -23,8 +24,9 @@ CHUNKS = 20
 
 
 def output_path(flag: str, value, suffixes: tuple[str, ...] = ()) -> Path | None:
-    """``value`` as an output path, checked before any computation: not empty, not a directory,
-    in a writable folder (missing folders are made), its suffix one of ``suffixes`` (when given)."""
+    """``value`` as an output path, proven writable before any computation: not empty, not a
+    directory, its suffix one of ``suffixes`` (when given), its folder made (as the writers would)
+    and a probe file created and removed in it; an existing file must be writable."""
     if value is None:
         return None
     if str(value).strip() == "":
@@ -34,13 +36,16 @@ def output_path(flag: str, value, suffixes: tuple[str, ...] = ()) -> Path | None
         raise bad_value(flag, str(value), "a file name, not a directory")
     if suffixes and path.suffix.lower() not in suffixes:
         raise bad_value(flag, str(value), f"a file name ending in one of {', '.join(suffixes)}")
-    folder = path.absolute().parent            # missing folders are made: the nearest existing one counts
-    while not folder.exists():
-        folder = folder.parent
-    if not folder.is_dir():
-        raise bad_value(flag, str(value), f"a path whose folders can be made ({folder} is a file)")
-    if not os.access(folder, os.W_OK | os.X_OK) or (path.exists() and not os.access(path, os.W_OK)):
-        raise bad_value(flag, str(value), f"a path that can be written (permission denied in {folder})")
+    folder = path.absolute().parent
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+        with tempfile.TemporaryFile(dir=folder, prefix=".symbeam-probe-"):
+            pass
+        if path.exists() and not os.access(path, os.W_OK):
+            raise PermissionError(f"{path} is read-only")
+    except OSError as err:
+        reason = err.strerror or str(err)
+        raise bad_value(flag, str(value), f"a path that can be written (trying it in {folder}: {reason})") from None
     return path
 
 

@@ -22,7 +22,7 @@ from pathlib import Path
 
 from ..bases import BASES
 from ..cases import CASES, PAPER_SIZES, get
-from ..codegen import FORMS, compile_library, find_compiler, functions, write_sources
+from ..codegen import FORMS, c_name, compile_library, find_compiler, functions, write_sources
 from ..energies import COUPLINGS, DEFAULT_COUPLING, PAPER_COUPLING
 from ..dae import compactable, system
 from ..errors import bad_value
@@ -68,7 +68,8 @@ def run(args: argparse.Namespace) -> int:
     case = get(args.case)
     if args.out.name == "" or args.out.exists() and not args.out.is_dir():
         raise bad_value("--out", str(args.out), "a folder to write the sources into (its last part names them)")
-    output_path("--out", args.out / "x.c" if args.out.is_dir() else args.out)
+    c_name(args.out, "--out")
+    output_path("--out", args.out / "x.c")             # the folder made and tried, as the writer would
     if args.integrator and args.form == "explicit":
         raise bad_value("--form", args.form, "implicit (the form the integrator of --integrator takes) or none")
     args.form = args.form or ("implicit" if args.integrator else "explicit")

@@ -26,7 +26,7 @@ from ..beam import NAMED_BEAMS, TERMS, Beam
 from ..energies import COUPLINGS, DEFAULT_COUPLING
 from ..errors import bad_value
 from ..sweep import ModelSpec, model_for, process_pool, sweep
-from ._common import basis_size
+from ._common import basis_size, output_paths, plot_suffixes
 
 #: The axes of each kind of sweep: command-line option -> (parameter, what it moves).
 AXES = {"spinup": {"omega0": "omega0", "ts": "ts"}, "torque": {"tau0": "tau0", "tt": "tt"}}
@@ -96,6 +96,7 @@ def add_parser(sub) -> None:
 
 
 def run(args) -> int:
+    output_paths(args, {"json": (), "csv": (), "plot": plot_suffixes()})
     axes = {name: axis_values(name, getattr(args, name)) for name in (*AXES[args.kind], *BEAM_AXES)
             if getattr(args, name) is not None}
     other = [n for n in AXES["torque" if args.kind == "spinup" else "spinup"] if getattr(args, n) is not None]

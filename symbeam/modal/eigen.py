@@ -216,7 +216,7 @@ class ModalAnalysis:
         """The first ``count`` frequencies of ``kind`` (``omega_bar``, or rad/s)."""
         idx = self.indices(kind)
         count = len(idx) if count is None else count
-        if not (isinstance(count, (int, np.integer)) and 1 <= count <= len(idx)):
+        if not (isinstance(count, (int, np.integer)) and not isinstance(count, bool) and 1 <= count <= len(idx)):
             raise bad_value("count", count, f"an integer in [1, {len(idx)}] ({kind} modes of this basis)")
         values = self.omega_bar if dimensionless else self.omega
         return values[idx[:count]]
@@ -232,7 +232,7 @@ class ModalAnalysis:
         """
         i = self._index(mode, kind)
         x = np.atleast_1d(np.asarray(x, dtype=float))
-        if not (isinstance(beam, (int, np.integer)) and 0 <= beam < len(self.blocks)):
+        if not (isinstance(beam, (int, np.integer)) and not isinstance(beam, bool) and 0 <= beam < len(self.blocks)):
             raise bad_value("beam", beam, f"an index in [0, {len(self.blocks) - 1}]")
         ia, ib = self.blocks[beam]
         basis, phi = self.mounts[beam].basis, self.vectors[:, i]
@@ -251,7 +251,7 @@ class ModalAnalysis:
 
     def _index(self, mode: int, kind: str) -> int:
         idx = self.indices(kind)
-        if not (isinstance(mode, (int, np.integer)) and 0 <= mode < len(idx)):
+        if not (isinstance(mode, (int, np.integer)) and not isinstance(mode, bool) and 0 <= mode < len(idx)):
             raise bad_value("mode", mode, f"an integer in [0, {len(idx) - 1}] ({kind} modes)")
         return int(idx[mode])
 

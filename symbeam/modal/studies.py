@@ -12,7 +12,9 @@ import numpy as np
 
 from ..beam import Beam
 from ..energies import DEFAULT_COUPLING
+from ..bases import make_basis
 from ..errors import Interrupted, bad_value
+from ..limits import check_memory, modal_bytes
 from ..sweep import ModelSpec, SweepResult, grid, model_for, sweep
 from .eigen import modal_analysis
 from .plots import plot_campbell
@@ -138,11 +140,15 @@ def campbell(spec: ModelSpec, gamma: Sequence[float], modes: int = 3, *, gyrosco
     """
     if not isinstance(spec, ModelSpec):
         raise bad_value("spec", spec, "a symbeam.sweep.ModelSpec, e.g. ModelSpec('nspim', 41)")
-    if not (isinstance(modes, (int, np.integer)) and modes >= 1):
+    if not (isinstance(modes, (int, np.integer)) and not isinstance(modes, bool) and modes >= 1):
         raise bad_value("modes", modes, "an integer >= 1")
     gamma = np.atleast_1d(np.asarray(gamma, dtype=float))
     if gamma.ndim != 1 or gamma.size == 0 or not np.all(np.isfinite(gamma)):
         raise bad_value("gamma", gamma, "a non-empty sequence of finite spin rates")
+    basis = make_basis(spec.basis, spec.size, spec.beam.length)        # its size, before any derivation
+    dofs = basis.n_axial + basis.n_transverse
+    check_memory(f"size of {basis.name}", f"{basis.raw_dofs} raw DOFs ({dofs} coordinates)", modal_bytes(dofs),
+                 "use fewer nodes, elements or modes (the modal analysis holds dense matrices)")
     try:     # a failing gamma keeps the others: NaN frequencies there, the reason in .errors
         res = sweep(_campbell_point, grid(gamma=gamma.tolist()), on_error="keep", executor=executor,
                     fixed={"spec": spec, "modes": int(modes), "gyroscopic": bool(gyroscopic)})
