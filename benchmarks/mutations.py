@@ -2,6 +2,7 @@
 
     python benchmarks/mutations.py              # the fast subset with the channel/property tests
     python benchmarks/mutations.py --old        # the same subset without them (tests before issue 12)
+    python benchmarks/mutations.py --from "residual amplitude" --tests tests/test_outputs.py  # a part
 
 Each mutation is a text replacement in a copy of the package (the worktree is never touched);
 the tests run on the copy (``pytest -x -q``, PYTHONPATH set to it). A mutation is *killed* when
@@ -149,7 +150,8 @@ OLD = ["tests/test_dynamics.py", "tests/test_static.py", "tests/test_bases.py", 
 NEW = OLD + ["tests/test_channels.py", "tests/test_properties.py", "tests/test_exact.py",
              "tests/test_solver_accuracy.py", "tests/test_compact.py",
              "tests/test_reliability.py::test_the_newton_matrix_factorises_without_fill_at_any_step_size",
-             "tests/test_reliability.py::test_the_start_mass_matrix_is_the_hessian_of_the_kinetic_energy"]
+             "tests/test_reliability.py::test_the_start_mass_matrix_is_the_hessian_of_the_kinetic_energy",
+             "tests/test_end_conditions.py", "tests/test_outputs.py"]
 
 
 def run(tests: list[str], mutation=None) -> tuple[bool, float, str]:
@@ -179,14 +181,17 @@ def main(argv=None) -> int:
     ap.add_argument("--old", action="store_true", help="only the tests that predate the channel tests")
     ap.add_argument("--only", help="run the mutations whose name contains this text")
     ap.add_argument("--out", help="the JSON to write (default benchmarks/mutations.json)")
+    ap.add_argument("--from", dest="first", help="the mutations from the one whose name contains this text on")
+    ap.add_argument("--tests", nargs="+", help="these test files instead of the subset")
     args = ap.parse_args(argv)
-    tests = OLD if args.old else NEW
+    tests = args.tests or (OLD if args.old else NEW)
     failed, seconds, first = run(tests)
     if failed:
         raise SystemExit(f"the tests fail without a mutation ({first}): fix that first")
     print(f"control  {seconds:6.1f} s  (no mutation: the tests pass)", flush=True)
     rows = []
-    for m in MUTATIONS:
+    start = next((i for i, m in enumerate(MUTATIONS) if args.first and args.first in m[0]), 0)
+    for m in MUTATIONS[start:]:
         if args.only and args.only not in m[0]:
             continue
         killed, seconds, first = run(tests, m)
