@@ -10,7 +10,7 @@ import numpy as np
 import scipy.sparse
 import scipy.sparse.linalg
 
-from .errors import bad_value
+from .errors import bad_value, is_real
 from .limits import MAX_OUTPUT_TIMES
 
 if TYPE_CHECKING:
@@ -68,7 +68,7 @@ def time_grid(t_end, dt, t) -> np.ndarray:
             raise bad_value("t", t if grid.size < 6 else "array", "an increasing array of at least 2 finite times")
         return grid
     for name, value in (("t_end", t_end), ("dt", dt)):
-        if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
+        if not (is_real(value) and math.isfinite(value) and value > 0):
             raise bad_value(name, value, "a finite number > 0")
     if t_end / dt > MAX_OUTPUT_TIMES:
         raise bad_value("t_end/dt", f"{t_end:g}/{dt:g}", f"a step giving at most {MAX_OUTPUT_TIMES} output times (t_end / dt = "
@@ -83,7 +83,7 @@ def time_grid(t_end, dt, t) -> np.ndarray:
 def check_tolerances(rtol, atol, length: float) -> list[str]:
     """Refuse tolerances that leave no accuracy; the notes of loose ones."""
     for name, value, low, top in (("rtol", rtol, 0.0, RTOL_MAX), ("atol", atol, ATOL_MIN * length, ATOL_MAX * length)):
-        if not (isinstance(value, (int, float)) and math.isfinite(value) and low < value <= top):
+        if not (is_real(value) and math.isfinite(value) and low < value <= top):
             extra = (f" ({ATOL_MIN:g} to {ATOL_MAX:g} of the beam length {length:g} m; atol is in metres, and "
                      "below the roundoff of a displacement of the beam's size no step can meet it)") if name == "atol" else ""
             raise bad_value(name, value, f"a number in ({low:g}, {top:g}]{extra}")
@@ -95,11 +95,13 @@ def check_tolerances(rtol, atol, length: float) -> list[str]:
     return notes
 
 
-def check_drive(drive, sys_dae: SystemDAE, grid: np.ndarray, P=None) -> None:
-    """The drive's value (hub rate or torque) finite at every output time, its start finite."""
+def check_drive(drive, sys_dae: SystemDAE, grid: np.ndarray, P=None, model: HubBeamModel | None = None) -> None:
+    """The drive's value (hub rate or torque) finite at every output time, its start finite;
+    with ``model``, the hub rate it asks for (or a torque's rigid-body rate) within
+    :func:`spin_limit`."""
     for name in ("theta0", "rate0"):
         value = getattr(drive, name, 0.0)
-        if not (isinstance(value, (int, float)) and math.isfinite(value)):
+        if not (is_real(value) and math.isfinite(value)):
             raise bad_value(f"drive.{name}", value, "a finite number")
     values = np.vstack([np.asarray(v, dtype=float).ravel() for v in sys_dae.drive_terms.map(len(grid))(
         grid, np.zeros(sys_dae.drive_terms.nnz_in("x")), np.zeros(len(sys_dae.p_names)) if P is None else P)])
@@ -108,6 +110,27 @@ def check_drive(drive, sys_dae: SystemDAE, grid: np.ndarray, P=None) -> None:
         what = "hub rate" if sys_dae.kind == "prescribed" else "hub torque"
         raise bad_value("drive", drive, f"a drive whose {what} (and its rate) is finite: it is "
                                         f"{values[0, np.argmax(bad)]!r} at t = {grid[np.argmax(bad)]:g} s")
+    if model is None or len(model.structure.mounts) > 1:
+        return
+    limit = spin_limit(model.beam)
+    if sys_dae.kind == "prescribed":
+        rate, how = float(np.abs(values[0]).max()), "its hub rate reaches"
+    else:                                 # the rate the torque's impulse gives the rigid system
+        z = np.zeros(model.n)
+        J = float(model.eom.mass_matrix(z, z)[0, 0])
+        rate = abs(getattr(drive, "rate0", 0.0)) + float(np.sum(np.diff(grid) * (np.abs(values[0, 1:]) + np.abs(values[0, :-1])) / 2)) / J
+        how = "its torque would spin the rigid system up to"
+    if rate > limit:
+        raise bad_value("drive", drive, f"a hub rate at most {limit:.4g} rad/s ({how} {rate:.4g} rad/s): beyond it "
+                                        "the tip moves faster than the bar's wave speed sqrt(E / rho), and the "
+                                        "centrifugal strain rho Omega^2 (a + L)^2 / (2 E) exceeds 1/2")
+
+
+def spin_limit(beam) -> float:
+    """The largest hub rate accepted (rad/s): the tip's speed ``Omega (a + L)`` at most the bar's
+    wave speed ``sqrt(E / rho)``; there the centrifugal strain ``rho Omega^2 (a + L)^2 / (2 E)``
+    of the root reaches 1/2, far past the elastic beam (4 rad/s on the Wu & Haug beam is 1/150 of it)."""
+    return math.sqrt(beam.E / beam.rho) / (beam.hub_radius + beam.length)
 
 
 def validity_notes(model: HubBeamModel, res: SimulationResult) -> list[str]:

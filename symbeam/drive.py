@@ -15,19 +15,16 @@ from __future__ import annotations
 
 import dataclasses
 import math
-import numbers
 from typing import Callable, ClassVar
 
 import casadi as ca
-import numpy as np
 
-from .errors import bad_value, real_number
+from .errors import bad_value, is_real, real_number
 
 
 def _checked(value: float, name: str, allowed: str = "a finite number > 0", minimum: float = 0.0,
              strict: bool = True) -> float:
-    ok = isinstance(value, (numbers.Real, np.floating, np.integer)) and not isinstance(value, (bool, np.bool_)) \
-        and math.isfinite(value) and (value > minimum if strict else value >= minimum)
+    ok = is_real(value) and math.isfinite(value) and (value > minimum if strict else value >= minimum)
     if not ok:
         raise bad_value(name, value, allowed)
     return real_number(value, name)          # and of physical size
@@ -36,7 +33,7 @@ def _checked(value: float, name: str, allowed: str = "a finite number > 0", mini
 def law_of_t(fn: Callable | float, name: str) -> Callable[[ca.SX], ca.SX]:
     """A number or a callable of the CasADi symbol ``t`` as a law of ``t`` (a callable returning one
     scalar expression), checked: ``ValueError`` naming ``name`` for anything else."""
-    if isinstance(fn, (int, float)):
+    if is_real(fn):                      # finite and of size: checked on the grid (symbeam.checks.check_drive)
         value = float(fn)
         return lambda t: ca.SX(value)
     if not callable(fn):

@@ -66,6 +66,11 @@ def bad_value(name: str, value, allowed: str) -> ValueError:
 MAGNITUDE = 1e30
 
 
+def is_real(value) -> bool:
+    """Whether ``value`` is a real number: a Python or numpy integer or float, not a bool."""
+    return isinstance(value, (numbers.Real, np.floating, np.integer)) and not isinstance(value, (bool, np.bool_))
+
+
 def real_number(value, name: str, minimum: float | None = None, strict: bool = False,
                 allowed: str | None = None) -> float:
     """``value`` as a float if it is a real number of physical size: finite, ``|value| <=``
@@ -87,7 +92,7 @@ def real_number(value, name: str, minimum: float | None = None, strict: bool = F
     ...
     ValueError: q=1e+308 is not allowed: a number of physical size, |q| <= 1e+30 (products of such values must stay inside double precision)
     """
-    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (numbers.Real, np.floating, np.integer)):
+    if not is_real(value):
         raise bad_value(name, value, allowed or "a real number (not a bool, string, list or None)")
     x = float(value)
     bound = minimum is not None and (x < minimum or (strict and x <= minimum))
@@ -105,8 +110,7 @@ def real_number(value, name: str, minimum: float | None = None, strict: bool = F
 def finite_number(value, name: str, allowed: str = "a finite number > 0", positive: bool = True) -> float:
     """``value`` as a float if it is a finite real number (and ``> 0`` when ``positive``) of
     physical size (:func:`real_number`); otherwise the :func:`bad_value` error naming ``name``."""
-    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (numbers.Real, np.floating, np.integer)) \
-            or not math.isfinite(value) or (positive and value <= 0):
+    if not is_real(value) or not math.isfinite(value) or (positive and value <= 0):
         raise bad_value(name, value, allowed)
     return real_number(value, name, 0.0 if positive else None, strict=positive)
 

@@ -179,7 +179,7 @@ def simulate(model: HubBeamModel, drive, t_end: float = 20.0, dt: float = 0.01, 
     # from the equations assembled from cells (compact code, quick to compile; compiled_dae)
     sys_dae = system(model, drive, form, running_sums)
     P = sys_dae.parameters(model, drive)
-    check_drive(drive, sys_dae, grid, P)
+    check_drive(drive, sys_dae, grid, P, model)
     oracle, readout, codegen_s = sys_dae.dae, sys_dae.readout, 0.0
     lib = compiled_dae(model, drive, sys_dae.form, sys_dae=sys_dae) if compiled or solver == "radau" else None
     if lib is not None:

@@ -257,3 +257,54 @@ def test_a_bool_is_not_a_size(make):
     with pytest.raises(ValueError, match="True"):
         make(True)
     make(np.int64(3))
+
+
+def test_simulate_takes_numpy_scalars_and_refuses_bools_strings_lists_none():
+    from symbeam import HubBeamModel, simulate
+    from symbeam.drive import PrescribedSpin
+    model = HubBeamModel.build("fem", 2)
+    res = simulate(model, SpinUp(omega0=np.float32(1.0), ts=np.int64(1)), t_end=np.float32(0.5),
+                   dt=np.float32(0.25), rtol=np.float32(1e-6), atol=np.float64(1e-8), progress=False)
+    # the spin-up law's angle at t = 0.5 = Ts / 2: Omega0 / Ts (t^2 / 2 - (Ts / 2 pi)^2 (1 - cos pi))
+    assert res["theta"][-1] == pytest.approx(0.125 - 2 / (4 * np.pi**2), rel=1e-5)
+    for name in ("t_end", "dt", "rtol", "atol"):
+        for bad in (True, "1", [1.0], None):
+            with pytest.raises(ValueError, match=f"^{name}="):
+                simulate(model, SpinUp(), **{"t_end": 0.5, "dt": 0.25, name: bad}, progress=False)
+    with pytest.raises(ValueError, match="^omega="):
+        simulate(model, PrescribedSpin(True), t_end=0.5, progress=False)
+    assert simulate(model, PrescribedSpin(np.float32(2.0)), t_end=0.5, dt=0.25, progress=False)["omega"][-1] == 2.0
+
+
+def test_a_hub_rate_beyond_the_bars_wave_speed_is_refused_naming_the_drive():
+    """The limit is the rate at which the tip moves at ``sqrt(E / rho)`` (624 rad/s on the Wu &
+    Haug beam); a spin-up that reaches it within the run, or a torque whose impulse would give the
+    rigid system more, is refused up front; one within it runs."""
+    from symbeam import HubBeamModel, simulate
+    from symbeam.checks import spin_limit
+    beam = Beam.named("wu-haug")
+    limit = spin_limit(beam)
+    assert limit == pytest.approx(np.sqrt(68.952e9 / 2766.7) / 8.0)
+    model = HubBeamModel.build("fem", 2, beam)
+    # SpinUp reaches Omega0 at ts: with ts = t_end the run's peak is omega0 itself
+    with pytest.raises(ValueError, match=r"^drive=SpinUp.*at most 624 rad/s .*reaches 630"):
+        simulate(model, SpinUp(omega0=1.01 * limit, ts=0.2), t_end=0.2, dt=0.05, progress=False)
+    with pytest.raises(ValueError, match=r"^drive=SineTorque.*rigid system"):
+        # the impulse over the half period tt / 2 is tau0 tt / pi; J = J_h + the beam's
+        J = 1.0 + beam.beam_inertia
+        simulate(model, SineTorque(tau0=1.1 * limit * J * np.pi / 0.2, tt=0.2), t_end=0.1, dt=0.01,
+                 progress=False)
+    # the rates of the run count: a spin-up to twice the limit over 10 s, run for 0.2 s, is far below it
+    res = simulate(model, SpinUp(omega0=2 * limit, ts=10.0), t_end=0.2, dt=0.05, progress=False)
+    assert 0 < res["omega"][-1] < 0.01 * limit
+
+
+def test_the_static_command_beyond_the_elastica_warns_and_keeps_its_solution(tmp_path, capsys):
+    out = tmp_path / "s.json"
+    assert cli_main(["static", "--model", "exact", "--load", "tip-force", "--force", "400", "--basis", "fem",
+                     "--dofs", "12", "--json", str(out)]) == 0
+    err = one_line(capsys)
+    assert "warning" in err and "no exact reference" in err and "P=400" in err
+    d = json.loads(out.read_text())
+    assert d["v_exact"] is None and np.isfinite(d["v"]).all()
+    assert d["v"][-1] > 0.9 and d["u"][-1] < -0.85       # bent nearly along the force: tip near (0.08, 0.96) L

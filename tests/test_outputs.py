@@ -219,7 +219,7 @@ def test_the_vibration_energy_is_the_free_vibrations_conserved_energy():
     independent = res["kinetic"][after] + res["strain"][after] - H**2 / (2 * M00)
     np.testing.assert_allclose(ours, independent, rtol=1e-9, atol=1e-15)
     assert ours.min() > 0 and np.ptp(ours) < 1e-4 * ours.mean()           # conserved after the torque
-    # the slew leaves the hub nearly at rest: the energy is nearly all the beam's T + V, and a
+    # the slew leaves no angular momentum: the energy is nearly all the beam's T + V, and a
     # state with momentum but no deformation has none
     q1, qd1 = res.q[-1], res.qd[-1]
     rigid = np.zeros(model.n)
@@ -233,3 +233,52 @@ def test_the_vibration_energy_is_the_free_vibrations_conserved_energy():
     M1 = float(model.eom.mass_matrix(q1, moving)[0, 0])
     assert float(E(q1, moving)) == pytest.approx(T1 + res["strain"][-1] - H1**2 / (2 * M1), rel=1e-9)
     assert float(E(q1, moving)) == pytest.approx(Tv, rel=0.05)           # nearly the vibration's own
+
+
+def test_the_amplitude_table_is_the_half_range_of_each_run_and_its_error_against_the_reference(files):
+    """Tables 4-5: each row's amplitude is the half range of its run's raw samples in the window,
+    its error relative to the reference's amplitude, its time relative to the timing base."""
+    from symbeam.compare import MethodRun, amplitude_table
+    res = files["res"]
+    other = simulate(HubBeamModel.build("fem", 2, Beam.named("wu-haug")), SpinUp(omega0=OMEGA0, ts=TS), t_end=T_END,
+                     dt=DT, progress=False)
+    runs = [MethodRun("fem", 3, 7, 0.1, 2.0, res), MethodRun("fem", 2, 5, 0.1, 0.5, other),
+            MethodRun("amm", 3, 6, 0.1, 1.0, None, error="integration failed")]
+    rows = amplitude_table(runs, (TS, T_END), reference=("fem", 3), timing_base=("fem", 2))
+
+    def half_range(r):
+        y = r["tip_uy"][(r.t >= TS - 1e-12) & (r.t <= T_END + 1e-12)]
+        return (y.max() - y.min()) / 2
+    a3, a2 = half_range(res), half_range(other)
+    assert rows[0]["amplitude"] == pytest.approx(a3, rel=1e-14) and rows[0]["relative_error"] == 0
+    assert rows[1]["amplitude"] == pytest.approx(a2, rel=1e-14)
+    assert rows[1]["relative_error"] == pytest.approx(abs(a2 - a3) / a3, rel=1e-12) and a2 != a3
+    assert rows[0]["relative_time"] == pytest.approx(4.0) and rows[1]["relative_time"] == pytest.approx(1.0)
+    assert rows[2]["amplitude"] is None and rows[2]["relative_error"] is None and rows[2]["error"]
+    assert [r["dofs"] for r in rows] == [7, 5, 6]
+
+
+def test_a_verification_reports_its_simulation_after_the_manoeuvre():
+    """The residual amplitude is the half range of the tip samples after ``T_f`` only (the
+    manoeuvre's own deflection is larger), the final angle and rate those at ``T_f``: for the
+    sine torque of a rigid slew by 1 rad, about 1 rad, with no angular momentum left."""
+    from symbeam.drive import SineTorque
+    from symbeam.optimize import sine_tau0, vibration_energy
+    from symbeam.optimize.verify import verify_torque
+    model = HubBeamModel.build("fem", 3, Beam.named("wu-haug"))
+    T_f, after = 2.0, 1.0
+    v = verify_torque(model, SineTorque(tau0=sine_tau0(model, 1.0, T_f), tt=T_f), T_f, after=after, dt=0.01)
+    res = v.simulation
+    uy, t = res["tip_uy"], res.t
+    late = (t >= T_f - 1e-12) & (t <= T_f + after + 1e-12)
+    assert v.residual_amplitude == pytest.approx((uy[late].max() - uy[late].min()) / 2, rel=1e-12)
+    assert np.ptp(uy) / 2 > 1.5 * v.residual_amplitude          # the window matters
+    i = int(np.argmin(np.abs(t - T_f)))
+    assert t[i] == pytest.approx(T_f, abs=1e-12)
+    assert v.final_angle == res["theta"][i] and v.final_rate == res["omega"][i]
+    # the sine torque's impulse is zero: no angular momentum is left (the light hub still rocks
+    # with the beam's vibration, so its rate is not zero), and the angle is the rigid slew's, nearly
+    H = res["angular_momentum"]
+    assert abs(H[i]) < 1e-3 * np.abs(H).max() and abs(v.final_rate) > 0
+    assert v.final_angle == pytest.approx(1.0, abs=0.05)
+    assert v.vibration_energy == pytest.approx(float(vibration_energy(model)(res.q[i], res.qd[i])), rel=1e-12)

@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -73,7 +74,11 @@ def solve(args: argparse.Namespace) -> tuple[StaticSolution, np.ndarray | None, 
         return sol, *circular_arc(sol.x, args.moment, args.EI)
     if args.force == 0:
         return sol, np.zeros_like(sol.x), np.zeros_like(sol.x)
-    u, v = elastica(sol.x, abs(args.force), args.EI, args.length)      # a negative force mirrors it
+    try:
+        u, v = elastica(sol.x, abs(args.force), args.EI, args.length)      # a negative force mirrors it
+    except ValueError as err:                 # beyond the reference's range: the solution alone
+        warnings.warn(f"symbeam: no exact reference: {err}", stacklevel=2)
+        return sol, None, None
     return sol, u, np.sign(args.force) * v
 
 
