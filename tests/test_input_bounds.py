@@ -308,3 +308,14 @@ def test_the_static_command_beyond_the_elastica_warns_and_keeps_its_solution(tmp
     d = json.loads(out.read_text())
     assert d["v_exact"] is None and np.isfinite(d["v"]).all()
     assert d["v"][-1] > 0.9 and d["u"][-1] < -0.85       # bent nearly along the force: tip near (0.08, 0.96) L
+
+
+@pytest.mark.parametrize("command", [["static"], ["spinup", "--nodes", "5", "--t-end", "0.1"]])
+def test_a_folder_that_exists_but_takes_no_file_is_refused_by_the_probe(command, monkeypatch, capsys):
+    """``/proc`` exists and even root may not create a file in it: only trying shows it."""
+    import symbeam.model
+    monkeypatch.setattr(symbeam.model.HubBeamModel, "__init__", lambda *a, **k: pytest.fail("computed first"))
+    monkeypatch.setattr("symbeam.static.solve_static", lambda *a, **k: pytest.fail("computed first"))
+    assert cli_main([*command, "--json", "/proc/y.json"]) == 2
+    err = one_line(capsys)
+    assert "--json='/proc/y.json'" in err and "can be written" in err
