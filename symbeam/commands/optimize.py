@@ -89,7 +89,9 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     p.add_argument("--max-time", type=float, default=120.0,
                    help="wall-time limit of the optimisation (s); the best iterate is verified and reported")
     p.add_argument("--after", type=float, default=10.0, help="span after T_f for the residual vibration (s)")
-    p.add_argument("--compiled", action="store_true", help="verify on the model compiled to C")
+    p.add_argument("--compiled", action=argparse.BooleanOptionalAction, default=True,
+                   help="verify the torques on the model compiled to C (default; about 5x faster than the "
+                        "virtual machine, which --no-compiled uses and a machine without a C compiler falls back to)")
     p.add_argument("--json", type=Path, metavar="PATH", help="write the histories and figures as JSON")
     p.add_argument("--plot", type=Path, metavar="PNG", help="save the comparison figure")
     p.add_argument("--robust-plot", type=Path, metavar="PNG",
