@@ -7,6 +7,7 @@ import math
 from typing import TYPE_CHECKING
 
 import numpy as np
+import scipy.linalg
 import scipy.sparse
 import scipy.sparse.linalg
 
@@ -25,29 +26,36 @@ ATOL_MAX, ATOL_WARN = 1e-2, 1e-5
 #: radius beyond ``HUB_RADIUS_WARN L`` is flagged as far from the beam's scale.
 DEFLECTION_WARN, HUB_RADIUS_WARN = 0.1, 100.0
 
-def check_mass(model: HubBeamModel, M) -> "scipy.sparse.linalg.SuperLU":
-    """The factors of the start's mass matrix ``M`` (scipy.sparse), for solving with it; a
-    singular ``M`` (no consistent accelerations) is refused.
+#: Least ratio of the smallest to the largest eigenvalue of the start's mass matrix.
+MASS_CONDITION = 1e-12
+#: Up to this many coordinates the mass matrix's spectrum is computed whole (as cheap as the rest).
+DENSE_SPECTRUM = 200
 
-    Checked by its eigenvalues up to 3000 coordinates, by the pivots of its LU factors above.
+
+def check_mass(model: HubBeamModel, M) -> "MassFactors":
+    """The factors of the start's mass matrix ``M`` (scipy.sparse), for solving with it; a ``M``
+    that is not positive definite, or so ill-conditioned that it might as well not be (no
+    consistent accelerations), is refused.
+
+    ``M`` is accepted when its eigenvalues are positive and the smallest exceeds
+    ``MASS_CONDITION`` times the largest. Beyond ``DENSE_SPECTRUM`` coordinates without the
+    spectrum: the factorisation ``M = P L D L^T P^T`` (sparse, in a fill-reducing symmetric order;
+    dense Cholesky for a dense ``M``) has as many negative pivots in ``D`` as ``M`` has negative
+    eigenvalues (Sylvester's law of inertia), and the two extreme eigenvalues come from a few
+    Lanczos iterations, the smallest by inverse iteration on the factors. The work grows with the
+    factors, linearly on the banded mass matrices of NS-PIM and FEM (a dense spectrum of NS-PIM
+    1000's took 3.8 s).
+
     The case met in practice: a torque-driven hub with ``J_h = 0`` and ``a = 0`` on NS-PIM. Its
     clamp acts on the curvature only, so the hub can turn while the beam's nodes counter-rotate
     by ``v = -x dtheta``: the beam does not move, that motion has no kinetic energy (FEM and AMM
     keep ``v'(0) = 0`` and have no such motion)."""
     M = scipy.sparse.csc_matrix(M)
-    singular, span = False, ""
-    if M.shape[0] <= 3000:
-        w = np.linalg.eigvalsh(0.5 * (M + M.T).toarray())
-        singular, span = not w[0] > 1e-12 * w[-1], f"its eigenvalues span {w[0]:.3g} to {w[-1]:.3g}"
-    try:
-        lu = scipy.sparse.linalg.splu(M)
-        pivots = np.abs(lu.U.diagonal())
-        if not pivots.min() > 1e-14 * pivots.max():
-            singular, span = True, span or f"its LU pivots span {pivots.min():.3g} to {pivots.max():.3g}"
-    except RuntimeError:                         # exactly singular
-        singular, span = True, span or "an exactly singular LU"
-    if not singular:
-        return lu
+    factors = MassFactors.of(M)
+    lo, hi = _extreme_eigenvalues(0.5 * (M + M.T), factors)       # M is symmetric to roundoff
+    if factors.positive and lo > MASS_CONDITION * hi:
+        return factors
+    span = f"its eigenvalues span {lo:.3g} to {hi:.3g}" + ("" if factors.solve is not None else ", exactly singular")
     beam = model.beam
     if M.shape[0] == model.n and beam.hub_inertia < 1e-9 * beam.beam_inertia:
         raise bad_value("hub_inertia", beam.hub_inertia,
@@ -55,6 +63,52 @@ def check_mass(model: HubBeamModel, M) -> "scipy.sparse.linalg.SuperLU":
                         "mass matrix is singular, the hub can turn against a rigid counter-rotation of the "
                         "beam's nodes that has no inertia (the basis does not hold v'(0) = 0)")
     raise bad_value("model", model, f"a model with a regular mass matrix ({span} at the start)")
+
+
+class MassFactors:
+    """``M = P L D L^T P^T`` of a symmetric matrix: ``solve(b)`` and whether every pivot of ``D``
+    is positive (``positive``); ``solve`` is ``None`` for an exactly singular ``M``."""
+
+    def __init__(self, solve, positive: bool):
+        self.solve, self.positive = solve, positive
+
+    @classmethod
+    def of(cls, M: scipy.sparse.csc_matrix) -> "MassFactors":
+        n = M.shape[0]
+        if M.nnz > n * n // 4:                   # dense (the wc models' M): LAPACK's Cholesky
+            A = M.toarray()
+            try:
+                c = scipy.linalg.cho_factor(A)
+                return cls(lambda b: scipy.linalg.cho_solve(c, b), True)
+            except np.linalg.LinAlgError:        # not positive definite: factors for the spectrum only
+                lu = scipy.linalg.lu_factor(A)
+                return cls(lambda b: scipy.linalg.lu_solve(lu, b), False)
+        try:                                     # diagonal pivots, symmetric order: U's diagonal is D
+            lu = scipy.sparse.linalg.splu(M, permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0,
+                                          options={"SymmetricMode": True})
+        except RuntimeError:                     # exactly singular
+            return cls(None, False)
+        symmetric = np.array_equal(lu.perm_r, lu.perm_c)
+        return cls(lu.solve, symmetric and bool(np.all(lu.U.diagonal() > 0)))
+
+
+def _extreme_eigenvalues(M: scipy.sparse.csc_matrix, factors: MassFactors) -> tuple[float, float]:
+    """The smallest and the largest eigenvalue of ``M`` (to about 1e-3): whole spectrum up to
+    ``DENSE_SPECTRUM``; else Lanczos (``eigsh``), the smallest by shift-invert at 0 on the
+    factors when ``M`` is positive definite, else the smallest algebraic."""
+    n = M.shape[0]
+    if n <= DENSE_SPECTRUM:
+        w = np.linalg.eigvalsh(M.toarray())
+        return float(w[0]), float(w[-1])
+    eigsh, kw = scipy.sparse.linalg.eigsh, dict(k=1, tol=1e-3, return_eigenvectors=False)
+    hi = float(eigsh(M, which="LA", **kw)[0])
+    if factors.positive:
+        inverse = scipy.sparse.linalg.LinearOperator(M.shape, matvec=factors.solve, dtype=float)
+        return float(eigsh(M, sigma=0.0, which="LM", OPinv=inverse, **kw)[0]), hi
+    try:
+        return float(eigsh(M, which="SA", maxiter=20 * n, **kw)[0]), hi
+    except scipy.sparse.linalg.ArpackNoConvergence as err:
+        return float(np.min(err.eigenvalues, initial=0.0)), hi
 
 
 def time_grid(t_end, dt, t) -> np.ndarray:

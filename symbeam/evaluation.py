@@ -6,10 +6,12 @@ import casadi as ca
 import numpy as np
 
 
-def evaluate(fn: ca.Function, *args, stats: dict | None = None) -> list[np.ndarray]:
+def evaluate(fn: ca.Function, *args, stats: dict | None = None, out: list | None = None) -> list[np.ndarray]:
     """``fn`` on numpy arrays without copies through CasADi: an input of shape ``(r, c)`` is
     given as a C-ordered ``(c, r)`` array (or a vector when ``c = 1``); outputs come back
-    likewise (``(c, r)``), dense. ``stats`` receives the evaluation's statistics."""
+    likewise (``(c, r)``), dense. ``stats`` receives the evaluation's statistics, also when
+    ``fn`` fails. ``out``: arrays of the outputs' non-zeros, written in place as ``fn`` writes
+    them (what an integrator had stored before it failed stays there)."""
     buf, run = fn.buffer()
     keep = []
     for i, a in enumerate(args):
@@ -18,12 +20,16 @@ def evaluate(fn: ca.Function, *args, stats: dict | None = None) -> list[np.ndarr
             raise ValueError(f"{fn.name()}: input {fn.name_in(i)} has {a.size} values, expected {fn.nnz_in(i)}")
         keep.append(a)
         buf.set_arg(i, memoryview(a.reshape(-1)))
-    outs = [np.zeros(fn.nnz_out(i)) for i in range(fn.n_out())]
+    outs = [np.zeros(fn.nnz_out(i)) for i in range(fn.n_out())] if out is None else out
     for i, o in enumerate(outs):
-        buf.set_res(i, memoryview(o))
-    run()
-    if stats is not None:
-        stats.update(buf.stats())
+        if o.dtype != float or o.size != fn.nnz_out(i) or not o.flags.c_contiguous:
+            raise ValueError(f"{fn.name()}: output {fn.name_out(i)} needs {fn.nnz_out(i)} contiguous floats")
+        buf.set_res(i, memoryview(o.reshape(-1)))
+    try:
+        run()
+    finally:
+        if stats is not None:
+            stats.update(buf.stats())
     dense = []
     for i, o in enumerate(outs):
         sp = fn.sparsity_out(i)

@@ -136,7 +136,7 @@ class HubBeamModel:
     @property
     def n(self) -> int:
         """Number of coordinates including the hub angle."""
-        return self.eom.n
+        return self.equations.n
 
     @property
     def flexible(self) -> slice:

@@ -17,20 +17,17 @@ compiled C, on request, from :func:`symbeam.codegen.compiled_dae`; this module i
 
 from __future__ import annotations
 
-import math
-import re
-import sys
 import time
 import warnings
 
-import casadi as ca
 import numpy as np
 
 from .codegen import compiled_dae
-from .dae import READOUT, SystemDAE, build_dae, system  # noqa: F401 (build_dae: importable from here, as before)
-from .errors import Interrupted, SimulationError, bad_value, is_interrupt, watch_interrupts
+from .dae import READOUT, build_dae, system  # noqa: F401 (build_dae: importable from here, as before)
+from .errors import Interrupted, SimulationError, bad_value, watch_interrupts
 from .checks import check_drive, check_tolerances, time_grid, validity_notes
-from .evaluation import evaluate, evaluate_columns
+from .evaluation import evaluate_columns
+from .integrate import INTERRUPTED, Progress, integrate
 from .model import HubBeamModel, acceleration_roundoff
 from .start import initial_algebraic
 from .result import SimulationResult
@@ -42,28 +39,6 @@ ALGEBRAIC_ATOL = 1e-8
 ROUNDOFF_MARGIN = 1.0
 #: Factor on ``atol`` for the rates of the axial coordinates (see :func:`simulate`).
 AXIAL_RATE_TOLERANCE = 100.0
-#: Reason of a run stopped by Ctrl-C (``_integrate``).
-INTERRUPTED = "interrupted (Ctrl-C)"
-
-
-class _Progress:
-    """Prints ``t = ... / ... s`` to stderr once a run has taken more than ``after`` seconds."""
-
-    def __init__(self, label: str, t_end: float, enabled: bool | None, after: float = 2.0):
-        self.label, self.t_end, self.enabled, self.after = label, t_end, enabled, after
-        self.start, self.shown = time.perf_counter(), False
-
-    def update(self, t_now: float) -> None:
-        elapsed = time.perf_counter() - self.start
-        if self.enabled is False or (self.enabled is None and elapsed < self.after):
-            return
-        self.shown = True
-        print(f"\r{self.label}: t = {t_now:7.2f} / {self.t_end:g} s ({100 * t_now / self.t_end:3.0f} %), "
-              f"{elapsed:5.1f} s elapsed", end="", file=sys.stderr, flush=True)
-
-    def close(self) -> None:
-        if self.shown:
-            print(file=sys.stderr, flush=True)
 
 
 def simulate(model: HubBeamModel, drive, t_end: float = 20.0, dt: float = 0.01, t=None,
@@ -112,8 +87,9 @@ def simulate(model: HubBeamModel, drive, t_end: float = 20.0, dt: float = 0.01, 
         The same equations: the trajectories agree to the integrator's tolerance.
     chunks : int, optional
         Integrator calls the run is split into (one integrator, its clock shifted; the same
-        results to the tolerance). Default: 10 when progress may be shown, else 1. After a
-        failure or a Ctrl-C the result holds the chunks completed, so more chunks lose less.
+        results to the tolerance, but every restart begins again at small steps). Default: one
+        call. A failure or a Ctrl-C keeps what was computed either way: the integrator records
+        each output time as it reaches it (:func:`symbeam.integrate.integrate`).
 
     Returns
     -------
@@ -164,7 +140,7 @@ def simulate(model: HubBeamModel, drive, t_end: float = 20.0, dt: float = 0.01, 
     qd0 = np.zeros(model.n) if qd0 is None else np.asarray(qd0, dtype=float).copy()
     for name, v in (("q0", q0), ("qd0", qd0)):
         if v.shape != (model.n,) or not np.all(np.isfinite(v)):
-            raise bad_value(name, v, f"{model.n} finite numbers, ordered as {model.eom.labels}")
+            raise bad_value(name, v, f"{model.n} finite numbers, ordered as {model.equations.labels}")
     form = "implicit" if solver == "idas" else "explicit"
     # the virtual machine runs the flat scalar expressions (faster there); generated C comes
     # from the equations assembled from cells (compact code, quick to compile; compiled_dae)
@@ -225,9 +201,9 @@ def simulate(model: HubBeamModel, drive, t_end: float = 20.0, dt: float = 0.01, 
     label = label or f"{model.basis.name} {solver}"
     # a deformation coordinate beyond 1000 beam lengths has left any meaning: stop as a failure
     with watch_interrupts():
-        X, Z, W, err, steps = _integrate(sys_dae, oracle, solver, grid, x0, z0, opts,
-                                         _Progress(label, grid[-1], progress), P, n_q=model.n,
-                                         diverged=1e3 * model.beam.length, chunks=chunks)
+        X, Z, W, err, steps = integrate(sys_dae, oracle, solver, grid, x0, z0, opts,
+                                        Progress(label, grid[-1], progress), P, n_q=model.n,
+                                        diverged=1e3 * model.beam.length, chunks=chunks)
     res = _collect(model, sys_dae, readout, grid[:len(X)], X, Z, W, solver, rtol, atol, P)
     res.meta.update(codegen_s=codegen_s, compiled=oracle is not sys_dae.dae, steps=steps,
                     simulate_s=time.perf_counter() - start - codegen_s,
@@ -248,104 +224,6 @@ def simulate(model: HubBeamModel, drive, t_end: float = 20.0, dt: float = 0.01, 
     return res
 
 
-def _integrate(sys_dae: SystemDAE, oracle, solver, grid, x0, z0, opts, progress, P, n_q: int = 1,
-               diverged: float = np.inf, chunks: int | None = None):
-    """Integrate chunk by chunk; returns states, accelerations (IDAS), work, ``None`` or
-    ``(t_fail, reason)``, and the number of steps.
-
-    One integrator serves every chunk (the drive's clock is shifted by ``p``) and is kept in
-    ``sys_dae.cache`` for the next run. A restart costs the step-size history and the Newton
-    matrix, so a run shown with progress has 10 chunks and a run with ``progress=False`` only
-    one (the same results to the integrator's tolerance, and never dependent on timing); IDAS
-    restarts from the accelerations it ended with (consistent: no ``IDACalcIC``).
-    """
-    n_int = len(grid) - 1
-    steps = np.diff(grid)
-    uniform = np.allclose(steps, steps[0], rtol=1e-9, atol=0)
-    if chunks is None:
-        chunks = 10 if uniform and n_int > 40 and progress.enabled is not False else 1
-    elif not (isinstance(chunks, int) and chunks >= 1):
-        raise bad_value("chunks", chunks, "an integer >= 1 or None")
-    chunk = max(1, math.ceil(n_int / chunks))
-    n_steps = [0]
-    if sys_dae.n_z:
-        opts = {"calc_ic": False, **opts}
-    opts_key = repr(sorted(opts.items()))
-
-    def integrator(k: int, i0: int) -> ca.Function:
-        key = (id(oracle), solver, opts_key, k) + ((steps[0],) if uniform else (i0,))
-        if key not in sys_dae.cache:
-            tout = grid[i0 + 1:i0 + k + 1] - grid[i0]
-            try:
-                F = ca.integrator("sim", solver, oracle, 0.0, tout.tolist(), opts)
-            except RuntimeError as err:
-                lines = [re.sub(r"^.*\.cpp:\d+:\s*", "", ln.strip())
-                         for ln in str(err).splitlines() if "option" in ln.lower()]
-                raise ValueError(f"options: casadi.integrator('{solver}') rejects them: "
-                                 f"{lines[0] if lines else _reason(err)} (see casadi.integrator's "
-                                 f"documentation for the {solver.upper()} options)") from None
-            sys_dae.cache[key] = (oracle, F)
-        return sys_dae.cache[key][1]
-
-    def run(k: int, i0: int):
-        F = integrator(k, i0)
-        given = {"x0": X[-1], "p": np.r_[grid[i0], P[1:]], "z0": Z[-1]}
-        stats: dict = {}
-        try:
-            out = evaluate(F, *(given.get(nm, np.zeros(F.nnz_in(nm))) for nm in F.name_in()), stats=stats)
-        finally:
-            n_steps[0] += int(stats.get("nsteps", 0))
-        out = dict(zip(F.name_out(), out))
-        xs, zs = out["xf"].reshape(k, sys_dae.n_x), out["zf"].reshape(k, sys_dae.n_z)
-        ws = xs[:, -1] if sys_dae.work_in_state else W[-1] + out["qf"].ravel()
-        return xs, zs, ws
-
-    X, Z, W = [np.asarray(x0, dtype=float)], [np.zeros(0) if z0 is None else np.asarray(z0, dtype=float)], [0.0]
-    i, size, end = 0, chunk, n_int
-    while i < n_int:
-        k = min(size, end - i)
-        try:
-            xs, zs, ws = run(k, i)
-        except (RuntimeError, KeyboardInterrupt) as err:
-            if is_interrupt(err):               # CasADi turns Ctrl-C into a RuntimeError: never retried
-                progress.close()
-                return X, Z, W, (grid[i], INTERRUPTED), n_steps[0]
-            if k == 1:
-                progress.close()
-                return X, Z, W, (grid[i], _reason(err)), n_steps[0]
-            # find where it fails: redo this chunk in chunks ten times shorter, down to one interval
-            size, end = max(1, math.ceil(k / 10)), i + k
-            continue
-        finite = np.all(np.isfinite(xs), axis=1)
-        bad = ~finite | (np.abs(np.where(finite[:, None], xs[:, 1:n_q], 0)).max(axis=1, initial=0) > diverged)
-        if bad.any():
-            first = int(np.argmax(bad))
-            X.extend(xs[:first]), Z.extend(zs[:first]), W.extend(ws[:first])
-            progress.close()
-            why = ("the solution is no longer finite (NaN or inf)" if not finite[first] else
-                   f"the solution diverged (a deformation coordinate exceeds {diverged:g})")
-            return X, Z, W, (grid[i + first + 1], why), n_steps[0]
-        X.extend(xs), Z.extend(zs), W.extend(ws)
-        i += k
-        if i >= end:
-            size, end = chunk, n_int
-        progress.update(grid[i])
-    progress.close()
-    return X, Z, W, None, n_steps[0]
-
-
-def _reason(err: Exception) -> str:
-    text = str(err)
-    for flag in ("TOO_MUCH_WORK", "CONV_FAIL", "ERR_FAIL", "TOO_CLOSE", "LSETUP_FAIL", "LSOLVE_FAIL",
-                 "REP_RES_ERR", "RES_FAIL", "CONSTR_FAIL", "FIRST_RES_FAIL", "LINESEARCH_FAIL", "NO_RECOVERY"):
-        if flag in text:
-            return {"TOO_MUCH_WORK": "too much work (step size collapsed)",
-                    "CONV_FAIL": "the corrector did not converge (the step size collapsed)",
-                    "ERR_FAIL": "repeated error-test failures (the step size collapsed)"}.get(flag, flag) \
-                + f" [{flag}]"
-    return text.strip().splitlines()[-1][:300] if text.strip() else type(err).__name__
-
-
 def _collect(model, sys_dae, readout, grid, X, Z, W, solver, rtol, atol, P) -> SimulationResult:
     """The named channels at the output times, from mapped calls of ``readout``."""
     N = len(grid)
@@ -356,5 +234,5 @@ def _collect(model, sys_dae, readout, grid, X, Z, W, solver, rtol, atol, P) -> S
              "work": np.asarray(W, dtype=float)}
     meta = {"basis": model.basis.name, "dofs": model.dofs, "raw_dofs": model.basis.raw_dofs,
             "coupling": model.coupling, "solver": solver, "rtol": rtol, "atol": atol,
-            "derive_s": model.derive_s, "labels": list(model.eom.labels)}
+            "derive_s": model.derive_s, "labels": list(model.equations.labels)}
     return SimulationResult(t=grid, q=q, qd=qd, channels=named, meta=meta)

@@ -60,10 +60,9 @@ def mass_matrix_at(eom, q0, qd0, pm, cache: dict) -> scipy.sparse.csc_matrix:
     products = _products(eom, q0, qd0, pm, seeds, cache)          # row c: M @ seed c
     below = rows >= 1
     values = products[colour[cols[below]], rows[below]]
-    M = scipy.sparse.csc_matrix((values, (rows[below], cols[below])), shape=(n, n)).tolil()
     first = products[colour[0]]                        # column 0, and by symmetry row 0
-    M[0, :] = first
-    return M.tocsc()
+    return scipy.sparse.csc_matrix((np.r_[values, first], (np.r_[rows[below], np.zeros(n, int)],
+                                                           np.r_[cols[below], np.arange(n)])), shape=(n, n))
 
 
 def _products(eom, q0, qd0, pm, seeds: np.ndarray, cache: dict) -> np.ndarray:

@@ -16,8 +16,6 @@ from ..simulate import SOLVERS, simulate
 
 #: The flag that sets each basis's size.
 SIZE_FLAGS = {"nspim": "nodes", "fem": "elements", "amm": "modes"}
-#: Integrator calls of a CLI run: what a failure or Ctrl-C keeps is the chunks completed.
-CHUNKS = 20
 
 
 def output_path(flag: str, value, suffixes: tuple[str, ...] = ()) -> Path | None:
@@ -156,7 +154,7 @@ def run_and_report(args, drive, window: tuple[float, float]) -> int:
     try:
         res = simulate(model, drive, t_end=args.t_end, dt=args.dt, solver=args.solver, rtol=args.rtol,
                        atol=args.atol, progress=False if args.quiet else None,
-                       compiled=getattr(args, "compiled", False), chunks=CHUNKS)
+                       compiled=getattr(args, "compiled", False))
     except (SimulationError, Interrupted) as err:
         keep_partial(err, outputs, _writers)
         raise
