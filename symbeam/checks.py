@@ -150,7 +150,10 @@ def check_drive(drive, sys_dae: SystemDAE, grid: np.ndarray, P=None) -> None:
         value = getattr(drive, name, 0.0)
         if not (isinstance(value, (int, float)) and math.isfinite(value)):
             raise bad_value(f"drive.{name}", value, "a finite number")
-    values = np.vstack([np.asarray(v, dtype=float).ravel() for v in sys_dae.drive_terms.map(len(grid))(
+    key = ("drive_terms map", len(grid))         # a map costs ~9 us a point to create: once
+    if key not in sys_dae.cache:
+        sys_dae.cache[key] = sys_dae.drive_terms.map(len(grid))
+    values = np.vstack([np.asarray(v, dtype=float).ravel() for v in sys_dae.cache[key](
         grid, np.zeros(len(sys_dae.p_names)) if P is None else P)])
     bad = ~np.all(np.isfinite(values), axis=0)
     if bad.any():

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import collections
+
 import casadi as ca
 import numpy as np
 
@@ -20,10 +22,11 @@ def evaluate(fn: ca.Function, *args, stats: dict | None = None, out: list | None
             raise ValueError(f"{fn.name()}: input {fn.name_in(i)} has {a.size} values, expected {fn.nnz_in(i)}")
         keep.append(a)
         buf.set_arg(i, memoryview(a.reshape(-1)))
-    outs = [np.zeros(fn.nnz_out(i)) for i in range(fn.n_out())] if out is None else out
-    for i, o in enumerate(outs):
-        if o.dtype != float or o.size != fn.nnz_out(i) or not o.flags.c_contiguous:
-            raise ValueError(f"{fn.name()}: output {fn.name_out(i)} needs {fn.nnz_out(i)} contiguous floats")
+    layout = _layout(fn)
+    outs = [np.zeros(nnz) for _, _, nnz in layout] if out is None else out
+    for i, (o, (_, _, nnz)) in enumerate(zip(outs, layout)):
+        if o.dtype != float or o.size != nnz or not o.flags.c_contiguous:
+            raise ValueError(f"{fn.name()}: output {fn.name_out(i)} needs {nnz} contiguous floats")
         buf.set_res(i, memoryview(o.reshape(-1)))
     try:
         run()
@@ -31,16 +34,39 @@ def evaluate(fn: ca.Function, *args, stats: dict | None = None, out: list | None
         if stats is not None:
             stats.update(buf.stats())
     dense = []
-    for i, o in enumerate(outs):
-        sp = fn.sparsity_out(i)
-        if sp.is_dense():
-            dense.append(o.reshape(sp.size2(), sp.size1()))
+    for o, (shape, entries, _) in zip(outs, layout):
+        if entries is None:
+            dense.append(o.reshape(shape))
         else:
-            d = np.zeros((sp.size2(), sp.size1()))
-            rows, cols = sp.get_triplet()
-            d[cols, rows] = o
+            d = np.zeros(shape)
+            d[entries] = o
             dense.append(d)
     return dense
+
+
+#: The output layouts of the Functions evaluated last (:func:`_layout`), at most ``LAYOUTS`` of them.
+_LAYOUTS: collections.OrderedDict = collections.OrderedDict()
+LAYOUTS = 256
+
+
+def _layout(fn: ca.Function) -> list:
+    """Each output's ``(c, r)`` shape, where its non-zeros go when it is sparse, and how many
+    there are (read from the
+    Function once: CasADi's sparsity queries cost microseconds each, a readout of 2,001 output
+    times made 2,900 of them)."""
+    key = fn.__hash__()
+    if key in _LAYOUTS and _LAYOUTS[key][0] is fn:
+        _LAYOUTS.move_to_end(key)
+        return _LAYOUTS[key][1]
+    out = []
+    for i in range(fn.n_out()):
+        sp = fn.sparsity_out(i)
+        rows, cols = sp.get_triplet()
+        out.append(((sp.size2(), sp.size1()), None if sp.is_dense() else (np.array(cols), np.array(rows)), sp.nnz()))
+    _LAYOUTS[key] = (fn, out)                    # fn kept alive with it: its hash stays unique
+    while len(_LAYOUTS) > LAYOUTS:
+        _LAYOUTS.popitem(last=False)
+    return out
 
 
 #: Columns a mapped call evaluates at once (creating a map costs ~9 us a column, once).

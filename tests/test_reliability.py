@@ -114,12 +114,13 @@ def test_ctrl_c_during_a_compilation_leaves_no_compiler_running(tmp_path):
 
 
 def test_ctrl_c_stops_a_simulation_with_its_partial_trajectory():
+    """One integrator call: what it had written when Ctrl-C came is kept."""
     model = HubBeamModel.build("nspim", 11)
     simulate(model, SineTorque(), t_end=1.0, dt=0.1, progress=False)      # its integrator, built once
     timer = _interrupt_after(1.0)
     try:
         with pytest.raises(KeyboardInterrupt) as info:
-            simulate(model, SineTorque(), t_end=2000.0, dt=0.1, progress=False, chunks=2000)
+            simulate(model, SineTorque(), t_end=2000.0, dt=0.1, progress=False)
     finally:
         timer.cancel()
     err = info.value

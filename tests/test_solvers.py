@@ -1,0 +1,132 @@
+"""The solvers against closed-form solutions and against each other; what a run keeps when it
+stops (recorded as the integrator produces it, nothing integrated twice); the start's mass
+matrix check on a large model."""
+
+from __future__ import annotations
+
+import casadi as ca
+import numpy as np
+import pytest
+import scipy.linalg
+import scipy.sparse
+
+from symbeam import HubBeamModel, PrescribedSpin, SimulationError, SpinUp, cases, simulate
+from symbeam.simulate import SOLVERS
+
+FREE = PrescribedSpin(0.0)                     # the hub held still: the beam vibrates freely
+
+
+def _free_vibration(model: HubBeamModel, tip: float):
+    """The linear free vibration of ``model`` released from rest in its first mode of vibration
+    with ``tip`` m at the tip: ``q(t) = Phi cos(Omega t) Phi^T M q0`` from the mass and
+    stiffness matrices at rest (the hub's row and column dropped: it is held). Released from
+    a static deflection instead, every mode up to the mesh's highest (~1e4 rad/s, undamped)
+    is excited, and a BDF method resolves them all: 24,526 IDAS steps for 4 s."""
+    eom = model.eom
+    zero = np.zeros(model.n)
+    M = np.array(eom.mass_matrix(zero, zero))[1:, 1:]
+    K = np.array(ca.Function("K", [eom.q], [ca.hessian(eom.V, eom.q)[0]])(zero))[1:, 1:]
+    outputs = model.outputs
+    names = ("tip_ux", "tip_uy", "tip_vy", "kinetic", "strain", "angular_momentum")
+    q = ca.SX.sym("q", model.n)                   # the tip's transverse displacement per coordinate
+    g = np.array(ca.Function("g", [q], [ca.jacobian(outputs(q, zero)[names.index("tip_uy")], q)])(zero)).ravel()[1:]
+    w2, Phi = scipy.linalg.eigh(K, M)            # M-orthonormal modes
+    q0 = Phi[:, 0] * tip / (g @ Phi[:, 0])
+    omega, c = np.sqrt(w2), Phi.T @ M @ q0
+
+    def tip_at(t):
+        qt = (np.cos(np.outer(t, omega)) * c) @ Phi.T                  # rows: times
+        qdt = -(np.sin(np.outer(t, omega)) * (omega * c)) @ Phi.T
+        full = np.c_[np.zeros(len(t)), qt]
+        rates = np.c_[np.zeros(len(t)), qdt]
+        return np.array([float(outputs(a, b)[names.index("tip_uy")]) for a, b in zip(full, rates)])
+
+    return np.r_[0.0, q0], tip_at, 2 * np.pi / omega.min()
+
+
+@pytest.mark.parametrize("solver", SOLVERS)
+def test_each_solver_meets_its_tolerance_on_a_free_vibration(solver):
+    """FEM 4 released in its first mode with 1 mm at the tip, the hub held, on the ``zero``
+    model (linear with the hub held: ``M q'' + K q = 0`` exactly): the closed-form modal
+    solution over two periods. The global error stays within the local tolerance
+    (``rtol`` of the motion plus ``atol``) summed over the steps (with a margin of 2: IDAS's
+    default 3.2e-6 m in 488 steps against 5.4e-6 m), and falls with it."""
+    model = HubBeamModel.build("fem", 4, coupling="zero")
+    q0, tip_at, period = _free_vibration(model, 1e-3)
+    errors = {}
+    for rtol, atol in ((1e-6, 1e-8), (1e-8, 1e-10)):
+        res = simulate(model, FREE, t_end=2 * round(period, 1), dt=0.01, q0=q0, solver=solver, rtol=rtol,
+                       atol=atol, progress=False, compiled=solver == "radau")
+        errors[rtol] = np.abs(res["tip_uy"] - tip_at(res.t)).max()
+        assert errors[rtol] < 2 * res.meta["steps"] * (rtol * 1e-3 + atol), (rtol, errors[rtol], res.meta["steps"])
+    assert errors[1e-8] < 0.1 * errors[1e-6]        # BDF2: as tol^(2/3), 21x; order 5: more
+    assert abs(res["tip_uy"][0] - 1e-3) < 1e-12 and np.abs(res["tip_uy"]).max() < 1e-3 * (1 + 1e-6)
+
+
+@pytest.mark.parametrize("name, t_end", [("spinup-slow", 3.0), ("spinup-fast", 3.0)])
+def test_the_paper_cases_agree_across_solvers(name, t_end):
+    """Cases A and B on FEM 4 (exact model), the first 3 s: every solver gives the same tip
+    motion, hub torque and energies to its tolerance (each channel within 1e-4 of its range)."""
+    case = cases.get(name)
+    model = HubBeamModel.build("fem", 4, case.beam, "exact")
+    runs = {s: case.run(model, solver=s, t_end=t_end, progress=False, compiled=s == "radau") for s in SOLVERS}
+    first = runs["idas"]
+    assert first["tip_uy"].min() < -0.01                # the tip lags the accelerating hub
+    for solver, res in runs.items():
+        for channel in ("tip_ux", "tip_uy", "tip_vy", "torque", "kinetic", "strain", "angular_momentum", "work"):
+            scale = np.ptp(first[channel])
+            assert np.abs(res[channel] - first[channel]).max() < 1e-4 * scale, (solver, channel)
+
+
+def test_a_failure_keeps_every_output_time_reached_without_a_rerun():
+    """The zero model diverges at 20 rad/s: the failed run's partial trajectory is what a run
+    ending at its last row computes (the rows the integrator wrote, not a re-run in pieces;
+    the last row aside, where the shorter run stops its steps at its end instead of
+    interpolating), and the failure is placed after its last row, within one output interval."""
+    model = HubBeamModel.build("nspim", 5, coupling="zero")
+    drive = SpinUp(20.0, 15.0)
+    with pytest.raises(SimulationError) as info:
+        simulate(model, drive, t_end=8.0, dt=0.1, progress=False)
+    err = info.value
+    partial = err.partial
+    assert partial.status == "failed" and 0.5 < partial.t[-1] < 8.0
+    assert partial.t[-1] <= err.t_fail <= partial.t[-1] + 0.1 + 1e-9
+    again = simulate(model, drive, t_end=round(partial.t[-1], 6), dt=0.1, progress=False)
+    for channel in ("tip_uy", "theta", "torque"):
+        assert np.allclose(again[channel][:-1], partial[channel][:-1], rtol=1e-12, atol=1e-15), channel
+
+
+def test_progress_is_drawn_while_the_integrator_runs(monkeypatch, capsys):
+    """One integrator call, its progress read from the outputs it has written so far: lines
+    before the end, and the same result as without progress."""
+    monkeypatch.setattr("symbeam.integrate.PROGRESS_PERIOD", 0.002)
+    model = HubBeamModel.build("fem", 4, coupling="exact")
+    quiet = simulate(model, SpinUp(4.0, 15.0), t_end=6.0, dt=0.01, progress=False)
+    shown = simulate(model, SpinUp(4.0, 15.0), t_end=6.0, dt=0.01, progress=True)
+    times = [float(part.split("t =")[1].split("/")[0]) for part in capsys.readouterr().err.split("\r") if "t =" in part]
+    assert times and min(times) < 6.0 and times == sorted(times)
+    assert np.array_equal(quiet["tip_uy"], shown["tip_uy"])
+
+
+def test_the_mass_check_of_a_large_model_finds_its_extreme_eigenvalues_and_refuses_a_singular_one():
+    """Above 200 coordinates the start's mass matrix is checked by its factors and Lanczos
+    (NS-PIM 120: 238 coordinates): the extreme eigenvalues are the dense spectrum's to 1e-3;
+    shifted by its smallest eigenvalue (singular) or twice that (indefinite) it is refused."""
+    from symbeam.checks import DENSE_SPECTRUM, MassFactors, _extreme_eigenvalues, check_mass
+    from symbeam.start import mass_matrix_at
+    model = HubBeamModel.build("nspim", 120, coupling="exact")
+    zero = np.zeros(model.n)
+    M = mass_matrix_at(model.equations, zero, zero, model.parameter_values, {})[1:, 1:]
+    assert M.shape[0] > DENSE_SPECTRUM
+    w = np.linalg.eigvalsh(M.toarray())
+    factors = check_mass(model, M)
+    lo, hi = _extreme_eigenvalues(M, factors)
+    assert lo == pytest.approx(w[0], rel=1e-3) and hi == pytest.approx(w[-1], rel=1e-3)
+    b = np.arange(M.shape[0], dtype=float)
+    assert np.allclose(M @ factors.solve(b), b, rtol=1e-10, atol=1e-8 * np.abs(b).max())
+    eye = scipy.sparse.identity(M.shape[0], format="csc")
+    for shift in (1.0, 2.0):
+        assert not MassFactors.of(M - shift * w[0] * eye).positive or shift == 1.0
+        with pytest.raises(ValueError, match="regular mass matrix"):
+            check_mass(model, M - shift * w[0] * eye)
+
