@@ -75,7 +75,7 @@ def chunked(basis: str, size: int, compiled: bool, repeats: int) -> dict:
             times[chunks].append(res.meta["simulate_s"])
             row[f"steps_{chunks}"] = res.meta["steps"]
             row[f"tip_diff_{chunks}_m"] = float(np.abs(res["tip_uy"] - one["tip_uy"]).max())
-    row.update({f"one_call_s" if c == 1 else "chunks_20_s": (min(t) if t else None) for c, t in times.items()})
+    row.update({"one_call_s" if c == 1 else "chunks_20_s": (min(t) if t else None) for c, t in times.items()})
     return row
 
 

@@ -1,5 +1,7 @@
 """Large meshes: a 0.1 s spin-up of the Wu-Haug beam (4 rad/s in 15 s) on NS-PIM and FEM with
-hundreds to thousands of nodes/elements; wall time, integrator steps and peak memory.
+hundreds to thousands of nodes/elements; wall time and its phases (the DAE, the consistent
+start with its checks, the construction of the integrator, the integration, the readout;
+*set-up* is the run without the integration), integrator steps and peak memory.
 
 Each row runs in a fresh process (its peak resident memory is its own). Prints a table and
 writes ``benchmarks/results_large.json``::
@@ -22,17 +24,43 @@ from pathlib import Path
 import casadi as ca
 
 
+#: The phases of a run timed by ``one`` (the function of each, wrapped for the run).
+PHASES = {"dae_s": ("symbeam.simulate", "system"), "start_s": ("symbeam.simulate", "initial_algebraic"),
+          "integrator_s": ("casadi", "integrator"), "integrate_s": ("symbeam.integrate", "evaluate"),
+          "readout_s": ("symbeam.simulate", "_collect")}
+
+
 def one(basis: str, size: int, coupling: str) -> dict:
-    """One row, in this process."""
+    """One row, in this process: the derivation (``build_s``), then the run (``simulate_s``) and
+    its phases: the DAE, the consistent start with the checks of the mass matrix, CasADi's
+    construction of the integrator (its Newton matrix's Jacobian by AD), the integration, the
+    readout; ``setup_s`` is the run without the integration."""
+    import importlib
+
     from symbeam import Beam, HubBeamModel, SpinUp, simulate
 
+    phases = dict.fromkeys(PHASES, 0.0)
+
+    def timed(name, f):
+        def wrapper(*args, **kwargs):
+            began = time.perf_counter()
+            try:
+                return f(*args, **kwargs)
+            finally:
+                phases[name] += time.perf_counter() - began
+        return wrapper
+
+    for name, (module, attr) in PHASES.items():
+        mod = importlib.import_module(module)
+        setattr(mod, attr, timed(name, getattr(mod, attr)))
     start = time.perf_counter()
     model = HubBeamModel.build(basis, size, Beam.named("wu-haug"), coupling)
     built = time.perf_counter()
     res = simulate(model, SpinUp(4.0, 15.0), t_end=0.1, dt=0.01, progress=False)
     done = time.perf_counter()
     return {"basis": basis, "size": size, "model": coupling, "dofs": model.dofs,
-            "build_s": built - start, "simulate_s": done - built, "steps": res.meta["steps"],
+            "build_s": built - start, "simulate_s": done - built, "steps": res.meta["steps"], **phases,
+            "setup_s": done - built - phases["integrate_s"],
             "tip_uy_m": float(res["tip_uy"][-1]),
             "peak_rss_gib": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 2**20}
 
@@ -49,7 +77,8 @@ def main() -> None:
     if args.row:
         print(json.dumps(one(args.row[0], int(args.row[1]), args.row[2])))
         return
-    head = f"{'basis':<6}{'model':>12}{'size':>6}{'DOFs':>6}{'build':>8}{'simulate':>10}{'steps':>7}{'peak GiB':>10}"
+    head = (f"{'basis':<6}{'model':>12}{'size':>6}{'DOFs':>6}{'build':>8}{'simulate':>10}{'DAE':>7}{'start':>7}"
+            f"{'integr.':>8}{'run':>7}{'readout':>8}{'set-up':>8}{'steps':>7}{'peak GiB':>10}")
     print(head + "\n" + "-" * len(head), flush=True)
     rows = []
     for coupling in args.models.split(","):
@@ -68,8 +97,10 @@ def main() -> None:
                 if "error" in row:
                     print(f"{basis:<6}{coupling:>12}{size:>6}  {row['error']}", flush=True)
                 else:
-                    print(f"{basis:<6}{coupling:>12}{size:>6}{row['dofs']:>6}{row['build_s']:>8.1f}"
-                          f"{row['simulate_s']:>10.1f}{row['steps']:>7}{row['peak_rss_gib']:>10.2f}", flush=True)
+                    print(f"{basis:<6}{coupling:>12}{size:>6}{row['dofs']:>6}{row['build_s']:>8.2f}"
+                          f"{row['simulate_s']:>10.2f}{row['dae_s']:>7.2f}{row['start_s']:>7.2f}{row['integrator_s']:>8.2f}"
+                          f"{row['integrate_s']:>7.2f}{row['readout_s']:>8.2f}{row['setup_s']:>8.2f}{row['steps']:>7}"
+                          f"{row['peak_rss_gib']:>10.2f}", flush=True)
     machine = {"platform": platform.platform(), "processor": platform.processor(), "python": platform.python_version(),
                "casadi": ca.__version__}
     Path(args.json).write_text(json.dumps({"case": "spin-up 4 rad/s in 15 s, 0-0.1 s, dt 0.01", "machine": machine,

@@ -34,7 +34,7 @@ MUTATIONS = [
      'tau = -res[0] if kind == "prescribed" else drv'),
     ("work of the torque on the wrong rate", "symbeam/dae.py", '"ode": ca.vertcat(qd, a, tau * qd[0])}',
      '"ode": ca.vertcat(qd, a, tau * qd[-1])}'),
-    ("chunk clock shift dropped", "symbeam/simulate.py", 'given = {"x0": X[-1], "p": np.r_[grid[i0], P[1:]], "z0": Z[-1]}',
+    ("chunk clock shift dropped", "symbeam/integrate.py", 'given = {"x0": X[-1], "p": np.r_[grid[i], P[1:]], "z0": Z[-1]}',
      'given = {"x0": X[-1], "p": np.r_[0.0, P[1:]], "z0": Z[-1]}'),
     ("angular momentum from q", "symbeam/model.py", "momentum = ca.gradient(e.T, e.qd)[0]",
      "momentum = ca.gradient(e.T, e.q)[0]"),
@@ -78,7 +78,7 @@ MUTATIONS = [
      "floor = ROUNDOFF_MARGIN * acceleration_roundoff(model.beam, model.basis) if", "floor = 0.0 if"),
     ("hub acceleration inside the Cuthill-McKee search", "symbeam/dae.py", "return np.r_[order, dense].astype(int)",
      "return np.asarray(reverse_cuthill_mckee(S, symmetric_mode=True), dtype=int)"),
-    ("start mass matrix without its hub row", "symbeam/start.py", "    M[0, :] = first\n", "    pass\n"),
+    ("start mass matrix without its hub row", "symbeam/start.py", "np.r_[values, first]", "np.r_[values, 0 * first]"),
     ("cell strain energy with the wrong sign", "symbeam/compact.py",
      "rq = rq + ca.gradient(V, Q)", "rq = rq - ca.gradient(V, Q)"),
     # the equations assembled from cells (compact code)

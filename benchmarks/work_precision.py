@@ -228,6 +228,7 @@ def main(argv=None) -> None:
     p.add_argument("--out", type=Path, default=HERE / "results_work_precision.json")
     p.add_argument("--figure", type=Path, default=HERE.parent / "docs" / "_static" / "work_precision.png")
     args = p.parse_args(argv)
+    signal.signal(signal.SIGINT, signal.default_int_handler)     # also when started in the background (--cap)
     try:
         import exudyn                                               # noqa: F401
         peer = not args.no_peer

@@ -79,21 +79,29 @@ def test_the_paper_cases_agree_across_solvers(name, t_end):
 
 
 def test_a_failure_keeps_every_output_time_reached_without_a_rerun():
-    """The zero model diverges at 20 rad/s: the failed run's partial trajectory is what a run
-    ending at its last row computes (the rows the integrator wrote, not a re-run in pieces;
-    the last row aside, where the shorter run stops its steps at its end instead of
-    interpolating), and the failure is placed after its last row, within one output interval."""
-    model = HubBeamModel.build("nspim", 5, coupling="zero")
-    drive = SpinUp(20.0, 15.0)
+    """IDAS stopped by its step limit (500 steps an output interval: the last interval, 10 s,
+    needs more): the partial trajectory, 0-10 s, is what a run ending at its last row
+    computes (the rows the integrator wrote, not a re-run in pieces; the last row aside, where
+    the shorter run stops its steps at its end instead of interpolating), and the failure is
+    placed after its last row, within one output interval. A diverging run (the zero model at
+    20 rad/s) is cut at its first bad row likewise."""
+    model = HubBeamModel.build("nspim", 5)
+    grid = np.r_[np.arange(0.0, 10.01, 0.5), 20.0]
+    kw = dict(progress=False, options={"max_num_steps": 500})
     with pytest.raises(SimulationError) as info:
-        simulate(model, drive, t_end=8.0, dt=0.1, progress=False)
-    err = info.value
-    partial = err.partial
-    assert partial.status == "failed" and 0.5 < partial.t[-1] < 8.0
-    assert partial.t[-1] <= err.t_fail <= partial.t[-1] + 0.1 + 1e-9
-    again = simulate(model, drive, t_end=round(partial.t[-1], 6), dt=0.1, progress=False)
-    for channel in ("tip_uy", "theta", "torque"):
+        simulate(model, SpinUp(4.0, 15.0), t=grid, **kw)
+    err, partial = info.value, info.value.partial
+    assert partial.status == "failed" and partial.t[-1] == 10.0 and "TOO_MUCH_WORK" in err.reason
+    assert 10.0 < err.t_fail < 20.0
+    again = simulate(model, SpinUp(4.0, 15.0), t=grid[:-1], **kw)
+    for channel in ("tip_uy", "tip_ux", "torque", "strain"):
         assert np.allclose(again[channel][:-1], partial[channel][:-1], rtol=1e-12, atol=1e-15), channel
+    with pytest.raises(SimulationError) as info:
+        simulate(HubBeamModel.build("nspim", 5, coupling="zero"), SpinUp(20.0, 15.0), t_end=8.0, dt=0.1,
+                 progress=False)
+    err, partial = info.value, info.value.partial
+    assert "diverged" in err.reason and 0.5 < partial.t[-1] <= err.t_fail <= partial.t[-1] + 0.1 + 1e-9
+    assert np.all(np.isfinite(partial["tip_uy"]))
 
 
 def test_progress_is_drawn_while_the_integrator_runs(monkeypatch, capsys):
@@ -130,3 +138,21 @@ def test_the_mass_check_of_a_large_model_finds_its_extreme_eigenvalues_and_refus
         with pytest.raises(ValueError, match="regular mass matrix"):
             check_mass(model, M - shift * w[0] * eye)
 
+
+
+def test_the_command_line_integrates_as_the_library_does(tmp_path):
+    """One integrator call on the command line too (it used to restart in 20 chunks): the same
+    steps and the same trajectory as ``simulate``."""
+    import json
+    import os
+    import subprocess
+    import sys
+    from pathlib import Path
+    root = Path(__file__).resolve().parents[1]
+    out = tmp_path / "r.json"
+    subprocess.run([sys.executable, "-m", "symbeam.cli", "spinup", "--basis", "fem", "--elements", "4", "--t-end", "3",
+                    "--quiet", "--json", str(out)], check=True, capture_output=True,
+                   env={**os.environ, "PYTHONPATH": str(root)})
+    cli = json.loads(out.read_text())
+    api = simulate(HubBeamModel.build("fem", 4), SpinUp(4.0, 15.0), t_end=3.0, dt=0.01)
+    assert cli["steps"] == api.meta["steps"] and np.array_equal(cli["tip_uy"], api["tip_uy"])
