@@ -17,7 +17,8 @@ Errors against a converged reference: FEM ``--ref-elements`` (32) exact at rtol 
 half the elements (printed, and in the JSON), and, with Exudyn, it is compared with ANCF
 ``--ref-elements`` at h = ``--peer-ref-h``. The measures: the peak tip deflection
 ``max |u_y|`` over the output times, ``u_y`` at 5 s, and the residual amplitude
-``(max - min) / 2`` of ``u_y`` over 15-20 s. A run that takes more than ``--cap`` seconds is
+``(max - min) / 2`` of ``u_y`` over 15-20 s (``--references`` reuses an earlier run's:
+case B's FEM 32 takes IDAS minutes at rtol 1e-10). A run that takes more than ``--cap`` seconds is
 stopped (as Ctrl-C would) and reported as such. Prints tables, writes
 ``benchmarks/results_work_precision.json`` and the figure ``docs/_static/work_precision.png``::
 
@@ -171,7 +172,11 @@ def exudyn_run(beam, drive, elements: int, h: float, t_end: float = 20.0) -> tup
 
 
 def peer_row(case, elements, h, repeats) -> dict:
-    runs = [exudyn_run(case.beam, case.drive, elements, h) for _ in range(max(1, repeats))]
+    import exudyn
+    try:
+        runs = [exudyn_run(case.beam, case.drive, elements, h) for _ in range(max(1, repeats))]
+    except exudyn.SolverError as err:
+        return {"code": "exudyn", "method": f"ANCF {elements}, generalized-alpha", "h": h, "error": f"failed: {err}"}
     seconds, t, uy = min(runs, key=lambda r: r[0])
     return {"code": "exudyn", "method": f"ANCF {elements}, generalized-alpha", "h": h, "steps": int(round(20.0 / h)),
             "seconds": seconds, "measures": measures(t, uy)}
@@ -225,6 +230,8 @@ def main(argv=None) -> None:
     p.add_argument("--peer-ref-h", type=float, default=1e-3, help="step of the peer's cross-check of the reference")
     p.add_argument("--cap", type=float, default=120.0, help="seconds a run may take")
     p.add_argument("--no-peer", action="store_true")
+    p.add_argument("--merge", type=Path, help="draw the figure with the cases of an earlier run's JSON too")
+    p.add_argument("--references", type=Path, help="reuse the references of an earlier run (JSON: case -> reference)")
     p.add_argument("--out", type=Path, default=HERE / "results_work_precision.json")
     p.add_argument("--figure", type=Path, default=HERE.parent / "docs" / "_static" / "work_precision.png")
     args = p.parse_args(argv)
@@ -240,16 +247,20 @@ def main(argv=None) -> None:
                        "load_at_start": os.getloadavg()}, "cases": results}
     for key in args.cases.split(","):
         case = cases.get(CASES[key])
-        ref, how = reference(case, args.ref_elements)
-        half, _ = reference(case, args.ref_elements // 2)
-        how.update(measures=ref, half_mesh_difference=errors(half, ref))
-        if peer:
+        if args.references:
+            how = json.loads(args.references.read_text())[key]
+            ref = how["measures"]
+        else:
+            ref, how = reference(case, args.ref_elements)
+            half, _ = reference(case, args.ref_elements // 2)
+            how.update(measures=ref, half_mesh_difference=errors(half, ref))
+        if peer and "peer_difference" not in how:
             seconds, t, uy = exudyn_run(case.beam, case.drive, args.ref_elements, args.peer_ref_h)
             how["peer_difference"] = errors(measures(t, uy), ref)
             how["peer"] = {"elements": args.ref_elements, "h": args.peer_ref_h, "seconds": seconds}
         print(f"\ncase {key} ({case.description}); reference FEM {args.ref_elements} exact, rtol 1e-10: "
               f"{ref}; FEM {args.ref_elements // 2} differs by {how['half_mesh_difference']}"
-              + (f"; ANCF {args.ref_elements} at h = {args.peer_ref_h:g} by {how['peer_difference']}" if peer else ""),
+              + (f"; ANCF {args.ref_elements} at h = {args.peer_ref_h:g} by {how['peer_difference']}" if "peer_difference" in how else ""),
               flush=True)
         model = HubBeamModel.build("fem", 8, case.beam, "exact")
         rows = []
@@ -266,6 +277,8 @@ def main(argv=None) -> None:
         print(table(rows), flush=True)
         out["machine"]["load_at_end"] = os.getloadavg()
         args.out.write_text(json.dumps(out, indent=1) + "\n")     # after every case
+    if args.merge:                                  # the cases of an earlier run's JSON beside these
+        results = {**json.loads(args.merge.read_text())["cases"], **results}
     figure(results, args.figure)
     print(f"wrote {args.out} and {args.figure}")
 

@@ -63,19 +63,30 @@ def test_each_solver_meets_its_tolerance_on_a_free_vibration(solver):
     assert abs(res["tip_uy"][0] - 1e-3) < 1e-12 and np.abs(res["tip_uy"]).max() < 1e-3 * (1 + 1e-6)
 
 
-@pytest.mark.parametrize("name, t_end", [("spinup-slow", 3.0), ("spinup-fast", 3.0)])
-def test_the_paper_cases_agree_across_solvers(name, t_end):
-    """Cases A and B on FEM 4 (exact model), the first 3 s: every solver gives the same tip
-    motion, hub torque and energies to its tolerance (each channel within 1e-4 of its range)."""
+CHANNELS = ("tip_ux", "tip_uy", "tip_vy", "torque", "kinetic", "strain", "angular_momentum", "work")
+
+
+@pytest.mark.parametrize("name", ["spinup-slow", "spinup-fast"])
+def test_the_paper_cases_agree_across_solvers(name):
+    """Cases A and B on FEM 4 (exact model), the first 3 s. At ``rtol = 1e-10`` IDAS (BDF2) and
+    Radau IIA (order 5), two unrelated methods, give every channel to 1e-6 of its range
+    (measured: 4e-7); at the default tolerances every solver is within 5e-4 of that range
+    (measured: IDAS's tip velocity 1.9e-4, the worst) and the tip within 1e-4 m."""
     case = cases.get(name)
     model = HubBeamModel.build("fem", 4, case.beam, "exact")
-    runs = {s: case.run(model, solver=s, t_end=t_end, progress=False, compiled=s == "radau") for s in SOLVERS}
-    first = runs["idas"]
-    assert first["tip_uy"].min() < -0.01                # the tip lags the accelerating hub
-    for solver, res in runs.items():
-        for channel in ("tip_ux", "tip_uy", "tip_vy", "torque", "kinetic", "strain", "angular_momentum", "work"):
-            scale = np.ptp(first[channel])
-            assert np.abs(res[channel] - first[channel]).max() < 1e-4 * scale, (solver, channel)
+    run = lambda solver, **kw: case.run(model, solver=solver, t_end=3.0, progress=False, compiled=solver == "radau", **kw)
+    tight = {s: run(s, rtol=1e-10, atol=1e-12) for s in ("idas", "radau") if s in SOLVERS}
+    ref = tight["idas"]
+    assert ref["tip_uy"].min() < -0.01                  # the tip lags the accelerating hub
+    for solver in SOLVERS:
+        res = tight.get(solver)
+        if res is not None:
+            for channel in CHANNELS:
+                assert np.abs(res[channel] - ref[channel]).max() < 1e-6 * np.ptp(ref[channel]), (solver, channel)
+        res = run(solver)
+        for channel in CHANNELS:
+            assert np.abs(res[channel] - ref[channel]).max() < 5e-4 * np.ptp(ref[channel]), (solver, channel)
+        assert np.abs(res["tip_uy"] - ref["tip_uy"]).max() < 1e-4
 
 
 def test_a_failure_keeps_every_output_time_reached_without_a_rerun():
