@@ -30,7 +30,7 @@ PROGRESS_PERIOD = 0.25
 
 
 class Progress:
-    """Prints ``t = ... / ... s`` to stderr once a run has taken more than ``after`` seconds
+    """Prints the time reached to stderr once a run has taken more than ``after`` seconds
     (``enabled``: ``None`` then, ``True`` always, ``False`` never)."""
 
     def __init__(self, label: str, t_end: float, enabled: bool | None, after: float = 2.0):
