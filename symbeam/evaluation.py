@@ -62,7 +62,7 @@ def _layout(fn: ca.Function) -> list:
     for i in range(fn.n_out()):
         sp = fn.sparsity_out(i)
         rows, cols = sp.get_triplet()
-        out.append(((sp.size2(), sp.size1()), None if sp.is_dense() else (np.array(cols), np.array(rows)), sp.nnz()))
+        out.append(((sp.size2(), sp.size1()), None if sp.is_dense() else (np.array(cols, dtype=int), np.array(rows, dtype=int)), sp.nnz()))
     _LAYOUTS[key] = (fn, out)                    # fn kept alive with it: its hash stays unique
     while len(_LAYOUTS) > LAYOUTS:
         _LAYOUTS.popitem(last=False)
