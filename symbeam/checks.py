@@ -154,7 +154,7 @@ def check_drive(drive, sys_dae: SystemDAE, grid: np.ndarray, P=None) -> None:
     if key not in sys_dae.cache:
         sys_dae.cache[key] = sys_dae.drive_terms.map(len(grid))
     values = np.vstack([np.asarray(v, dtype=float).ravel() for v in sys_dae.cache[key](
-        grid, np.zeros(len(sys_dae.p_names)) if P is None else P)])
+        grid, np.zeros(sys_dae.drive_terms.nnz_in("x")), np.zeros(len(sys_dae.p_names)) if P is None else P)])
     bad = ~np.all(np.isfinite(values), axis=0)
     if bad.any():
         what = "hub rate" if sys_dae.kind == "prescribed" else "hub torque"

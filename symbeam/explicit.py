@@ -21,7 +21,8 @@ through the solve (the dense tensor ``dM/dq`` never appears):
 
 The generated code holds the implicit form's cell functions once, called by both, so it stays
 as compact as the implicit form's. The work of the hub torque, the implicit form's last state,
-is the explicit form's quadrature.
+is the explicit form's quadrature; the energy the damping took (a damped model's) stays a state,
+its rate the power the damping takes.
 """
 
 from __future__ import annotations
@@ -51,18 +52,24 @@ def solved_explicit(implicit) -> dict:
     # symmetric), one solve for alg_t, alg_x (without the work) and alg_p, everything dense
     # (M^-1 couples every coordinate), so that no dense pattern is written into the code
     inv = np.argsort(implicit.z_order).tolist()
-    n_a, first = len(inv), nx - len(inv)
+    k = len(implicit.energy_states)                        # the energy the damping took: after a
+    n_a = len(inv)
+    first, last = nx - k - n_a, nx - k
     d, rng = implicit.dae, np.random.default_rng(0)
     probe = rng.normal(size=n_a)
-    picked = dae_i(0.3, 1e-3 * rng.normal(size=nx + 1), probe, np.ones(len(implicit.p_names)), [])[0][first:nx]
+    picked = dae_i(0.3, 1e-3 * rng.normal(size=nx + 1), probe, np.ones(len(implicit.p_names)), [])[0][first:last]
     if ca.depends_on(d["ode"][:first], d["z"]) or not np.array_equal(np.asarray(picked).ravel(), probe[inv]):
-        raise ValueError("implicit: its ode must see the accelerations only as x' = (q', a, work'), a = z[inv]")
+        raise ValueError("implicit: its ode must see the accelerations only as x' = (q', a, energy', work'), "
+                         "a = z[inv]")
     ay = [blocks["jac_alg_t"][inv, :], blocks["jac_alg_x"][inv, :nx], blocks["jac_alg_p"][inv, :]]
     M = blocks["jac_alg_z"][inv, inv]
     dz = ca.horzsplit(-ca.solve(M, ca.densify(ca.horzcat(*ay)), "ldl"),
                       np.cumsum([0] + [a.size2() for a in ay]).tolist())
     oy = [blocks["jac_ode_t"][:nx, :], blocks["jac_ode_x"][:nx, :nx], blocks["jac_ode_p"][:nx, :]]
-    out = {f"jac_ode_{v}": ca.densify(o) + ca.vertcat(ca.DM.zeros(first, d.size2()), d)
+    # the energy's rows (the power the damping takes) see z only through the cells: ode_z dz
+    ez = blocks["jac_ode_z"][last:nx, :]
+    out = {f"jac_ode_{v}": ca.densify(o) + ca.vertcat(ca.DM.zeros(first, d.size2()), d,
+                                                    ca.mtimes(ez, d[implicit.z_order.tolist(), :]))
            for v, o, d in zip("txp", oy, dz)}
     outs = [out.get(f"jac_ode_{v}", ca.MX(nx, 0)) for v in names] + \
         [ca.MX(0, n) for n in (1, nx, 0, p.numel())]
@@ -93,6 +100,7 @@ def solve_accelerations(dae_i: ca.Function, jac_i: ca.Function, t, x, p):
 def accelerations_only(implicit) -> bool:
     """Whether the algebraic variables of ``implicit`` (assembled from cells) are the
     accelerations alone (no running sums): then its algebraic equations are linear in them."""
-    # x = (q, v, work) under a torque (n_a = n), (theta, q_f, v_f, work) prescribed (n_a = n - 1)
-    n_a = (implicit.n_x - 1) // 2 if implicit.kind == "torque" else (implicit.n_x - 2) // 2
+    # x = (q, v, energy, work) under a torque (n_a = n), (theta, q_f, v_f, energy, work) prescribed (n_a = n - 1)
+    n = implicit.n_x - 1 - len(implicit.energy_states)
+    n_a = n // 2 if implicit.kind == "torque" else (n - 1) // 2
     return implicit.jacobian is not None and implicit.n_z == n_a

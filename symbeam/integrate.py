@@ -87,7 +87,7 @@ def written(rows: np.ndarray, start: int = 0) -> int:
 
 
 def integrate(sys_dae, oracle, solver: str, grid: np.ndarray, x0, z0, opts: dict, progress: Progress, P,
-              n_q: int = 1, diverged: float = np.inf, chunks: int | None = None):
+              n_q: int = 1, diverged: float = np.inf, chunks: int | None = None, xdot0=None):
     """Integrate over ``grid``; returns the states, the algebraic variables (IDAS) and the work
     at the output times reached, ``None`` or ``(t_fail, reason)``, and the number of steps.
 
@@ -96,7 +96,9 @@ def integrate(sys_dae, oracle, solver: str, grid: np.ndarray, x0, z0, opts: dict
     next run. IDAS restarts a chunk from the accelerations it ended with (consistent: no
     ``IDACalcIC``). A failure or Ctrl-C keeps the rows the integrator had written; a solution
     that stops being finite, or whose deformation coordinates (``x[1:n_q]``) exceed
-    ``diverged``, is cut before its first bad row.
+    ``diverged``, is cut before its first bad row. ``xdot0``: the state derivatives at the
+    run's start (IDAS's ``init_xdot``; IDAS starts from zero otherwise, right from rest but not
+    under a load at ``t0``, where its error test then fails at once at tight tolerances).
     """
     n_int = len(grid) - 1
     steps = np.diff(grid)
@@ -111,11 +113,14 @@ def integrate(sys_dae, oracle, solver: str, grid: np.ndarray, x0, z0, opts: dict
     opts_key = repr(sorted(opts.items()))
 
     def integrator(k: int, i0: int) -> ca.Function:
-        key = (id(oracle), solver, opts_key, k) + ((steps[0],) if uniform else (i0,))
+        start = xdot0 if i0 == 0 and xdot0 is not None else None        # the run's start only
+        key = (id(oracle), solver, opts_key, k) + ((steps[0],) if uniform else (i0,)) \
+            + ((start.tobytes(),) if start is not None else ())
         if key not in sys_dae.cache:
             tout = grid[i0 + 1:i0 + k + 1] - grid[i0]
             try:
-                F = ca.integrator("sim", solver, oracle, 0.0, tout.tolist(), opts)
+                F = ca.integrator("sim", solver, oracle, 0.0, tout.tolist(),
+                                  opts if start is None else dict(opts, init_xdot=start.tolist()))
             except RuntimeError as err:
                 lines = [re.sub(r"^.*\.cpp:\d+:\s*", "", ln.strip())
                          for ln in str(err).splitlines() if "option" in ln.lower()]

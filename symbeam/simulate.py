@@ -19,6 +19,7 @@ compiled C, on request, from :func:`symbeam.codegen.compiled_dae`; this module i
 
 from __future__ import annotations
 
+import math
 import time
 import warnings
 
@@ -26,13 +27,13 @@ import numpy as np
 
 from . import radau
 from .codegen import compiled_dae, find_compiler
-from .dae import READOUT, SystemDAE, build_dae, system  # noqa: F401 (build_dae: importable from here, as before)
+from .dae import READOUT, SystemDAE, build_dae, system  # noqa: F401 (READOUT, build_dae: importable from here, as before)
 from .errors import Interrupted, SimulationError, bad_value, watch_interrupts
 from .checks import check_drive, check_tolerances, time_grid, validity_notes
-from .evaluation import evaluate_columns
 from .integrate import INTERRUPTED, Progress, integrate
-from .model import HubBeamModel, acceleration_roundoff
+from .model import HubBeamModel
 from .start import initial_algebraic
+from .readout import collect
 from .result import SimulationResult
 
 SOLVERS = ("idas", "cvodes", "radau")
@@ -166,7 +167,7 @@ def simulate(model: HubBeamModel, drive, t_end: float = 20.0, dt: float = 0.01, 
         q0[0], qd0[0] = drive.theta0, drive.rate0
     elif sys_dae.kind == "prescribed":
         q0[0] = drive.theta0 if q0[0] == 0 else q0[0]
-        qd0[0] = float(sys_dae.drive_terms(grid[0], P)[0])
+        qd0[0] = float(sys_dae.drive_terms(grid[0], np.zeros(sys_dae.drive_terms.nnz_in("x")), P)[0])
     x0 = sys_dae.initial_state(q0, qd0)
     z0 = initial_algebraic(model, sys_dae, q0, qd0, grid[0], P) if sys_dae.n_z else None
     # BDF orders 3-5 are not A-stable: the undamped axial and high bending modes (eigenvalues
@@ -181,11 +182,25 @@ def simulate(model: HubBeamModel, drive, t_end: float = 20.0, dt: float = 0.01, 
     if solver == "idas":
         opts["suppress_algebraic"] = True
         opts["abstolv"] = list(absolute_tolerances(model, sys_dae, atol))
+        if model.layout.gravity and z0 is not None:
+            # gravity loads the structure at once at t = 0 (a sagged start: its hub): IDAS's own
+            # first step is then too long at tight tolerances (the error test fails down to
+            # 1e-11 s); a thousandth of the time the start's largest acceleration takes to move by atol
+            n_a = model.n - 1 if sys_dae.kind == "prescribed" else model.n
+            accelerations = np.arange(sys_dae.n_z) if sys_dae.z_order is None else sys_dae.z_order
+            a0 = float(np.abs(z0[accelerations < n_a]).max(initial=0.0))
+            if a0 > 0:
+                opts["step0"] = min(1e-3 * math.sqrt(2 * atol / a0), 1e-3 * (grid[1] - grid[0]))
     else:
         opts["abstol"] = atol / sys_dae.x_scale.max()      # CVODES takes one: the strictest
     opts.update(options or {} if solver != "radau" else {})
     label = label or f"{model.basis.name} {solver}"
     # a deformation coordinate beyond 1000 beam lengths has left any meaning: stop as a failure
+    # IDAS starts from x0' = 0 unless told: right from rest, not under a load at t0 (a torque that
+    # starts at a finite value), where its error test then fails at once at tight tolerances
+    xdot0 = None
+    if solver == "idas" and z0 is not None and np.any(z0 != 0):
+        xdot0 = np.array(sys_dae.function()(grid[0], x0, z0, np.r_[grid[0], P[1:]], [])[0]).ravel()
     began = time.perf_counter()
     with watch_interrupts():
         if solver == "radau":                    # the C integrator of symbeam.radau on the library
@@ -196,9 +211,9 @@ def simulate(model: HubBeamModel, drive, t_end: float = 20.0, dt: float = 0.01, 
         else:
             X, Z, W, err, steps = integrate(sys_dae, oracle, solver, grid, x0, z0, opts,
                                             Progress(label, grid[-1], progress), P, n_q=model.n,
-                                            diverged=1e3 * model.beam.length, chunks=chunks)
+                                            diverged=1e3 * model.beam.length, chunks=chunks, xdot0=xdot0)
     integrate_s = time.perf_counter() - began
-    res = _collect(model, sys_dae, readout, grid[:len(X)], X, Z, W, solver, rtol, atol, P)
+    res = collect(model, sys_dae, readout, grid[:len(X)], X, Z, W, solver, rtol, atol, P)
     res.meta.update(codegen_s=codegen_s, compiled=oracle is not sys_dae.dae, steps=steps, integrate_s=integrate_s,
                     simulate_s=time.perf_counter() - start - codegen_s,
                     warnings=notes + validity_notes(model, res), status="complete" if err is None else "failed")
@@ -238,26 +253,12 @@ def absolute_tolerances(model: HubBeamModel, sys_dae: SystemDAE, atol: float) ->
     # (the exact model, whose u1 carries the foreshortening, excites them: 3235 instead of
     # 9880 steps for FEM 10 at 4 rad/s, the tip as accurate; other models: no change)
     first = model.n if sys_dae.kind == "prescribed" else model.n + 1
-    tol[first:first + model.basis.n_axial] *= AXIAL_RATE_TOLERANCE
+    tol[first - 1 + model.axial_coordinates] *= AXIAL_RATE_TOLERANCE
     ztol = np.full(sys_dae.n_z, max(atol, ALGEBRAIC_ATOL))
     accelerations = np.arange(sys_dae.n_z) if sys_dae.z_order is None else sys_dae.z_order
     n_a = model.n - 1 if sys_dae.kind == "prescribed" else model.n
     # the exact model forms its strains from positions (|r'| - 1, of order L): their roundoff
     # is acceleration_roundoff; the linear strains of the others round off with the displacements
-    floor = ROUNDOFF_MARGIN * acceleration_roundoff(model.beam, model.basis) if model.coupling == "exact" else 0.0
+    floor = ROUNDOFF_MARGIN * model.acceleration_roundoff
     ztol[accelerations < n_a] = max(atol, ALGEBRAIC_ATOL, floor)
     return np.r_[tol, ztol]
-
-
-def _collect(model, sys_dae, readout, grid, X, Z, W, solver, rtol, atol, P) -> SimulationResult:
-    """The named channels at the output times, from mapped calls of ``readout``."""
-    N = len(grid)
-    X, Z = np.array(X), np.array(Z).reshape(N, sys_dae.n_z)
-    q, qd, *channels = evaluate_columns(readout, grid, X, Z, np.tile(P, (N, 1)), cache=sys_dae.cache)
-    named = dict(zip(READOUT, (c.ravel() for c in channels)))
-    named = {"theta": q[:, 0], "omega": qd[:, 0], "torque": named.pop("torque"), **named,
-             "work": np.asarray(W, dtype=float)}
-    meta = {"basis": model.basis.name, "dofs": model.dofs, "raw_dofs": model.basis.raw_dofs,
-            "coupling": model.coupling, "solver": solver, "rtol": rtol, "atol": atol,
-            "derive_s": model.derive_s, "labels": list(model.equations.labels)}
-    return SimulationResult(t=grid, q=q, qd=qd, channels=named, meta=meta)

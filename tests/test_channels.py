@@ -51,7 +51,7 @@ def test_hub_torque_of_a_prescribed_spin_is_the_rate_of_angular_momentum(spinup)
 
 
 def exact_strain_energy(model, A, B) -> float:
-    """The exact model's strain energy by numpy, from MODEL.md's formulas: NS-PIM's straight
+    """The exact model's strain energy by numpy, from the model's formulas: NS-PIM's straight
     cells and the turning angles of their tangents over the smoothing domains; the other bases
     at the points of the basis's strain rule (eps = |p'| - 1, kappa = p' x p'' / |p'|^2; that
     the rule is fine enough shows in the convergence to the arc and the elastica)."""
@@ -181,18 +181,19 @@ def test_every_objective_respects_the_torque_and_rate_bounds(slew_model, objecti
     tau_max = 8 * J / T_f**2                     # twice the 4 J dtheta / T^2 of bang-bang
 
     def solve(rate_max):
-        return (Slew(slew_model, 1.0, T_f, objective=objective)
+        bound = 1e-3 if objective == "time" else None       # J: what this coarse grid can hold
+        return (Slew(slew_model, 1.0, T_f, objective=objective, max_vibration=bound)
                 .control("linear", n, tau_max=tau_max, rate_max=rate_max)
                 .reduce(2, 0).method(Collocation(3, 1, points="legendre"))).solve()
 
     free = solve(None)
-    rate_max = 0.95 * (np.abs(np.diff(free.torque.values)) / (T_f / n)).max()     # binds
+    rate_max = 0.95 * (np.abs(np.diff(free.torque.values)) / (free.T_f / n)).max()     # binds
     for sol, bound in ((free, None), (solve(rate_max), rate_max)):
         tau = sol.torque.values
         assert sol.stats["success"] and np.abs(tau).max() <= tau_max * (1 + 1e-6)
         assert sol["theta"][-1] == pytest.approx(1.0, abs=1e-6)
         assert tau[0] == pytest.approx(0.0, abs=1e-9) and tau[-1] == pytest.approx(0.0, abs=1e-9)
-    rates = np.abs(np.diff(tau)) / (T_f / n)
+    rates = np.abs(np.diff(tau)) / (sol.T_f / n)
     assert rates.max() <= rate_max * (1 + 1e-6)
 
 

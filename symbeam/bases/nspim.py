@@ -1,4 +1,4 @@
-"""Node-based smoothed point interpolation (NS-PIM), rotation-free (MODEL.md 2.1)."""
+"""Node-based smoothed point interpolation (NS-PIM), rotation-free (the guide's model page, the bases)."""
 
 from __future__ import annotations
 
@@ -101,7 +101,7 @@ class NSPIM(ShapeBasis):
         Each cell ``c`` is a straight piece of the centre line with the tangent
         ``t_c = (l_c + du_c, dv_c) / l_c`` (``du_c``, ``dv_c`` the differences of its nodal
         values): its axial strain ``eps_c = |t_c| - 1`` is exact (the unsmoothed bar energy of
-        MODEL.md 2.1, weight ``l_c``). The curvature is smoothed over each node's smoothing
+        the bar energy of the guide's model page, weight ``l_c``). The curvature is smoothed over each node's smoothing
         domain ``Omega_n`` as in the linear method, but applied to the exact material
         curvature ``kappa = d theta/dx``, ``theta`` the tangent angle. By the divergence
         theorem, as for the smoothed strains of G. R. Liu's S-PIM (Liu & Zhang, *Smoothed
@@ -147,7 +147,7 @@ class NSPIM(ShapeBasis):
         ls = self.smoothing_lengths()
         data = np.vstack([h, 1 / ls[:-1], np.r_[np.zeros(n - 2), 1 / ls[-1]]])
         return StrainCells(axial=[slopes[:, self._free_axial]], transverse=[slopes[:, self._free]],
-                           rows=[np.array(r) for r in zip(left, range(n - 1), right)], data=data, energy=_cell_energy)
+                           rows=[np.array(r) for r in zip(left, range(n - 1), right)], data=data, strains=_cell_strains)
 
     def smoothing_lengths(self) -> np.ndarray:
         """``l_s,n``: each node's smoothing domain, the nearer halves of its cells."""
@@ -168,18 +168,28 @@ class NSPIM(ShapeBasis):
         B = (right_edge - left_edge) / ls[:, None]
         return B[:, self._free], ls
 
+    def curvature(self, x) -> np.ndarray:
+        """The smoothed curvature of the node whose smoothing domain holds each point ``x``
+        (piecewise constant: NS-PIM's bending strain)."""
+        x = self._check_x(x)
+        mid = 0.5 * (self.nodes[:-1] + self.nodes[1:])      # the edges of the smoothing domains
+        return self.curvature_operator()[0][np.searchsorted(mid, x, side="right")]
+
     def bending_stiffness(self, EI: float = 1.0) -> np.ndarray:
         B, ls = self.curvature_operator()
         return EI * B.T @ (ls[:, None] * B)
 
 
-def _cell_energy(ua, ub, d, EA, EI):
+def _cell_strains(ua, ub, d) -> CentrelineStrains:
     """A cell's share of :meth:`NSPIM.centreline_strains`: ``ua``, ``ub`` the slopes of the left
-    neighbour, the cell and the right neighbour; ``d = (h, 1/l_s left, 1/l_s right or 0)``."""
+    neighbour, the cell and the right neighbour; ``d = (h, 1/l_s left, 1/l_s right or 0)``. Its
+    bar strain (weight ``h``) and the turning angles at its left and right nodes (weights
+    ``1/l_s``: ``l_s kappa^2 = turn^2 / l_s``, and so for their rates)."""
     tx, ty = 1 + ua[0], ub[0]
     turn = lambda i, k: _turning_angle(tx[i], ty[i], tx[k], ty[k])
     eps = ca.sqrt(tx[1] ** 2 + ty[1] ** 2) - 1
-    return 0.5 * EA * d[0] * eps**2 + 0.5 * EI * (d[1] * turn(0, 1) ** 2 + d[2] * turn(1, 2) ** 2)
+    return CentrelineStrains(eps=eps, eps_weights=d[0], kappa=ca.vertcat(turn(0, 1), turn(1, 2)),
+                             kappa_weights=d[1:3])
 
 
 def _turning_angle(lx, ly, rx, ry):

@@ -1,11 +1,10 @@
-"""The verification of a torque on the full model (an independent IDAS simulation on a fine
-grid, the residual vibration after the manoeuvre) and the optimiser's solution it verifies."""
+"""The verification of a torque on the full model: an independent IDAS simulation on a fine
+grid and the residual vibration after the manoeuvre."""
 
 from __future__ import annotations
 
 import dataclasses
 import time
-from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -14,10 +13,6 @@ from ..model import HubBeamModel
 from ..result import SimulationResult
 from ..simulate import simulate
 from .measures import vibration_energy
-from .profile import TorqueProfile
-
-if TYPE_CHECKING:
-    from .problem import Slew
 
 
 @dataclasses.dataclass(frozen=True)
@@ -48,7 +43,7 @@ class Verification:
 
 
 def verify_torque(model: HubBeamModel, drive, T_f: float, after: float = 10.0, dt: float = 0.01,
-                  rtol: float = 1e-7, atol: float = 1e-9, label: str = "") -> Verification:
+                  rtol: float = 1e-7, atol: float = 1e-9, label: str = "", compiled: bool = False) -> Verification:
     """Simulate ``drive`` with IDAS on ``[0, T_f + after]`` (step ``dt``, ``T_f`` on the grid)
     and measure the residual tip vibration after ``T_f``."""
     finite_number(after, "after")
@@ -56,8 +51,8 @@ def verify_torque(model: HubBeamModel, drive, T_f: float, after: float = 10.0, d
     n1, n2 = max(1, round(T_f / dt)), max(1, round(after / dt))
     grid = np.concatenate([np.linspace(0.0, T_f, n1 + 1), T_f + np.linspace(0.0, after, n2 + 1)[1:]])
     start = time.perf_counter()
-    res = simulate(model, drive, t=grid, solver="idas", rtol=rtol, atol=atol, progress=False,
-                   label=label or None)
+    res = simulate(model, drive, t=grid, solver="idas", rtol=rtol, atol=atol, progress=False, label=label or None,
+                   compiled=compiled)
     elapsed = time.perf_counter() - start
     i_f = n1
     E = float(vibration_energy(model)(res.q[i_f], res.qd[i_f]))
@@ -66,25 +61,3 @@ def verify_torque(model: HubBeamModel, drive, T_f: float, after: float = 10.0, d
                         final_angle=float(res["theta"][i_f]), final_rate=float(res["omega"][i_f]),
                         vibration_energy=E, simulate_s=elapsed)
 
-
-@dataclasses.dataclass(frozen=True)
-class SlewSolution:
-    """The optimised torque, the optimiser's trajectory (on its collocation grid) and IPOPT's
-    statistics (``status``, ``success``, ``iterations``, ``solve_s``, ``build_s``, ``objective``,
-    ``effort``, ``vibration_energy``: the optimiser's own prediction at ``T_f``)."""
-
-    problem: Slew
-    torque: TorqueProfile
-    t: np.ndarray
-    q: np.ndarray
-    qd: np.ndarray
-    channels: dict
-    stats: dict
-
-    def __getitem__(self, name: str) -> np.ndarray:
-        return self.t if name == "t" else self.channels[name]
-
-    def verify(self, after: float = 10.0, dt: float = 0.01, **kwargs) -> Verification:
-        """Re-simulate the optimised torque with IDAS (see :func:`verify_torque`)."""
-        return verify_torque(self.problem.model, self.torque.drive(), self.problem.T_f, after, dt,
-                             label="optimised", **kwargs)
