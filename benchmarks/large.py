@@ -27,7 +27,7 @@ import casadi as ca
 #: The phases of a run timed by ``one`` (the function of each, wrapped for the run).
 PHASES = {"dae_s": ("symbeam.simulate", "system"), "start_s": ("symbeam.simulate", "initial_algebraic"),
           "integrator_s": ("casadi", "integrator"), "integrate_s": ("symbeam.integrate", "evaluate"),
-          "readout_s": ("symbeam.simulate", "_collect")}
+          "readout_s": ("symbeam.simulate", "collect")}
 
 
 def one(basis: str, size: int, coupling: str) -> dict:

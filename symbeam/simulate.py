@@ -97,7 +97,11 @@ def simulate(model: HubBeamModel, drive, t_end: float = 20.0, dt: float = 0.01, 
         Integrator calls the run is split into (one integrator, its clock shifted; the same
         results to the tolerance, but every restart begins again at small steps). Default: one
         call. A failure or a Ctrl-C keeps what was computed either way: the integrator records
-        each output time as it reaches it (:func:`symbeam.integrate.integrate`).
+        each output time as it reaches it (:func:`symbeam.integrate.integrate`). Only the run's
+        first call is given the start's state derivatives: a restart under load (a torque at
+        the chunk's start) begins from zero ones, which IDAS's error test may refuse at tight
+        tolerances (a constant 10 N m on FEM 3 in 3 chunks at ``rtol = 1e-8``: failed at the
+        first restart; in one call: complete).
 
     Returns
     -------

@@ -10,7 +10,7 @@ import pytest
 import scipy.linalg
 import scipy.sparse
 
-from symbeam import HubBeamModel, PrescribedSpin, SimulationError, SpinUp, cases, simulate
+from symbeam import AppliedTorque, HubBeamModel, PrescribedSpin, SimulationError, SpinUp, cases, simulate
 from symbeam.simulate import SOLVERS
 
 FREE = PrescribedSpin(0.0)                     # the hub held still: the beam vibrates freely
@@ -113,6 +113,17 @@ def test_a_failure_keeps_every_output_time_reached_without_a_rerun():
     err, partial = info.value, info.value.partial
     assert "diverged" in err.reason and 0.5 < partial.t[-1] <= err.t_fail <= partial.t[-1] + 0.1 + 1e-9
     assert np.all(np.isfinite(partial["tip_uy"]))
+
+
+def test_a_run_starting_under_load_starts_from_consistent_derivatives():
+    """A constant hub torque from t = 0 (the accelerations are not zero at the start): IDAS is
+    given the start's state derivatives (from zero ones it failed its error test at t = 0 at
+    rtol 1e-8), and the hub's angular momentum is the torque's impulse tau t (Euler's law for
+    the whole system: the beam exerts no external moment)."""
+    res = simulate(HubBeamModel.build("fem", 3), AppliedTorque(10.0), t_end=0.6, dt=0.1, rtol=1e-8, atol=1e-10,
+                   progress=False)
+    np.testing.assert_allclose(res["angular_momentum"], 10.0 * res.t, rtol=0, atol=1e-6)
+    assert res["omega"][-1] > 0 and res["tip_uy"][-1] < 0          # the tip lags the hub it turns
 
 
 def test_progress_is_drawn_while_the_integrator_runs(monkeypatch, capsys):
