@@ -12,6 +12,7 @@ import scipy.integrate
 import scipy.optimize
 
 from symbeam import Beam, HubBeamModel, simulate
+from symbeam.errors import Interrupted
 from symbeam.compiler import find_compiler
 from symbeam.feedback import FeedbackTorque, lqr
 from symbeam.linear import linearize
@@ -152,6 +153,22 @@ def test_an_exact_model_optimum_meets_its_own_prediction(exact_slew):
     uncorrected = verify_torque(exact_slew.model, plain.torque.drive(), 6.0, 4.0)
     assert rep.residual_amplitude < uncorrected.residual_amplitude / 3
     assert rep.optimised.final_angle == pytest.approx(2.0, abs=1e-4)
+
+
+def test_a_ctrl_c_on_the_progress_line_of_a_pass_keeps_that_pass(exact_slew, monkeypatch):
+    """A Ctrl-C that Python delivers outside IPOPT (here: as pass 0's line is shown, where a user
+    seeing it would press it) is an Interrupted carrying the pass just finished, not a bare
+    KeyboardInterrupt that loses it."""
+    import sys
+
+    def show(progress, start, k, record):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(sys.modules["symbeam.optimize.solve"], "_show", show)
+    with pytest.raises(Interrupted) as info:
+        exact_slew.solve()
+    assert info.value.partial is not None and len(info.value.partial.stats["passes"]) == 1
+    assert info.value.partial.torque.values.shape == (31,)
 
 
 def test_a_robust_profile_tolerates_the_stiffness_range(exact_slew):
