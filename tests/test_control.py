@@ -165,10 +165,14 @@ def test_a_ctrl_c_on_the_progress_line_of_a_pass_keeps_that_pass(exact_slew, mon
         raise KeyboardInterrupt
 
     monkeypatch.setattr(sys.modules["symbeam.optimize.solve"], "_show", show)
-    with pytest.raises(Interrupted) as info:
+    caught = None
+    try:
         exact_slew.solve()
-    assert info.value.partial is not None and len(info.value.partial.stats["passes"]) == 1
-    assert info.value.partial.torque.values.shape == (31,)
+    except KeyboardInterrupt as err:              # a bare one would stop pytest itself: caught here
+        caught = err
+    assert isinstance(caught, Interrupted), repr(caught)
+    assert caught.partial is not None and len(caught.partial.stats["passes"]) == 1
+    assert caught.partial.torque.values.shape == (31,)
 
 
 def test_a_robust_profile_tolerates_the_stiffness_range(exact_slew):
