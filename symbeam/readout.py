@@ -20,7 +20,7 @@ def collect(model, sys_dae, readout, grid, X, Z, W, solver, rtol, atol, P) -> Si
              "work": np.asarray(W, dtype=float), **beam_channels(beams)}
     meta = {"basis": model.basis.name, "dofs": model.dofs, "raw_dofs": model.basis.raw_dofs,
             "coupling": model.coupling, "solver": solver, "rtol": rtol, "atol": atol,
-            "derive_s": model.derive_s, "labels": list(model.eom.labels)}
+            "derive_s": model.derive_s, "labels": list(model.equations.labels)}   # (eom would derive again)
     if beams is not None:
         meta["mounts"] = [{"basis": m.basis.name, "dofs": m.n, "coupling": m.coupling, "angle": m.angle}
                           for m in model.structure.mounts]
