@@ -178,3 +178,19 @@ def test_the_command_line_integrates_as_the_library_does(tmp_path):
     cli = json.loads(out.read_text())
     api = simulate(HubBeamModel.build("fem", 4), SpinUp(4.0, 15.0), t_end=3.0, dt=0.01)
     assert cli["steps"] == api.meta["steps"] and np.array_equal(cli["tip_uy"], api["tip_uy"])
+
+
+def test_evaluate_lays_out_sparse_outputs_as_casadi_does():
+    """The output layouts read once (:func:`symbeam.evaluation.evaluate`): a sparse, non-square
+    output comes back as the transpose of CasADi's own dense result, an output with no entries
+    as zeros, and a second call of the same Function (its layout reused) likewise."""
+    from symbeam.evaluation import evaluate
+
+    x = ca.SX.sym("x", 3)
+    A = ca.SX(2, 3)
+    A[0, 0], A[0, 2], A[1, 1] = x[0], 2 * x[1], x[2] ** 2
+    f = ca.Function("f", [x], [A, ca.SX(2, 2)])
+    for v in (np.array([1.0, 2.0, 3.0]), np.array([-4.0, 0.5, 7.0])):
+        sparse, empty = evaluate(f, v)
+        np.testing.assert_array_equal(sparse, np.array(f(v)[0]).T)
+        np.testing.assert_array_equal(empty, np.zeros((2, 2)))
