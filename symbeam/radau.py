@@ -177,7 +177,7 @@ def run(sys_dae, library: Path, compiler: str, grid: np.ndarray, x0, z0, P, rtol
 
 def integrate(radau: Radau, grid: np.ndarray, x0, z0, P, progress, n_q: int, diverged: float,
               work_in_state: bool, interrupted: str):
-    """Integrate over ``grid`` (``simulate``'s ``_integrate`` contract): states, algebraic
+    """Integrate over ``grid`` (the contract of :func:`symbeam.integrate.integrate`): states, algebraic
     variables, work, ``None`` or ``(t_fail, reason)``, and the steps taken."""
     X, Z = [np.asarray(x0, dtype=float)], [np.asarray(z0, dtype=float)]
     W = [0.0]

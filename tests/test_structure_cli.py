@@ -67,7 +67,7 @@ def test_a_structure_file_runs_and_writes_every_beams_channels(tmp_path, capsys)
     ref = simulate(HubBeamModel.of(Structure((Mount(beam.replace(tip_mass=2.0), make_basis("fem", 3, 8.0)),
                                               Mount(beam.replace(bending_damping=5.0), make_basis("nspim", 6, 8.0),
                                                     angle=np.pi)), hub_inertia=5.0)),
-                   SineTorque(10.0, 10.0), t_end=1.0, dt=0.1, progress=False, chunks=20)
+                   SineTorque(10.0, 10.0), t_end=1.0, dt=0.1, progress=False)   # one call, as the CLI
     data = json.loads(out["json"].read_text())
     assert len(data["beams"]) == 2 and set(data["beams"][1]) == {"tip_ux", "tip_uy", "tip_rate"}
     assert data["tip_uy"] == data["beams"][0]["tip_uy"]

@@ -113,55 +113,60 @@ def solve(p, guess: str = "sine", verbose: bool = False, ipopt: dict | None = No
     D, warm, passes, best = np.zeros(tr.n_correction), {}, [], None
     stats = {"guess": guess, "guess_s": guess_s, "build_s": build_s, "variables": tr.nw, "constraints": tr.ng,
              "copies": tr.C, "solve_s": 0.0, "simulate_s": 0.0, "iterations": 0, "passes": passes}
-    for k in range(p.corrections + 1 if corrector is not None else 1):
-        if k > 0 and time.perf_counter() - start > max_time:
-            break
-        try:
-            out, st, solve_s = _ipopt(tr, solvers["warm" if k else "cold"], w, D, warm, where=f"pass {k}")
-            if k and not st["success"]:
-                tried = st["iterations"]
-                out, st, more = _ipopt(tr, solvers["restart"], w, D, {}, where=f"pass {k}")
-                st["iterations"] += tried
-                solve_s += more
-        except Interrupted as err:
-            err.partial = best and _solution(tr, *best, stats)
-            raise
-        stats["solve_s"] += solve_s
-        stats["iterations"] += st["iterations"]
-        if not st["success"]:
-            if k > 0 and best is not None:        # keep the passes that worked
-                passes.append(dict(st, solve_s=solve_s, stopped="IPOPT failed; the best pass kept"))
+    try:
+        for k in range(p.corrections + 1 if corrector is not None else 1):
+            if k > 0 and time.perf_counter() - start > max_time:
                 break
-            _raise(p, st, solve_s, accept_unconverged)
-        w = np.array(out["x"]).ravel()
-        warm = {"lam_x0": out["lam_x"], "lam_g0": out["lam_g"]}
-        X, U, T = tr.unpack(w)
-        torque = TorqueProfile(p.profile, T, U)
-        record = dict(st, index=k, solve_s=solve_s)
-        if corrector is None:
-            best = (w, st, None)
-            break
-        try:
-            with watch_interrupts():
-                c = corrector(torque)
-                raise_if_interrupted(f"the corrections of pass {k}")
-        except KeyboardInterrupt as err:
-            raise Interrupted(f"the corrections of pass {k}", partial=best and _solution(tr, *best, stats)) from err
-        except SimulationError as err:          # the model cannot follow this torque: keep what we have
-            passes.append(dict(record, stopped=f"the model's simulation failed: {' '.join(str(err).split())}"))
-            best = best or (w, st, None)
-            break
-        stats["simulate_s"] += c["simulate_s"]
-        record.update(model_vibration_energy=float(c["model_energy"].max()),
-                      modal_vibration_energy=float(c["modal_energy"].max()), simulate_s=c["simulate_s"])
-        passes.append(record)
-        _show(progress, start, k, record)
-        last = best[2]["modal_vibration_energy"] if best is not None else math.inf
-        if best is None or record["modal_vibration_energy"] < last:
-            best = (w, st, record)
-        if record["modal_vibration_energy"] > CONVERGED * last or np.allclose(c["D"], D, rtol=1e-6, atol=0):
-            break
-        D = c["D"]
+            try:
+                out, st, solve_s = _ipopt(tr, solvers["warm" if k else "cold"], w, D, warm, where=f"pass {k}")
+                if k and not st["success"]:
+                    tried = st["iterations"]
+                    out, st, more = _ipopt(tr, solvers["restart"], w, D, {}, where=f"pass {k}")
+                    st["iterations"] += tried
+                    solve_s += more
+            except Interrupted as err:
+                err.partial = best and _solution(tr, *best, stats)
+                raise
+            stats["solve_s"] += solve_s
+            stats["iterations"] += st["iterations"]
+            if not st["success"]:
+                if k > 0 and best is not None:        # keep the passes that worked
+                    passes.append(dict(st, solve_s=solve_s, stopped="IPOPT failed; the best pass kept"))
+                    break
+                _raise(p, st, solve_s, accept_unconverged)
+            w = np.array(out["x"]).ravel()
+            warm = {"lam_x0": out["lam_x"], "lam_g0": out["lam_g"]}
+            X, U, T = tr.unpack(w)
+            torque = TorqueProfile(p.profile, T, U)
+            record = dict(st, index=k, solve_s=solve_s)
+            if corrector is None:
+                best = (w, st, None)
+                break
+            try:
+                with watch_interrupts():
+                    c = corrector(torque)
+                    raise_if_interrupted(f"the corrections of pass {k}")
+            except KeyboardInterrupt as err:
+                raise Interrupted(f"the corrections of pass {k}", partial=best and _solution(tr, *best, stats)) from err
+            except SimulationError as err:          # the model cannot follow this torque: keep what we have
+                passes.append(dict(record, stopped=f"the model's simulation failed: {' '.join(str(err).split())}"))
+                best = best or (w, st, None)
+                break
+            stats["simulate_s"] += c["simulate_s"]
+            record.update(model_vibration_energy=float(c["model_energy"].max()),
+                          modal_vibration_energy=float(c["modal_energy"].max()), simulate_s=c["simulate_s"])
+            passes.append(record)
+            last = best[2]["modal_vibration_energy"] if best is not None else math.inf
+            if best is None or record["modal_vibration_energy"] < last:
+                best = (w, st, record)
+            _show(progress, start, k, record)      # after best: a Ctrl-C on seeing it keeps this pass
+            if record["modal_vibration_energy"] > CONVERGED * last or np.allclose(c["D"], D, rtol=1e-6, atol=0):
+                break
+            D = c["D"]
+    except KeyboardInterrupt as err:            # a Ctrl-C between the solves and the corrections
+        if isinstance(err, Interrupted):
+            raise
+        raise Interrupted(f"pass {k}", partial=best and _solution(tr, *best, stats)) from err
     return _solution(tr, *best, stats)
 
 
