@@ -14,7 +14,6 @@ import pytest
 
 from symbeam import Beam, HubBeamModel, simulate
 from symbeam.cli import main as cli_main
-from symbeam.commands._common import CHUNKS
 from symbeam.drive import SpinUp
 
 OMEGA0, TS, T_END, DT = 4.0, 0.5, 1.0, 0.005
@@ -33,7 +32,7 @@ def files(tmp_path_factory):
     with contextlib.redirect_stdout(buf):
         assert cli_main(["spinup", *ARGS, *(a for k, p in paths.items() for a in (f"--{k}", str(p)))]) == 0
     res = simulate(HubBeamModel.build("fem", 3, Beam.named("wu-haug")), SpinUp(omega0=OMEGA0, ts=TS), t_end=T_END,
-                   dt=DT, rtol=1e-6, atol=1e-8, chunks=CHUNKS, progress=False)
+                   dt=DT, rtol=1e-6, atol=1e-8, progress=False)
     summary = {}
     for line in buf.getvalue().splitlines():
         key, _, value = line.strip().rpartition("  ")
