@@ -313,3 +313,19 @@ def test_the_linearisation_carries_structural_damping():
     omega, zeta = lin.modes()
     np.testing.assert_allclose(zeta[:4], d_K * omega[:4] / (2 * beam.EI), rtol=1e-8)
     assert 0.015 < zeta[0] < 0.025
+
+
+def test_ctrl_c_in_the_initial_guess_is_an_interruption_with_nothing_to_keep(tmp_path, monkeypatch, capsys):
+    """Ctrl-C during the guess's simulation (before any pass): exit 130, one line, no JSON (the
+    simulation's partial run is not a torque)."""
+    import symbeam.optimize.guess as guess
+    from symbeam.cli import main as cli
+
+    def interrupted(model, drive, **kwargs):
+        raise Interrupted("t = 1 s of 10 s", partial=simulate(model, drive, t_end=0.1, dt=0.05, progress=False))
+    monkeypatch.setattr(guess, "simulate", interrupted)
+    out = tmp_path / "opt.json"
+    assert cli(["optimize", "--angle", "1", "--time", "6", "--nodes", "4", "--json", str(out)]) == 130
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "interrupted at the initial guess" in err[0], err
+    assert not out.exists()

@@ -89,7 +89,10 @@ def solve(p, guess: str = "sine", verbose: bool = False, ipopt: dict | None = No
         On Ctrl-C; its ``partial`` holds the best solution of the passes completed (or None).
     """
     start = time.perf_counter()
-    X0, u0 = initial_guess(p, guess)
+    try:
+        X0, u0 = initial_guess(p, guess)
+    except Interrupted as err:               # in the guess's simulation: nothing optimised yet
+        raise Interrupted("the initial guess", partial=None) from err
     guess_s = time.perf_counter() - start
     reduced = p.optimiser_model
     copies = np.array([[c[k] for k in reduced.parameter_names] for c in p.copies()]).reshape(len(p.copies()), -1)
