@@ -46,8 +46,11 @@ class BeamCells:
         fs = quad.foreshortening
         n_cells = len(basis.breakpoints) - 1
         npc = len(quad.x) // n_cells
-        slope = np.array(fs.slope)
-        total, partial = sp.csr_matrix(np.array(fs.total)), sp.csr_matrix(np.array(fs.partial))
+        # through scipy.sparse: a DM converted entry by entry to numpy takes seconds on a fine mesh
+        slope = fs.slope.sparse().toarray()
+        total, partial = (sp.csr_matrix(m.sparse()) for m in (fs.total, fs.partial))
+        for m in (total, partial):
+            m.eliminate_zeros()                  # the entries a dense matrix would show
         pts = [np.arange(j * npc, (j + 1) * npc) for j in range(n_cells)]
         tot_subs = [total[j].indices for j in range(n_cells)]
         part_subs = [np.concatenate([partial[k].indices for k in r]) for r in pts]

@@ -68,7 +68,8 @@ def local_dofs(mats: list[np.ndarray], rows: list[np.ndarray], first=None) -> li
     if first is None:
         return cols
     extra = [np.setdiff1d(c, f) for c, f in zip(cols, first)]
-    return [np.r_[f, padded(e, max(len(e) for e in extra))] for f, e in zip(first, extra)]
+    width = max(len(e) for e in extra)
+    return [np.r_[f, padded(e, width)] for f, e in zip(first, extra)]
 
 
 def padded(cols: list[np.ndarray] | np.ndarray, n: int | None = None):
