@@ -2,6 +2,7 @@
 
     python benchmarks/mutations.py              # the fast subset with the channel/property tests
     python benchmarks/mutations.py --old        # the same subset without them (tests before issue 12)
+    python benchmarks/mutations.py --from "residual amplitude" --tests tests/test_outputs.py  # a part
 
 Each mutation is a text replacement in a copy of the package (the worktree is never touched);
 the tests run on the copy (``pytest -x -q``, PYTHONPATH set to it). A mutation is *killed* when
@@ -24,7 +25,7 @@ ROOT = Path(__file__).resolve().parents[1]
 
 #: (name, file, text, replacement)
 MUTATIONS = [
-    ("coriolis sign", "symbeam/energies.py", "2 * thd * (px * pyd - py * pxd)", "2 * thd * (py * pxd - px * pyd)"),
+    ("coriolis sign", "symbeam/attachments.py", "2 * thd * (px * pyd - py * pxd)", "2 * thd * (py * pxd - px * pyd)"),
     ("tip rate from the deflection", "symbeam/energies.py",
      "vy_tip = ca.mtimes(sparse_dm(basis.transverse_sparse(end)), Bd)",
      "vy_tip = ca.mtimes(sparse_dm(basis.transverse_sparse(end)), B)"),
@@ -32,8 +33,8 @@ MUTATIONS = [
     ("hub radius dropped", "symbeam/energies.py", "px = beam.hub_radius + quad.x + w1 + wc", "px = quad.x + w1 + wc"),
     ("prescribed hub torque sign", "symbeam/dae.py", 'tau = res[0] if kind == "prescribed" else drv',
      'tau = -res[0] if kind == "prescribed" else drv'),
-    ("work of the torque on the wrong rate", "symbeam/dae.py", '"ode": ca.vertcat(qd, a, tau * qd[0])}',
-     '"ode": ca.vertcat(qd, a, tau * qd[-1])}'),
+    ("work of the torque on the wrong rate", "symbeam/dae.py", '"ode": ca.vertcat(qd, a, *power, tau * qd[0])}',
+     '"ode": ca.vertcat(qd, a, *power, tau * qd[-1])}'),
     ("chunk clock shift dropped", "symbeam/integrate.py", 'given = {"x0": X[-1], "p": np.r_[grid[i], P[1:]], "z0": Z[-1]}',
      'given = {"x0": X[-1], "p": np.r_[0.0, P[1:]], "z0": Z[-1]}'),
     ("angular momentum from q", "symbeam/model.py", "momentum = ca.gradient(e.T, e.qd)[0]",
@@ -43,11 +44,11 @@ MUTATIONS = [
     ("NS-PIM end smoothing domain a full cell", "symbeam/bases/nspim.py",
      "return np.concatenate([[h[0] / 2], (h[:-1] + h[1:]) / 2, [h[-1] / 2]])",
      "return np.concatenate([[h[0]], (h[:-1] + h[1:]) / 2, [h[-1] / 2]])"),
-    ("optimiser torque-rate bound dropped", "symbeam/optimize/transcription.py", "        if p.rate_max is not None:\n",
-     "        if False:\n"),
+    ("optimiser torque-rate bound dropped", "symbeam/optimize/transcription.py",
+     "        if p.rate_max is not None and nu > 1:\n", "        if False:\n"),
     ("strain channel without the axial energy", "symbeam/energies.py",
-     "V = 0.5 * ca.dot(A, ca.mtimes(K1, A)) + 0.5 * ca.dot(B, ca.mtimes(K2, B))",
-     "V = 0.5 * ca.dot(A, ca.mtimes(K1, A)) * 0 + 0.5 * ca.dot(B, ca.mtimes(K2, B))"),
+     "strain = 0.5 * ca.dot(A, ca.mtimes(K1, A)) + 0.5 * ca.dot(B, ca.mtimes(K2, B))",
+     "strain = 0.5 * ca.dot(A, ca.mtimes(K1, A)) * 0 + 0.5 * ca.dot(B, ca.mtimes(K2, B))"),
     ("Hermite slope functions not scaled by h", "symbeam/bases/fem.py",
      "cols = [(-6 * s + 6 * s**2) / h, 1 - 4 * s + 3 * s**2, (6 * s - 6 * s**2) / h, 3 * s**2 - 2 * s]",
      "cols = [(-6 * s + 6 * s**2), 1 - 4 * s + 3 * s**2, (6 * s - 6 * s**2), 3 * s**2 - 2 * s]"),
@@ -61,7 +62,8 @@ MUTATIONS = [
     ("exact: NS-PIM clamp tangent tilted", "symbeam/bases/nspim.py", "ly = ca.vertcat(0 if fixed(0) else ty[0], ty)",
      "ly = ca.vertcat(0.01 if fixed(0) else ty[0], ty)"),
     ("exact: the linear strain energy", "symbeam/energies.py",
-     "V = basis.centreline_strains(q[1:1 + nA], q[1 + nA:]).energy(beam.ES, beam.EI)", "pass"),
+     "    if strains is not None:\n        strain = strains.energy(beam.ES, beam.EI)\n",
+     "    if False:\n        pass\n"),
     ("exact: FEM keeps its linear bars", "symbeam/bases/fem.py",
      'return HermiteFEM(self.nodes, self.length, self.bc, axial="hermite")', "return self"),
     ("exact: AMM without the uniform strain", "symbeam/bases/amm.py",
@@ -69,27 +71,77 @@ MUTATIONS = [
     ("exact: end moment on the reversed rotation", "symbeam/static.py",
      "theta_end = psi + ca.atan2(ca.cos(psi) * ty - ca.sin(psi) * tx,", "theta_end = psi - ca.atan2(ca.cos(psi) * ty - ca.sin(psi) * tx,"),
     ("axial rate tolerance on the wrong states", "symbeam/simulate.py",
-     "tol[first:first + model.basis.n_axial] *= AXIAL_RATE_TOLERANCE", "tol[1:1 + model.basis.n_axial] *= AXIAL_RATE_TOLERANCE"),
+     "tol[first - 1 + model.axial_coordinates] *= AXIAL_RATE_TOLERANCE",
+     "tol[model.axial_coordinates] *= AXIAL_RATE_TOLERANCE"),
     ("reduction without the foreshortening shapes", "symbeam/bases/projected.py",
      "self.U = self._with_foreshortening(self.U, V)", "pass"),
     # large meshes and the equations assembled from cells
     ("implicit equations unscaled", "symbeam/dae.py", "alg = alg / s\n", "alg = alg / 1.0 + 0 * s\n"),
     ("accelerations without their roundoff floor", "symbeam/simulate.py",
-     "floor = ROUNDOFF_MARGIN * acceleration_roundoff(model.beam, model.basis) if", "floor = 0.0 if"),
-    ("hub acceleration inside the Cuthill-McKee search", "symbeam/dae.py", "return np.r_[order, dense].astype(int)",
+     "floor = ROUNDOFF_MARGIN * model.acceleration_roundoff", "floor = 0.0"),
+    ("hub acceleration inside the Cuthill-McKee search", "symbeam/ordering.py", "return np.r_[order, dense].astype(int)",
      "return np.asarray(reverse_cuthill_mckee(S, symmetric_mode=True), dtype=int)"),
     ("start mass matrix without its hub row", "symbeam/start.py", "np.r_[values, first]", "np.r_[values, 0 * first]"),
-    ("cell strain energy with the wrong sign", "symbeam/compact.py",
+    ("cell strain energy with the wrong sign", "symbeam/cells.py",
      "rq = rq + ca.gradient(V, Q)", "rq = rq - ca.gradient(V, Q)"),
     # the equations assembled from cells (compact code)
     ("cells: NS-PIM cell strain without the slope", "symbeam/bases/nspim.py",
      "eps = ca.sqrt(tx[1] ** 2 + ty[1] ** 2) - 1", "eps = tx[1] - 1"),
-    ("cells: linear strains without the bending", "symbeam/compact.py",
+    ("cells: linear strains without the bending", "symbeam/cells.py",
      "stiff[1] * ca.dot(sdata[1], products)", "0 * ca.dot(sdata[1], products)"),
     ("cells: repeated expressions gathered as one", "symbeam/gathers.py",
      "computed.setdefault(e.element_hash(), (len(computed), e))[0]", "computed.setdefault(0, (len(computed), e))[0]"),
     ("cells: the scale's derivative dropped", "symbeam/dae.py",
      "J[7] = J[7] - ca.mtimes(alg_nominal, dsdp) / sv", "J[7] = J[7]"),
+    # the numbers a user reads: files, tables, summaries, the optimiser's measure, end conditions, options
+    ("residual amplitude scaled", "symbeam/result.py", "return float((y.max() - y.min()) / 2)",
+     "return float((y.max() - y.min()) / 2.2)"),
+    ("table amplitude scaled", "symbeam/compare.py", '"amplitude": amp,', '"amplitude": amp and 1.1 * amp,'),
+    ("table error against the method's own amplitude", "symbeam/compare.py", "abs(amp - ref_amp) / ref_amp if",
+     "abs(amp - ref_amp) / amp if"),
+    ("JSON tip rate filled with the deflection", "symbeam/result.py", '"tip_vy": c["tip_vy"]', '"tip_vy": c["tip_uy"]'),
+    ("JSON strain energy filled with the kinetic", "symbeam/result.py", '"strain": c["strain"]', '"strain": c["kinetic"]'),
+    ("CSV tip rate column filled with the deflection", "symbeam/result.py",
+     "[repr(float(self.channels[k][i])) for k in columns]",
+     '[repr(float(self.channels["tip_uy" if k == "tip_vy" else k][i])) for k in columns]'),
+    ("NPZ rates saved as the coordinates", "symbeam/result.py", "q=self.q, qd=self.qd,", "q=self.q, qd=self.q,"),
+    ("one beam's tip rate from its deflection", "symbeam/result.py", '"tip_rate": self["tip_vy"]',
+     '"tip_rate": self["tip_uy"]'),
+    ("summary: final tip u_x shows u_y", "symbeam/commands/_common.py", "f\"{res['tip_ux'][-1]:.6e}\"",
+     "f\"{res['tip_uy'][-1]:.6e}\""),
+    ("summary: max |tip u_y| without the modulus", "symbeam/commands/_common.py",
+     "f\"{abs(res['tip_uy']).max():.6e}\"", "f\"{res['tip_uy'].max():.6e}\""),
+    ("sweep: peak without the modulus", "symbeam/commands/sweep.py", 'float(np.abs(res["tip_uy"]).max())',
+     'float(res["tip_uy"].max())'),
+    ("sweep: residual amplitude over the whole run", "symbeam/commands/sweep.py",
+     'float(res.amplitude("tip_uy", start, t_end))', 'float(res.amplitude("tip_uy", 0.0, t_end))'),
+    ("vibration energy: strain energy halved", "symbeam/optimize/measures.py", "[e.V + e.T - H**2 / (2 * M00)]",
+     "[0.5 * e.V + e.T - H**2 / (2 * M00)]"),
+    ("vibration energy: rigid part without its half", "symbeam/optimize/measures.py",
+     "[e.V + e.T - H**2 / (2 * M00)]", "[e.V + e.T - H**2 / M00]"),
+    ("verification: residual amplitude from t = 0", "symbeam/optimize/verify.py",
+     'residual_amplitude=res.amplitude("tip_uy", T_f, T_f + after)', 'residual_amplitude=res.amplitude("tip_uy", 0.0, T_f + after)'),
+    ("NS-PIM: clamped right end curvature branch", "symbeam/bases/nspim.py",
+     "np.vstack([slope, np.zeros(n) if self.bc[1].fixes_slope else slope[-1]])", "np.vstack([slope, slope[-1]])"),
+    ("NS-PIM exact: clamped right end tangent free", "symbeam/bases/nspim.py",
+     "ry = ca.vertcat(ty, 0 if fixed(1) else ty[-1])", "ry = ca.vertcat(ty, ty[-1])"),
+    ("FEM: right end slope never fixed", "symbeam/bases/fem.py",
+     "keep[-2], keep[-1] = not right.fixes_deflection, not right.fixes_slope",
+     "keep[-2], keep[-1] = not right.fixes_deflection, True"),
+    ("AMM: a sliding end without its shear condition", "symbeam/bases/amm.py", "End.SLIDING: (1, 3)", "End.SLIDING: (1, 2)"),
+    ("exact reference: clamped-simply deflection doubled", "symbeam/exact.py",
+     "np.array([0, 0, 3, -5, 2]) / 48", "np.array([0, 0, 3, -5, 2]) / 24"),
+    ("static CLI: reference on a unit length", "symbeam/commands/static.py", "EI=args.EI, L=args.length,",
+     "EI=args.EI, L=1.0,"),
+    ("natural frequencies: (EI, rho S) swapped", "symbeam/static.py", "            EI, rhoS = beam\n",
+     "            rhoS, EI = beam\n"),
+    ("Campbell: gyroscopic option ignored", "symbeam/modal/studies.py",
+     "m = modal_analysis(model, gamma=float(gamma), gyroscopic=gyroscopic)",
+     "m = modal_analysis(model, gamma=float(gamma), gyroscopic=True)"),
+    ("Campbell: first axial mode from the second", "symbeam/modal/studies.py", "float(m.omega_bar[axial[0]])",
+     "float(m.omega_bar[axial[-1]])"),
+    ("reference frequencies: in-plane option inverted", "symbeam/modal/reference.py",
+     "(gamma**2 if inplane else 0.0)", "(gamma**2 if not inplane else 0.0)"),
 ]
 
 #: The fast subset (no code generation, no examples of the paper's long runs, no pools).
@@ -98,7 +150,8 @@ OLD = ["tests/test_dynamics.py", "tests/test_static.py", "tests/test_bases.py", 
 NEW = OLD + ["tests/test_channels.py", "tests/test_properties.py", "tests/test_exact.py",
              "tests/test_solver_accuracy.py", "tests/test_compact.py",
              "tests/test_reliability.py::test_the_newton_matrix_factorises_without_fill_at_any_step_size",
-             "tests/test_reliability.py::test_the_start_mass_matrix_is_the_hessian_of_the_kinetic_energy"]
+             "tests/test_reliability.py::test_the_start_mass_matrix_is_the_hessian_of_the_kinetic_energy",
+             "tests/test_end_conditions.py", "tests/test_outputs.py"]
 
 
 def run(tests: list[str], mutation=None) -> tuple[bool, float, str]:
@@ -128,14 +181,17 @@ def main(argv=None) -> int:
     ap.add_argument("--old", action="store_true", help="only the tests that predate the channel tests")
     ap.add_argument("--only", help="run the mutations whose name contains this text")
     ap.add_argument("--out", help="the JSON to write (default benchmarks/mutations.json)")
+    ap.add_argument("--from", dest="first", help="the mutations from the one whose name contains this text on")
+    ap.add_argument("--tests", nargs="+", help="these test files instead of the subset")
     args = ap.parse_args(argv)
-    tests = OLD if args.old else NEW
+    tests = args.tests or (OLD if args.old else NEW)
     failed, seconds, first = run(tests)
     if failed:
         raise SystemExit(f"the tests fail without a mutation ({first}): fix that first")
     print(f"control  {seconds:6.1f} s  (no mutation: the tests pass)", flush=True)
     rows = []
-    for m in MUTATIONS:
+    start = next((i for i, m in enumerate(MUTATIONS) if args.first and args.first in m[0]), 0)
+    for m in MUTATIONS[start:]:
         if args.only and args.only not in m[0]:
             continue
         killed, seconds, first = run(tests, m)

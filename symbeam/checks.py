@@ -11,7 +11,7 @@ import scipy.linalg
 import scipy.sparse
 import scipy.sparse.linalg
 
-from .errors import bad_value
+from .errors import bad_value, is_real
 from .limits import MAX_OUTPUT_TIMES
 
 if TYPE_CHECKING:
@@ -22,6 +22,10 @@ if TYPE_CHECKING:
 #: Largest ``rtol`` and ``atol / L`` accepted, and above which a result is flagged as loose.
 RTOL_MAX, RTOL_WARN = 1e-2, 1e-4
 ATOL_MAX, ATOL_WARN = 1e-2, 1e-5
+#: Smallest ``atol / L`` accepted: below the roundoff of a displacement of the beam's size
+#: (``eps L``, ``eps = 2.2e-16``) the error test asks for more digits than double precision holds
+#: once the beam deflects (``atol = 1e-300`` stalls the corrector at t = 0).
+ATOL_MIN = 1e-16
 #: A small-slope model is flagged once ``max |tip u_y|`` exceeds this fraction of ``L``; a hub
 #: radius beyond ``HUB_RADIUS_WARN L`` is flagged as far from the beam's scale.
 DEFLECTION_WARN, HUB_RADIUS_WARN = 0.1, 100.0
@@ -118,7 +122,7 @@ def time_grid(t_end, dt, t) -> np.ndarray:
             raise bad_value("t", t if grid.size < 6 else "array", "an increasing array of at least 2 finite times")
         return grid
     for name, value in (("t_end", t_end), ("dt", dt)):
-        if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
+        if not (is_real(value) and math.isfinite(value) and value > 0):
             raise bad_value(name, value, "a finite number > 0")
     if t_end / dt > MAX_OUTPUT_TIMES:
         raise bad_value("t_end/dt", f"{t_end:g}/{dt:g}", f"a step giving at most {MAX_OUTPUT_TIMES} output times (t_end / dt = "
@@ -132,10 +136,11 @@ def time_grid(t_end, dt, t) -> np.ndarray:
 
 def check_tolerances(rtol, atol, length: float) -> list[str]:
     """Refuse tolerances that leave no accuracy; the notes of loose ones."""
-    for name, value, top, unit in (("rtol", rtol, RTOL_MAX, ""), ("atol", atol, ATOL_MAX * length, " m")):
-        if not (isinstance(value, (int, float)) and math.isfinite(value) and 0 < value <= top):
-            extra = f" ({ATOL_MAX:g} of the beam length {length:g} m; atol is in metres)" if name == "atol" else ""
-            raise bad_value(name, value, f"a number in (0, {top:g}]{extra}")
+    for name, value, low, top in (("rtol", rtol, 0.0, RTOL_MAX), ("atol", atol, ATOL_MIN * length, ATOL_MAX * length)):
+        if not (is_real(value) and math.isfinite(value) and low < value <= top):
+            extra = (f" ({ATOL_MIN:g} to {ATOL_MAX:g} of the beam length {length:g} m; atol is in metres, and "
+                     "below the roundoff of a displacement of the beam's size no step can meet it)") if name == "atol" else ""
+            raise bad_value(name, value, f"a number in ({low:g}, {top:g}]{extra}")
     notes = []
     if rtol > RTOL_WARN:
         notes.append(f"rtol={rtol:g} is loose (above {RTOL_WARN:g}): expect errors of that order")
@@ -144,11 +149,13 @@ def check_tolerances(rtol, atol, length: float) -> list[str]:
     return notes
 
 
-def check_drive(drive, sys_dae: SystemDAE, grid: np.ndarray, P=None) -> None:
-    """The drive's value (hub rate or torque) finite at every output time, its start finite."""
+def check_drive(drive, sys_dae: SystemDAE, grid: np.ndarray, P=None, model: HubBeamModel | None = None) -> None:
+    """The drive's value (hub rate or torque) finite at every output time, its start finite;
+    with ``model``, the hub rate it asks for (or a torque's rigid-body rate) within
+    :func:`spin_limit`."""
     for name in ("theta0", "rate0"):
         value = getattr(drive, name, 0.0)
-        if not (isinstance(value, (int, float)) and math.isfinite(value)):
+        if not (is_real(value) and math.isfinite(value)):
             raise bad_value(f"drive.{name}", value, "a finite number")
     key = ("drive_terms map", len(grid))         # a map costs ~9 us a point to create: once
     if key not in sys_dae.cache:
@@ -160,6 +167,27 @@ def check_drive(drive, sys_dae: SystemDAE, grid: np.ndarray, P=None) -> None:
         what = "hub rate" if sys_dae.kind == "prescribed" else "hub torque"
         raise bad_value("drive", drive, f"a drive whose {what} (and its rate) is finite: it is "
                                         f"{values[0, np.argmax(bad)]!r} at t = {grid[np.argmax(bad)]:g} s")
+    if model is None or len(model.structure.mounts) > 1:
+        return
+    limit = spin_limit(model.beam)
+    if sys_dae.kind == "prescribed":
+        rate, how = float(np.abs(values[0]).max()), "its hub rate reaches"
+    else:                                 # the rate the torque's impulse gives the rigid system
+        z = np.zeros(model.n)
+        J = float(model.eom.mass_matrix(z, z)[0, 0])
+        rate = abs(getattr(drive, "rate0", 0.0)) + float(np.sum(np.diff(grid) * (np.abs(values[0, 1:]) + np.abs(values[0, :-1])) / 2)) / J
+        how = "its torque would spin the rigid system up to"
+    if rate > limit:
+        raise bad_value("drive", drive, f"a hub rate at most {limit:.4g} rad/s ({how} {rate:.4g} rad/s): beyond it "
+                                        "the tip moves faster than the bar's wave speed sqrt(E / rho), and the "
+                                        "centrifugal strain rho Omega^2 (a + L)^2 / (2 E) exceeds 1/2")
+
+
+def spin_limit(beam) -> float:
+    """The largest hub rate accepted (rad/s): the tip's speed ``Omega (a + L)`` at most the bar's
+    wave speed ``sqrt(E / rho)``; there the centrifugal strain ``rho Omega^2 (a + L)^2 / (2 E)``
+    of the root reaches 1/2, far past the elastic beam (4 rad/s on the Wu & Haug beam is 1/150 of it)."""
+    return math.sqrt(beam.E / beam.rho) / (beam.hub_radius + beam.length)
 
 
 def validity_notes(model: HubBeamModel, res: SimulationResult) -> list[str]:

@@ -19,21 +19,21 @@ from typing import Callable, ClassVar
 
 import casadi as ca
 
-from .errors import bad_value
+from .errors import bad_value, is_real, real_number
 
 
 def _checked(value: float, name: str, allowed: str = "a finite number > 0", minimum: float = 0.0,
              strict: bool = True) -> float:
-    ok = isinstance(value, (int, float)) and math.isfinite(value) and (value > minimum if strict else value >= minimum)
+    ok = is_real(value) and math.isfinite(value) and (value > minimum if strict else value >= minimum)
     if not ok:
         raise bad_value(name, value, allowed)
-    return float(value)
+    return real_number(value, name)          # and of physical size
 
 
 def law_of_t(fn: Callable | float, name: str) -> Callable[[ca.SX], ca.SX]:
     """A number or a callable of the CasADi symbol ``t`` as a law of ``t`` (a callable returning one
     scalar expression), checked: ``ValueError`` naming ``name`` for anything else."""
-    if isinstance(fn, (int, float)):
+    if is_real(fn):                      # finite and of size: checked on the grid (symbeam.checks.check_drive)
         value = float(fn)
         return lambda t: ca.SX(value)
     if not callable(fn):
