@@ -66,6 +66,15 @@ def check_mass(model: HubBeamModel, M) -> "MassFactors":
                         f"J_h > 0 for a torque-driven hub on {model.basis.name} (a hub radius of 0): the "
                         "mass matrix is singular, the hub can turn against a rigid counter-rotation of the "
                         "beam's nodes that has no inertia (the basis does not hold v'(0) = 0)")
+    hub = float(M[0, 0]) if M.shape[0] == model.n else 0.0
+    if factors.positive and hub >= 0.5 * hi and beam.hub_inertia >= 0.5 * hub:
+        # the hub's row dwarfs the rest: its eigenvalue ~ M_00 = J_h + the beam's rigid inertia
+        most = lo / MASS_CONDITION - (hub - beam.hub_inertia)
+        raise bad_value("hub_inertia", beam.hub_inertia,
+                        f"J_h at most about {most:.3g} kg m^2 ({most / beam.beam_inertia:.2g} times the beam's "
+                        f"rigid inertia {beam.beam_inertia:.3g} kg m^2): the hub's row of the mass matrix, "
+                        f"J_h + the beam's, dwarfs the beam's ({span} at the start, a ratio below "
+                        f"{MASS_CONDITION:g}), so the beam's accelerations are lost to roundoff beside the hub's")
     raise bad_value("model", model, f"a model with a regular mass matrix ({span} at the start)")
 
 
