@@ -176,9 +176,11 @@ def check_drive(drive, sys_dae: SystemDAE, grid: np.ndarray, P=None, model: HubB
         what = "hub rate" if sys_dae.kind == "prescribed" else "hub torque"
         raise bad_value("drive", drive, f"a drive whose {what} (and its rate) is finite: it is "
                                         f"{values[0, np.argmax(bad)]!r} at t = {grid[np.argmax(bad)]:g} s")
-    if model is None or len(model.structure.mounts) > 1:
+    if model is None:
         return
-    limit = spin_limit(model.beam)
+    limits = [spin_limit(b) for b in model.structure.beams]        # every beam's: the least binds
+    k = int(np.argmin(limits))
+    limit, which = limits[k], f" (beam {k + 1}'s)" if len(limits) > 1 else ""
     if sys_dae.kind == "prescribed":
         rate, how = float(np.abs(values[0]).max()), "its hub rate reaches"
     else:                                 # the rate the torque's impulse gives the rigid system
@@ -187,14 +189,15 @@ def check_drive(drive, sys_dae: SystemDAE, grid: np.ndarray, P=None, model: HubB
         rate = abs(getattr(drive, "rate0", 0.0)) + float(np.sum(np.diff(grid) * (np.abs(values[0, 1:]) + np.abs(values[0, :-1])) / 2)) / J
         how = "its torque would spin the rigid system up to"
     if rate > limit:
-        raise bad_value("drive", drive, f"a hub rate at most {limit:.4g} rad/s ({how} {rate:.4g} rad/s): beyond it "
-                                        "the tip moves faster than the bar's wave speed sqrt(E / rho), and the "
+        raise bad_value("drive", drive, f"a hub rate at most {limit:.4g} rad/s{which} ({how} {rate:.4g} rad/s): "
+                                        "beyond it the tip moves faster than the bar's wave speed sqrt(E / rho), and the "
                                         "centrifugal strain rho Omega^2 (a + L)^2 / (2 E) exceeds 1/2")
 
 
 def spin_limit(beam) -> float:
-    """The largest hub rate accepted (rad/s): the tip's speed ``Omega (a + L)`` at most the bar's
-    wave speed ``sqrt(E / rho)``; there the centrifugal strain ``rho Omega^2 (a + L)^2 / (2 E)``
+    """The largest hub rate accepted (rad/s) for ``beam`` (in a structure, the least of its
+    beams' binds): the tip's speed ``Omega (a + L)`` at most the bar's wave speed
+    ``sqrt(E / rho)``; there the centrifugal strain ``rho Omega^2 (a + L)^2 / (2 E)``
     of the root reaches 1/2, far past the elastic beam (4 rad/s on the Wu & Haug beam is 1/150 of it)."""
     return math.sqrt(beam.E / beam.rho) / (beam.hub_radius + beam.length)
 

@@ -33,3 +33,33 @@ def test_a_hub_inertia_dwarfing_the_beam_is_refused_naming_it_with_a_bound_that_
     with pytest.raises(ValueError, match=r"^hub_inertia=.*J_h at most about"):
         simulate(HubBeamModel.build("nspim", 5, beam.replace(hub_inertia=2 * most)), SineTorque(),
                  t_end=0.01, dt=0.005, progress=False)
+
+
+def test_the_hub_rate_bound_holds_for_every_beam_of_a_structure():
+    """A hub with the Wu & Haug beam (tip at sqrt(E / rho) at 624 rad/s) and one twice as long
+    on a hub radius of 1 m (at 1/17 m of it: 17 m from the axis, 294 rad/s): the second binds.
+    A spin-up past it is refused naming beam 2, one below it runs; a torque whose impulse would
+    give the rigid structure (J_h + both beams' rigid inertia, computed here) more is refused."""
+    from symbeam.bases import make_basis
+    from symbeam.drive import SpinUp
+    from symbeam.structure import Mount, Structure
+    b1 = Beam.named("wu-haug")
+    b2 = b1.replace(length=16.0, hub_radius=1.0)
+    pair = HubBeamModel.of(Structure((Mount(b1, make_basis("fem", 2, 8.0), "exact", 0.0),
+                                      Mount(b2, make_basis("fem", 2, 16.0), "exact", np.pi))))
+    wave = np.sqrt(b1.E / b1.rho)
+    limit = wave / 17.0
+    with pytest.raises(ValueError, match=rf"^drive=SpinUp.*at most {limit:.4g} rad/s \(beam 2's\)"):
+        simulate(pair, SpinUp(omega0=1.02 * limit, ts=0.1), t_end=0.1, dt=0.05, progress=False)
+    # below the second beam's limit (and far past the first's own share of it) the run starts
+    res = simulate(pair, SpinUp(omega0=0.05 * limit, ts=0.1), t_end=0.1, dt=0.05, progress=False)
+    assert res["omega"][-1] == pytest.approx(0.05 * limit, rel=1e-6)
+    J = 1.0 + b1.beam_inertia + b2.beam_inertia                # rho S ((a + L)^3 - a^3) / 3 each
+    assert b2.beam_inertia == pytest.approx(b1.rho * b1.S * (17.0**3 - 1.0) / 3)
+    # the impulse over the half period tt / 2 is tau0 tt / pi; the check sums it by the trapezoid
+    # rule on the output grid, (pi / n) cot(pi / 2n) / 2 of it on n intervals
+    tau0, n = 1.05 * limit * J * np.pi / 0.2, 10
+    rate = tau0 * 0.2 / np.pi * (np.pi / n) / np.tan(np.pi / (2 * n)) / 2 / J
+    with pytest.raises(ValueError, match=rf"^drive=SineTorque.*beam 2's.*rigid system up to {rate:.4g} rad/s"):
+        simulate(pair, SineTorque(tau0=tau0, tt=0.2), t_end=0.1, dt=0.1 / n, progress=False)
+    simulate(pair, SineTorque(tau0=0.01 * limit * J * np.pi / 0.2, tt=0.2), t_end=0.01, dt=0.005, progress=False)
