@@ -25,6 +25,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import warnings
 
 import casadi as ca
 import numpy as np
@@ -47,6 +48,10 @@ def _positive(name: str, value) -> float:
 LOAD_KINDS = ("uniform", "tip-moment", "tip-force")
 #: Static models: linear beam theory, or the geometrically exact beam.
 STATIC_MODELS = ("linear", "exact")
+#: Largest axial strain ``|eps|`` of an exact solution taken without a warning: the exact model's
+#: strain energy is linear elastic (``1/2 EA eps^2``), and past about 10 % strain that is no
+#: material's law (metals yield near 0.2 %, elastomers stiffen or soften well before 100 %).
+STRAIN_WARN = 0.1
 
 
 @dataclasses.dataclass(frozen=True)
@@ -282,7 +287,8 @@ def _solve_exact(basis: ShapeBasis, EI, load: Load, EA, steps) -> StaticSolution
     # rotation of the end tangent, continuous about the reference angle psi (no branch cut there)
     theta_end = psi + ca.atan2(ca.cos(psi) * ty - ca.sin(psi) * tx, ca.cos(psi) * tx + ca.sin(psi) * ty)
     f = load.forces(basis)
-    V = basis.centreline_strains(A, B).energy(EA, EI)
+    strains = basis.centreline_strains(A, B)
+    V = strains.energy(EA, EI)
     work = ca.dot(ca.DM(f), B) + load.end_moment * theta_end
     grad = ca.gradient(V - lam * work, c)
     # converged when the residual forces are 1e-10 of the loads' (a tolerance of the stiffness
@@ -305,6 +311,11 @@ def _solve_exact(basis: ShapeBasis, EI, load: Load, EA, steps) -> StaticSolution
                                f"({basis.describe()}); try more --steps") from None
         ref = float(angle(sol, ref))
     A_, B_ = sol[:nA], sol[nA:]
+    peak = float(np.abs(np.array(ca.Function("eps", [c], [strains.eps])(sol))).max())
+    if peak > STRAIN_WARN:
+        warnings.warn(f"symbeam: the exact statics' axial strain reaches {peak:.3g}, past {STRAIN_WARN:g}: beyond the "
+                      "linear elastic law of the model (1/2 EA eps^2), no material's; the deflection is the model's, "
+                      "not a beam's", stacklevel=3)
     x = basis.sample_points
     return StaticSolution(basis, float(EI), load, _read_only(B_), _read_only(x), _read_only(basis.transverse(x) @ B_),
                           float(f @ B_ + load.end_moment * ref), model="exact",

@@ -63,3 +63,28 @@ def test_the_hub_rate_bound_holds_for_every_beam_of_a_structure():
     with pytest.raises(ValueError, match=rf"^drive=SineTorque.*beam 2's.*rigid system up to {rate:.4g} rad/s"):
         simulate(pair, SineTorque(tau0=tau0, tt=0.2), t_end=0.1, dt=0.1 / n, progress=False)
     simulate(pair, SineTorque(tau0=0.01 * limit * J * np.pi / 0.2, tt=0.2), t_end=0.01, dt=0.005, progress=False)
+
+
+def test_exact_statics_past_the_elastic_laws_strains_warn_with_the_strain_of_the_solution(capsys):
+    """A tip force P on a cantilever of axial stiffness EA: the axial strain is at most P / EA
+    (the tension along the tangent is at most P). At P / EA = 0.2 the warning gives the peak
+    strain, matched here by |(1 + u', v')| - 1 sampled densely from the solution's own fields;
+    at P / EA = 0.05 no word; the CLI's 1e30 N (strain 1e24) warns in one line, exit 0."""
+    import warnings
+    from symbeam import HermiteFEM
+    from symbeam.static import STRAIN_WARN, Load, solve_static
+    x = np.linspace(0.0, 1.0, 2001)
+    for P, loud in ((20.0, True), (5.0, False)):
+        with warnings.catch_warnings(record=True) as seen:
+            warnings.simplefilter("always")
+            sol = solve_static(HermiteFEM(10, 1.0), 1.0, Load(end_force=P), model="exact", EA=100.0, steps=20)
+        eps = np.hypot(1 + sol.axial(x, 1), sol(x, 1)) - 1
+        assert eps.max() <= P / 100.0 * (1 + 1e-3)
+        assert (eps.max() > STRAIN_WARN) == loud and len(seen) == int(loud)
+        if loud:
+            peak = float(re.search(r"axial strain reaches (\S+), past 0.1", str(seen[0].message)).group(1))
+            assert peak == pytest.approx(eps.max(), rel=0.02)
+    assert cli_main(["static", "--model", "exact", "--load", "tip-force", "--force", "1e30", "--basis", "fem",
+                     "--dofs", "12"]) == 0
+    lines = [ln for ln in capsys.readouterr().err.splitlines() if "axial strain" in ln]
+    assert len(lines) == 1 and "warning" in lines[0] and float(re.search(r"reaches (\S+),", lines[0]).group(1)) > 1e23
