@@ -62,3 +62,53 @@ def test_the_progress_line_names_the_run_by_its_label(capsys, label):
     simulate(model, SineTorque(), t_end=0.2, dt=0.1, progress=True, label=label)
     err = capsys.readouterr().err
     assert (label or "fem idas") + ": t =" in err and "0.2 s (100 %)" in err
+
+
+def _hat_qp(J: float, dtheta: float, T: float, N: int, pinned: bool) -> np.ndarray:
+    """The rest-to-rest minimum of int tau^2 for J theta'' = tau over piecewise-linear tau on N
+    intervals, solved here from its KKT system: tau = sum v_k hat_k, the Gram matrix G of the
+    hats, int tau dt = 0 (at rest at T) and int (T - t) tau dt = J dtheta (the angle);
+    ``pinned``: v_0 = v_N = 0 as well."""
+    h, n = T / N, N + 1
+    G = np.zeros((n, n))
+    for k in range(N):                               # int over an interval of two hats
+        G[k:k + 2, k:k + 2] += h / 6 * np.array([[2.0, 1.0], [1.0, 2.0]])
+    t = np.linspace(0.0, T, n)
+    w = np.full(n, h)
+    w[[0, -1]] = h / 2                                # int hat_k dt
+    # int (T - t) hat_k dt: exact for a hat (linear times piecewise linear), Simpson on each piece
+    m = np.zeros(n)
+    for k in range(N):
+        a, b = t[k], t[k + 1]
+        mid = (T - (a + b) / 2)
+        m[k] += h / 6 * ((T - a) + 2 * mid)
+        m[k + 1] += h / 6 * (2 * mid + (T - b))
+    A = [w, m] + ([np.eye(n)[0], np.eye(n)[-1]] if pinned else [])
+    rhs = [0.0, J * dtheta] + ([0.0, 0.0] if pinned else [])
+    A = np.array(A)
+    kkt = np.block([[2 * G, A.T], [A, np.zeros((len(A), len(A)))]])
+    return np.linalg.solve(kkt, np.r_[np.zeros(n), rhs])[:n]
+
+
+@pytest.mark.parametrize("rest_torque, hessian", [(True, "exact"), (False, "exact"), (True, "objective"),
+                                                  (False, "objective")])
+def test_slews_rest_torque_and_hessian_options_reach_the_qp_optimum_solved_here(rest_torque, hessian):
+    """The Wu & Haug beam a million times stiffer (a rigid body) slewed by 1 rad in 2 s with
+    the least effort, linear profile on 8 intervals: with rest_torque the torque starts and
+    ends at 0, without it the analytic 6 J dtheta / T^2 (1 - 2 t / T); each against the QP over
+    the hats solved in the test, under either Hessian of the collocation."""
+    from symbeam.optimize import Collocation, Slew, rigid_inertia
+    model = HubBeamModel.build("nspim", 3, WU_HAUG.replace(E=WU_HAUG.E * 1e6), "first-order")
+    J, N = rigid_inertia(model), 8
+    sol = (Slew(model, 1.0, 2.0).control("linear", N).minimize("effort", smoothing=0.0)
+           .terminal(False, torque=rest_torque).method(Collocation(3, 1, points="radau", hessian=hessian))
+           .solve(guess="sine"))
+    assert sol.stats["success"]
+    expected = _hat_qp(J, 1.0, 2.0, N, rest_torque)
+    c = 6 * J / 4.0
+    np.testing.assert_allclose(sol.torque.values, expected, rtol=1e-4, atol=1e-4 * c)
+    if not rest_torque:       # the QP is the analytic optimum, linear in t
+        np.testing.assert_allclose(expected, c * (1 - 2 * np.linspace(0, 2.0, N + 1) / 2.0), atol=1e-9 * c)
+    else:
+        assert sol.torque.values[0] == 0.0 or abs(sol.torque.values[0]) < 1e-9 * c
+        assert sol.torque.effort() > 12 * J**2 / 8.0 * (1 + 1e-3)    # dearer than the free optimum
