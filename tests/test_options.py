@@ -112,3 +112,28 @@ def test_slews_rest_torque_and_hessian_options_reach_the_qp_optimum_solved_here(
     else:
         assert sol.torque.values[0] == 0.0 or abs(sol.torque.values[0]) < 1e-9 * c
         assert sol.torque.effort() > 12 * J**2 / 8.0 * (1 + 1e-3)    # dearer than the free optimum
+
+
+def test_the_mixed_objectives_weight_trades_effort_for_vibration_as_an_optimum_must():
+    """min effort + w * vibration without a terminal rest: for optima, a larger w can only
+    lower the vibration energy at T_f and raise the effort (compare the two optimality
+    inequalities of w1 < w2); as w grows the effort tends to that of the slew forced to rest
+    at T_f, which bounds it from above. A small slew (0.05 rad in 2 s), where the NLP is nearly
+    the convex problem of the linear plant, so IPOPT's optimum is the global one."""
+    from symbeam.optimize import Collocation, Slew
+    model = HubBeamModel.build("nspim", 4, coupling="first-order")
+
+    def solve(weight, rest):
+        slew = Slew(model, 0.05, 2.0).control("linear", 12)
+        slew = slew.minimize("effort" if rest else "mixed", weight=weight, smoothing=0.0).terminal("all" if rest else False)
+        sol = slew.reduce(2, 0, corrections=0).method(Collocation(3, 1, points="legendre")).solve()
+        assert sol.stats["success"]
+        return sol.stats["effort"], sol.stats["vibration_energy"]
+
+    runs = [solve(w, False) for w in (1e2, 1e4, 1e6)]
+    efforts, vibrations = np.array(runs).T
+    assert np.all(np.diff(efforts) > 0) and np.all(np.diff(vibrations) < 0)
+    assert vibrations[-1] < 1e-6 * vibrations[0]
+    at_rest, rest_vibration = solve(None, True)
+    assert rest_vibration < 1e-9 * vibrations[0]
+    assert efforts[-1] <= at_rest * (1 + 1e-6) and efforts[-1] == pytest.approx(at_rest, rel=1e-3)
