@@ -137,3 +137,27 @@ def test_the_mixed_objectives_weight_trades_effort_for_vibration_as_an_optimum_m
     at_rest, rest_vibration = solve(None, True)
     assert rest_vibration < 1e-9 * vibrations[0]
     assert efforts[-1] <= at_rest * (1 + 1e-6) and efforts[-1] == pytest.approx(at_rest, rel=1e-3)
+
+
+def test_slews_terminal_deformation_options_fix_what_they_say_and_cost_in_that_order():
+    """The exact model's FEM beam slewed by 1 rad in 6 s on 2 bending and 1 axial mode, least
+    effort: "all" fixes every coordinate and rate at T_f, "transverse" (and True, the same) the
+    bending ones only, leaving the axial mode moving, False none. Each drops constraints of the
+    one before, so its optimal effort can only be lower, strictly here."""
+    from symbeam.optimize import Collocation, Slew
+    model = HubBeamModel.build("fem", 3, coupling="exact")
+    sols = {}
+    for rest in ("all", "transverse", True, False):
+        sols[rest] = (Slew(model, 1.0, 6.0).control("linear", 12).minimize("effort", smoothing=0.0).terminal(rest)
+                      .reduce(2, 1, corrections=0).method(Collocation(3, 1, points="legendre")).solve())
+        assert sols[rest].stats["success"] and sols[rest]["theta"][-1] == pytest.approx(1.0, abs=1e-9)
+    # the reduced coordinates: the hub, the axial mode, the two bending modes
+    end = {k: np.r_[s.q[-1][1:], s.qd[-1][1:]] for k, s in sols.items()}
+    assert np.all(end["all"] == 0.0)
+    assert np.all(end["transverse"][[1, 2, 4, 5]] == 0.0) and np.abs(end["transverse"][[0, 3]]).max() > 1e-7
+    assert np.abs(end[False][[1, 2, 4, 5]]).max() > 1e-3
+    np.testing.assert_array_equal(sols[True].torque.values, sols["transverse"].torque.values)
+    effort = {k: s.torque.effort() for k, s in sols.items()}
+    assert effort["all"] > effort["transverse"] * (1 + 1e-4) and effort["transverse"] > 1.2 * effort[False]
+    assert sols["all"].stats["vibration_energy"] == 0.0 < sols["transverse"].stats["vibration_energy"] \
+        < 1e-6 * sols[False].stats["vibration_energy"]
