@@ -5,6 +5,7 @@ from __future__ import annotations
 import contextlib
 import math
 import numbers
+import re
 import signal
 import threading
 
@@ -57,6 +58,12 @@ class SimulationError(SymbeamError, RuntimeError):
 def bad_value(name: str, value, allowed: str) -> ValueError:
     """A ``ValueError`` naming the argument, its value and what is allowed."""
     return ValueError(f"{name}={value!r} is not allowed: {allowed}")
+
+
+def option_complaints(err: BaseException) -> list[str]:
+    """The lines of a CasADi error that speak of an option (its source-file prefixes removed):
+    what a plugin (an integrator, IPOPT) said of an option it refused."""
+    return [re.sub(r"^.*\.cpp:\d+:\s*", "", ln.strip()) for ln in str(err).splitlines() if "option" in ln.lower()]
 
 
 #: The largest magnitude accepted for a physical input in SI units (a length, a modulus, a load,

@@ -12,7 +12,6 @@ every chunk, which costs its step-size history: a restart begins again at small 
 from __future__ import annotations
 
 import math
-import re
 import sys
 import threading
 import time
@@ -20,7 +19,7 @@ import time
 import casadi as ca
 import numpy as np
 
-from .errors import bad_value, is_interrupt
+from .errors import bad_value, is_interrupt, option_complaints
 from .evaluation import evaluate
 
 #: Reason of a run stopped by Ctrl-C.
@@ -122,8 +121,7 @@ def integrate(sys_dae, oracle, solver: str, grid: np.ndarray, x0, z0, opts: dict
                 F = ca.integrator("sim", solver, oracle, 0.0, tout.tolist(),
                                   opts if start is None else dict(opts, init_xdot=start.tolist()))
             except RuntimeError as err:
-                lines = [re.sub(r"^.*\.cpp:\d+:\s*", "", ln.strip())
-                         for ln in str(err).splitlines() if "option" in ln.lower()]
+                lines = option_complaints(err)
                 raise ValueError(f"options: casadi.integrator('{solver}') rejects them: "
                                  f"{lines[0] if lines else reason(err)} (see casadi.integrator's "
                                  f"documentation for the {solver.upper()} options)") from None

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import json
 import os
 import tempfile
 from pathlib import Path
@@ -73,6 +74,13 @@ def write_all(outputs: dict, writers: dict) -> list[str]:
         writers[name](path)
         written.append(str(path))
     return written
+
+
+def write_json(path: Path, data, **dumps) -> None:
+    """``data`` as JSON (``json.dumps(data, **dumps)``) to ``path``, its folder made."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(json.dumps(data, **dumps))
 
 
 def keep_partial(err: BaseException, outputs: dict, writers_of) -> None:

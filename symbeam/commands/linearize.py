@@ -10,15 +10,11 @@ Example::
 from __future__ import annotations
 
 import argparse
-import json
-from pathlib import Path
-
 import numpy as np
 
 from ..errors import bad_value
 from ..linear import ABOUT, HUBS, linearize
-from ..model import HubBeamModel
-from ._common import add_beam_arguments, add_discretisation_arguments, basis_size, beam_from, output_paths, write_all
+from ._common import add_beam_arguments, add_discretisation_arguments, model_from, output_paths, write_all, write_json
 
 
 def add_parser(subparsers) -> argparse.ArgumentParser:
@@ -52,7 +48,7 @@ def run(args: argparse.Namespace) -> int:
         raise bad_value("--omega", args.omega, "only with --about spin")
     if not (isinstance(args.show, int) and args.show >= 0):
         raise bad_value("--show", args.show, "an integer >= 0")
-    model = HubBeamModel.build(args.basis, basis_size(args), beam_from(args), args.model)
+    model = model_from(args)
     lin = linearize(model, args.about, Omega=args.omega, hub=args.hub)
     print(f"{model.describe().splitlines()[0]}")
     print(lin.describe())
@@ -60,13 +56,7 @@ def run(args: argparse.Namespace) -> int:
     print(f"  {'mode':>4}  {'f (Hz)':>12}  {'omega (rad/s)':>14}  {'zeta':>10}")
     for i, (w, z) in enumerate(zip(omega[:args.show], zeta[:args.show]), 1):
         print(f"  {i:>4}  {w / (2 * np.pi):12.6g}  {w:14.6g}  {z:10.3g}")
-    writers = {"json": lambda path: _write(path, lin.to_dict())}
+    writers = {"json": lambda path: write_json(path, lin.to_dict())}
     for path in write_all(outputs, writers):
         print(f"wrote {path}")
     return 0
-
-
-def _write(path, data: dict) -> None:
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    path.write_text(json.dumps(data))

@@ -19,17 +19,16 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
-import json
 from pathlib import Path
 
 from ..bases import BASES
 from ..energies import COUPLINGS, DEFAULT_COUPLING
 from ..errors import Interrupted, bad_value, finite_number
 from ..model import HubBeamModel
-from ..optimize import OBJECTIVES, PROFILES, Collocation, Reduction, RobustParameter, Slew, compare
+from ..optimize import OBJECTIVES, PROFILES, Collocation, Reduction, RobustParameter, Slew, compare, rigid_inertia
 from ..optimize.report import BASELINES
 from ..optimize.robustness import robust_check
-from ._common import add_beam_arguments, beam_from, output_paths, plot_suffixes, write_all
+from ._common import add_beam_arguments, beam_from, output_paths, plot_suffixes, write_all, write_json
 
 
 def add_parser(subparsers) -> argparse.ArgumentParser:
@@ -123,8 +122,7 @@ def run(args: argparse.Namespace) -> int:
     if T_f is None:                         # 1.5 x the rigid bang-bang time
         if args.tau_max is None:
             raise bad_value("--tau-max", None, "a torque bound (N m) with --min-time")
-        J = float(model.eom.mass_matrix([0.0] * model.n, [0.0] * model.n)[0, 0])
-        T_f = 3.0 * (J * abs(args.angle) / args.tau_max) ** 0.5
+        T_f = 3.0 * (rigid_inertia(model) * abs(args.angle) / args.tau_max) ** 0.5
     for flag, count, top in (("--modes", args.modes, model.basis.n_transverse),
                              ("--axial-modes", args.axial_modes, model.basis.n_axial)):
         if not args.full_model and count > top:
@@ -165,7 +163,7 @@ def run(args: argparse.Namespace) -> int:
               + ", ".join(f"{r.low:g}..{r.high:g}" for r in robust)
               + f" x nominal ({len(check.factors)} points): robust {check.worst('robust'):.3e} m, nominal optimum "
               f"{check.worst('nominal'):.3e} m (ratio {data['robust']['ratio']:.3g})")
-    writers = {"json": lambda path: _write_text(path, json.dumps(data)), "plot": report.plot,
+    writers = {"json": lambda path: write_json(path, data), "plot": report.plot,
                "robust_plot": lambda path: check.plot(path)}
     for path in write_all(outputs, writers):
         print(f"# wrote {path}")
@@ -182,10 +180,5 @@ def _keep_partial(err: Interrupted, outputs: dict) -> None:
             "T_f": sol.T_f, "control": {"profile": sol.torque.kind, "values": sol.torque.values.tolist(),
                                         "edges": sol.torque.edges.tolist()},
             "passes": sol.stats.get("passes", []), "model_vibration_energy": sol.stats.get("model_vibration_energy")}
-    _write_text(outputs["json"], json.dumps(data))
+    write_json(outputs["json"], data)
     err.written = [str(outputs["json"])]
-
-
-def _write_text(path: Path, text: str) -> None:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    path.write_text(text)

@@ -14,7 +14,6 @@ elastica (tip force) of an inextensible cantilever.
 from __future__ import annotations
 
 import argparse
-import json
 import warnings
 from pathlib import Path
 
@@ -24,7 +23,7 @@ from ..bases import BASES, make_basis, size_from_dofs
 from ..bc import parse_bc
 from ..exact import circular_arc, elastica, exact_deflection
 from ..static import LOAD_KINDS, STATIC_MODELS, Load, StaticSolution, solve_static
-from ._common import output_paths
+from ._common import output_paths, write_json
 
 #: End conditions offered on the command line (those with an exact reference).
 BCS = ("cantilever", "simply-simply", "clamped-simply")
@@ -98,12 +97,11 @@ def run(args: argparse.Namespace) -> int:
             row += (f" {u_exact[i]:14.6e}" if exact else "") + f" {v_exact[i]:14.6e} {err:11.2e}"
         print(f"{x:10.5f} {row}")
     if outputs:
-        outputs["json"].parent.mkdir(parents=True, exist_ok=True)
         listed = lambda a: None if a is None else a.tolist()
-        outputs["json"].write_text(json.dumps({
+        write_json(outputs["json"], {
             "x": sol.x.tolist(), "u": sol.u.tolist(), "v": sol.v.tolist(),
             "u_exact": listed(u_exact), "v_exact": listed(v_exact), "model": args.model,
             "basis": args.basis, "dofs": args.dofs, "bc": args.bc, "load": args.load,
-        }, indent=1))
+        }, indent=1)
         print(f"# wrote {args.json}")
     return 0

@@ -17,7 +17,7 @@ import time
 
 import numpy as np
 
-from ..errors import Interrupted, SimulationError, SymbeamError, bad_value, raise_if_interrupted, watch_interrupts
+from ..errors import Interrupted, SimulationError, SymbeamError, bad_value, option_complaints, raise_if_interrupted, watch_interrupts
 from .correction import Corrector
 from .guess import initial_guess, state_scales
 from .profile import TorqueProfile
@@ -105,7 +105,7 @@ def solve(p, guess: str = "sine", verbose: bool = False, ipopt: dict | None = No
     try:
         solvers = {"cold": tr.solver(opts)}
     except RuntimeError as err:              # IPOPT refuses an option: name it
-        lines = [ln.strip() for ln in str(err).splitlines() if "option" in ln.lower()]
+        lines = option_complaints(err)
         raise bad_value("ipopt", ipopt, f"options IPOPT knows ({lines[-1] if lines else 'see its documentation'})") \
             from None
     if corrector is not None:                # the passes after the first start from the last one
