@@ -142,6 +142,14 @@ MUTATIONS = [
      "float(m.omega_bar[axial[-1]])"),
     ("reference frequencies: in-plane option inverted", "symbeam/modal/reference.py",
      "(gamma**2 if inplane else 0.0)", "(gamma**2 if not inplane else 0.0)"),
+    # large deflection at other end conditions, options at both settings
+    ("NS-PIM exact: guided right end's tangent along x free", "symbeam/bases/nspim.py",
+     "rx = ca.vertcat(tx, 1 if fixed(1) else tx[-1])", "rx = ca.vertcat(tx, tx[-1])"),
+    ("linearize: the state's accelerations without its torque", "symbeam/linear.py",
+     "jac(q0, qd0, np.zeros(n), tau)[2:5:2]", "jac(q0, qd0, np.zeros(n), 0.0)[2:5:2]"),
+    ("robust: the mean minimised for the worst case", "symbeam/optimize/transcription.py",
+     'bounded = p.objective == "time" or (C > 1 and p.robust_measure == "worst")',
+     'bounded = p.objective == "time" or (C > 1 and p.robust_measure == "sum")'),
 ]
 
 #: The fast subset (no code generation, no examples of the paper's long runs, no pools).
@@ -151,7 +159,7 @@ NEW = OLD + ["tests/test_channels.py", "tests/test_properties.py", "tests/test_e
              "tests/test_solver_accuracy.py", "tests/test_compact.py",
              "tests/test_reliability.py::test_the_newton_matrix_factorises_without_fill_at_any_step_size",
              "tests/test_reliability.py::test_the_start_mass_matrix_is_the_hessian_of_the_kinetic_energy",
-             "tests/test_end_conditions.py", "tests/test_outputs.py"]
+             "tests/test_end_conditions.py", "tests/test_outputs.py", "tests/test_options.py"]
 
 
 def run(tests: list[str], mutation=None) -> tuple[bool, float, str]:

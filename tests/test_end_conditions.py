@@ -14,7 +14,10 @@ from scipy.optimize import brentq
 
 from symbeam import AssumedModes, HermiteFEM, NSPIM
 from symbeam.bc import End, check_well_posed
+from symbeam.exact import elastica
 from symbeam.static import Load, natural_frequencies, solve_static
+
+from chain_reference import chain_sag
 
 L, EI, RHO_S = 2.5, 3.2, 0.7
 ENDS = ["clamped", "simply", "sliding", "free"]
@@ -183,3 +186,54 @@ def test_natural_frequencies_are_the_closed_form(basis, pair):
     # all of them by default, the first three those
     every = natural_frequencies(b, (EI, RHO_S))
     assert len(every) == b.n_transverse and np.allclose(every[:3], w, rtol=1e-10)
+
+
+#: large deflection: each basis at a size where its discretisation error is below 1e-3 L
+LARGE = {"fem": lambda bc: HermiteFEM(16, L, bc), "nspim": lambda bc: NSPIM(81, L, bc)}
+
+
+@pytest.mark.parametrize("alpha", [1.0, 2.0])
+@pytest.mark.parametrize("mirrored", [False, True], ids=["clamped-sliding", "sliding-clamped"])
+@pytest.mark.parametrize("basis", sorted(LARGE))
+def test_exact_guided_beam_is_two_elasticas(basis, mirrored, alpha):
+    """A beam clamped at one end and guided (sliding: slope 0, free to move) at the other under a
+    transverse force ``P`` at the guided end bends point-symmetrically about its middle, where
+    the moment vanishes: each half is a cantilever of length ``L/2`` under the tip force ``P``
+    (Euler's elastica in elliptic integrals, :func:`symbeam.exact.elastica`, checked against
+    Mattiasson's table). So the guided end moves by twice that cantilever's tip displacement
+    and the first half follows its elastica. ``alpha = P (L/2)^2 / EI`` up to 2: the end turns
+    the beam by 0.5 L, a linear model would be 20 % off. Mirrored: the guide at x = 0 with a
+    point force there, the end moving towards +x."""
+    P = alpha * EI / (L / 2) ** 2
+    pair, load = (("sliding", "clamped"), Load(point=(0.0, P))) if mirrored else \
+        (("clamped", "sliding"), Load(end_force=P))
+    sol = solve_static(LARGE[basis](pair), EI, load, model="exact")
+    uc, vc = elastica(L / 2, P, EI, L / 2)
+    end = 0 if mirrored else -1
+    u_end = -2 * uc if mirrored else 2 * uc              # the guided end moves towards the clamp
+    assert np.hypot(sol.u[end] - u_end, sol.v[end] - 2 * vc) < 1e-3 * L
+    s = L - sol.x if mirrored else sol.x                 # arc length from the clamp
+    half = s <= L / 2
+    ue, ve = elastica(s[half], P, EI, L / 2)
+    assert np.hypot((-1 if mirrored else 1) * sol.u[half] - ue, sol.v[half] - ve).max() < 1e-3 * L
+    linear = solve_static(LARGE[basis](pair), EI, load)
+    assert abs(linear.v[end] - sol.v[end]) > 0.05 * sol.v[end]           # the large deflection matters
+
+
+@pytest.mark.parametrize("q_ref", [1.0, 3.0])
+@pytest.mark.parametrize("pair", [("free", "clamped"), ("clamped", "free")], ids=["free-clamped", "clamped-free"])
+@pytest.mark.parametrize("basis", sorted(LARGE))
+def test_exact_uniform_load_on_a_cantilever_either_way_round_is_the_chain_of_links(basis, pair, q_ref):
+    """A uniform dead load ``q = q_ref EI / L^3`` on a beam clamped at either end: its free end
+    against an independent formulation, the chain of rigid links of the discrete elastica at the
+    minimum of its potential (``tests/chain_reference.py``, 200 and 400 links, Richardson's
+    extrapolation of their second-order error). ``q_ref = 3``: the free end moves by 0.34 L."""
+    q = q_ref * EI / L**3
+    coarse, fine = (np.array(chain_sag(L, EI, 1.0, q, links=n)) for n in (200, 400))
+    ux, uy = fine + (fine - coarse) / 3                  # the chain sags towards -y
+    sol = solve_static(LARGE[basis](pair), EI, Load(q=q), model="exact")
+    end = 0 if pair[0] == "free" else -1
+    expected_u = -ux if pair[0] == "free" else ux         # towards the clamp, wherever it is
+    assert np.hypot(sol.u[end] - expected_u, sol.v[end] + uy) < 1e-3 * L
+    clamp = -1 if end == 0 else 0
+    assert sol.v[end] > 0 and sol.u[clamp] == 0.0 and sol.v[clamp] == 0.0

@@ -161,3 +161,71 @@ def test_slews_terminal_deformation_options_fix_what_they_say_and_cost_in_that_o
     assert effort["all"] > effort["transverse"] * (1 + 1e-4) and effort["transverse"] > 1.2 * effort[False]
     assert sols["all"].stats["vibration_energy"] == 0.0 < sols["transverse"].stats["vibration_energy"] \
         < 1e-6 * sols[False].stats["vibration_energy"]
+
+
+def test_linearize_with_a_torque_acting_is_the_derivative_of_the_simulated_accelerations():
+    """about='state' with ``tau`` 0 and 30 N m at a deformed, moving state of the exact model (a
+    sine slew's state at 0.6 s, hub inertia 3 kg m^2): the rows of ``A`` and ``B`` that give the
+    accelerations against central differences of the accelerations that ``simulate`` solves at
+    the start of a run under the constant torque (its DAE, not the linearisation's Jacobians).
+    The torque changes ``A`` little (through ``M(q)^-1`` and the accelerations it causes), so the
+    change ``A(30) - A(0)`` itself is compared with the differences' change."""
+    from symbeam.drive import AppliedTorque
+    model = HubBeamModel.build("fem", 3, WU_HAUG.replace(hub_inertia=3.0), coupling="exact")
+    n = model.n
+    state = simulate(model, SineTorque(40.0, 2.0), t_end=0.6, dt=0.6, progress=False, rtol=1e-9, atol=1e-11)
+    q, qd = state.q[-1], state.qd[-1]
+    assert np.abs(q[1:]).max() > 0.1 and np.abs(qd[1:]).max() > 0.1      # deformed and moving
+
+    def acc(dx, tau):
+        return simulate(model, AppliedTorque(tau), t=[0.0, 1e-9], q0=q + dx[:n], qd0=qd + dx[n:],
+                        progress=False).qdd[0]
+
+    rows, cols = {}, {}
+    for tau in (0.0, 30.0):
+        lin = linearize(model, "state", q=q, qd=qd, tau=tau)
+        assert lin.inputs == ("tau",)
+        J = np.zeros((n, 2 * n))
+        for k in range(2 * n):
+            e = np.zeros(2 * n)
+            e[k] = 1e-6 * max(1.0, abs(np.r_[q, qd][k]))
+            J[:, k] = (acc(e, tau) - acc(-e, tau)) / (2 * e[k])
+        b = (acc(np.zeros(2 * n), tau + 1e-3) - acc(np.zeros(2 * n), tau - 1e-3)) / 2e-3
+        assert np.abs(lin.A[n:] - J).max() < 1e-8 * np.abs(J).max()
+        assert np.abs(lin.B[n:, 0] - b).max() < 1e-8 * np.abs(b).max()
+        np.testing.assert_array_equal(lin.A[:n], np.c_[np.zeros((n, n)), np.eye(n)])
+        rows[tau], cols[tau] = lin.A[n:], J
+    change, measured = rows[30.0] - rows[0.0], cols[30.0] - cols[0.0]
+    assert np.abs(change).max() > 1e-9 * np.abs(rows[0.0]).max()
+    assert np.abs(change - measured).max() < 0.05 * np.abs(change).max()
+
+
+def test_robust_measure_worst_and_sum_minimise_what_they_name():
+    """One torque for three stiffnesses (E x 0.6, 1, 1.4), least vibration at T_f (no terminal
+    rest) on 2 modes, with either robust measure. Each copy's vibration energy at T_f is
+    measured here by simulating that copy (the reduced model at its own E, IDAS) under the
+    optimal torque: "worst" has the smaller largest energy, "sum" the smaller mean, as their
+    optimality requires; the largest simulated energy is the optimiser's reported one; and the
+    worst-case optimum balances its two largest copies (a minimax optimum where the largest
+    is not alone)."""
+    from symbeam.optimize import Collocation, Slew, verify_torque
+    model = HubBeamModel.build("nspim", 4, coupling="first-order")
+    energies = {}
+    for measure in ("worst", "sum"):
+        slew = (Slew(model, 0.05, 2.0).control("linear", 8).minimize("vibration", smoothing=0.0).terminal(False)
+                .reduce(2, 0, corrections=0).method(Collocation(3, 4, points="legendre"))
+                .make_robust("E=0.6:1.4:3", measure=measure))
+        sol = slew.solve()
+        assert sol.stats["success"]
+        reduced = slew.optimiser_model
+        E = []
+        for copy in slew.copies():
+            at_E = HubBeamModel(reduced.beam.replace(E=copy["E"]), reduced.basis, reduced.coupling)
+            E.append(verify_torque(at_E, sol.torque.drive(), 2.0, after=0.1, rtol=1e-10, atol=1e-12).vibration_energy)
+        energies[measure] = E = np.array(E)
+        assert E.max() == pytest.approx(sol.stats["vibration_energy"], rel=1e-2)
+    worst, mean = energies["worst"], energies["sum"]
+    assert worst.max() < 0.95 * mean.max()
+    assert mean.mean() < 0.95 * worst.mean()
+    top = np.sort(worst)[-2:]
+    assert top[0] == pytest.approx(top[1], rel=2e-2)
