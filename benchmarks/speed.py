@@ -6,7 +6,8 @@ the CasADi virtual machine and on generated C (the first run of a derived model,
 builds the DAE and the integrator, and the best of ``--repeats`` further runs), the same on
 the dense Newton matrix (``running_sums=False``, the setup before the running sums),
 integrator steps, accuracy (max |tip u_y - ref| over 0-20 s, the reference being the same
-model at rtol 1e-10) and a plain ``scipy.integrate.solve_ivp`` (Radau IIA, L-stable: its
+model at rtol 1e-10 by IDAS; of the virtual machine's run, IDAS, and of the compiled run, its
+default solver: Radau IIA) and a plain ``scipy.integrate.solve_ivp`` (Radau IIA, L-stable: its
 BDF, of order up to 5, collapses the step like IDAS at orders 3-5; the same tolerances, per
 state as symbeam's ``atol / x_scale``; the model's explicit right-hand side and its Jacobian
 through CasADi) as the baseline, with the ratio to our best time. Prints a table and writes
@@ -91,6 +92,7 @@ def bench(basis, size, coupling, args):
     row.update(simulate_vm_first_s=first.meta["simulate_s"], simulate_vm_s=vm.meta["simulate_s"],
                steps=vm.meta["steps"])
     row.update(codegen_s=None, source_lines=None, simulate_c_first_s=None, simulate_c_s=None, c_vs_vm_m=None, accuracy_m=None,
+               c_solver=None, c_steps=None, accuracy_c_m=None,
                simulate_vm_dense_s=None, scipy_s=None, speedup_vs_scipy=None, scipy_vs_ours_m=None)
     if model.dofs <= args.dense_max_dofs and model.equations.chained is not None:
         _, dense = timed_runs(case, model, 1, running_sums=False, **kw)
@@ -100,7 +102,7 @@ def bench(basis, size, coupling, args):
         first_c, c = timed_runs(case, model, args.repeats, compiled=True, **kw)
         row.update(codegen_s=first_c.meta["codegen_s"], simulate_c_first_s=first_c.meta["simulate_s"],
                    simulate_c_s=c.meta["simulate_s"], c_vs_vm_m=float(np.abs(c["tip_uy"] - vm["tip_uy"]).max()),
-                   source_lines=source_lines(model, case.drive))
+                   source_lines=source_lines(model, case.drive), c_solver=c.meta["solver"], c_steps=c.meta["steps"])
     if model.dofs <= args.ref_max_dofs:
         # rtol 1e-10 and atol 1e-12 on the coordinates, with two floors: the algebraic
         # variables are outside the error test, and at 161 nodes their roundoff stalls IDAS's
@@ -115,6 +117,8 @@ def bench(basis, size, coupling, args):
         floor = {"abstolv": list(atol) + [1e-6] * s.n_z}
         ref = case.run(model, rtol=1e-10, atol=1e-12, compiled=compiled, options=floor, **kw)
         row["accuracy_m"] = float(np.abs(vm["tip_uy"] - ref["tip_uy"]).max())
+        if compiled:                    # the compiled run's default solver (radau) against the same
+            row["accuracy_c_m"] = float(np.abs(c["tip_uy"] - ref["tip_uy"]).max())
     if not args.no_scipy:
         s, uy = scipy_baseline(model, case.drive, vm.t, 1e-6, 1e-8, args.scipy_max_s)
         row["scipy_s"] = s
@@ -145,7 +149,8 @@ COLUMNS = (("basis", "basis", "<6"), ("model", "model", ">12"), ("size", "size",
            ("codegen_s", "codegen", "8.1f"), ("source_lines", "lines", ">8"), ("simulate_vm_first_s", "VM 1st", "8.3f"),
            ("simulate_vm_s", "VM", "7.3f"), ("simulate_vm_dense_s", "VMdense", "8.3f"),
            ("simulate_c_first_s", "C 1st", "7.3f"), ("simulate_c_s", "C", "7.3f"), ("steps", "steps", ">6"),
-           ("accuracy_m", "accuracy", "10.2e"), ("scipy_s", "scipy", "8.2f"), ("speedup_vs_scipy", "speedup", "8.1f"))
+           ("c_steps", "C steps", ">8"), ("accuracy_m", "accuracy", "10.2e"), ("accuracy_c_m", "C accur.", "10.2e"),
+           ("scipy_s", "scipy", "8.2f"), ("speedup_vs_scipy", "speedup", "8.1f"))
 
 
 def table(rows) -> str:

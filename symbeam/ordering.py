@@ -19,13 +19,15 @@ def banded_order(alg, z, qv, n_a: int, cells=None) -> np.ndarray:
         S = _pattern(ca.jacobian_sparsity(alg, v))
         if cells is not None:
             CO, CI, blocks = cells
-            through = _pattern(ca.jacobian_sparsity(alg, CO)).tocsr() @ _pattern(blocks).tocsr() \
-                @ _pattern(ca.jacobian_sparsity(ca.vec(CI), v)).tocsr()
-            S = (S.tocsr() + through).tolil()
+            through = _pattern(ca.jacobian_sparsity(alg, CO)) @ _pattern(blocks) \
+                @ _pattern(ca.jacobian_sparsity(ca.vec(CI), v))
+            S = S + through
         return S
     S, Sqv = pattern(z), pattern(qv)
-    S[:, :n_a] = S[:, :n_a] + Sqv[:, :n_a] + Sqv[:, n_a:]
+    fold = Sqv[:, :n_a] + Sqv[:, n_a:]           # onto the accelerations, the first n_a columns
+    S = S + scipy.sparse.hstack([fold, scipy.sparse.csr_matrix((S.shape[0], S.shape[1] - n_a))]).tocsr()
     S = (S + S.T).tocsr()
+    S.sum_duplicates()                            # sorted indices: the search's ties broken as always
     # the hub's acceleration (an applied torque) couples to every other one: a node adjacent
     # to all would put them all in one level of the breadth-first search, and the band is lost
     # (FEM 120: factors 8.6 times the matrix instead of 1.5). It goes last, out of the search.
@@ -38,4 +40,4 @@ def banded_order(alg, z, qv, n_a: int, cells=None) -> np.ndarray:
 
 def _pattern(sp: ca.Sparsity):
     rows, cols = sp.get_triplet()
-    return scipy.sparse.csc_matrix((np.ones(len(rows)), (rows, cols)), shape=sp.shape).tolil()
+    return scipy.sparse.csr_matrix((np.ones(len(rows)), (rows, cols)), shape=sp.shape)

@@ -37,6 +37,9 @@ from .readout import collect
 from .result import SimulationResult
 
 SOLVERS = ("idas", "cvodes", "radau")
+#: ``solver="auto"`` (the default): the fastest at equal accuracy on the paper's spin-ups
+#: (``benchmarks/work_precision.py``): Radau IIA on a compiled model, IDAS on the virtual machine.
+AUTO = "auto"
 #: Default tolerances of :func:`simulate` (``atol`` in metres of beam displacement).
 DEFAULT_RTOL, DEFAULT_ATOL = 1e-6, 1e-8
 #: Least absolute tolerance of IDAS's algebraic variables (see :func:`simulate`).
@@ -48,7 +51,7 @@ AXIAL_RATE_TOLERANCE = 100.0
 
 
 def simulate(model: HubBeamModel, drive, t_end: float = 20.0, dt: float = 0.01, t=None,
-             solver: str = "idas", rtol: float = DEFAULT_RTOL, atol: float = DEFAULT_ATOL, q0=None, qd0=None,
+             solver: str = AUTO, rtol: float = DEFAULT_RTOL, atol: float = DEFAULT_ATOL, q0=None, qd0=None,
              progress: bool | None = None, options: dict | None = None, label: str | None = None,
              compiled: bool = False, running_sums: bool = True, chunks: int | None = None) -> SimulationResult:
     """Integrate the hub-beam equations and collect the named outputs.
@@ -59,10 +62,14 @@ def simulate(model: HubBeamModel, drive, t_end: float = 20.0, dt: float = 0.01, 
     drive : PrescribedSpin, SpinUp, AppliedTorque or SineTorque
     t_end, dt : float
         Output grid ``0, dt, ..., t_end`` (s); or give ``t``, any increasing grid.
-    solver : {"idas", "cvodes", "radau"}
+    solver : {"auto", "idas", "cvodes", "radau"}
         IDAS on the implicit form ``M qdd = f``, CVODES on the explicit form, or the Radau IIA
         integrator of :mod:`symbeam.radau` (C, on the compiled implicit form: implies
-        ``compiled=True``; its ``options`` are :data:`symbeam.radau.OPTIONS`).
+        ``compiled=True``; its ``options`` are :data:`symbeam.radau.OPTIONS`). ``"auto"`` (the
+        default) is the fastest at equal accuracy: Radau with ``compiled=True`` (a tenth of
+        IDAS's steps on the paper's spin-ups, about twice as fast: the guide's Performance
+        page), IDAS otherwise and wherever ``options`` are not Radau's; ``meta["solver"]``
+        says which ran.
     rtol, atol : float
         Integrator tolerances. ``atol`` is in metres of beam displacement (m/s for the rates,
         rad for the hub angle): each coordinate gets ``atol`` divided by the largest
@@ -145,8 +152,11 @@ def simulate(model: HubBeamModel, drive, t_end: float = 20.0, dt: float = 0.01, 
     True
     """
     start = time.perf_counter()
-    if solver not in SOLVERS:
-        raise bad_value("solver", solver, f"one of {SOLVERS}")
+    if solver not in SOLVERS + (AUTO,):
+        raise bad_value("solver", solver, f"one of {SOLVERS + (AUTO,)}")
+    if solver == AUTO:
+        radau_options = isinstance(options, dict) and set(options) <= set(radau.OPTIONS)
+        solver = "radau" if compiled and (not options or radau_options) and find_compiler() else "idas"
     notes = check_tolerances(rtol, atol, model.beam.length)
     grid = time_grid(t_end, dt, t)
     q0 = np.zeros(model.n) if q0 is None else np.asarray(q0, dtype=float).copy()

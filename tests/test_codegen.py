@@ -80,13 +80,20 @@ def test_compiled_spinup_matches_the_virtual_machine():
     model = HubBeamModel.build("nspim", 6)       # a size not compiled by the tests above
     drive = SpinUp(3.0, 15.0)
     vm = simulate(model, drive, t_end=3.0, dt=0.05, progress=False)
-    first = simulate(model, drive, t_end=3.0, dt=0.05, progress=False, compiled=True)
-    again = simulate(model, drive, t_end=3.0, dt=0.05, progress=False, compiled=True)
+    first = simulate(model, drive, t_end=3.0, dt=0.05, progress=False, compiled=True, solver="idas")
+    again = simulate(model, drive, t_end=3.0, dt=0.05, progress=False, compiled=True, solver="idas")
     assert first.meta["compiled"] and first.meta["codegen_s"] > 0
     assert again.meta["codegen_s"] == 0.0                      # cached
-    assert not vm.meta["compiled"] and vm.meta["codegen_s"] == 0.0
+    assert not vm.meta["compiled"] and vm.meta["codegen_s"] == 0.0 and vm.meta["solver"] == "idas"
     np.testing.assert_allclose(first["tip_uy"], vm["tip_uy"], rtol=0, atol=1e-9)
     np.testing.assert_allclose(again["torque"], vm["torque"], rtol=1e-6, atol=1e-9)
+    # the default solver of a compiled run is Radau IIA: the same trajectory to the tolerances
+    auto = simulate(model, drive, t_end=3.0, dt=0.05, progress=False, compiled=True)
+    assert auto.meta["solver"] == "radau" and auto.meta["compiled"]
+    assert np.abs(auto["tip_uy"] - vm["tip_uy"]).max() < 1e-2 * np.abs(vm["tip_uy"]).max()
+    with_options = simulate(model, drive, t_end=3.0, dt=0.05, progress=False, compiled=True,
+                            options={"max_num_steps": 5000})                 # IDAS's options: IDAS
+    assert with_options.meta["solver"] == "idas"
 
 
 def test_missing_compiler_falls_back_with_a_warning(monkeypatch):

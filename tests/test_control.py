@@ -227,8 +227,13 @@ def test_lqr_stabilises_the_slew_on_the_nonlinear_model():
     x[:, 0] -= 1.0
     np.testing.assert_allclose(res["torque"], np.clip(-x @ K, -20, 20), atol=1e-9)
     if find_compiler() is not None:
+        # the compiled law, by the compiled run's default solver (Radau IIA) and by IDAS at rtol 1e-10:
+        # Radau's default tolerances hold the tip to 5e-6 m, IDAS's (the VM run above) to 1.1e-4 m
         comp = simulate(model, fb, t_end=15.0, dt=0.01, compiled=True)
-        np.testing.assert_allclose(comp["tip_uy"], res["tip_uy"], atol=1e-4)     # to the tolerance: other code, other steps
+        tight = simulate(model, fb, t_end=15.0, dt=0.01, compiled=True, solver="idas", rtol=1e-10, atol=1e-12)
+        assert comp.meta["solver"] == "radau" and tight.meta["compiled"]
+        assert np.abs(comp["tip_uy"] - tight["tip_uy"]).max() < 2e-5
+        assert np.abs(res["tip_uy"] - tight["tip_uy"]).max() < 2e-4
 
 
 def test_pd_feedback_and_bad_gains():
@@ -288,7 +293,7 @@ def test_ctrl_c_in_an_optimisation_keeps_the_best_pass(tmp_path):
                          stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     try:
         line = ""
-        while "pass 0" not in line:                    # the first pass done, its torque simulated
+        while "optimise: pass" not in line:            # a pass done, its torque simulated (shown from 2 s on)
             line = p.stderr.readline()
             assert line or p.poll() is None, "the command ended before its first pass"
         p.send_signal(signal.SIGINT)

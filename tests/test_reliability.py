@@ -309,7 +309,7 @@ import json, sys, warnings
 from symbeam import HubBeamModel, SpinUp, simulate
 with warnings.catch_warnings(record=True) as caught:
     warnings.simplefilter("always")
-    res = simulate(HubBeamModel.build("nspim", int(sys.argv[1])), SpinUp(), t_end=0.5, compiled=True)
+    res = simulate(HubBeamModel.build("nspim", int(sys.argv[1])), SpinUp(), t_end=0.5, compiled=True, solver="idas")
 print(json.dumps({"compiled": res.meta["compiled"], "tip": res["tip_uy"].tolist(),
                   "warnings": [str(w.message) for w in caught]}))
 """

@@ -97,7 +97,7 @@ def _tip_history(spec, E, compiled):
     from symbeam import SpinUp, simulate
     model = model_for(ModelSpec(spec.basis, spec.size, spec.beam.replace(E=E), spec.coupling))
     res = simulate(model, SpinUp(4.0, 15.0), t_end=1.0, dt=0.05, rtol=1e-8, atol=1e-10, progress=False,
-                   compiled=compiled)
+                   compiled=compiled, solver="idas")      # as the baked models' runs: one integrator
     return res["tip_uy"], res.meta["compiled"]
 
 

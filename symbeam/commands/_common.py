@@ -15,7 +15,7 @@ from ..energies import COUPLINGS, DEFAULT_COUPLING, PAPER_COUPLING
 from ..equilibrium import static_equilibrium
 from ..errors import Interrupted, SimulationError, bad_value
 from ..model import HubBeamModel
-from ..simulate import SOLVERS, simulate
+from ..simulate import AUTO, SOLVERS, simulate
 from ..structure_file import read_structure
 
 #: The flag that sets each basis's size.
@@ -156,7 +156,9 @@ def add_simulation_arguments(p: argparse.ArgumentParser) -> None:
     s = p.add_argument_group("integration")
     s.add_argument("--t-end", type=float, default=20.0, help="end time in s (default 20)")
     s.add_argument("--dt", type=float, default=0.01, help="output step in s (default 0.01)")
-    s.add_argument("--solver", default="idas", choices=SOLVERS, help="idas: implicit form; cvodes: explicit")
+    s.add_argument("--solver", default=AUTO, choices=(AUTO,) + SOLVERS,
+                   help="auto (default): radau with --compiled, idas otherwise; idas: implicit form; cvodes: "
+                        "explicit; radau: Radau IIA in C (compiles the model)")
     s.add_argument("--rtol", type=float, default=1e-6, help="relative tolerance (default 1e-6)")
     s.add_argument("--atol", type=float, default=1e-8,
                    help="absolute tolerance in m of beam displacement, m/s for rates (default 1e-8)")
@@ -225,7 +227,7 @@ def run_and_report(args, drive, window: tuple[float, float]) -> int:
     t0, t1 = window
     inside = res.window(t0, t1).any()
     print(f"{model.describe().splitlines()[0]}")
-    print(f"drive: {drive.describe()}; solver {args.solver}, rtol {args.rtol:g}, atol {args.atol:g}")
+    print(f"drive: {drive.describe()}; solver {res.meta['solver']}, rtol {args.rtol:g}, atol {args.atol:g}")
     rows = [("derive time (s)", f"{res.meta['derive_s']:.3f}"),
             ("simulate time (s)", f"{res.meta['simulate_s']:.3f}"),
             ("final hub angle (rad)", f"{res['theta'][-1]:.6f}"),
