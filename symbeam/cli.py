@@ -2,13 +2,15 @@
 
 Every failure ends in one line on stderr, ``symbeam COMMAND: ...`` (what failed, where, what to
 try), and an exit status: 0 done, 1 the computation failed, 2 bad input, 130 interrupted
-(Ctrl-C). ``--debug`` adds the traceback.
+(Ctrl-C). ``--debug`` adds the traceback. A reader that closes standard output early
+(``symbeam spinup ... | head``) ends the printing, not the run: its files are still written.
 """
 
 from __future__ import annotations
 
 import argparse
 import importlib
+import os
 import sys
 import traceback
 import warnings
@@ -66,7 +68,45 @@ def failure(err: BaseException) -> tuple[int, str]:
     return FAILED, f"failed: internal error {type(err).__name__}: {err}; run with --debug for the traceback"
 
 
+class _Stdout:
+    """Standard output that stops printing, silently, once its reader has closed the pipe."""
+
+    def __init__(self, stream):
+        self.stream, self.closed_by_reader = stream, False
+
+    def _guarded(self, name, *args):
+        if not self.closed_by_reader:
+            try:
+                return getattr(self.stream, name)(*args)
+            except BrokenPipeError:
+                self.closed_by_reader = True
+                try:                                    # the interpreter's last flush must not fail
+                    os.dup2(os.open(os.devnull, os.O_WRONLY), self.stream.fileno())
+                except (OSError, ValueError):
+                    pass
+        return len(args[0]) if args else None
+
+    def write(self, text):
+        return self._guarded("write", text)
+
+    def flush(self):
+        self._guarded("flush")
+
+    def __getattr__(self, name):
+        return getattr(self.stream, name)
+
+
 def main(argv: list[str] | None = None) -> int:
+    out = sys.stdout if isinstance(sys.stdout, _Stdout) else _Stdout(sys.stdout)
+    previous, sys.stdout = sys.stdout, out
+    try:
+        return _main(argv)
+    finally:
+        out.flush()
+        sys.stdout = previous
+
+
+def _main(argv: list[str] | None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
     if not getattr(args, "func", None):

@@ -343,3 +343,17 @@ def test_a_damaged_or_foreign_library_is_rebuilt_and_an_unusable_cache_falls_bac
     run = _cached_run(3, blocker / "cache")
     assert not run["compiled"] and any("virtual machine" in w for w in run["warnings"])
     assert np.allclose(run["tip"], ref, atol=1e-12)
+
+
+def test_a_reader_that_closes_the_pipe_ends_the_printing_not_the_run(tmp_path):
+    """``symbeam spinup ... | head``: the summary's reader gone, the JSON is still written, exit 0,
+    nothing on stderr (no 'Broken pipe' failure)."""
+    out = tmp_path / "run.json"
+    p = subprocess.Popen([sys.executable, "-m", "symbeam.cli", "spinup", "--basis", "fem", "--elements", "2",
+                          "--t-end", "0.5", "--json", str(out)], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                         text=True)
+    p.stdout.close()                                  # the reader leaves before the first line
+    err = p.stderr.read()
+    assert p.wait() == 0 and err == "", err
+    data = json.loads(out.read_text())
+    assert len(data["t"]) == 51 and data["basis"] == "fem"
