@@ -50,7 +50,7 @@ CASES = {"A": "spinup-slow", "B": "spinup-fast"}
 MEASURES = ("peak", "tip5", "amplitude")
 TOLERANCES = ((1e-4, 1e-6), (1e-5, 1e-7), (1e-6, 1e-8), (1e-7, 1e-9), (1e-8, 1e-10))
 #: symbeam's solvers and CasADi options: label, solver, options, tolerances (rtol, atol)
-VARIANTS = [("IDAS BDF2 (default)", "idas", {}, TOLERANCES),
+VARIANTS = [("IDAS BDF2 (VM default)", "idas", {}, TOLERANCES),
             ("IDAS BDF2, dense QR", "idas", {"linear_solver": "qr"}, TOLERANCES[2:3]),
             ("IDAS BDF2, nonlin_conv_coeff 0.1", "idas", {"nonlin_conv_coeff": 0.1}, TOLERANCES[2:3]),
             ("IDAS BDF3", "idas", {"max_order": 3}, TOLERANCES[2:3]),
@@ -58,7 +58,7 @@ VARIANTS = [("IDAS BDF2 (default)", "idas", {}, TOLERANCES),
             ("CVODES BDF2", "cvodes", {}, TOLERANCES[1:4]),
             ("CVODES BDF5", "cvodes", {"max_order": 5}, TOLERANCES[2:3]),
             ("CVODES BDF2, Jacobian kept", "cvodes", {"always_recalculate_jacobian": False}, TOLERANCES[2:3])]
-VARIANTS += [("Radau IIA", "radau", {}, TOLERANCES)] if "radau" in SOLVERS else []
+VARIANTS += [("Radau IIA (compiled default)", "radau", {}, TOLERANCES)] if "radau" in SOLVERS else []
 PEER_STEPS = {8: (0.04, 0.02, 0.01, 0.005, 0.0025), 16: (0.01, 0.005)}
 
 
@@ -202,6 +202,9 @@ def figure(results: dict, path: Path) -> None:
     import matplotlib.pyplot as plt
     names = {"peak": "peak tip deflection", "tip5": "tip u_y at 5 s", "amplitude": "residual amplitude"}
     fig, axes = plt.subplots(len(results), 3, figsize=(13, 4.2 * len(results)), squeeze=False)
+    labels = list(dict.fromkeys(f"{r['code']}: {r['method']}" for res in results.values() for r in res["rows"]))
+    palette = plt.get_cmap("tab20").colors
+    colour = {label: palette[(2 * k) % 20 + (2 * k) // 20 % 2] for k, label in enumerate(labels)}   # one a method
     for i, (key, res) in enumerate(results.items()):
         groups: dict = {}
         for r in res["rows"]:
@@ -209,15 +212,15 @@ def figure(results: dict, path: Path) -> None:
                 groups.setdefault(f"{r['code']}: {r['method']}", []).append(r)
         for j, m in enumerate(MEASURES):
             ax = axes[i][j]
-            for label, rs in groups.items():
-                rs = sorted(rs, key=lambda r: r["seconds"])
+            for label, rs in groups.items():               # joined in the order of their tolerances or steps
                 style = "s--" if rs[0]["code"] == "exudyn" else "o-"
-                ax.loglog([r["seconds"] for r in rs], [max(r["errors"][m], 1e-12) for r in rs], style, label=label, ms=4)
+                ax.loglog([r["seconds"] for r in rs], [max(r["errors"][m], 1e-12) for r in rs], style, label=label,
+                          ms=4, color=colour[label])
             ax.set_title(f"case {key} ({res['case']}): {names[m]}", fontsize=9)
             ax.set_xlabel("run time (s)")
             ax.set_ylabel("error against the reference (m)")
             ax.grid(True, which="both", alpha=0.3)
-    axes[0][0].legend(fontsize=7)
+        axes[i][0].legend(fontsize=7)
     fig.tight_layout()
     fig.savefig(path, dpi=110)
 
