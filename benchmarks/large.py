@@ -8,6 +8,7 @@ writes ``benchmarks/results_large.json``::
 
     python benchmarks/large.py                       # NS-PIM and FEM at 500, 1000, 2000, exact
     python benchmarks/large.py --sizes 2000 --models exact,full
+    python benchmarks/large.py --sizes 1000 --bases nspim --compiled   # compiled, Radau IIA
 """
 
 from __future__ import annotations
@@ -30,11 +31,13 @@ PHASES = {"dae_s": ("symbeam.simulate", "system"), "start_s": ("symbeam.simulate
           "readout_s": ("symbeam.simulate", "collect")}
 
 
-def one(basis: str, size: int, coupling: str) -> dict:
+def one(basis: str, size: int, coupling: str, compiled: bool = False) -> dict:
     """One row, in this process: the derivation (``build_s``), then the run (``simulate_s``) and
     its phases: the DAE, the consistent start with the checks of the mass matrix, CasADi's
     construction of the integrator (its Newton matrix's Jacobian by AD), the integration, the
-    readout; ``setup_s`` is the run without the integration."""
+    readout; ``setup_s`` is the run without the integration. ``compiled``: on the compiled model
+    (its library built beforehand by another process, as a user's earlier session leaves it
+    cached), by its default solver, Radau IIA, whose integration is ``meta["integrate_s"]``."""
     import importlib
 
     from symbeam import Beam, HubBeamModel, SpinUp, simulate
@@ -56,9 +59,12 @@ def one(basis: str, size: int, coupling: str) -> dict:
     start = time.perf_counter()
     model = HubBeamModel.build(basis, size, Beam.named("wu-haug"), coupling)
     built = time.perf_counter()
-    res = simulate(model, SpinUp(4.0, 15.0), t_end=0.1, dt=0.01, progress=False)
+    res = simulate(model, SpinUp(4.0, 15.0), t_end=0.1, dt=0.01, progress=False, compiled=compiled)
     done = time.perf_counter()
-    return {"basis": basis, "size": size, "model": coupling, "dofs": model.dofs,
+    if res.meta["solver"] == "radau":
+        phases["integrate_s"] = res.meta["integrate_s"]
+    return {"basis": basis, "size": size, "model": coupling, "dofs": model.dofs, "solver": res.meta["solver"],
+            "compiled": res.meta["compiled"], "codegen_s": res.meta["codegen_s"],
             "build_s": built - start, "simulate_s": done - built, "steps": res.meta["steps"], **phases,
             "setup_s": done - built - phases["integrate_s"],
             "tip_uy_m": float(res["tip_uy"][-1]),
@@ -72,10 +78,12 @@ def main() -> None:
     p.add_argument("--models", default="exact")
     p.add_argument("--timeout", type=float, default=1800.0, help="seconds a row may take")
     p.add_argument("--json", default=str(Path(__file__).with_name("results_large.json")))
+    p.add_argument("--compiled", action="store_true",
+                   help="on the compiled model (built first by a separate run), by its default solver (Radau IIA)")
     p.add_argument("--row", nargs=3, help=argparse.SUPPRESS)       # basis size model: one row, JSON out
     args = p.parse_args()
     if args.row:
-        print(json.dumps(one(args.row[0], int(args.row[1]), args.row[2])))
+        print(json.dumps(one(args.row[0], int(args.row[1]), args.row[2], args.compiled)))
         return
     head = (f"{'basis':<6}{'model':>12}{'size':>6}{'DOFs':>6}{'build':>8}{'simulate':>10}{'DAE':>7}{'start':>7}"
             f"{'integr.':>8}{'run':>7}{'readout':>8}{'set-up':>8}{'steps':>7}{'peak GiB':>10}")
@@ -84,10 +92,15 @@ def main() -> None:
     for coupling in args.models.split(","):
         for basis in args.bases.split(","):
             for size in args.sizes:
-                cmd = [sys.executable, __file__, "--row", basis, str(size), coupling]
+                cmd = [sys.executable, __file__, "--row", basis, str(size), coupling] + ["--compiled"] * args.compiled
                 try:
+                    codegen = None
+                    if args.compiled:                 # the library built and cached by one run, timed by the next
+                        out = subprocess.run(cmd, capture_output=True, text=True, timeout=args.timeout, check=True)
+                        codegen = json.loads(out.stdout.strip().splitlines()[-1])["codegen_s"]
                     out = subprocess.run(cmd, capture_output=True, text=True, timeout=args.timeout, check=True)
                     row = json.loads(out.stdout.strip().splitlines()[-1])
+                    row["codegen_s"] = codegen if codegen is not None else row["codegen_s"]
                 except subprocess.TimeoutExpired:
                     row = {"basis": basis, "size": size, "model": coupling, "error": f"over {args.timeout:g} s"}
                 except subprocess.CalledProcessError as err:
