@@ -68,8 +68,8 @@ def simulate(model: HubBeamModel, drive, t_end: float = 20.0, dt: float = 0.01, 
         ``compiled=True``; its ``options`` are :data:`symbeam.radau.OPTIONS`). ``"auto"`` (the
         default) is the fastest at equal accuracy: Radau with ``compiled=True`` (a tenth of
         IDAS's steps on the paper's spin-ups, about twice as fast: the guide's Performance
-        page), IDAS otherwise and wherever ``options`` are not Radau's; ``meta["solver"]``
-        says which ran.
+        page), IDAS otherwise and wherever ``options`` are not Radau's or ``chunks`` are asked
+        for; ``meta["solver"]`` says which ran.
     rtol, atol : float
         Integrator tolerances. ``atol`` is in metres of beam displacement (m/s for the rates,
         rad for the hub angle): each coordinate gets ``atol`` divided by the largest
@@ -108,7 +108,7 @@ def simulate(model: HubBeamModel, drive, t_end: float = 20.0, dt: float = 0.01, 
         first call is given the start's state derivatives: a restart under load (a torque at
         the chunk's start) begins from zero ones, which IDAS's error test may refuse at tight
         tolerances (a constant 10 N m on FEM 3 in 3 chunks at ``rtol = 1e-8``: failed at the
-        first restart; in one call: complete).
+        first restart; in one call: complete). IDAS and CVODES only (``"auto"`` then runs IDAS).
 
     Returns
     -------
@@ -156,7 +156,10 @@ def simulate(model: HubBeamModel, drive, t_end: float = 20.0, dt: float = 0.01, 
         raise bad_value("solver", solver, f"one of {SOLVERS + (AUTO,)}")
     if solver == AUTO:
         radau_options = isinstance(options, dict) and set(options) <= set(radau.OPTIONS)
-        solver = "radau" if compiled and (not options or radau_options) and find_compiler() else "idas"
+        chunked = chunks is not None and chunks != 1
+        solver = "radau" if compiled and (not options or radau_options) and not chunked and find_compiler() else "idas"
+    if solver == "radau" and chunks is not None and chunks != 1:
+        raise bad_value("chunks", chunks, "None with solver='radau' (one integration, each output kept as it is reached)")
     notes = check_tolerances(rtol, atol, model.beam.length)
     grid = time_grid(t_end, dt, t)
     q0 = np.zeros(model.n) if q0 is None else np.asarray(q0, dtype=float).copy()

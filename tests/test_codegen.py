@@ -94,6 +94,10 @@ def test_compiled_spinup_matches_the_virtual_machine():
     with_options = simulate(model, drive, t_end=3.0, dt=0.05, progress=False, compiled=True,
                             options={"max_num_steps": 5000})                 # IDAS's options: IDAS
     assert with_options.meta["solver"] == "idas"
+    chunked = simulate(model, drive, t_end=3.0, dt=0.05, progress=False, compiled=True, chunks=3)
+    assert chunked.meta["solver"] == "idas"                                # restarts are IDAS's
+    with pytest.raises(ValueError, match="chunks"):
+        simulate(model, drive, t_end=3.0, dt=0.05, progress=False, solver="radau", chunks=3)
 
 
 def test_missing_compiler_falls_back_with_a_warning(monkeypatch):
