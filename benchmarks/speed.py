@@ -48,21 +48,22 @@ def scipy_baseline(model, drive, grid, rtol, atol, max_s):
     from scipy.integrate import solve_ivp
     gen = functions(model, drive, "explicit")
     rhs, jac, tip = gen.helpers[0], gen.helpers[1], gen.helpers[2]
+    P = gen.sys_dae.parameters(model, drive)          # the clock shift (0), the beam's and the drive's values
     deadline = time.perf_counter() + max_s
 
     def f(t, x):
         if time.perf_counter() > deadline:
             raise TimeoutError
-        return rhs(t, x, 0.0).full().ravel()
+        return rhs(t, x, P).full().ravel()
 
     start = time.perf_counter()
     try:
         sol = solve_ivp(f, (grid[0], grid[-1]), np.zeros(gen.sys_dae.n_x), method="Radau", t_eval=grid,
-                        rtol=rtol, atol=atol / gen.sys_dae.x_scale, jac=lambda t, x: jac(t, x, 0.0).full())
+                        rtol=rtol, atol=atol / gen.sys_dae.x_scale, jac=lambda t, x: jac(t, x, P).full())
     except TimeoutError:
         return None, None
     seconds = time.perf_counter() - start
-    uy = np.array([float(tip(t, x, 0.0)[1]) for t, x in zip(sol.t, sol.y.T)])
+    uy = np.array([float(tip(t, x, P)[1]) for t, x in zip(sol.t, sol.y.T)])
     return seconds, uy
 
 
