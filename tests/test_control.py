@@ -309,6 +309,24 @@ def test_ctrl_c_in_an_optimisation_keeps_the_best_pass(tmp_path):
     assert len(data["control"]["values"]) == 51 and data["passes"]
 
 
+def test_a_ctrl_c_between_the_solve_and_its_verification_keeps_the_optimum(tmp_path, monkeypatch):
+    """A bare KeyboardInterrupt (not symbeam's Interrupted: Python code between the solve and
+    the simulations, where the signal can land) after the solve: exit 130, the optimised torque
+    written and marked partial."""
+    import json
+    from symbeam.cli import main as cli
+
+    def interrupted(*args, **kwargs):
+        raise KeyboardInterrupt
+    monkeypatch.setattr("symbeam.commands.optimize.compare", interrupted)
+    out = tmp_path / "opt.json"
+    assert cli(["optimize", "--angle", "1", "--time", "6", "--nodes", "5", "--intervals", "12",
+                "--json", str(out)]) == 130
+    data = json.loads(out.read_text())
+    assert data["status"] == "interrupted" and data["partial"] is True
+    assert len(data["control"]["values"]) == 13 and data["passes"]
+
+
 def test_the_linearisation_carries_structural_damping():
     """Kelvin-Voigt damping of the curvature is stiffness-proportional: each bending mode of the
     held beam gets zeta = d_K omega / (2 EI) at its own frequency."""

@@ -138,21 +138,19 @@ def run(args: argparse.Namespace) -> int:
                    max_vibration=args.max_vibration)
     progress = False if args.quiet else None
     solve = dict(verbose=args.verbose, max_time=args.max_time, accept_unconverged=True, progress=progress)
+    solution = None
     try:
         solution = problem.solve(**solve)
         nominal = dataclasses.replace(problem, robust=()).solve(**solve) if robust else None
-    except Interrupted as err:
-        _keep_partial(err, outputs)
-        raise
+    except KeyboardInterrupt as err:      # the best pass so far; the robust optimum over the nominal's
+        raise _keep_partial(err, outputs, solution) from None
     verify = dict(after=args.after, compiled=args.compiled)
     try:
         report = compare(solution, names=names, shaped_modes=args.shaped_modes, **verify)
         check = robust_check(problem, {"robust": solution.torque, "nominal": nominal.torque}, **verify) \
             if robust else None
-    except Interrupted as err:            # the verifications interrupted: the optimised torque is kept
-        err.partial = solution
-        _keep_partial(err, outputs)
-        raise
+    except KeyboardInterrupt as err:      # the verifications interrupted: the optimised torque is kept
+        raise _keep_partial(err, outputs, solution) from None
     print(report.summary())
     data = report.to_dict()
     if robust:
@@ -170,15 +168,20 @@ def run(args: argparse.Namespace) -> int:
     return 0 if solution.stats["success"] else 1
 
 
-def _keep_partial(err: Interrupted, outputs: dict) -> None:
-    """On Ctrl-C: the optimised torque (the solution, or the best pass's of an interrupted solve),
-    unverified and marked partial, to --json."""
+def _keep_partial(err: KeyboardInterrupt, outputs: dict, solution=None) -> Interrupted:
+    """On Ctrl-C: the optimised torque (``solution``, or the best pass's of an interrupted solve),
+    unverified and marked partial, to --json; returns the :class:`Interrupted` to raise."""
+    if not isinstance(err, Interrupted):
+        err = Interrupted("the optimisation")
+    if solution is not None:
+        err.partial = solution
     sol = err.partial
     if sol is None or "json" not in outputs:
-        return
+        return err
     data = {"status": "interrupted", "partial": True, "error": f"interrupted at {err.where}",
             "T_f": sol.T_f, "control": {"profile": sol.torque.kind, "values": sol.torque.values.tolist(),
                                         "edges": sol.torque.edges.tolist()},
             "passes": sol.stats.get("passes", []), "model_vibration_energy": sol.stats.get("model_vibration_energy")}
     write_json(outputs["json"], data)
     err.written = [str(outputs["json"])]
+    return err

@@ -166,11 +166,11 @@ def solve(p, guess: str = "sine", verbose: bool = False, ipopt: dict | None = No
             if record["modal_vibration_energy"] > CONVERGED * last or np.allclose(c["D"], D, rtol=1e-6, atol=0):
                 break
             D = c["D"]
-    except KeyboardInterrupt as err:            # a Ctrl-C between the solves and the corrections
+        return _solution(tr, *best, stats)
+    except KeyboardInterrupt as err:            # a Ctrl-C between the solves and the corrections, or after
         if isinstance(err, Interrupted):
             raise
         raise Interrupted(f"pass {k}", partial=best and _solution(tr, *best, stats)) from err
-    return _solution(tr, *best, stats)
 
 
 def _ipopt(tr: Transcription, solver, w0, D, warm: dict, where: str):
