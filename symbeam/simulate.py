@@ -245,7 +245,8 @@ def simulate(model: HubBeamModel, drive, t_end: float = 20.0, dt: float = 0.01, 
         t_fail, why = err
         raise SimulationError(
             f"{solver} failed at t = {t_fail:.6g} s ({model.basis.name}, {model.dofs} DOFs, coupling "
-            f"{model.coupling}): {why}. The trajectory up to t = {res.t[-1]:.6g} s is in .partial. "
+            f"{model.coupling}): {why}. The trajectory up to t = {res.t[-1]:.6g} s is kept (the error's "
+            ".partial; on the command line, the files asked for). "
             "Hints: a diverging response (large deformation with coupling='zero' or too few modes) cannot "
             "be integrated; otherwise try tighter rtol/atol or the other solver.", t_fail, partial=res,
             reason=why)
