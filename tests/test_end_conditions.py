@@ -201,8 +201,8 @@ def test_exact_guided_beam_is_two_elasticas(basis, mirrored, alpha):
     the moment vanishes: each half is a cantilever of length ``L/2`` under the tip force ``P``
     (Euler's elastica in elliptic integrals, :func:`symbeam.exact.elastica`, checked against
     Mattiasson's table). So the guided end moves by twice that cantilever's tip displacement
-    and the first half follows its elastica. ``alpha = P (L/2)^2 / EI`` up to 2: the end turns
-    the beam by 0.5 L, a linear model would be 20 % off. Mirrored: the guide at x = 0 with a
+    and the first half follows its elastica. ``alpha = P (L/2)^2 / EI`` up to 2: the guided end
+    moves by 0.49 L, where the linear model gives 35 % more. Mirrored: the guide at x = 0 with a
     point force there, the end moving towards +x."""
     P = alpha * EI / (L / 2) ** 2
     pair, load = (("sliding", "clamped"), Load(point=(0.0, P))) if mirrored else \
