@@ -154,12 +154,7 @@ def simulate(model: HubBeamModel, drive, t_end: float = 20.0, dt: float = 0.01, 
     start = time.perf_counter()
     if solver not in SOLVERS + (AUTO,):
         raise bad_value("solver", solver, f"one of {SOLVERS + (AUTO,)}")
-    if solver == AUTO:
-        radau_options = isinstance(options, dict) and set(options) <= set(radau.OPTIONS)
-        chunked = chunks is not None and chunks != 1
-        solver = "radau" if compiled and (not options or radau_options) and not chunked and find_compiler() else "idas"
-    if solver == "radau" and chunks is not None and chunks != 1:
-        raise bad_value("chunks", chunks, "None with solver='radau' (one integration, each output kept as it is reached)")
+    solver = _chosen(solver, compiled, options, chunks)
     notes = check_tolerances(rtol, atol, model.beam.length)
     grid = time_grid(t_end, dt, t)
     q0 = np.zeros(model.n) if q0 is None else np.asarray(q0, dtype=float).copy()
@@ -251,6 +246,17 @@ def simulate(model: HubBeamModel, drive, t_end: float = 20.0, dt: float = 0.01, 
             "be integrated; otherwise try tighter rtol/atol or the other solver.", t_fail, partial=res,
             reason=why)
     return res
+
+
+def _chosen(solver: str, compiled: bool, options, chunks) -> str:
+    """The solver that runs: ``"auto"`` resolved as :func:`simulate` says, Radau's limits checked."""
+    chunked = chunks is not None and chunks != 1
+    if solver == AUTO:
+        radau_options = not options or (isinstance(options, dict) and set(options) <= set(radau.OPTIONS))
+        solver = "radau" if compiled and radau_options and not chunked and find_compiler() else "idas"
+    if solver == "radau" and chunked:
+        raise bad_value("chunks", chunks, "None with solver='radau' (one integration, each output kept as it is reached)")
+    return solver
 
 
 def absolute_tolerances(model: HubBeamModel, sys_dae: SystemDAE, atol: float) -> np.ndarray:
