@@ -143,14 +143,14 @@ def run(args: argparse.Namespace) -> int:
         solution = problem.solve(**solve)
         nominal = dataclasses.replace(problem, robust=()).solve(**solve) if robust else None
     except KeyboardInterrupt as err:      # the best pass so far; the robust optimum over the nominal's
-        raise _keep_partial(err, outputs, solution) from None
+        raise _keep_partial(err, outputs, solution, "the optimisation")
     verify = dict(after=args.after, compiled=args.compiled)
     try:
         report = compare(solution, names=names, shaped_modes=args.shaped_modes, **verify)
         check = robust_check(problem, {"robust": solution.torque, "nominal": nominal.torque}, **verify) \
             if robust else None
     except KeyboardInterrupt as err:      # the verifications interrupted: the optimised torque is kept
-        raise _keep_partial(err, outputs, solution) from None
+        raise _keep_partial(err, outputs, solution, "the verifications")
     print(report.summary())
     data = report.to_dict()
     if robust:
@@ -168,11 +168,12 @@ def run(args: argparse.Namespace) -> int:
     return 0 if solution.stats["success"] else 1
 
 
-def _keep_partial(err: KeyboardInterrupt, outputs: dict, solution=None) -> Interrupted:
+def _keep_partial(err: KeyboardInterrupt, outputs: dict, solution, where: str) -> Interrupted:
     """On Ctrl-C: the optimised torque (``solution``, or the best pass's of an interrupted solve),
-    unverified and marked partial, to --json; returns the :class:`Interrupted` to raise."""
+    unverified and marked partial, to --json; returns the :class:`Interrupted` to raise (a bare
+    ``KeyboardInterrupt`` becomes one, stopped in ``where``)."""
     if not isinstance(err, Interrupted):
-        err = Interrupted("the optimisation")
+        err = Interrupted(where)
     if solution is not None:
         err.partial = solution
     sol = err.partial
