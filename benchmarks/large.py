@@ -27,7 +27,8 @@ import casadi as ca
 
 #: The phases of a run timed by ``one`` (the function of each, wrapped for the run).
 PHASES = {"dae_s": ("symbeam.simulate", "system"), "start_s": ("symbeam.simulate", "initial_algebraic"),
-          "integrator_s": ("casadi", "integrator"), "integrate_s": ("symbeam.integrate", "evaluate"),
+          "integrator_s": ("casadi", "integrator"), "radau_s": ("symbeam.radau", "Radau"),
+          "integrate_s": ("symbeam.integrate", "evaluate"),
           "readout_s": ("symbeam.simulate", "collect")}
 
 
@@ -37,7 +38,9 @@ def one(basis: str, size: int, coupling: str, compiled: bool = False) -> dict:
     construction of the integrator (its Newton matrix's Jacobian by AD), the integration, the
     readout; ``setup_s`` is the run without the integration. ``compiled``: on the compiled model
     (its library built beforehand by another process, as a user's earlier session leaves it
-    cached), by its default solver, Radau IIA, whose integration is ``meta["integrate_s"]``."""
+    cached), by its default solver, Radau IIA, whose integration is ``meta["integrate_s"]`` less
+    the construction of its :class:`~symbeam.radau.Radau` (the sparse LU's symbolic analysis,
+    set-up as IDAS's construction is)."""
     import importlib
 
     from symbeam import Beam, HubBeamModel, SpinUp, simulate
@@ -61,8 +64,10 @@ def one(basis: str, size: int, coupling: str, compiled: bool = False) -> dict:
     built = time.perf_counter()
     res = simulate(model, SpinUp(4.0, 15.0), t_end=0.1, dt=0.01, progress=False, compiled=compiled)
     done = time.perf_counter()
-    if res.meta["solver"] == "radau":
-        phases["integrate_s"] = res.meta["integrate_s"]
+    radau_s = phases.pop("radau_s")
+    if res.meta["solver"] == "radau":      # its construction (the sparse LU's symbolic analysis) is set-up
+        phases["integrator_s"] = radau_s
+        phases["integrate_s"] = res.meta["integrate_s"] - radau_s
     return {"basis": basis, "size": size, "model": coupling, "dofs": model.dofs, "solver": res.meta["solver"],
             "compiled": res.meta["compiled"], "codegen_s": res.meta["codegen_s"],
             "build_s": built - start, "simulate_s": done - built, "steps": res.meta["steps"], **phases,

@@ -6,12 +6,14 @@ from __future__ import annotations
 import math
 from typing import TYPE_CHECKING
 
+import casadi as ca
 import numpy as np
 import scipy.linalg
 import scipy.sparse
 import scipy.sparse.linalg
 
 from .errors import bad_value, is_real
+from .evaluation import evaluate_columns
 from .limits import MAX_OUTPUT_TIMES
 
 if TYPE_CHECKING:
@@ -158,26 +160,35 @@ def check_tolerances(rtol, atol, length: float) -> list[str]:
     return notes
 
 
-def check_drive(drive, sys_dae: SystemDAE, grid: np.ndarray, P=None, model: HubBeamModel | None = None) -> None:
+def drive_values(sys_dae: SystemDAE, grid: np.ndarray, P) -> np.ndarray:
+    """The drive's value (hub rate or torque, at zero states) and a prescribed drive's hub
+    acceleration at every time of ``grid``: rows 0 and 1."""
+    key = ("drive of t",)
+    if key not in sys_dae.cache:               # drive_terms at x = 0 (a prescribed drive does not see x)
+        dt = sys_dae.drive_terms
+        t, p = ca.SX.sym("t"), ca.SX.sym("p", dt.nnz_in("p"))
+        sys_dae.cache[key] = ca.Function("drive_of_t", [t, p], dt(t, ca.SX.zeros(dt.nnz_in("x")), p))
+    fn = sys_dae.cache[key]
+    values = evaluate_columns(fn, grid, np.tile(np.asarray(P, dtype=float), (len(grid), 1)), cache=sys_dae.cache)
+    return np.vstack([v.reshape(len(grid)) for v in values])
+
+
+def check_drive(drive, sys_dae: SystemDAE, grid: np.ndarray, P=None, model: HubBeamModel | None = None) -> np.ndarray:
     """The drive's value (hub rate or torque) finite at every output time, its start finite;
     with ``model``, the hub rate it asks for (or a torque's rigid-body rate) within
-    :func:`spin_limit`."""
+    :func:`spin_limit`. Returns :func:`drive_values`."""
     for name in ("theta0", "rate0"):
         value = getattr(drive, name, 0.0)
         if not (is_real(value) and math.isfinite(value)):
             raise bad_value(f"drive.{name}", value, "a finite number")
-    key = ("drive_terms map", len(grid))         # a map costs ~9 us a point to create: once
-    if key not in sys_dae.cache:
-        sys_dae.cache[key] = sys_dae.drive_terms.map(len(grid))
-    values = np.vstack([np.asarray(v, dtype=float).ravel() for v in sys_dae.cache[key](
-        grid, np.zeros(sys_dae.drive_terms.nnz_in("x")), np.zeros(len(sys_dae.p_names)) if P is None else P)])
+    values = drive_values(sys_dae, grid, np.zeros(len(sys_dae.p_names)) if P is None else P)
     bad = ~np.all(np.isfinite(values), axis=0)
     if bad.any():
         what = "hub rate" if sys_dae.kind == "prescribed" else "hub torque"
         raise bad_value("drive", drive, f"a drive whose {what} (and its rate) is finite: it is "
                                         f"{values[0, np.argmax(bad)]!r} at t = {grid[np.argmax(bad)]:g} s")
     if model is None:
-        return
+        return values
     limits = [spin_limit(b) for b in model.structure.beams]        # every beam's: the least binds
     k = int(np.argmin(limits))
     limit, which = limits[k], f" (beam {k + 1}'s)" if len(limits) > 1 else ""
@@ -192,6 +203,7 @@ def check_drive(drive, sys_dae: SystemDAE, grid: np.ndarray, P=None, model: HubB
         raise bad_value("drive", drive, f"a hub rate at most {limit:.4g} rad/s{which} ({how} {rate:.4g} rad/s): "
                                         "beyond it the tip moves faster than the bar's wave speed sqrt(E / rho), and the "
                                         "centrifugal strain rho Omega^2 (a + L)^2 / (2 E) exceeds 1/2")
+    return values
 
 
 def spin_limit(beam) -> float:

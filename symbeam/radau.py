@@ -21,6 +21,7 @@ import ctypes
 import functools
 import hashlib
 import shutil
+import subprocess
 import tempfile
 import time
 from pathlib import Path
@@ -82,7 +83,89 @@ def integrator_library(compiler: str, directory: str) -> ctypes.CDLL:
     lib.sb_radau_stats.restype, lib.sb_radau_stats.argtypes = P(_Stats), [ctypes.c_void_p]
     lib.sb_radau_time.restype, lib.sb_radau_time.argtypes = ctypes.c_double, [ctypes.c_void_p]
     lib.sb_radau_free.argtypes = [ctypes.c_void_p]
+    lib.sb_eval_points.restype = ctypes.c_long
+    lib.sb_eval_points.argtypes = [ctypes.c_void_p, ctypes.c_void_p, ctypes.c_long, ctypes.c_int, P(D), P(ctypes.c_long),
+                                   ctypes.c_int, P(D), P(ctypes.c_long)]
     return lib
+
+
+@functools.lru_cache(maxsize=64)
+def model_library(path: str) -> ctypes.CDLL:
+    """A model's compiled library, loaded once a process."""
+    return ctypes.CDLL(path)
+
+
+#: Points :class:`Points` evaluates in one call of its loop (NS-PIM 1000's readout: 0.1 s).
+POINTS_BLOCK = 256
+
+
+class Points:
+    """A function of a model's compiled library evaluated at many points by one loop in C
+    (``sb_eval_points``), for the readout of a run's output times: no map to create, no
+    calls a block.
+
+    Parameters
+    ----------
+    fn : casadi.Function
+        The library's function, loaded by ``casadi.external`` (its name and sparsity).
+    library : pathlib.Path
+    compiler : str
+        The C compiler that builds the integrator's library (which holds the loop) once.
+    """
+
+    def __init__(self, fn, library: Path, compiler: str):
+        self.fn = fn
+        self.integrator = integrator_library(compiler, str(Path(library).parent))
+        lib = model_library(str(library))
+        self._f, self._work = (ctypes.cast(getattr(lib, name), ctypes.c_void_p) for name in (fn.name(), fn.name() + "_work"))
+        self._outs = []
+        for i in range(fn.n_out()):
+            sp = fn.sparsity_out(i)
+            self._outs.append((sp.numel(), None if sp.is_dense() else np.array(sp.find(), dtype=int), sp.nnz()))
+
+    def __call__(self, n: int, *args) -> list[np.ndarray]:
+        """The outputs at ``n`` points, one row a point (dense); ``args[i]`` has one row a point,
+        or is one row for every point."""
+        ins, steps = [], []
+        for i, a in enumerate(args):
+            a = np.ascontiguousarray(a, dtype=float).ravel()
+            nnz = self.fn.nnz_in(i)
+            if a.size not in (nnz, n * nnz):
+                raise ValueError(f"{self.fn.name()}: input {self.fn.name_in(i)} has {a.size} values, expected "
+                                 f"{nnz} or {n} x {nnz}")
+            ins.append(a)
+            steps.append(0 if a.size == nnz and n != 1 else nnz)
+        outs = [np.zeros((n, nnz)) for _, _, nnz in self._outs]
+        D, L = ctypes.POINTER(ctypes.c_double), ctypes.c_long
+        in_steps, out_steps = (L * len(ins))(*steps), (L * len(outs))(*(nnz for _, _, nnz in self._outs))
+        for first in range(0, n, POINTS_BLOCK):          # Python between blocks: a Ctrl-C is honoured
+            m = min(POINTS_BLOCK, n - first)
+            failed = self.integrator.sb_eval_points(
+                self._f, self._work, m, len(ins), (D * len(ins))(*(_pointer(a[first * k:]) for a, k in zip(ins, steps))),
+                in_steps, len(outs), (D * len(outs))(*(_pointer(o[first:]) for o in outs)), out_steps)
+            if failed:
+                raise RuntimeError(f"{self.fn.name()} failed" + (f" at point {first + failed - 1}" if failed > 0 else
+                                                                  " (sizes or memory)"))
+        dense = []
+        for o, (numel, entries, _) in zip(outs, self._outs):
+            if entries is None:
+                dense.append(o)
+            else:
+                d = np.zeros((n, numel))
+                d[:, entries] = o
+                dense.append(d)
+        return dense
+
+
+def points(fn, library: Path, compiler: str | None) -> Points | None:
+    """:class:`Points` of ``fn``, or ``None`` where the loop cannot be had (no compiler, the
+    integrator's library not built): then ``fn`` is mapped by CasADi."""
+    if compiler is None:
+        return None
+    try:
+        return Points(fn, library, compiler)
+    except (OSError, AttributeError, subprocess.CalledProcessError):
+        return None
 
 
 def _pointer(a: np.ndarray):
@@ -110,7 +193,7 @@ class Radau:
     def __init__(self, integrator: ctypes.CDLL, library: Path, n_x: int, n_z: int, n_p: int, rtol: float,
                  atol: np.ndarray, options: dict | None = None):
         self.lib, self.n_x, self.n_z = integrator, n_x, n_z
-        self.model_lib = ctypes.CDLL(str(library))
+        self.model_lib = model_library(str(library))
         addr = lambda name: ctypes.cast(getattr(self.model_lib, name), ctypes.c_void_p).value
         self._model = _Model(addr("dae"), addr("dae_work"), addr("jac_dae"), addr("jac_dae_work"),
                              addr("jac_dae_sparsity_out"), None, None, n_x, n_z, n_p)

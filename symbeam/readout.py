@@ -5,14 +5,20 @@ from __future__ import annotations
 import numpy as np
 
 from .evaluation import evaluate_columns
+from .radau import Points
 from .result import SimulationResult, beam_channels
 
 
-def collect(model, sys_dae, readout, grid, X, Z, W, solver, rtol, atol, P) -> SimulationResult:
-    """The named channels at the output times, from mapped calls of ``readout``."""
+def collect(model, sys_dae, readout, grid, X, Z, W, solver, rtol, atol, P, drive_at=None) -> SimulationResult:
+    """The named channels at the output times, from mapped calls of ``readout`` (a CasADi
+    Function) or one loop in C (``readout`` a :class:`symbeam.radau.Points`); ``drive_at``: the
+    drive's values at ``grid`` (:func:`symbeam.checks.drive_values`), if they are known."""
     N = len(grid)
     X, Z = np.array(X), np.array(Z).reshape(N, sys_dae.n_z)
-    q, qd, *channels = evaluate_columns(readout, grid, X, Z, np.tile(P, (N, 1)), cache=sys_dae.cache)
+    if isinstance(readout, Points):
+        q, qd, *channels = readout(N, grid, X, Z, P)
+    else:
+        q, qd, *channels = evaluate_columns(readout, grid, X, Z, np.tile(P, (N, 1)), cache=sys_dae.cache)
     named = dict(zip(sys_dae.channels, channels))
     beams = named.pop("beams", None)            # several beams: each one's tip, in its own frame
     named = {k: v.ravel() for k, v in named.items()}
@@ -24,14 +30,14 @@ def collect(model, sys_dae, readout, grid, X, Z, W, solver, rtol, atol, P) -> Si
     if beams is not None:
         meta["mounts"] = [{"basis": m.basis.name, "dofs": m.n, "coupling": m.coupling, "angle": m.angle}
                           for m in model.structure.mounts]
-    qdd = accelerations(model, sys_dae, grid, X, Z, P)
+    qdd = accelerations(model, sys_dae, grid, X, Z, P, drive_at)
     return SimulationResult(t=grid, q=q, qd=qd, qdd=qdd, channels=named, meta=meta)
 
 
-def accelerations(model, sys_dae, grid, X, Z, P) -> np.ndarray:
+def accelerations(model, sys_dae, grid, X, Z, P, drive_at=None) -> np.ndarray:
     """``qdd`` at the output times: the accelerations among the algebraic variables (implicit
     form; ``z`` is ``(a, ...)`` permuted by ``z_order``) or from the right-hand side (explicit),
-    after the hub's acceleration of a prescribed drive."""
+    after the hub's acceleration of a prescribed drive (row 1 of ``drive_at``, else evaluated)."""
     n, N = model.n, len(grid)
     n_a = n - 1 if sys_dae.kind == "prescribed" else n
     if sys_dae.n_z:
@@ -42,6 +48,8 @@ def accelerations(model, sys_dae, grid, X, Z, P) -> np.ndarray:
         a = ode[:, n:n + n_a]
     if sys_dae.kind == "torque":
         return a
+    if drive_at is not None:
+        return np.hstack([np.asarray(drive_at[1], dtype=float).reshape(N, 1), a])
     alpha = evaluate_columns(sys_dae.drive_terms, grid, X[:, :sys_dae.drive_terms.nnz_in("x")], np.tile(P, (N, 1)),
                              cache=sys_dae.cache)[1]
     return np.hstack([alpha.reshape(N, 1), a])

@@ -167,11 +167,15 @@ def simulate(model: HubBeamModel, drive, t_end: float = 20.0, dt: float = 0.01, 
     # from the equations assembled from cells (compact code, quick to compile; compiled_dae)
     sys_dae = system(model, drive, form, running_sums)
     P = sys_dae.parameters(model, drive)
-    check_drive(drive, sys_dae, grid, P, model)
+    drive_at = check_drive(drive, sys_dae, grid, P, model)
     oracle, readout, codegen_s = sys_dae.dae, sys_dae.readout, 0.0
     lib = compiled_dae(model, drive, sys_dae.form, sys_dae=sys_dae) if compiled or solver == "radau" else None
     if lib is not None:
-        oracle, readout, codegen_s = lib.dae, lib.readout, lib.codegen_s
+        oracle, codegen_s = lib.dae, lib.codegen_s
+        key = ("readout points", str(lib.library))      # the readout by one loop in C where it can be had
+        if key not in sys_dae.cache:
+            sys_dae.cache[key] = radau.points(lib.readout, lib.library, find_compiler()) or lib.readout
+        readout = sys_dae.cache[key]
     elif solver == "radau":                      # radau is C: without a compiler, IDAS
         warnings.warn("symbeam: the radau solver needs a C compiler; running IDAS", RuntimeWarning, stacklevel=2)
         solver = "idas"
@@ -227,7 +231,7 @@ def simulate(model: HubBeamModel, drive, t_end: float = 20.0, dt: float = 0.01, 
                                             Progress(label, grid[-1], progress), P, n_q=model.n,
                                             diverged=1e3 * model.beam.length, chunks=chunks, xdot0=xdot0)
     integrate_s = time.perf_counter() - began
-    res = collect(model, sys_dae, readout, grid[:len(X)], X, Z, W, solver, rtol, atol, P)
+    res = collect(model, sys_dae, readout, grid[:len(X)], X, Z, W, solver, rtol, atol, P, drive_at[:, :len(X)])
     res.meta.update(codegen_s=codegen_s, compiled=oracle is not sys_dae.dae, steps=steps, integrate_s=integrate_s,
                     simulate_s=time.perf_counter() - start - codegen_s,
                     warnings=notes + validity_notes(model, res), status="complete" if err is None else "failed")

@@ -14,7 +14,7 @@ import pytest
 from symbeam import HubBeamModel, SineTorque, SpinUp, cases, simulate
 from symbeam.codegen import find_compiler
 from symbeam.errors import Interrupted, SimulationError
-from symbeam.radau import Radau, integrator_library
+from symbeam.radau import Points, Radau, integrator_library
 
 needs_cc = pytest.mark.skipif(find_compiler() is None, reason="no C compiler: the radau solver is C")
 pytestmark = needs_cc
@@ -165,3 +165,59 @@ def test_without_a_compiler_runs_idas_with_a_warning(monkeypatch):
     with pytest.warns(RuntimeWarning, match="radau solver needs a C compiler"):
         res = simulate(model, SpinUp(), t_end=0.2, dt=0.05, solver="radau", progress=False)
     assert res.meta["solver"] == "idas"
+
+
+def test_points_evaluates_a_generated_function_at_every_point(tmp_path, monkeypatch):
+    """The readout's loop in C (sb_eval_points): a generated function with a dense and a sparse
+    output at 7 points in blocks of 3, one input given a row a point and one shared, against the
+    closed form; sizes that fit neither are refused."""
+    import symbeam.radau
+    monkeypatch.setattr(symbeam.radau, "POINTS_BLOCK", 3)
+    t, x, p = ca.SX.sym("t"), ca.SX.sym("x", 3), ca.SX.sym("p", 2)
+    sparse = ca.SX(4, 1)
+    sparse[1], sparse[3] = x[0] * x[2], p[1] - t
+    f = ca.Function("pts", [t, x, p], [p[0] * ca.sin(t) + x[1], sparse], ["t", "x", "p"], ["a", "b"])
+    cwd = os.getcwd()
+    try:
+        os.chdir(tmp_path)
+        cg = ca.CodeGenerator("pts.c")
+        cg.add(f)
+        cg.generate()
+    finally:
+        os.chdir(cwd)
+    lib = tmp_path / "pts.so"
+    subprocess.run([find_compiler(), "-O1", "-fPIC", "-shared", str(tmp_path / "pts.c"), "-o", str(lib), "-lm"],
+                   check=True)
+    ts = np.linspace(0.0, 3.0, 7)
+    xs = np.arange(21.0).reshape(7, 3) / 7
+    P = np.array([2.5, -1.25])
+    a, b = Points(ca.external("pts", str(lib)), lib, find_compiler())(7, ts, xs, P)
+    np.testing.assert_allclose(a.ravel(), P[0] * np.sin(ts) + xs[:, 1], rtol=1e-15)
+    assert b.shape == (7, 4)
+    np.testing.assert_allclose(b, np.column_stack([0 * ts, xs[:, 0] * xs[:, 2], 0 * ts, P[1] - ts]), rtol=1e-15)
+    with pytest.raises(ValueError, match="input x has 6 values"):
+        Points(ca.external("pts", str(lib)), lib, find_compiler())(7, ts, xs[:2], P)
+
+
+def test_compiled_readout_matches_the_virtual_machines_on_the_runs_states():
+    """The readout a compiled run uses (the loop in C over the library's readout) against the
+    CasADi virtual machine's readout of the model's own DAE, every channel, at the run's states
+    with consistent algebraic variables."""
+    from symbeam.dae import system
+    from symbeam.evaluation import evaluate_columns
+    from symbeam.start import initial_algebraic
+
+    case = cases.get("spinup-slow")
+    model = HubBeamModel.build("fem", 3, beam=case.beam, coupling="exact")
+    res = simulate(model, case.drive, t_end=2.0, dt=0.1, compiled=True)
+    sys_dae = system(model, case.drive, "implicit")
+    (points,) = [v for v in sys_dae.cache.values() if isinstance(v, Points)]
+    N, P = len(res.t), sys_dae.parameters(model, case.drive)
+    X = np.column_stack([res.q[:, 0], res.q[:, 1:], res.qd[:, 1:], res["work"]])
+    Z = np.array([initial_algebraic(model, sys_dae, res.q[k], res.qd[k], res.t[k], P) for k in range(N)])
+    ours = points(N, res.t, X, Z, P)
+    vm = evaluate_columns(sys_dae.readout, res.t, X, Z, np.tile(P, (N, 1)), cache={})
+    assert len(ours) == len(vm) == 2 + len(sys_dae.channels)
+    for name, a, b in zip(("q", "qd") + sys_dae.channels, ours, vm):
+        assert a.shape == b.shape, name
+        np.testing.assert_allclose(a, b, rtol=1e-9, atol=1e-12 * max(1.0, np.abs(b).max()), err_msg=name)

@@ -330,8 +330,9 @@ def test_a_damaged_or_foreign_library_is_rebuilt_and_an_unusable_cache_falls_bac
         pytest.skip("no C compiler")
     ref = simulate(HubBeamModel.build("nspim", 3), SpinUp(), t_end=0.5)["tip_uy"]
     assert _cached_run(3, tmp_path)["compiled"] and _cached_run(4, tmp_path)["compiled"]
-    assert all(p.with_suffix(".sha256").exists() for p in tmp_path.glob("symbeam_*.so"))
-    lib3, lib4 = sorted(tmp_path.glob("symbeam_*.so"), key=lambda p: p.stat().st_mtime)[:2]
+    models = [p for p in tmp_path.glob("symbeam_*.so") if not p.name.startswith("symbeam_radau_")]  # not the integrator
+    assert len(models) == 2 and all(p.with_suffix(".sha256").exists() for p in models)
+    lib3, lib4 = sorted(models, key=lambda p: p.stat().st_mtime)
     for damaged in (lib3.read_bytes()[:100], lib4.read_bytes()):       # truncated; another model's
         tmp = tmp_path / "damaged"
         tmp.write_bytes(damaged)

@@ -112,7 +112,8 @@ def test_a_sweep_over_E_derives_and_compiles_once(tmp_path, monkeypatch):
     res = sweep(_tip_history, {"E": values}, fixed={"spec": spec, "compiled": find_compiler() is not None})
     assert cache_stats()["builds"] - before <= 1
     if find_compiler() is not None:
-        assert all(c for _, c in res.values) and len(list(tmp_path.glob("symbeam_*.so"))) == 1
+        models = [p for p in tmp_path.glob("symbeam_*.so") if not p.name.startswith("symbeam_radau_")]
+        assert all(c for _, c in res.values) and len(models) == 1
     for E, (tip, _) in zip(values, res.values):
         baked = HubBeamModel.build("nspim", 7, spec.beam.replace(E=E), "full", parametric=False)
         ref = simulate(baked, SpinUp(4.0, 15.0), t_end=1.0, dt=0.05, rtol=1e-8, atol=1e-10, progress=False)

@@ -735,3 +735,18 @@ int sb_radau_tip(sb_radau* s, double t, const double* x, const double* z, double
   return SB_OK;
 }
 const sb_stats* sb_radau_stats(const sb_radau* s) { return &s->st; }
+long sb_eval_points(sb_eval_t f, sb_work_t work, long n, int n_in, const casadi_real* const* in, const long* in_step,
+                    int n_out, casadi_real* const* out, const long* out_step) {
+  call_t c;
+  long k, failed = 0;
+  int i;
+  if (call_init(&c, f, work) || n_in > c.n_arg || n_out > c.n_res) { call_free(&c); return -1; }
+  for (k = 0; k < n && !failed; ++k) {
+    for (i = 0; i < c.n_arg; ++i) c.arg[i] = i < n_in && in[i] ? in[i] + k * in_step[i] : 0;
+    for (i = 0; i < c.n_res; ++i) c.res[i] = i < n_out && out[i] ? out[i] + k * out_step[i] : 0;
+    if (c.f(c.arg, c.res, c.iw, c.w, 0)) failed = k + 1;
+  }
+  call_free(&c);
+  return failed;
+}
+

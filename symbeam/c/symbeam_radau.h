@@ -114,6 +114,12 @@ double sb_radau_time(const sb_radau* s);          /* the end of the last step */
 /* The tip's motion at (t, x, z) by the model's readout: u_x, u_y (m) and du_y/dt (m/s) in the
  * floating frame (any pointer may be NULL). */
 int sb_radau_tip(sb_radau* s, double t, const double* x, const double* z, double* ux, double* uy, double* vy);
+/* A generated function f at n points, in one loop: input i of point k at in[i] + k * in_step[i]
+ * (in_step[i] = 0: the same for every point; in[i] NULL: zeros), output j at out[j] + k *
+ * out_step[j] (NULL: not wanted); outputs are written as the function writes them (its
+ * non-zeros). Returns 0, 1 + the first point whose evaluation failed, or -1 (bad sizes, memory). */
+long sb_eval_points(sb_eval_t f, sb_work_t work, long n, int n_in, const casadi_real* const* in, const long* in_step,
+                    int n_out, casadi_real* const* out, const long* out_step);
 const sb_stats* sb_radau_stats(const sb_radau* s);
 const char* sb_radau_message(int status);
 void sb_radau_free(sb_radau* s);
