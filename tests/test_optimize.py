@@ -226,3 +226,19 @@ def test_reduced_model_optimum_leaves_far_less_vibration_than_the_sine(coupling)
     assert rep.optimised.simulation.q.shape[1] == model.n          # verified on the full model
     assert rep.optimised.final_angle == pytest.approx(1.0, abs=1e-3)
     assert rep.residual_amplitude < rep.baseline_residual_amplitude / (100 if coupling == "full" else 50)
+
+
+def test_the_command_takes_the_fem_size_as_the_other_commands_do(capsys):
+    """``symbeam optimize --basis fem --elements 4`` builds FEM 4 (``--nodes`` stays the size of
+    any basis); ``--elements`` with another basis, or disagreeing with ``--nodes``, exits 2 naming it."""
+    from symbeam.cli import build_parser, main
+    from symbeam.commands.optimize import _size
+    parse = lambda *a: build_parser().parse_args(["optimize", "--angle", "1", "--time", "2", *a])
+    assert _size(parse("--basis", "fem", "--elements", "4")) == 4
+    assert _size(parse("--basis", "fem", "--nodes", "6")) == 6
+    assert _size(parse("--basis", "amm", "--nodes", "5")) == 5 and _size(parse()) == 11
+    for args, name in ((["--basis", "nspim", "--elements", "4"], "--elements"),
+                       (["--basis", "fem", "--elements", "4", "--nodes", "5"], "--nodes")):
+        assert main(["optimize", "--angle", "1", "--time", "2", *args]) == 2
+        err = capsys.readouterr().err
+        assert name in err and "Traceback" not in err

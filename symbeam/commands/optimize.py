@@ -49,7 +49,9 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     p.add_argument("--model", default=DEFAULT_COUPLING, choices=COUPLINGS,
                    help=f"model of the hierarchy the torque is for: it corrects the optimiser's reduction and "
                         f"verifies the result (default {DEFAULT_COUPLING})")
-    p.add_argument("--nodes", type=int, default=11, help="basis size (NS-PIM nodes, FEM elements, AMM modes)")
+    p.add_argument("--nodes", type=int, default=None,
+                   help="basis size (NS-PIM nodes, FEM elements, AMM modes; default 11)")
+    p.add_argument("--elements", type=int, default=None, help="FEM elements (with --basis fem, as the other commands)")
     p.add_argument("--intervals", type=int, default=50, help="control intervals N (default 50)")
     p.add_argument("--control", choices=PROFILES, default="linear",
                    help="piecewise-constant or continuous piecewise-linear torque (default linear)")
@@ -102,6 +104,19 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     return p
 
 
+def _size(args: argparse.Namespace) -> int:
+    """The basis size: ``--nodes`` (any basis; --modes is the optimiser's reduction here), or
+    ``--elements`` with ``--basis fem``."""
+    if args.elements is not None:
+        if args.basis != "fem":
+            raise bad_value("--elements", args.elements, f"only with --basis fem (this run uses --basis {args.basis})")
+        if args.nodes is not None and args.nodes != args.elements:
+            raise bad_value("--nodes", args.nodes, f"left out, or equal to --elements {args.elements}: both give the "
+                                                   "FEM size")
+        return args.elements
+    return 11 if args.nodes is None else args.nodes
+
+
 def run(args: argparse.Namespace) -> int:
     outputs = output_paths(args, {"json": (), "plot": plot_suffixes(), "robust_plot": plot_suffixes()})
     names = tuple(b.strip() for b in args.baselines.split(",") if b.strip()) if args.baselines != "none" else ()
@@ -117,7 +132,7 @@ def run(args: argparse.Namespace) -> int:
         raise bad_value("--time", None, "a manoeuvre time (s); only --min-time may leave it out")
     robust = tuple(RobustParameter.parse(r) for r in args.robust)
     beam = beam_from(args)
-    model = HubBeamModel.build(args.basis, args.nodes, beam, args.model)
+    model = HubBeamModel.build(args.basis, _size(args), beam, args.model)
     T_f = args.time
     if T_f is None:                         # 1.5 x the rigid bang-bang time
         if args.tau_max is None:
