@@ -86,6 +86,19 @@ def test_the_npz_holds_the_state_and_its_rates(files):
     for k in range(z["q"].shape[1]):
         scale = np.abs(z["qd"][:, k]).max()
         assert np.abs(dq[5:-5, k] - z["qd"][5:-5, k]).max() < 0.05 * scale + 1e-12, k
+    # qdd: the hub's is the spin-up law's acceleration in closed form, the others the derivative of qd
+    t = z["t"]
+    np.testing.assert_allclose(z["qdd"][:, 0], np.where(t < TS, OMEGA0 / TS * (1 - np.cos(2 * np.pi * t / TS)), 0.0),
+                               rtol=1e-9, atol=1e-12)
+    # and all of them satisfy the equations of motion with the torque channel, evaluated here by
+    # the model's own residual M(q) qdd - f(q, qd, tau) (the axial ones vibrate too fast for differences)
+    eom = HubBeamModel.build("fem", 3, Beam.named("wu-haug")).eom
+    for k in range(0, len(t), 20):
+        r = np.array(eom.residual(z["q"][k], z["qd"][k], z["qdd"][k], z["torque"][k])).ravel()
+        f = np.array(eom.forcing(z["q"][k], z["qd"][k], z["torque"][k])).ravel()
+        # the integrator's algebraic variables between its steps are interpolated (1e-4 of the
+        # forces measured); a wrong hub acceleration or order of z leaves percents
+        assert np.abs(r).max() <= 1e-3 * np.abs(f).max(), (k, np.abs(r).max() / np.abs(f).max())
 
 
 def test_the_channels_obey_their_identities(files):
