@@ -28,7 +28,6 @@ from __future__ import annotations
 
 import numpy as np
 from numpy.polynomial import Polynomial
-from scipy.optimize import brentq
 from scipy.special import ellipeinc, ellipj, ellipk, ellipkinc
 
 from .bc import End, parse_bc
@@ -137,6 +136,7 @@ def elastica(x, P: float, EI: float = 1.0, L: float = 1.0) -> tuple[np.ndarray, 
         limit = (ellipk(top) - ellipkinc(phi0(top), top)) ** 2
         raise bad_value("P", P, f"a force with P L^2 / EI <= {limit:.4g} (here {alpha:.4g}): beyond it the elastica's "
                                 "tip angle is pi/2 to double precision")
+    from scipy.optimize import brentq          # here: scipy.optimize takes 0.1 s to import
     m = brentq(gap, 0.5 + 1e-15, top, xtol=1e-16, rtol=1e-15)
     p0, k, s = phi0(m), np.sqrt(m), np.sqrt(P / EI)
     F0, E0 = ellipkinc(p0, m), ellipeinc(p0, m)
@@ -154,6 +154,7 @@ def cantilever_roots(count: int) -> np.ndarray:
     """
     if not (isinstance(count, (int, np.integer)) and not isinstance(count, bool) and count >= 1):
         raise bad_value("count", count, "an integer >= 1")
+    from scipy.optimize import brentq          # here: scipy.optimize takes 0.1 s to import
     f = lambda b: np.cos(b) + 1.0 / np.cosh(b)
     return np.array([brentq(f, (i - 1) * np.pi, i * np.pi, xtol=1e-15, rtol=1e-15)
                      for i in range(1, count + 1)])

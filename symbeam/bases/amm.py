@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import numpy as np
-from scipy.optimize import brentq
 
 from ..bc import End, parse_bc
 from ..errors import bad_value
@@ -33,6 +32,8 @@ def _bc_matrix(bc: tuple[End, End], b: float) -> np.ndarray:
 
 def beam_eigenvalues(bc: tuple[End, End], count: int) -> np.ndarray:
     """The first ``count`` roots ``b = beta L`` of the frequency equation, e.g. 1.8751... (clamped-free)."""
+    from scipy.optimize import brentq          # here: scipy.optimize takes 0.1 s to import
+
     f = lambda b: np.linalg.det(_bc_matrix(bc, b))
     roots, step, lo = [], 0.05, 0.3
     flo = f(lo)
