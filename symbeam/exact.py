@@ -28,7 +28,6 @@ from __future__ import annotations
 
 import numpy as np
 from numpy.polynomial import Polynomial
-from scipy.special import ellipeinc, ellipj, ellipk, ellipkinc
 
 from .bc import End, parse_bc
 from .errors import bad_value
@@ -127,6 +126,8 @@ def elastica(x, P: float, EI: float = 1.0, L: float = 1.0) -> tuple[np.ndarray, 
     for name, value in (("P", P), ("EI", EI), ("L", L)):
         if not (np.isfinite(value) and value > 0):
             raise bad_value(name, value, "a finite number > 0")
+    from scipy.optimize import brentq          # here: scipy.optimize and .special take 0.15 s to import
+    from scipy.special import ellipeinc, ellipj, ellipk, ellipkinc
     alpha = P * L**2 / EI
     phi0 = lambda m: np.arcsin(1 / np.sqrt(2 * m))
     # m = k^2 in (1/2, 1): the tip angle theta_L = asin(2m - 1) from 0 to pi/2
@@ -136,7 +137,6 @@ def elastica(x, P: float, EI: float = 1.0, L: float = 1.0) -> tuple[np.ndarray, 
         limit = (ellipk(top) - ellipkinc(phi0(top), top)) ** 2
         raise bad_value("P", P, f"a force with P L^2 / EI <= {limit:.4g} (here {alpha:.4g}): beyond it the elastica's "
                                 "tip angle is pi/2 to double precision")
-    from scipy.optimize import brentq          # here: scipy.optimize takes 0.1 s to import
     m = brentq(gap, 0.5 + 1e-15, top, xtol=1e-16, rtol=1e-15)
     p0, k, s = phi0(m), np.sqrt(m), np.sqrt(P / EI)
     F0, E0 = ellipkinc(p0, m), ellipeinc(p0, m)

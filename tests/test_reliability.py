@@ -358,3 +358,16 @@ def test_a_reader_that_closes_the_pipe_ends_the_printing_not_the_run(tmp_path):
     assert p.wait() == 0 and err == "", err
     data = json.loads(out.read_text())
     assert len(data["t"]) == 51 and data["basis"] == "fem"
+
+
+def test_a_run_without_a_plot_does_not_import_the_plotting_or_optimisation_libraries(tmp_path):
+    """A command-line run loads only what it uses: matplotlib (0.36 s) when a plot is asked for,
+    scipy.optimize (0.1 s) when a root or an optimum is sought; a spin-up writing JSON needs neither."""
+    code = ("import sys; from symbeam.cli import main; "
+            f"rc = main(['spinup', '--nodes', '3', '--t-end', '0.1', '--quiet', '--json', {str(tmp_path / 'r.json')!r}]); "
+            "print(rc, 'matplotlib' in sys.modules, 'scipy.optimize' in sys.modules)")
+    env = {**os.environ, "PYTHONPATH": str(ROOT)}
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env, timeout=300)
+    assert out.returncode == 0, out.stderr[-2000:]
+    assert out.stdout.split()[-3:] == ["0", "False", "False"], out.stdout
+    assert (tmp_path / "r.json").exists()

@@ -48,12 +48,16 @@ def output_path(flag: str, value, suffixes: tuple[str, ...] = ()) -> Path | None
     return path
 
 
-def output_paths(args, flags: dict[str, tuple[str, ...]]) -> dict[str, Path]:
-    """The requested outputs among ``flags`` (attribute -> allowed suffixes), each checked by
-    :func:`output_path`; the same file twice is refused."""
+def output_paths(args, flags: dict) -> dict[str, Path]:
+    """The requested outputs among ``flags`` (attribute -> allowed suffixes, or a function giving
+    them, called only when the output is asked for: :func:`plot_suffixes` imports matplotlib),
+    each checked by :func:`output_path`; the same file twice is refused."""
     out = {}
     for name, suffixes in flags.items():
-        path = output_path(f"--{name.replace('_', '-')}", getattr(args, name, None), suffixes)
+        value = getattr(args, name, None)
+        if value is not None and callable(suffixes):
+            suffixes = suffixes()
+        path = output_path(f"--{name.replace('_', '-')}", value, suffixes)
         if path is not None:
             if path.resolve() in {p.resolve() for p in out.values()}:
                 raise bad_value(f"--{name}", str(path), "a file not also given to another output")
@@ -209,7 +213,7 @@ def model_from(args, base: Beam | None = None) -> HubBeamModel:
 def run_and_report(args, drive, window: tuple[float, float]) -> int:
     """Derive, simulate, print a summary and write the requested files (the part computed
     when the run fails or is interrupted, marked as partial)."""
-    outputs = output_paths(args, {"json": (), "csv": (), "npz": (), "plot": plot_suffixes()})
+    outputs = output_paths(args, {"json": (), "csv": (), "npz": (), "plot": plot_suffixes})
     model = model_from(args)
     q0 = None
     if getattr(args, "start", "rest") == "static":

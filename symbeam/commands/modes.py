@@ -139,7 +139,7 @@ def _dask_executor(client):
 
 
 def run(args: argparse.Namespace) -> int:
-    outputs = output_paths(args, {"json": (), "plot": plot_suffixes()})
+    outputs = output_paths(args, {"json": (), "plot": plot_suffixes})
     spec = spec_from(args)
     gamma = parse_gamma(args.gamma)
     if spec.beam.gravity and np.any(gamma != 0):

@@ -118,7 +118,7 @@ def _size(args: argparse.Namespace) -> int:
 
 
 def run(args: argparse.Namespace) -> int:
-    outputs = output_paths(args, {"json": (), "plot": plot_suffixes(), "robust_plot": plot_suffixes()})
+    outputs = output_paths(args, {"json": (), "plot": plot_suffixes, "robust_plot": plot_suffixes})
     names = tuple(b.strip() for b in args.baselines.split(",") if b.strip()) if args.baselines != "none" else ()
     for b in names:
         if b not in BASELINES:

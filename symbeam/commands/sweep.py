@@ -96,7 +96,7 @@ def add_parser(sub) -> None:
 
 
 def run(args) -> int:
-    output_paths(args, {"json": (), "csv": (), "plot": plot_suffixes()})
+    output_paths(args, {"json": (), "csv": (), "plot": plot_suffixes})
     axes = {name: axis_values(name, getattr(args, name)) for name in (*AXES[args.kind], *BEAM_AXES)
             if getattr(args, name) is not None}
     other = [n for n in AXES["torque" if args.kind == "spinup" else "spinup"] if getattr(args, n) is not None]

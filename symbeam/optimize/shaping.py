@@ -36,7 +36,6 @@ import math
 
 import casadi as ca
 import numpy as np
-import scipy.optimize
 
 from ..drive import AppliedTorque
 from ..errors import bad_value
@@ -116,6 +115,7 @@ def shaper(name: str, omega, zeta=0.0) -> Shaper:
     V = EI_TOLERANCE
     A = np.array([(1 + V) / 4, (1 - V) / 2, (1 + V) / 4])
     if zeta > 0:                  # the amplitudes that keep V = V_tol and dV/domega = 0 at omega
+        import scipy.optimize     # here: it takes 0.1 s to import
         dw = 1e-6 * omega
 
         def conditions(a):
