@@ -155,6 +155,18 @@ MUTATIONS = [
     ("robust: the mean minimised for the worst case", "symbeam/optimize/transcription.py",
      'bounded = p.objective == "time" or (C > 1 and p.robust_measure == "worst")',
      'bounded = p.objective == "time" or (C > 1 and p.robust_measure == "sum")'),
+    # the run's overhead (issue 23, fourth round): the readout's loop in C, the drive evaluated once,
+    # the command line's lazy imports and its FEM size
+    ("run overhead: the readout's blocks all from the first point", "symbeam/radau.py",
+     "_pointer(a[first * k:])", "_pointer(a[first:])"),
+    ("run overhead: a sparse readout output packed at the front", "symbeam/radau.py",
+     "d[:, entries] = o", "d[:, :o.shape[1]] = o"),
+    ("run overhead: the hub acceleration taken from the drive's rate", "symbeam/readout.py",
+     "np.asarray(drive_at[1], dtype=float)", "np.asarray(drive_at[0], dtype=float)"),
+    ("run overhead: the plot formats queried on every run", "symbeam/commands/_common.py",
+     '"npz": (), "plot": plot_suffixes})', '"npz": (), "plot": plot_suffixes()})'),
+    ("run overhead: optimize's --elements ignored", "symbeam/commands/optimize.py",
+     "        return args.elements\n", "        return 11\n"),
 ]
 
 #: The fast subset (no code generation, no examples of the paper's long runs, no pools).
@@ -164,7 +176,9 @@ NEW = OLD + ["tests/test_channels.py", "tests/test_properties.py", "tests/test_e
              "tests/test_solver_accuracy.py", "tests/test_compact.py",
              "tests/test_reliability.py::test_the_newton_matrix_factorises_without_fill_at_any_step_size",
              "tests/test_reliability.py::test_the_start_mass_matrix_is_the_hessian_of_the_kinetic_energy",
-             "tests/test_end_conditions.py", "tests/test_outputs.py", "tests/test_options.py"]
+             "tests/test_end_conditions.py", "tests/test_outputs.py", "tests/test_options.py",
+             "tests/test_radau.py::test_points_evaluates_a_generated_function_at_every_point",
+             "tests/test_reliability.py::test_a_run_without_a_plot_does_not_import_the_plotting_or_optimisation_libraries"]
 
 
 def run(tests: list[str], mutation=None) -> tuple[bool, float, str]:
