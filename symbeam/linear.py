@@ -51,7 +51,7 @@ class LinearSystem:
         The state-space matrices (``B`` and ``D`` have no columns when the hub is prescribed).
     states, inputs, outputs : tuple of str
         Names: ``theta, <coordinates>, dtheta, d<coordinates>`` (free hub), ``tau``; ``theta``,
-        ``omega``, ``tip_uy``, ``root_bending_strain``.
+        ``omega``, ``tip_uy``, ``root_bending_strain`` (of the first beam, of several).
     about : str
         The state linearised about, in words.
     x0 : ndarray
@@ -177,9 +177,9 @@ def linearize(model: HubBeamModel, about: str = "rest", *, Omega: float | None =
                   [-Mi @ K[np.ix_(keep, keep)], -Mi @ G[np.ix_(keep, keep)]]])
     B = np.vstack([np.zeros((m, 1)), -Mi @ Bu[keep]]) if hub == "free" else np.zeros((2 * m, 0))
     tip = np.array(_tip_row(model)(q0)).ravel()[keep]
-    strain = np.zeros(m)
-    nA = model.energies.n_axial
-    strain[keep > nA] = model.basis.curvature(np.array([0.0]))[0]
+    strain = np.zeros(n)                        # the (first) beam's root curvature, from its transverse coordinates
+    strain[1 + model.field_blocks[0][1]] = model.basis.curvature(np.array([0.0]))[0]
+    strain = strain[keep]
     rows = [tip, strain]
     names = ("tip_uy", "root_bending_strain")
     C = np.vstack([np.c_[np.array(r)[None, :], np.zeros((1, m))] for r in rows])

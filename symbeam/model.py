@@ -186,6 +186,24 @@ class HubBeamModel:
             raise bad_value("beam", beam, "a symbeam.Beam")
         return self.with_structure(self.structure.replaced([beam] + list(self.structure.beams[1:])))
 
+    def with_parameters(self, values: dict) -> "HubBeamModel":
+        """This model with some of its named parameters (:attr:`parameter_names`: ``E``,
+        ``J_h``, ``m_t``, or ``E[2]`` of a structure's second beam, ...) set to other values,
+        without deriving again (:meth:`with_structure`).
+
+        >>> m = HubBeamModel.build("nspim", 5)
+        >>> m.with_parameters({"E": 1e9, "J_h": 2.0}).beam.E
+        1000000000.0
+        """
+        names, beams = self.parameter_names, list(self.structure.beams)
+        for name, value in dict(values).items():
+            if name not in names:
+                raise bad_value("values", name, f"a parameter of this model, one of {names}" if names else
+                                "a parameter of a parametric model (this one has its numbers baked in)")
+            k, field = self.layout.fields[names.index(name)]
+            beams[k] = beams[k].replace(**{field: float(value)})
+        return self.with_structure(self.structure.replaced(beams))
+
     def with_structure(self, structure: Structure) -> "HubBeamModel":
         """This model for other parameter values of its beams (:meth:`Structure.replaced
         <symbeam.structure.Structure.replaced>`), without deriving again."""

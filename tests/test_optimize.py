@@ -242,3 +242,68 @@ def test_the_command_takes_the_fem_size_as_the_other_commands_do(capsys):
         assert main(["optimize", "--angle", "1", "--time", "2", *args]) == 2
         err = capsys.readouterr().err
         assert name in err and "Traceback" not in err
+
+
+# --- several beams on one hub ---------------------------------------------------------------
+def _rotor(beam, hub_inertia, bases):
+    import math
+
+    from symbeam import Mount, Structure
+    return HubBeamModel.of(Structure(tuple(Mount(b, basis, angle=math.pi * k) for k, (b, basis) in
+                                           enumerate(zip(beam, bases))), hub_inertia=hub_inertia))
+
+
+def test_a_symmetric_two_beam_rotor_needs_twice_the_torque_of_one_beam_on_half_the_hub():
+    """Two alike beams opposite each other on a hub J_h move alike (no gravity): the rotor is
+    one beam on a hub J_h / 2, turned by half the torque. So the optimal slew torque of the
+    rotor (both beams reduced, both vibration energies) is twice the single beam's, which the
+    optimiser computes independently (its own reduction, corrections, normalisations)."""
+    beam = Beam.named("wu-haug")
+    two = _rotor([beam, beam], 2.0, [NSPIM(7, beam.length)] * 2)
+    one = HubBeamModel.build("nspim", 7, beam.replace(hub_inertia=1.0))
+    torques = []
+    for model in (two, one):
+        p = (Slew(model, 1.0, 4.0).control("linear", 30).minimize("mixed", weight=1e3).terminal(False)
+             .reduce(3, 0, hub="clamped", corrections=4))
+        assert p.optimiser_model.dofs == 3 * len(model.structure.mounts)
+        torques.append(p.solve().torque(np.linspace(0.0, 4.0, 81)))
+    assert np.abs(torques[0]).max() > 10.0
+    np.testing.assert_allclose(torques[0], 2 * torques[1], rtol=0, atol=1e-5 * np.abs(torques[0]).max())
+
+
+def test_an_unlike_pair_of_beams_is_slewed_with_less_vibration_than_the_sine_torque():
+    """A payload-carrying NS-PIM beam and a shorter FEM beam opposite it: each reduced to its
+    free-hub modes (the other beam rigid on the hub); the optimum, simulated here on the full
+    model, ends the slew at its angle, at rest, with a fraction of the sine torque's vibration
+    energy (computed here from the simulated states)."""
+    from symbeam import AppliedTorque, HermiteFEM
+    from symbeam.optimize import sine_tau0, vibration_energy
+    beam = Beam.named("wu-haug")
+    model = _rotor([beam.replace(tip_mass=0.5), beam.replace(length=5.0)], 2.0,
+                   [NSPIM(7, beam.length), HermiteFEM(3, 5.0)])
+    p = Slew(model, 1.0, 5.0).control("linear", 30)
+    assert [m.basis.n_transverse for m in p.optimiser_model.structure.mounts] == [3, 3]
+    sol = p.solve()
+    E = vibration_energy(model)
+    grid = np.linspace(0.0, 5.0, 51)
+    ours = simulate(model, sol.torque.drive(), t=grid, rtol=1e-8, atol=1e-10, progress=False)
+    tau0 = sine_tau0(model, 1.0, 5.0)
+    sine = simulate(model, SineTorque(tau0, 5.0), t=grid, rtol=1e-8, atol=1e-10, progress=False)
+    e_ours, e_sine = (float(E(r.q[-1], r.qd[-1])) for r in (ours, sine))
+    # at its angle; no angular momentum left (the torque's integral is 0: the hub's rate is the
+    # beams' residual vibration's reaction)
+    J = rigid_inertia(model)
+    assert abs(ours["theta"][-1] - 1.0) < 1e-3 and abs(ours["angular_momentum"][-1]) < 1e-6 * J * 1.0 / 5.0
+    assert e_ours < 0.01 * e_sine, (e_ours, e_sine)          # 9e-4 measured
+    # both beams' tips move (the second beam's channel is its own)
+    assert min(np.abs(ours[f"tip_uy[{k}]"]).max() for k in (1, 2)) > 1e-3
+
+
+def test_robust_copies_of_a_structure_vary_the_named_beams_parameter():
+    beam = Beam.named("wu-haug")
+    model = _rotor([beam, beam.replace(length=5.0)], 2.0, [NSPIM(5, 8.0), NSPIM(5, 5.0)])
+    copies = Slew(model, 1.0, 5.0).make_robust("E[2]=0.8:1.2:3").copy_models()
+    assert [m.structure.beams[1].E / beam.E for m in copies] == pytest.approx([0.8, 1.0, 1.2])
+    assert all(m.structure.beams[0].E == beam.E for m in copies)
+    with pytest.raises(ValueError, match="E\\[3\\]"):
+        model.with_parameters({"E[3]": 1.0})

@@ -160,6 +160,21 @@ def test_a_structure_names_what_is_wrong():
     names = model.parameter_names
     assert names[:7] == ("E[1]", "rho[1]", "S[1]", "I[1]", "J_h", "a[1]", "E[2]")
     assert len(set(names)) == len(names) and names.count("J_h") == 1
-    with pytest.raises(ValueError, match="one beam"):
-        from symbeam.optimize import Slew
-        Slew(model, 1.0, 5.0)
+
+
+def test_the_linearisation_of_several_beams_reads_the_first_beams_tip_and_root_curvature():
+    """The outputs of linearize (the input shapers' design model): the first beam's tip and root
+    curvature rows are those of that beam alone, nothing on the second beam's coordinates."""
+    from symbeam import HermiteFEM, NSPIM
+    from symbeam.linear import linearize
+    beam = Beam.named("wu-haug")
+    single = HubBeamModel.build("nspim", 5, beam)
+    both = HubBeamModel.of(Structure((Mount(beam, NSPIM(5, beam.length)),
+                                      Mount(beam.replace(length=5.0), HermiteFEM(2, 5.0), angle=math.pi))))
+    a, b = linearize(single), linearize(both)
+    n1, m = single.n, both.n
+    for name in ("tip_uy", "root_bending_strain"):
+        ra, rb = a.C[a.outputs.index(name)], b.C[b.outputs.index(name)]
+        assert np.abs(ra).max() > 0
+        np.testing.assert_allclose(rb[:n1], ra[:n1], rtol=1e-12, atol=1e-15, err_msg=name)
+        assert not rb[n1:].any(), name

@@ -130,3 +130,31 @@ def test_modes_report_the_damping_ratios(tmp_path, capsys):
     w = np.array(json.loads(out.read_text())["omega_bar"][0]) * beam.omega_ref
     np.testing.assert_allclose(zeta, 10.0 * w / np.sqrt(1 - np.array(zeta) ** 2) / (2 * beam.EI), rtol=1e-6)
     assert main(["modes", "--gamma", "0,1", "--gravity", "9.81"]) == 2
+
+
+def test_optimize_takes_a_structure_file(tmp_path, capsys):
+    """``symbeam optimize --structure FILE.toml`` slews both beams: the JSON says two beams, the
+    optimiser's model holds each beam's modes, and the optimised torque's residual vibration
+    (the larger of the two tips') is the verification's, recomputed here from its own run."""
+    path = tmp_path / "two.toml"
+    path.write_text(TWO.replace("bending_damping = 5.0", "bending_damping = 0.0").replace("tip_mass = 2.0",
+                                                                                            "tip_mass = 0.5"))
+    out = tmp_path / "opt.json"
+    assert main(["optimize", "--angle", "0.5", "--time", "4", "--structure", str(path), "--modes", "2",
+                 "--intervals", "20", "--baselines", "none", "--after", "1", "--quiet", "--json", str(out)]) == 0
+    d = json.loads(out.read_text())
+    assert d["beams"] == 2 and d["optimiser_model"].count("; ") == 1          # each beam's reduced basis
+    assert d["optimiser_dofs"] == 4 and abs(d["final_angle"] - 0.5) < 1e-3
+    model = HubBeamModel.of(Structure(tuple(
+        Mount(Beam.named("wu-haug").replace(hub_radius=0.5, hub_inertia=5.0, **kw), make_basis(b, n, 8.0), angle=a)
+        for kw, b, n, a in (({"tip_mass": 0.5}, "fem", 3, 0.0), ({}, "nspim", 6, np.pi)))))
+    from symbeam.optimize import TorqueProfile, verify_torque
+    torque = TorqueProfile(d["control"]["profile"], d["T_f"], np.array(d["control"]["values"]))
+    v = verify_torque(model, torque.drive(), d["T_f"], 1.0)
+    np.testing.assert_allclose(d["t"], v.simulation.t)
+    for k in (1, 2):
+        np.testing.assert_allclose(d["beam_tip_uy"][k - 1], v.simulation[f"tip_uy[{k}]"], rtol=1e-6, atol=1e-9)
+    t, tips = np.array(d["t"]), np.array(d["beam_tip_uy"])
+    after = t >= d["T_f"] - 1e-9
+    amplitudes = [(tip[after].max() - tip[after].min()) / 2 for tip in tips]
+    assert min(amplitudes) > 0 and d["residual_amplitude"] == pytest.approx(max(amplitudes), rel=1e-6)

@@ -12,7 +12,9 @@ ZVD and EI input-shaped commands for the same slew, ``--baselines``) are all re-
 IDAS on the chosen (full) model; the residual tip vibration amplitudes are measured over the
 ``--after`` seconds that follow the manoeuvre. ``--robust E=0.9:1.1:3`` optimises one torque
 for several stiffnesses (any model parameter) and checks it against the nominal optimum across
-the range; ``--min-time`` finds the shortest slew within the bounds.
+the range; ``--min-time`` finds the shortest slew within the bounds. ``--structure FILE.toml``
+slews several beams on the hub: each beam reduced to its own modes (on a free hub that carries
+the other beams as rigid bodies), the residual vibration the largest of their tips'.
 """
 
 from __future__ import annotations
@@ -28,7 +30,9 @@ from ..model import HubBeamModel
 from ..optimize import OBJECTIVES, PROFILES, Collocation, Reduction, RobustParameter, Slew, compare, rigid_inertia
 from ..optimize.report import BASELINES
 from ..optimize.robustness import robust_check
-from ._common import add_beam_arguments, beam_from, output_paths, plot_suffixes, write_all, write_json
+from ..structure_file import read_structure
+from ._common import (add_beam_arguments, add_structure_arguments, beam_from, output_paths, plot_suffixes,
+                      write_all, write_json)
 
 
 def add_parser(subparsers) -> argparse.ArgumentParser:
@@ -52,6 +56,7 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     p.add_argument("--nodes", type=int, default=None,
                    help="basis size (NS-PIM nodes, FEM elements, AMM modes; default 11)")
     p.add_argument("--elements", type=int, default=None, help="FEM elements (with --basis fem, as the other commands)")
+    add_structure_arguments(p)
     p.add_argument("--intervals", type=int, default=50, help="control intervals N (default 50)")
     p.add_argument("--control", choices=PROFILES, default="linear",
                    help="piecewise-constant or continuous piecewise-linear torque (default linear)")
@@ -132,7 +137,10 @@ def run(args: argparse.Namespace) -> int:
         raise bad_value("--time", None, "a manoeuvre time (s); only --min-time may leave it out")
     robust = tuple(RobustParameter.parse(r) for r in args.robust)
     beam = beam_from(args)
-    model = HubBeamModel.build(args.basis, _size(args), beam, args.model)
+    if args.structure:                       # several beams on the hub: the command line's beam their default
+        model = HubBeamModel.of(read_structure(args.structure, beam, args.basis, _size(args), args.model))
+    else:
+        model = HubBeamModel.build(args.basis, _size(args), beam, args.model)
     T_f = args.time
     if T_f is None:                         # 1.5 x the rigid bang-bang time
         if args.tau_max is None:

@@ -7,12 +7,12 @@ import dataclasses
 import weakref
 
 import numpy as np
-import scipy.linalg
 
 from ..bases.projected import ProjectedBasis
 from ..energies import PAPER_COUPLING
 from ..errors import bad_value
 from ..model import HubBeamModel
+from ..structure import Structure
 
 
 @dataclasses.dataclass(frozen=True)
@@ -23,7 +23,10 @@ class Reduction:
     (a Rayleigh-Ritz reduction derived by the same generic Lagrange code), with the bending
     modes of the beam on the free hub (``hub="free"``: the reduced model has exactly the
     given model's first ``k`` hub-coupled frequencies at rest) or clamped to a fixed hub
-    (``hub="clamped"``). The verification still simulates the given, full model.
+    (``hub="clamped"``). The verification still simulates the given, full model. Of several
+    beams on the hub (:meth:`HubBeamModel.of <symbeam.model.HubBeamModel.of>`) each beam is
+    reduced to its own modes, on a free hub that carries the other beams as rigid bodies (their
+    rotary inertia added to the hub's) or clamped.
 
     ``transverse_modes`` larger than the basis has are capped at what it has (the command line
     refuses them).
@@ -50,37 +53,61 @@ class Reduction:
             raise bad_value("hub", self.hub, "'free' or 'clamped'")
 
     def apply(self, model: HubBeamModel) -> HubBeamModel:
-        """The reduced model of ``model`` (cached per model)."""
+        """The reduced model of ``model`` (cached per model): each beam's basis reduced to its
+        modes, the hub, the mount angles and the parameters as they are."""
         cache = _REDUCED.setdefault(model, {})
         if self not in cache:
-            b, beam = model.basis, model.beam
-            hub = beam.hub_inertia / beam.mass_per_length if self.hub == "free" else None
-            basis = ProjectedBasis(b, min(self.transverse_modes, b.n_transverse),
-                                   min(self.axial_modes, b.n_axial), hub_inertia=hub,
-                                   hub_radius=beam.hub_radius)
-            coupling = PAPER_COUPLING if model.coupling == "exact" else model.coupling
-            cache[self] = HubBeamModel(beam, basis, coupling)
+            s = model.structure
+            coupling = lambda c: PAPER_COUPLING if c == "exact" else c
+            mounts = [dataclasses.replace(m, basis=self._basis(model, k), coupling=coupling(m.coupling))
+                      for k, m in enumerate(s.mounts)]
+            if len(mounts) == 1:
+                cache[self] = HubBeamModel(model.beam, mounts[0].basis, mounts[0].coupling)
+            else:
+                cache[self] = HubBeamModel.of(Structure(tuple(mounts), s.hub_inertia, s.gravity, s.gravity_angle),
+                                              parametric=model.parametric)
         return cache[self]
 
+    def _basis(self, model: HubBeamModel, k: int) -> ProjectedBasis:
+        """Beam ``k``'s reduced basis: its modes clamped, or on a free hub whose inertia is the
+        hub's and the other beams' (taken rigid, with their tip bodies)."""
+        m = model.structure.mounts[k]
+        b, beam = m.basis, m.beam
+        hub = None
+        if self.hub == "free":
+            others = sum(_rigid_inertia(o.beam) for j, o in enumerate(model.structure.mounts) if j != k)
+            hub = (beam.hub_inertia + others) / beam.mass_per_length
+        return ProjectedBasis(b, min(self.transverse_modes, b.n_transverse), min(self.axial_modes, b.n_axial),
+                              hub_inertia=hub, hub_radius=beam.hub_radius)
+
     def projector(self, model: HubBeamModel) -> np.ndarray:
-        """The matrix taking ``model``'s coordinates ``(theta, A, B)`` to the reduced model's: the
-        hub angle as it is, each field by its least-squares (L2) projection onto the reduced
-        functions, ``P = (int Phi_r^T Phi_r)^-1 int Phi_r^T Phi``."""
-        reduced = self.apply(model).basis
-        full = model.basis
-        x, w, _ = full.quadrature(2 * max(full.degree or 0, reduced.degree or 0) + 2)
-        blocks = [np.ones((1, 1))]
-        for field in ("axial", "transverse"):
-            r = getattr(reduced, field)(x)
-            f = getattr(full, field + "_sparse")(x).toarray()
-            if r.shape[1] == 0:
-                blocks.append(np.zeros((0, f.shape[1])))
-                continue
-            blocks.append(np.linalg.solve((r * w[:, None]).T @ r, (r * w[:, None]).T @ f))
-        return scipy.linalg.block_diag(*blocks)
+        """The matrix taking ``model``'s coordinates ``(theta, A_1, B_1, ...)`` to the reduced
+        model's: the hub angle as it is, each field of each beam by its least-squares (L2)
+        projection onto the reduced functions, ``P = (int Phi_r^T Phi_r)^-1 int Phi_r^T Phi``."""
+        reduced = self.apply(model)
+        P = np.zeros((reduced.n, model.n))
+        P[0, 0] = 1.0
+        pairs = zip(model.structure.mounts, reduced.structure.mounts, model.field_blocks, reduced.field_blocks)
+        for m, r, fields, rfields in pairs:
+            full, red = m.basis, r.basis
+            x, w, _ = full.quadrature(2 * max(full.degree or 0, red.degree or 0) + 2)
+            for field, cols, rows in zip(("axial", "transverse"), fields, rfields):
+                phi_r = getattr(red, field)(x)
+                if phi_r.shape[1] == 0:
+                    continue
+                phi = getattr(full, field + "_sparse")(x).toarray()
+                P[np.ix_(1 + rows, 1 + cols)] = np.linalg.solve((phi_r * w[:, None]).T @ phi_r,
+                                                                (phi_r * w[:, None]).T @ phi)
+        return P
 
     def describe(self) -> str:
         return f"{self.transverse_modes} bending ({self.hub}-hub) + {self.axial_modes} axial modes"
 
 
 _REDUCED: "weakref.WeakKeyDictionary[HubBeamModel, dict]" = weakref.WeakKeyDictionary()
+
+
+def _rigid_inertia(beam) -> float:
+    """A beam's rotary inertia about the hub axis, undeformed, with its tip body."""
+    arm = beam.hub_radius + beam.length + beam.tip_offset
+    return beam.beam_inertia + beam.tip_mass * arm**2 + beam.tip_inertia

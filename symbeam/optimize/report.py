@@ -115,7 +115,8 @@ class SlewReport:
     def to_dict(self) -> dict:
         """The CLI's JSON: the verification simulation of the optimised torque, the residual
         amplitudes, IPOPT's statistics and the baselines (``baselines``: one entry a baseline
-        with ``residual_amplitude``, ``peak_torque``, its design and history ``t``, ``tau``)."""
+        with ``residual_amplitude``, ``peak_torque``, its design and history ``t``, ``tau``).
+        Several beams: ``tip_uy`` is the first beam's, ``beam_tip_uy`` every beam's."""
         sim = self.optimised.simulation
         st = self.solution.stats
         p = self.solution.problem
@@ -140,7 +141,10 @@ class SlewReport:
                 "predicted_vibration_energy": st.get("model_vibration_energy", st["vibration_energy"]),
                 "effort": st["effort"], "baseline_effort": self.baseline_tau0**2 * p.T_f / 2,
                 "basis": p.model.basis.name, "dofs": p.model.dofs, "model": p.model.coupling,
-                "optimiser_model": p.optimiser_model.basis.describe(),
+                "beams": len(p.model.structure.mounts),
+                **({"beam_tip_uy": [sim[f"tip_uy[{k + 1}]"].tolist() for k in range(len(p.model.structure.mounts))]}
+                   if len(p.model.structure.mounts) > 1 else {}),
+                "optimiser_model": "; ".join(m.basis.describe() for m in p.optimiser_model.structure.mounts),
                 "optimiser_dofs": p.optimiser_model.dofs, "scheme": p.scheme.describe(),
                 "smoothing": p.smoothing,
                 "baselines": {k: b.to_dict() for k, b in self.baselines.items()}}
@@ -208,10 +212,11 @@ def compare(solution: SlewSolution, after: float = 10.0, dt: float = 0.01, basel
             names=BASELINES, shaped_modes: int | None = None, **kwargs) -> SlewReport:
     """Verify an optimised slew and its baselines ``names`` (see :func:`baselines`; the sine
     always) on the problem's model, for the same slew in the optimum's manoeuvre time; the
-    shapers for as many modes as the optimiser's reduction has (``shaped_modes``)."""
+    shapers for as many modes as the optimiser's reduction has (``shaped_modes``; its modes of
+    every beam)."""
     p = solution.problem
-    if shaped_modes is None:
-        shaped_modes = p.reduction.transverse_modes if p.reduction is not None else 3
+    if shaped_modes is None:           # as many as the reduction has: its modes of every beam
+        shaped_modes = (p.reduction.transverse_modes if p.reduction is not None else 3) * len(p.model.structure.mounts)
     opt = solution.verify(after, dt, **kwargs)
     base = baselines(p.model, p.dtheta, solution.T_f, p.tau_max, after, dt,
                      tuple(dict.fromkeys(("sine",) + tuple(names))), baseline_tau0, shaped_modes, **kwargs)

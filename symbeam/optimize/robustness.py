@@ -8,7 +8,6 @@ import itertools
 
 import numpy as np
 
-from ..beam import PARAMETERS
 from .verify import verify_torque
 
 #: At most this many parameter points are checked (a grid over several parameters is thinned).
@@ -76,11 +75,11 @@ def robust_check(problem, torques: dict, after: float = 10.0, dt: float = 0.01, 
     ``problem.model`` (a robust :class:`~symbeam.optimize.Slew`) at the points of
     :func:`check_points`, verified by :func:`~symbeam.optimize.verify_torque`."""
     names, points = check_points(problem.robust)
-    model, beam = problem.model, problem.model.beam
+    model = problem.model
     nominal = dict(zip(model.parameter_names, model.parameter_values))
     residuals = {label: [] for label in torques}
     for point in points:
-        other = model.with_beam(beam.replace(**{PARAMETERS[n]: f * nominal[n] for n, f in zip(names, point)}))
+        other = model.with_parameters({n: f * nominal[n] for n, f in zip(names, point)})
         for label, torque in torques.items():
             v = verify_torque(other, torque.drive(), torque.T_f, after, dt, label=label, **kwargs)
             residuals[label].append(v.residual_amplitude)

@@ -9,7 +9,6 @@ import math
 
 import numpy as np
 
-from ..beam import PARAMETERS
 from ..errors import bad_value, finite_number
 from ..model import HubBeamModel
 from .collocation import Collocation
@@ -142,8 +141,6 @@ class Slew:
     def __post_init__(self):
         if not isinstance(self.model, HubBeamModel):
             raise bad_value("model", self.model, "a HubBeamModel")
-        if len(self.model.structure.mounts) > 1:
-            raise bad_value("model", self.model, "a hub with one beam (the slew's reduction is of one beam's modes)")
         finite_number(self.dtheta, "dtheta", "a finite angle (rad)", positive=False)
         finite_number(self.T_f, "T_f")
         if self.profile not in PROFILES:
@@ -256,10 +253,8 @@ class Slew:
         return [dict(nominal, **dict(combo)) for combo in itertools.product(*grids)]
 
     def copy_models(self) -> list[HubBeamModel]:
-        """:attr:`model` with the parameters of each copy (one derivation: :meth:`HubBeamModel.with_beam`)."""
-        beam = self.model.beam
-        return [self.model.with_beam(beam.replace(**{PARAMETERS[k]: v for k, v in c.items()}))
-                for c in self.copies()]
+        """:attr:`model` with the parameters of each copy (one derivation: :meth:`HubBeamModel.with_parameters`)."""
+        return [self.model.with_parameters(c) for c in self.copies()]
 
     def vibration_bound(self) -> float:
         """The vibration energy bound (J) of ``objective="time"``."""

@@ -24,7 +24,8 @@ class Verification:
     simulation : SimulationResult
         From ``t = 0`` to ``T_f + after`` on a fine grid.
     residual_amplitude : float
-        ``(max - min)/2`` of the tip ``u_y`` over ``[T_f, T_f + after]`` (m).
+        ``(max - min)/2`` of the tip ``u_y`` over ``[T_f, T_f + after]`` (m); of several beams,
+        the largest of their tips'.
     final_angle : float
         Hub angle at ``T_f`` (rad).
     vibration_energy : float
@@ -56,8 +57,10 @@ def verify_torque(model: HubBeamModel, drive, T_f: float, after: float = 10.0, d
     elapsed = time.perf_counter() - start
     i_f = n1
     E = float(vibration_energy(model)(res.q[i_f], res.qd[i_f]))
+    k = len(model.structure.mounts)
+    tips = [f"tip_uy[{i + 1}]" for i in range(k)] if k > 1 else ["tip_uy"]
     return Verification(label=label, simulation=res, T_f=T_f, after=after,
-                        residual_amplitude=res.amplitude("tip_uy", T_f, T_f + after),
+                        residual_amplitude=max(res.amplitude(c, T_f, T_f + after) for c in tips),
                         final_angle=float(res["theta"][i_f]), final_rate=float(res["omega"][i_f]),
                         vibration_energy=E, simulate_s=elapsed)
 
