@@ -167,6 +167,13 @@ MUTATIONS = [
      '"npz": (), "plot": plot_suffixes})', '"npz": (), "plot": plot_suffixes()})'),
     ("run overhead: optimize's --elements ignored", "symbeam/commands/optimize.py",
      "        return args.elements\n", "        return 11\n"),
+    # the slew of several beams on one hub
+    ("several beams: the projector's blocks the first beam's for every beam", "symbeam/optimize/reduction.py",
+     "model.field_blocks, reduced.field_blocks)", "model.field_blocks[:1] * 9, reduced.field_blocks)"),
+    ("several beams: the residual vibration of the first tip only", "symbeam/optimize/verify.py",
+     'tips = [f"tip_uy[{i + 1}]" for i in range(k)] if k > 1 else ["tip_uy"]', 'tips = ["tip_uy"]'),
+    ("several beams: a named parameter set on the first beam", "symbeam/model.py",
+     "beams[k] = beams[k].replace(**{field: float(value)})", "beams[0] = beams[0].replace(**{field: float(value)})"),
 ]
 
 #: The fast subset (no code generation, no examples of the paper's long runs, no pools).
@@ -178,7 +185,8 @@ NEW = OLD + ["tests/test_channels.py", "tests/test_properties.py", "tests/test_e
              "tests/test_reliability.py::test_the_start_mass_matrix_is_the_hessian_of_the_kinetic_energy",
              "tests/test_end_conditions.py", "tests/test_outputs.py", "tests/test_options.py",
              "tests/test_radau.py::test_points_evaluates_a_generated_function_at_every_point",
-             "tests/test_reliability.py::test_a_run_without_a_plot_does_not_import_the_plotting_or_optimisation_libraries"]
+             "tests/test_reliability.py::test_a_run_without_a_plot_does_not_import_the_plotting_or_optimisation_libraries",
+             "tests/test_structure_cli.py::test_optimize_takes_a_structure_file"]
 
 
 def run(tests: list[str], mutation=None) -> tuple[bool, float, str]:

@@ -307,3 +307,21 @@ def test_robust_copies_of_a_structure_vary_the_named_beams_parameter():
     assert all(m.structure.beams[0].E == beam.E for m in copies)
     with pytest.raises(ValueError, match="E\\[3\\]"):
         model.with_parameters({"E[3]": 1.0})
+
+
+def test_the_projector_of_several_beams_recovers_the_reduced_coordinates_of_each_beam():
+    """Full coordinates built from reduced ones (each beam's fields are its reduced modes, which
+    are combinations of its basis functions: U a, V b) project back onto them exactly."""
+    from symbeam import HermiteFEM
+    from symbeam.optimize import Reduction
+    beam = Beam.named("wu-haug")
+    model = _rotor([beam.replace(tip_mass=0.5), beam.replace(length=5.0)], 2.0,
+                   [NSPIM(7, beam.length), HermiteFEM(3, 5.0)])
+    red = Reduction(3, 1)
+    reduced = red.apply(model)
+    r = np.random.default_rng(3).normal(size=reduced.n)
+    q = np.zeros(model.n)
+    q[0] = r[0]
+    for m, (fa, fb), (ra, rb) in zip(reduced.structure.mounts, model.field_blocks, reduced.field_blocks):
+        q[1 + fa], q[1 + fb] = m.basis.U @ r[1 + ra], m.basis.V @ r[1 + rb]
+    np.testing.assert_allclose(red.projector(model) @ q, r, rtol=1e-9, atol=1e-12)
