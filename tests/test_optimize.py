@@ -162,7 +162,14 @@ def test_bad_arguments_name_themselves(rigid_model):
     for kwargs, name in (({"max_time": -1.0}, "max_time"), ({"max_iter": 0}, "max_iter"),
                          ({"ipopt": {"tol": None}}, "ipopt"), ({"ipopt": {"no_such_option": 1}}, "ipopt")):
         with pytest.raises(ValueError, match=name):
-            Slew(rigid_model, 1.0, 2.0).control("constant", 4).solve(**kwargs)
+            Slew(rigid_model, 1.0, 2.0).control("constant", 8).solve(**kwargs)
+    # more terminal conditions than free torque values: refused before IPOPT, with the count
+    # (2 deformation coordinates held: 6 conditions; a linear torque at rest at both ends on
+    # N intervals has N - 1 free values)
+    with pytest.raises(ValueError, match="at least 7 for the 6 terminal conditions"):
+        Slew(rigid_model, 1.0, 2.0).control("linear", 6).solve()
+    with pytest.raises(ValueError, match="at least 6 for the 6"):
+        Slew(rigid_model, 1.0, 2.0).control("constant", 5).solve()
 
 
 def _frequencies(model, hub_free=True):
@@ -325,3 +332,22 @@ def test_the_projector_of_several_beams_recovers_the_reduced_coordinates_of_each
     for m, (fa, fb), (ra, rb) in zip(reduced.structure.mounts, model.field_blocks, reduced.field_blocks):
         q[1 + fa], q[1 + fb] = m.basis.U @ r[1 + ra], m.basis.V @ r[1 + rb]
     np.testing.assert_allclose(red.projector(model) @ q, r, rtol=1e-9, atol=1e-12)
+
+
+def test_the_transverse_terminal_conditions_of_several_beams_hold_every_beams_bending_only():
+    """``terminal("transverse")``: every beam's transverse coordinates and rates at rest at T_f,
+    none of the axial ones (the beams' coordinates are interleaved: theta, A_1, B_1, A_2, B_2)."""
+    from symbeam.optimize.transcription import Transcription
+    beam = Beam.named("wu-haug")
+    model = _rotor([beam, beam.replace(length=5.0)], 2.0, [NSPIM(5, 8.0), NSPIM(5, 5.0)])
+    p = Slew(model, 1.0, 5.0).control("linear", 12).terminal("transverse").reduce(2, 1)
+    red = p.optimiser_model
+    n = red.n
+    tr = Transcription(p, np.ones(2 * n), np.atleast_2d(red.parameter_values))
+    last = tr.nX - 2 * n
+    fixed = lambda i: tr.lbx[i] == tr.ubx[i] == 0.0
+    axial = set(red.axial_coordinates.tolist())
+    assert axial == {1, 4}                                   # theta, A_1, B_1 (2), A_2, B_2 (2)
+    for i in range(1, n):
+        assert fixed(last + i) == fixed(last + n + i) == (i not in axial), i
+    assert tr.lbx[last] == tr.ubx[last] == pytest.approx(1.0)   # the angle (unit scale)

@@ -318,6 +318,21 @@ class Slew:
                      bounds=bounds, method="highs")
         return float(-lp.fun) * self.tau_max if lp.status == 0 else 0.0
 
+    def _check_controls(self) -> None:
+        model, N = self.optimiser_model, self.intervals
+        held = 0
+        if self.rest_deformation and not self.robust:
+            held = model.n - 1 - (0 if self.rest_deformation == "all" else len(model.axial_coordinates))
+        conditions = 2 + 2 * held
+        fixed = 2 if self.rest_torque and self.profile == "linear" else 0
+        free = (N + 1 if self.profile == "linear" else N) - fixed
+        if conditions > free:
+            need = conditions + fixed - (1 if self.profile == "linear" else 0)
+            raise bad_value("intervals", N, f"at least {need} for the {conditions} terminal conditions (the hub's angle "
+                            f"and rate, and {held} coordinates of the optimiser's model held at rest, with their rates) "
+                            f"that the {self.profile} torque's {free} free values must meet; or fewer modes, or no "
+                            "terminal deformation conditions (terminal(False), --free-end)")
+
     def check_feasible(self) -> None:
         """Raise :class:`InfeasibleSlewError` if even a rigid system cannot make the slew.
 
@@ -326,9 +341,15 @@ class Slew:
         bound of the chosen parametrisation. The flexible system's reach differs from the
         rigid one only through the deformation, which vanishes at rest. A minimum-time problem
         is feasible at a long enough time: not checked.
+
+        Also refused (``ValueError``): more terminal conditions than the torque has free values
+        (the hub's angle and rate, and with :attr:`rest_deformation` each held coordinate of the
+        optimiser's model and its rate): the torque cannot meet them all, and IPOPT would spend
+        its iterations on an overconstrained problem.
         """
         if self.objective == "time":
             return
+        self._check_controls()
         reach = self.rigid_reach()
         if abs(self.dtheta) <= reach * (1 + 1e-9):
             return

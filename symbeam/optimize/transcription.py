@@ -179,10 +179,10 @@ class Transcription:
             lbx[o:o + 2 * n] = ubx[o:o + 2 * n] = 0.0                     # at rest, undeformed
             lbx[last] = ubx[last] = p.dtheta / sx[0]
             lbx[last + n] = ubx[last + n] = 0.0
-            if rest:
-                first = 1 if rest == "all" else 1 + model.energies.n_axial
-                lbx[last + first:last + n] = ubx[last + first:last + n] = 0.0
-                lbx[last + n + first:o + nX] = ubx[last + n + first:o + nX] = 0.0
+            if rest:                     # every beam's deformation, or its transverse coordinates
+                held = np.arange(1, n) if rest == "all" else np.setdiff1d(np.arange(1, n), model.axial_coordinates)
+                lbx[last + held] = ubx[last + held] = 0.0
+                lbx[last + n + held] = ubx[last + n + held] = 0.0
         U = slice(self.iU, self.iT)
         if p.tau_max is not None:
             lbx[U], ubx[U] = -p.tau_max, p.tau_max
