@@ -318,11 +318,21 @@ class Slew:
                      bounds=bounds, method="highs")
         return float(-lp.fun) * self.tau_max if lp.status == 0 else 0.0
 
+    def held_coordinates(self, copies: int | None = None) -> np.ndarray:
+        """Indices in the optimiser's model's ``q`` of the coordinates held at rest at ``T_f``
+        (with their rates) by :attr:`rest_deformation`: every beam's deformation (``"all"``) or
+        its transverse coordinates; none with several copies of the dynamics (``copies``, by
+        default :meth:`copies`'s count) or ``objective="time"``."""
+        copies = len(self.copies()) if copies is None else copies
+        if not self.rest_deformation or copies > 1 or self.objective == "time":
+            return np.zeros(0, dtype=int)
+        model = self.optimiser_model
+        q = np.arange(1, model.n)
+        return q if self.rest_deformation == "all" else np.setdiff1d(q, model.axial_coordinates)
+
     def _check_controls(self) -> None:
-        model, N = self.optimiser_model, self.intervals
-        held = 0
-        if self.rest_deformation and not self.robust:
-            held = model.n - 1 - (0 if self.rest_deformation == "all" else len(model.axial_coordinates))
+        N = self.intervals
+        held = self.held_coordinates().size
         conditions = 2 + 2 * held
         fixed = 2 if self.rest_torque and self.profile == "linear" else 0
         free = (N + 1 if self.profile == "linear" else N) - fixed

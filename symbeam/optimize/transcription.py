@@ -167,20 +167,19 @@ class Transcription:
         self.hess_lag = ca.Function("nlp_hess_l", [w, corr, lam_fm, lam_g], [ca.triu(H)],
                                     ["x", "p", "lam_f", "lam_g"], ["triu_hess_gamma_x_x"])
         self.nlp = {"x": w, "p": corr, "f": f, "g": g}
-        self.lbx, self.ubx = self._bounds(p, model)
+        self.lbx, self.ubx = self._bounds(p)
         self.ng = g.numel()
 
-    def _bounds(self, p, model) -> tuple[np.ndarray, np.ndarray]:
+    def _bounds(self, p) -> tuple[np.ndarray, np.ndarray]:
         n, nX, sx = self.n, self.nX, self.x_scale
         lbx, ubx = np.full(self.nw, -np.inf), np.full(self.nw, np.inf)
-        rest = p.rest_deformation if (self.C == 1 and p.objective != "time") else False
+        held = p.held_coordinates(self.C)       # every beam's deformation, or its transverse coordinates
         for k in range(self.C):
             o, last = k * nX, k * nX + nX - 2 * n
             lbx[o:o + 2 * n] = ubx[o:o + 2 * n] = 0.0                     # at rest, undeformed
             lbx[last] = ubx[last] = p.dtheta / sx[0]
             lbx[last + n] = ubx[last + n] = 0.0
-            if rest:                     # every beam's deformation, or its transverse coordinates
-                held = np.arange(1, n) if rest == "all" else np.setdiff1d(np.arange(1, n), model.axial_coordinates)
+            if held.size:
                 lbx[last + held] = ubx[last + held] = 0.0
                 lbx[last + n + held] = ubx[last + n + held] = 0.0
         U = slice(self.iU, self.iT)
