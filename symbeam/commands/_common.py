@@ -201,13 +201,15 @@ def beam_from(args, base: Beam | None = None) -> Beam:
     return beam.replace(**changes)
 
 
-def model_from(args, base: Beam | None = None) -> HubBeamModel:
-    """The model the arguments ask for: one beam (``--basis``, its size, the beam options and
-    ``--model``), or the structure of ``--structure FILE.toml`` with them as its defaults."""
+def model_from(args, base: Beam | None = None, size: int | None = None) -> HubBeamModel:
+    """The model the arguments ask for: one beam (``--basis``, its size - ``size``, or
+    :func:`basis_size`'s -, the beam options and ``--model``), or the structure of
+    ``--structure FILE.toml`` with them as its defaults."""
     beam = beam_from(args, base)
+    size = basis_size(args) if size is None else size
     if getattr(args, "structure", None):
-        return HubBeamModel.of(read_structure(args.structure, beam, args.basis, basis_size(args), args.model))
-    return HubBeamModel.build(args.basis, basis_size(args), beam, args.model)
+        return HubBeamModel.of(read_structure(args.structure, beam, args.basis, size, args.model))
+    return HubBeamModel.build(args.basis, size, beam, args.model)
 
 
 def run_and_report(args, drive, window: tuple[float, float]) -> int:

@@ -26,12 +26,10 @@ from pathlib import Path
 from ..bases import BASES
 from ..energies import COUPLINGS, DEFAULT_COUPLING
 from ..errors import Interrupted, bad_value, finite_number
-from ..model import HubBeamModel
 from ..optimize import OBJECTIVES, PROFILES, Collocation, Reduction, RobustParameter, Slew, compare, rigid_inertia
 from ..optimize.report import BASELINES
 from ..optimize.robustness import robust_check
-from ..structure_file import read_structure
-from ._common import (add_beam_arguments, add_structure_arguments, beam_from, output_paths, plot_suffixes,
+from ._common import (add_beam_arguments, add_structure_arguments, model_from, output_paths, plot_suffixes,
                       write_all, write_json)
 
 
@@ -136,11 +134,7 @@ def run(args: argparse.Namespace) -> int:
     if args.time is None and not args.min_time:
         raise bad_value("--time", None, "a manoeuvre time (s); only --min-time may leave it out")
     robust = tuple(RobustParameter.parse(r) for r in args.robust)
-    beam = beam_from(args)
-    if args.structure:                       # several beams on the hub: the command line's beam their default
-        model = HubBeamModel.of(read_structure(args.structure, beam, args.basis, _size(args), args.model))
-    else:
-        model = HubBeamModel.build(args.basis, _size(args), beam, args.model)
+    model = model_from(args, size=_size(args))     # (--modes is the optimiser's reduction here)
     T_f = args.time
     if T_f is None:                         # 1.5 x the rigid bang-bang time
         if args.tau_max is None:
