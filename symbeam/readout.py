@@ -9,10 +9,10 @@ from .radau import Points
 from .result import SimulationResult, beam_channels
 
 
-def collect(model, sys_dae, readout, grid, X, Z, W, solver, rtol, atol, P, drive_at=None) -> SimulationResult:
+def collect(model, sys_dae, readout, grid, X, Z, W, solver, rtol, atol, P, drive_at) -> SimulationResult:
     """The named channels at the output times, from mapped calls of ``readout`` (a CasADi
     Function) or one loop in C (``readout`` a :class:`symbeam.radau.Points`); ``drive_at``: the
-    drive's values at ``grid`` (:func:`symbeam.checks.drive_values`), if they are known."""
+    drive's values at ``grid`` (:func:`symbeam.checks.drive_values`)."""
     N = len(grid)
     X, Z = np.array(X), np.array(Z).reshape(N, sys_dae.n_z)
     if isinstance(readout, Points):
@@ -34,10 +34,10 @@ def collect(model, sys_dae, readout, grid, X, Z, W, solver, rtol, atol, P, drive
     return SimulationResult(t=grid, q=q, qd=qd, qdd=qdd, channels=named, meta=meta)
 
 
-def accelerations(model, sys_dae, grid, X, Z, P, drive_at=None) -> np.ndarray:
+def accelerations(model, sys_dae, grid, X, Z, P, drive_at) -> np.ndarray:
     """``qdd`` at the output times: the accelerations among the algebraic variables (implicit
     form; ``z`` is ``(a, ...)`` permuted by ``z_order``) or from the right-hand side (explicit),
-    after the hub's acceleration of a prescribed drive (row 1 of ``drive_at``, else evaluated)."""
+    after the hub's acceleration of a prescribed drive (row 1 of ``drive_at``)."""
     n, N = model.n, len(grid)
     n_a = n - 1 if sys_dae.kind == "prescribed" else n
     if sys_dae.n_z:
@@ -48,8 +48,4 @@ def accelerations(model, sys_dae, grid, X, Z, P, drive_at=None) -> np.ndarray:
         a = ode[:, n:n + n_a]
     if sys_dae.kind == "torque":
         return a
-    if drive_at is not None:
-        return np.hstack([np.asarray(drive_at[1], dtype=float).reshape(N, 1), a])
-    alpha = evaluate_columns(sys_dae.drive_terms, grid, X[:, :sys_dae.drive_terms.nnz_in("x")], np.tile(P, (N, 1)),
-                             cache=sys_dae.cache)[1]
-    return np.hstack([alpha.reshape(N, 1), a])
+    return np.hstack([np.asarray(drive_at[1], dtype=float).reshape(N, 1), a])
