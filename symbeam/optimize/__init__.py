@@ -72,7 +72,8 @@ from .measures import rigid_inertia, sine_tau0, vibration_energy
 from .profile import PROFILES, TorqueProfile
 from .reduction import Reduction
 from .report import SlewReport, compare
-from .slew import OBJECTIVES, ROBUST_MEASURES, RobustParameter, Slew, optimize_slew
+from .robustness import RobustParameter
+from .slew import OBJECTIVES, ROBUST_MEASURES, Slew, optimize_slew
 from .solution import SlewSolution
 from .solve import GUESSES, InfeasibleSlewError, OptimizationError
 from .transcription import TIME_REGULARIZATION, VIBRATION_REGULARIZATION

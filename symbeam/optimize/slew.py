@@ -15,51 +15,12 @@ from .collocation import Collocation
 from .measures import rigid_inertia
 from .profile import PROFILES, TorqueProfile
 from .reduction import Reduction
+from .robustness import MAX_COPIES, RobustParameter
 from .mintime import minimum_time
 from .solve import GUESSES, InfeasibleSlewError, solve
 
 OBJECTIVES = ("effort", "vibration", "mixed", "time")
 ROBUST_MEASURES = ("worst", "sum")
-#: At most this many copies of the dynamics in a robust problem.
-MAX_COPIES = 27
-
-
-@dataclasses.dataclass(frozen=True)
-class RobustParameter:
-    """A parameter of the model that the torque must tolerate: ``count`` values from ``low`` to
-    ``high`` times its nominal value (one copy of the dynamics each)."""
-
-    name: str
-    low: float
-    high: float
-    count: int
-
-    def __post_init__(self):
-        for key in ("low", "high"):
-            finite_number(getattr(self, key), key, "a finite factor > 0 of the nominal value")
-        if self.low > self.high:
-            raise bad_value("low", self.low, f"at most high = {self.high}")
-        if not (isinstance(self.count, int) and not isinstance(self.count, bool) and 1 <= self.count <= MAX_COPIES):
-            raise bad_value("count", self.count, f"an integer in 1..{MAX_COPIES}")
-
-    @property
-    def factors(self) -> np.ndarray:
-        return np.linspace(self.low, self.high, self.count)
-
-    @classmethod
-    def parse(cls, text: str) -> "RobustParameter":
-        """``NAME=LO:HI:COUNT``, e.g. ``E=0.9:1.1:3``."""
-        try:
-            name, rng = text.split("=")
-            lo, hi, count = rng.split(":")
-            return cls(name.strip(), float(lo), float(hi), int(count))
-        except ValueError as err:
-            if "is not allowed" in str(err):
-                raise
-            raise bad_value("robust", text, "NAME=LO:HI:COUNT, e.g. E=0.9:1.1:3 (factors of the nominal "
-                            "value)") from None
-
-
 @dataclasses.dataclass(frozen=True)
 class Slew:
     """A rest-to-rest slew of the hub by ``dtheta`` (rad) in ``T_f`` (s), torque as control.
