@@ -5,9 +5,9 @@ sources (assembled from cells, what ``compiled=True`` builds for IDAS) and of th
 form's (right-hand side, its Jacobian and the readout, what ``symbeam codegen`` writes for
 plain C and ``solver="cvodes", compiled=True`` builds): *flat*, the explicit form derived from
 the flat expressions, its Jacobian through the mass-matrix solve of the flat SX mass matrix
-(the form before :mod:`symbeam.explicit`), and *solved*, the explicit form solved from the
-implicit one (:mod:`symbeam.explicit`). For each: the generation time and the compile time
-(``symbeam.compiler.compile_library``: its translation units side by side), each source
+(the form before :mod:`symbeam.assembly.explicit`), and *solved*, the explicit form solved from the
+implicit one (:mod:`symbeam.assembly.explicit`). For each: the generation time and the compile time
+(``symbeam.codegen.compiler.compile_library``: its translation units side by side), each source
 compiled at most ``--max-compile-s`` seconds (reported as null beyond). Prints a table and
 writes ``benchmarks/results_codegen.json``.
 
@@ -27,10 +27,10 @@ import time
 from pathlib import Path
 
 from symbeam import cases
-from symbeam.codegen import functions, write_sources
-from symbeam.compiler import find_compiler, flags
-from symbeam.dae import build_dae
-from symbeam.model import HubBeamModel
+from symbeam.codegen.generate import functions, write_sources
+from symbeam.codegen.compiler import find_compiler, flags
+from symbeam.assembly.dae import build_dae
+from symbeam.model.hub_beam import HubBeamModel
 
 HERE = Path(__file__).resolve().parent
 MODELS = "nspim:21,nspim:161,fem:10,fem:80,amm:7"

@@ -64,8 +64,8 @@ def lqr_row(nodes: int) -> dict:
     import numpy as np
 
     from symbeam import HubBeamModel, simulate
-    from symbeam.feedback import FeedbackTorque, lqr
-    from symbeam.optimize import rigid_inertia
+    from symbeam.control.feedback import FeedbackTorque, lqr
+    from symbeam.control.optimize import rigid_inertia
     model = HubBeamModel.build("nspim", nodes)
     J, dth, T = rigid_inertia(model), 4.49, 10.0
     K, closed = lqr(model, q_angle=1e4, q_vibration=1e3, r=1.0)

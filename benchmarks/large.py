@@ -27,8 +27,8 @@ import casadi as ca
 
 #: The phases of a run timed by ``one`` (the function of each, wrapped for the run).
 PHASES = {"dae_s": ("symbeam.simulate", "system"), "start_s": ("symbeam.simulate", "initial_algebraic"),
-          "integrator_s": ("casadi", "integrator"), "radau_s": ("symbeam.radau", "Radau"),
-          "integrate_s": ("symbeam.integrate", "evaluate"),
+          "integrator_s": ("casadi", "integrator"), "radau_s": ("symbeam.simulation.radau", "Radau"),
+          "integrate_s": ("symbeam.simulation.integrate", "evaluate"),
           "readout_s": ("symbeam.simulate", "collect")}
 
 
@@ -39,7 +39,7 @@ def one(basis: str, size: int, coupling: str, compiled: bool = False) -> dict:
     readout; ``setup_s`` is the run without the integration. ``compiled``: on the compiled model
     (its library built beforehand by another process, as a user's earlier session leaves it
     cached), by its default solver, Radau IIA, whose integration is ``meta["integrate_s"]`` less
-    the construction of its :class:`~symbeam.radau.Radau` (the sparse LU's symbolic analysis,
+    the construction of its :class:`~symbeam.simulation.radau.Radau` (the sparse LU's symbolic analysis,
     set-up as IDAS's construction is)."""
     import importlib
 

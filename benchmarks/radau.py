@@ -37,7 +37,7 @@ from pathlib import Path
 import numpy as np
 
 from symbeam import HubBeamModel, cases, simulate
-from symbeam.codegen import find_compiler
+from symbeam.codegen.generate import find_compiler
 
 HERE = Path(__file__).resolve().parent
 ROOT = HERE.parent

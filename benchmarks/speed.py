@@ -1,7 +1,7 @@
 """Speed and accuracy of the spin-up (Omega0 = 4 rad/s, 0-20 s, output every 0.01 s), run by hand.
 
 For each basis and size: derivation time, code generation + compile time, the lines of the
-generated C (equations, Jacobian, readout: assembled from cells, see symbeam.compact), simulate time on
+generated C (equations, Jacobian, readout: assembled from cells, see symbeam.assembly.compact), simulate time on
 the CasADi virtual machine and on generated C (the first run of a derived model, which also
 builds the DAE and the integrator, and the best of ``--repeats`` further runs), the same on
 the dense Newton matrix (``running_sums=False``, the setup before the running sums),
@@ -36,9 +36,9 @@ import casadi as ca
 import numpy as np
 
 from symbeam import cases
-from symbeam.codegen import functions, write_sources
-from symbeam.dae import compactable, system
-from symbeam.model import HubBeamModel
+from symbeam.codegen.generate import functions, write_sources
+from symbeam.assembly.dae import compactable, system
+from symbeam.model.hub_beam import HubBeamModel
 
 HERE = Path(__file__).resolve().parent
 

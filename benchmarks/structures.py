@@ -34,9 +34,9 @@ import sys
 
 from symbeam import Beam, HubBeamModel, SineTorque, SpinUp, simulate
 from symbeam.bases import make_basis
-from symbeam.codegen import functions, write_sources
-from symbeam.dae import compactable, system
-from symbeam.structure import Mount, Structure
+from symbeam.codegen.generate import functions, write_sources
+from symbeam.assembly.dae import compactable, system
+from symbeam.model.structure import Mount, Structure
 
 HERE = Path(__file__).resolve().parent
 WU_HAUG = Beam.named("wu-haug")

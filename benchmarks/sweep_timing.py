@@ -17,8 +17,8 @@ from pathlib import Path
 
 import numpy as np
 
-from symbeam.modal import campbell
-from symbeam.sweep import ModelSpec, clear_model_cache, process_pool
+from symbeam.analysis.modal import campbell
+from symbeam.analysis.sweep import ModelSpec, clear_model_cache, process_pool
 
 SPECS = (ModelSpec("nspim", 41), ModelSpec("fem", 20))
 

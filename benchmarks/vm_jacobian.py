@@ -29,10 +29,10 @@ import casadi as ca
 import numpy as np
 
 from symbeam import Beam, HubBeamModel, SpinUp
-from symbeam.codegen import _jacobian_blocks
-from symbeam.dae import build_dae
-from symbeam.simulate import absolute_tolerances
-from symbeam.start import initial_algebraic
+from symbeam.codegen.generate import _jacobian_blocks
+from symbeam.assembly.dae import build_dae
+from symbeam.simulation.simulate import absolute_tolerances
+from symbeam.simulation.start import initial_algebraic
 
 
 def with_jacobian(sys_dae) -> ca.Function:

@@ -41,9 +41,9 @@ from pathlib import Path
 import numpy as np
 
 from symbeam import HubBeamModel, cases
-from symbeam.dae import system
+from symbeam.assembly.dae import system
 from symbeam.errors import Interrupted, SimulationError
-from symbeam.simulate import SOLVERS
+from symbeam.simulation.simulate import SOLVERS
 
 HERE = Path(__file__).resolve().parent
 CASES = {"A": "spinup-slow", "B": "spinup-fast"}

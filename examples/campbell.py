@@ -6,7 +6,7 @@ Writes to ``--out`` (default ``out/campbell``):
 * ``campbell_nspim41.txt`` / ``.json`` and ``campbell_fem20.txt`` / ``.json``: the first three
   in-plane bending frequencies ``omega_bar`` at every ``gamma``;
 * ``campbell_compare.txt``: both against the inextensible reference (Chebyshev collocation of
-  the rotating-beam equation, :func:`symbeam.modal.reference_frequencies`), and the change
+  the rotating-beam equation, :func:`symbeam.analysis.modal.reference_frequencies`), and the change
   when the gyroscopic matrix is dropped;
 * ``campbell.png``: the diagram.
 
@@ -21,8 +21,8 @@ from pathlib import Path
 
 import numpy as np
 
-from symbeam.modal import campbell, plot_campbell, reference_frequencies
-from symbeam.sweep import ModelSpec, process_pool
+from symbeam.analysis.modal import campbell, plot_campbell, reference_frequencies
+from symbeam.analysis.sweep import ModelSpec, process_pool
 
 #: Arguments of the documentation's gallery page: every second gamma (6 points instead of 11).
 DOCS_ARGS = ["--step", "2"]

@@ -26,9 +26,9 @@ import matplotlib.pyplot as plt
 import numpy as np
 
 from symbeam import HermiteFEM, NSPIM
-from symbeam.exact import circular_arc, elastica
-from symbeam.plotting import save_figure
-from symbeam.static import Load, solve_static
+from symbeam.analysis.closed_form import circular_arc, elastica
+from symbeam.simulation.plotting import save_figure
+from symbeam.analysis.static import Load, solve_static
 
 #: Arguments of the documentation's gallery page: the full run (a few seconds).
 DOCS_ARGS: list[str] = []

@@ -8,11 +8,11 @@ The full run::
 
 The paper's slew (4.49 rad in 10 s, ``|tau| <= 10 N m``) three ways, all simulated by IDAS on the
 geometrically exact model: the paper's sine torque (open loop), the optimised torque of
-:mod:`symbeam.optimize` (open loop), and feedback: the rigid minimum-jerk motion
+:mod:`symbeam.control.optimize` (open loop), and feedback: the rigid minimum-jerk motion
 ``theta_r = dtheta (10 s^3 - 15 s^4 + 6 s^5)``, ``s = t / T`` (no torque step at either end), as
 the reference, its torque
 ``J theta_r''`` as feed-forward, and full-state LQR gains designed on the linearisation at rest
-(:func:`symbeam.feedback.lqr`: the hub angle error and the vibration energy weighed against the
+(:func:`symbeam.control.feedback.lqr`: the hub angle error and the vibration energy weighed against the
 torque), the torque saturated at the bound. The feed-forward takes 9.2 of the 10 N m, so the
 feedback has little authority during the slew and the arm leaves it vibrating more than after
 the optimised torque; but feedback damps what is left (the slowest closed-loop mode decays with
@@ -32,9 +32,9 @@ import matplotlib
 matplotlib.use("Agg")
 
 from symbeam import HubBeamModel, SineTorque, simulate  # noqa: E402
-from symbeam.feedback import FeedbackTorque, lqr  # noqa: E402
-from symbeam.optimize import Collocation, Slew, rigid_inertia, sine_tau0  # noqa: E402
-from symbeam.plotting import tip_figure  # noqa: E402
+from symbeam.control.feedback import FeedbackTorque, lqr  # noqa: E402
+from symbeam.control.optimize import Collocation, Slew, rigid_inertia, sine_tau0  # noqa: E402
+from symbeam.simulation.plotting import tip_figure  # noqa: E402
 
 #: Arguments of the documentation's gallery page: NS-PIM 5 nodes, 20 intervals, 0-24 s.
 DOCS_ARGS = ["--nodes", "5", "--intervals", "20", "--t-end", "24"]

@@ -5,7 +5,7 @@ The full run (NS-PIM 21, 41 and 81 nodes; a few minutes)::
 
     python examples/model_hierarchy.py
 
-Each model of the same beam (``symbeam.energies``: no foreshortening; the paper's first-order
+Each model of the same beam (``symbeam.model.energies``: no foreshortening; the paper's first-order
 coupling; the foreshortening ``wc`` kept in full with linear strains; geometrically exact
 kinematics and strains) runs the paper's three spin-up cases (4 rad/s; 20 rad/s with E = 50 GPa;
 20 rad/s with E = 20 GPa) and the 50 N m torque case on every mesh. The table gives the peak
@@ -26,8 +26,8 @@ from pathlib import Path
 import matplotlib.pyplot as plt
 
 from symbeam import SimulationError, cases
-from symbeam.modal import measured_frequency
-from symbeam.plotting import save_figure
+from symbeam.analysis.modal import measured_frequency
+from symbeam.simulation.plotting import save_figure
 
 #: Arguments of the documentation's gallery page: one mesh of 11 nodes instead of 21/41/81.
 DOCS_ARGS = ["--nodes", "11"]

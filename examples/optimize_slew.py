@@ -26,7 +26,7 @@ import matplotlib
 matplotlib.use("Agg")
 
 from symbeam import cases  # noqa: E402
-from symbeam.optimize import Collocation, Slew, compare  # noqa: E402
+from symbeam.control.optimize import Collocation, Slew, compare  # noqa: E402
 
 #: Arguments of the documentation's gallery page: the quick look (NS-PIM 5 nodes).
 DOCS_ARGS = ["--nodes", "5"]

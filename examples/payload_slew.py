@@ -37,8 +37,8 @@ from pathlib import Path
 import numpy as np
 
 from symbeam import Beam, HubBeamModel, SineTorque, simulate
-from symbeam.modal import modal_analysis
-from symbeam.plotting import tip_figure
+from symbeam.analysis.modal import modal_analysis
+from symbeam.simulation.plotting import tip_figure
 
 #: Arguments of the documentation's gallery page: NS-PIM 11 nodes, 0-14 s.
 DOCS_ARGS = ["--nodes", "11", "--t-end", "14"]

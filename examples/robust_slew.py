@@ -27,8 +27,8 @@ import matplotlib
 matplotlib.use("Agg")
 
 from symbeam import HubBeamModel  # noqa: E402
-from symbeam.optimize import Collocation, Slew  # noqa: E402
-from symbeam.optimize.robustness import robust_check  # noqa: E402
+from symbeam.control.optimize import Collocation, Slew  # noqa: E402
+from symbeam.control.optimize.robustness import robust_check  # noqa: E402
 
 #: Arguments of the documentation's gallery page: NS-PIM 5 nodes, 3 copies, 20 intervals.
 DOCS_ARGS = ["--nodes", "5", "--copies", "3", "--intervals", "20", "--range", "0.8:1.2"]

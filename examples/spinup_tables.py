@@ -22,9 +22,9 @@ import json
 from pathlib import Path
 
 from symbeam import cases
-from symbeam.energies import COUPLINGS, PAPER_COUPLING
-from symbeam.compare import PAPER_METHODS, amplitude_table, format_table, run_methods
-from symbeam.plotting import tip_figure
+from symbeam.model.energies import COUPLINGS, PAPER_COUPLING
+from symbeam.analysis.compare import PAPER_METHODS, amplitude_table, format_table, run_methods
+from symbeam.simulation.plotting import tip_figure
 
 #: Arguments of the documentation's gallery page: Table 4 with AMM 3, FEM 10 and NS-PIM 21
 #: over the full 20 s (the README's first command).

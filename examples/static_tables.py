@@ -28,8 +28,8 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from symbeam.bases import make_basis, size_from_dofs  # noqa: E402
-from symbeam.exact import exact_deflection  # noqa: E402
-from symbeam.static import Load, StaticSolution, solve_static  # noqa: E402
+from symbeam.analysis.closed_form import exact_deflection  # noqa: E402
+from symbeam.analysis.static import Load, StaticSolution, solve_static  # noqa: E402
 
 #: Arguments of the documentation's gallery page: the full run (it takes a second or two).
 DOCS_ARGS = []

@@ -19,9 +19,9 @@ import json
 from pathlib import Path
 
 from symbeam import cases
-from symbeam.energies import COUPLINGS, PAPER_COUPLING
-from symbeam.compare import amplitude_table, format_table, run_methods
-from symbeam.plotting import tip_figure
+from symbeam.model.energies import COUPLINGS, PAPER_COUPLING
+from symbeam.analysis.compare import amplitude_table, format_table, run_methods
+from symbeam.simulation.plotting import tip_figure
 
 #: Arguments of the documentation's gallery page: Fig 12 on 0-14 s instead of 0-20 s.
 DOCS_ARGS = ["--case", "torque-10", "--t-end", "14"]

@@ -9,16 +9,16 @@ from .bases import NSPIM, AssumedModes, HermiteFEM, ShapeBasis, make_basis, regi
 from .bc import End, parse_bc
 from .beam import Beam
 from .drive import AppliedTorque, PrescribedSpin, SineTorque, SpinUp
-from .equilibrium import static_equilibrium
+from .analysis.equilibrium import static_equilibrium
 from .errors import SimulationError, SymbeamError
-from .lagrange import EquationsOfMotion, derive
-from .model import HubBeamModel
-from .result import SimulationResult
-from .simulate import simulate
-from .static import Load, natural_frequencies, solve_static
-from .structure import Mount, Structure
+from .model.lagrange import EquationsOfMotion, derive
+from .model.hub_beam import HubBeamModel
+from .simulation.result import SimulationResult
+from .simulation.simulate import simulate
+from .analysis.static import Load, natural_frequencies, solve_static
+from .model.structure import Mount, Structure
 from .version import __version__
-from . import cases
+from .analysis import cases
 
 __all__ = ["Beam", "End", "parse_bc", "ShapeBasis", "NSPIM", "HermiteFEM", "AssumedModes",
            "make_basis", "register_basis", "SimulationError", "SymbeamError", "Load", "solve_static",

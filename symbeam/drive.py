@@ -7,7 +7,7 @@ callables of ``t`` written with CasADi operations (``casadi.sin``, ``casadi.if_e
 The paper's drives have *parameters* (``SpinUp``: ``omega0, ts``; ``SineTorque``:
 ``tau0, tt``): ``parameters`` names them, ``parameter_values()`` gives their values and
 ``symbolic(t, p)`` the expression with symbols ``p`` in their place, so that one DAE (and one
-compiled library) serves every value (:mod:`symbeam.dae`). ``structure()`` is what the DAE
+compiled library) serves every value (:mod:`symbeam.assembly.dae`). ``structure()`` is what the DAE
 depends on besides those values (the drive itself for a drive without parameters).
 """
 
@@ -33,7 +33,7 @@ def _checked(value: float, name: str, allowed: str = "a finite number > 0", mini
 def law_of_t(fn: Callable | float, name: str) -> Callable[[ca.SX], ca.SX]:
     """A number or a callable of the CasADi symbol ``t`` as a law of ``t`` (a callable returning one
     scalar expression), checked: ``ValueError`` naming ``name`` for anything else."""
-    if is_real(fn):                      # finite and of size: checked on the grid (symbeam.checks.check_drive)
+    if is_real(fn):                      # finite and of size: checked on the grid (symbeam.simulation.checks.check_drive)
         value = float(fn)
         return lambda t: ca.SX(value)
     if not callable(fn):

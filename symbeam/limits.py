@@ -9,7 +9,6 @@ from __future__ import annotations
 
 import os
 
-from .bases import make_basis
 from .errors import bad_value
 
 #: Most output times of one simulation (``t_end / dt + 1``).
@@ -82,14 +81,6 @@ def check_amm_modes(modes) -> None:
         raise bad_value("modes", modes, f"at most {MAX_AMM_MODES} global functions (the equations couple every pair "
                                         f"at every point: about {0.0125 * modes**2:.0f} s to derive, more to "
                                         "integrate); for more DOFs use nspim or fem")
-
-
-def model_basis(name: str, size, length: float, bc="cantilever"):
-    """``make_basis(name, size, length, bc)`` for a model, its size checked first (an assumed-modes
-    basis past :data:`MAX_AMM_MODES`)."""
-    if name == "amm":
-        check_amm_modes(size)
-    return make_basis(name, size, length, bc)
 
 
 def modal_bytes(dofs: int) -> float:

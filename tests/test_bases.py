@@ -7,8 +7,8 @@ from scipy.optimize import brentq
 from symbeam import AssumedModes, Beam, HermiteFEM, NSPIM, make_basis, parse_bc
 from symbeam.bases import size_from_dofs
 from symbeam.bases.amm import beam_eigenvalues
-from symbeam.exact import cantilever_frequency_coefficients, cantilever_roots
-from symbeam.static import natural_frequencies
+from symbeam.analysis.closed_form import cantilever_frequency_coefficients, cantilever_roots
+from symbeam.analysis.static import natural_frequencies
 
 
 def order(h, err) -> float:

@@ -13,9 +13,9 @@ import pytest
 from symbeam import Beam, HubBeamModel, simulate
 from symbeam.bases import NSPIM, HermiteFEM, AssumedModes
 from symbeam.drive import SineTorque, SpinUp
-from symbeam.modal import modal_analysis
-from symbeam.optimize import OBJECTIVES, Collocation, Slew, rigid_inertia
-from symbeam.static import Load, solve_static
+from symbeam.analysis.modal import modal_analysis
+from symbeam.control.optimize import OBJECTIVES, Collocation, Slew, rigid_inertia
+from symbeam.analysis.static import Load, solve_static
 
 BEAM = Beam.named("wu-haug")
 BASES = [("nspim", 7), ("fem", 3), ("amm", 3)]
@@ -136,7 +136,7 @@ def test_chunked_and_unchunked_runs_agree(solver):
 def test_a_fine_exact_fem_mesh_restarts_in_chunks():
     """FEM 40 elements, exact model, in two chunks (a run with progress has ten, the CLI twenty):
     the restart at t = 0.1 s follows the unchunked run to its tolerance. A restart begins at
-    small steps, where the accelerations' roundoff (symbeam.model.acceleration_roundoff, 1.1e-6
+    small steps, where the accelerations' roundoff (symbeam.model.hub_beam.acceleration_roundoff, 1.1e-6
     m/s^2 here) exceeded their old tolerance of 1e-8 and IDAS's corrector never converged: the
     step collapsed to ~1e-11 s and the run stopped with "too much work"."""
     model = HubBeamModel.build("fem", 40, Beam.named("wu-haug"), "exact")

@@ -11,8 +11,8 @@ import numpy as np
 import pytest
 
 from symbeam import HubBeamModel, SpinUp, SineTorque, cases, simulate
-from symbeam.codegen import compiled_dae, find_compiler, functions
-from symbeam.dae import system
+from symbeam.codegen.generate import compiled_dae, find_compiler, functions
+from symbeam.assembly.dae import system
 
 needs_cc = pytest.mark.skipif(find_compiler() is None, reason="no C compiler")
 GENERATED = Path(__file__).resolve().parent.parent / "generated"
@@ -101,7 +101,7 @@ def test_compiled_spinup_matches_the_virtual_machine():
 
 
 def test_missing_compiler_falls_back_with_a_warning(monkeypatch):
-    monkeypatch.setattr("symbeam.codegen.find_compiler", lambda: None)
+    monkeypatch.setattr("symbeam.codegen.generate.find_compiler", lambda: None)
     model = HubBeamModel.build("amm", 1)
     with pytest.warns(RuntimeWarning, match="no C compiler"):
         res = simulate(model, SpinUp(4.0, 15.0), t_end=0.5, dt=0.05, progress=False, compiled=True)
@@ -114,8 +114,8 @@ def test_library_key_names_the_model():
     law or form, and for baked numbers; a drive holding a callable falls back to the
     serialised equations."""
     from symbeam import PrescribedSpin
-    from symbeam.codegen import model_key
-    from symbeam.dae import system
+    from symbeam.codegen.generate import model_key
+    from symbeam.assembly.dae import system
     drive = SpinUp(4.0, 15.0)
     key = lambda m, d=drive, form="implicit": model_key(m, d, system(m, d, form))
     a, b = HubBeamModel.build("nspim", 5), HubBeamModel.build("nspim", 5)

@@ -8,10 +8,10 @@ import pytest
 
 from symbeam import Beam, HermiteFEM, HubBeamModel, SineTorque, SpinUp
 from symbeam.bases import make_basis
-from symbeam.structure import Mount, Structure
-from symbeam.cell_data import linear_strains_match
-from symbeam.compact import compact_equations
-from symbeam.dae import system
+from symbeam.model.structure import Mount, Structure
+from symbeam.assembly.cell_data import linear_strains_match
+from symbeam.assembly.compact import compact_equations
+from symbeam.assembly.dae import system
 
 
 WU_HAUG = Beam.named("wu-haug")

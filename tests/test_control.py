@@ -13,13 +13,13 @@ import scipy.optimize
 
 from symbeam import Beam, HubBeamModel, simulate
 from symbeam.errors import Interrupted
-from symbeam.compiler import find_compiler
-from symbeam.feedback import FeedbackTorque, lqr
-from symbeam.linear import linearize
-from symbeam.modal import modal_analysis
-from symbeam.optimize import Collocation, Slew, compare, rigid_inertia, verify_torque
-from symbeam.optimize.robustness import robust_check
-from symbeam.optimize.shaping import shaper
+from symbeam.codegen.compiler import find_compiler
+from symbeam.control.feedback import FeedbackTorque, lqr
+from symbeam.analysis.linear import linearize
+from symbeam.analysis.modal import modal_analysis
+from symbeam.control.optimize import Collocation, Slew, compare, rigid_inertia, verify_torque
+from symbeam.control.optimize.robustness import robust_check
+from symbeam.control.optimize.shaping import shaper
 
 
 def free_hub_frequencies(beam: Beam, count: int) -> np.ndarray:
@@ -164,7 +164,7 @@ def test_a_ctrl_c_on_the_progress_line_of_a_pass_keeps_that_pass(exact_slew, mon
     def show(progress, start, k, record):
         raise KeyboardInterrupt
 
-    monkeypatch.setattr(sys.modules["symbeam.optimize.solve"], "_show", show)
+    monkeypatch.setattr(sys.modules["symbeam.control.optimize.solve"], "_show", show)
     caught = None
     try:
         exact_slew.solve()
@@ -318,7 +318,7 @@ def test_a_ctrl_c_between_the_solve_and_its_verification_keeps_the_optimum(tmp_p
 
     def interrupted(*args, **kwargs):
         raise KeyboardInterrupt
-    monkeypatch.setattr("symbeam.commands.optimize.compare", interrupted)
+    monkeypatch.setattr("symbeam.cli.commands.optimize.compare", interrupted)
     out = tmp_path / "opt.json"
     assert cli(["optimize", "--angle", "1", "--time", "6", "--nodes", "5", "--intervals", "12",
                 "--json", str(out)]) == 130
@@ -341,7 +341,7 @@ def test_the_linearisation_carries_structural_damping():
 def test_ctrl_c_in_the_initial_guess_is_an_interruption_with_nothing_to_keep(tmp_path, monkeypatch, capsys):
     """Ctrl-C during the guess's simulation (before any pass): exit 130, one line, no JSON (the
     simulation's partial run is not a torque)."""
-    import symbeam.optimize.guess as guess
+    import symbeam.control.optimize.guess as guess
     from symbeam.cli import main as cli
 
     def interrupted(model, drive, **kwargs):

@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 from symbeam import Beam, HubBeamModel, PrescribedSpin, SineTorque, simulate
-from symbeam.modal import modal_analysis, steady_state
+from symbeam.analysis.modal import modal_analysis, steady_state
 
 WU_HAUG = Beam.named("wu-haug")
 MODELS = [("fem", 6, "exact"), ("nspim", 21, "exact"), ("amm", 4, "exact"), ("fem", 6, "first-order"),
@@ -95,7 +95,7 @@ def test_damping_has_no_effect_at_rest(coupling):
     damped = WU_HAUG.replace(bending_damping=50.0, axial_damping=1e4)
     a, b = (steady_state(HubBeamModel.build("nspim", 11, beam, coupling), 5.0) for beam in (WU_HAUG, damped))
     assert np.abs(a.y - b.y).max() <= 1e-12 * np.abs(a.y).max() and abs(b.torque) < 1e-9
-    from symbeam.equilibrium import static_equilibrium
+    from symbeam.analysis.equilibrium import static_equilibrium
     sag = [static_equilibrium(HubBeamModel.build("fem", 4, beam.replace(gravity=9.81), coupling))[0]
            for beam in (WU_HAUG, damped)]
     assert np.abs(sag[0] - sag[1]).max() <= 1e-12 * np.abs(sag[0]).max()

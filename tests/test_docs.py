@@ -6,6 +6,8 @@ Skipped when the ``docs`` extra is not installed. The build runs every example o
 
 from __future__ import annotations
 
+import inspect
+
 import importlib.util
 import os
 import re
@@ -59,7 +61,8 @@ def test_every_public_name_is_in_the_api_reference(html):
     for module in (symbeam, symbeam.bases):
         for name in module.__all__:
             obj = getattr(module, name)
-            names = {f"{module.__name__}.{name}", f"{getattr(obj, '__module__', '')}.{getattr(obj, '__qualname__', '')}"}
+            names = {f"{module.__name__}.{name}", f"{getattr(obj, '__module__', '')}.{getattr(obj, '__qualname__', '')}",
+                     getattr(obj, "__name__", "") if inspect.ismodule(obj) else ""}   # a module: its page
             if getattr(symbeam, name, None) is obj:            # a subpackage's name exported at the top
                 names.add(f"symbeam.{name}")
             assert names & objects, f"{module.__name__}.{name} is not in the API reference"

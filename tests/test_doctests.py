@@ -15,7 +15,8 @@ import symbeam.bases
 
 matplotlib.use("Agg")
 
-MODULES = ["symbeam"] + sorted(m.name for m in pkgutil.walk_packages(symbeam.__path__, "symbeam."))
+MODULES = ["symbeam"] + sorted(m.name for m in pkgutil.walk_packages(symbeam.__path__, "symbeam.")
+                           if not m.name.endswith(".__main__"))   # (which runs the command line)
 
 
 @pytest.mark.parametrize("name", MODULES)

@@ -372,7 +372,7 @@ def test_newton_matrix_grows_linearly_with_the_nodes():
     """In running sums the Jacobian IDAS factorises has a bounded number of non-zeros per DOF
     (dense accelerations: it grows like the DOFs squared); the exact model, whose energies are
     local in the cells, has one without running sums."""
-    from symbeam.dae import build_dae
+    from symbeam.assembly.dae import build_dae
     per_dof = {}
     for coupling, sums in (("full", True), ("full", False), ("exact", False)):
         for nodes in (11, 21, 41):

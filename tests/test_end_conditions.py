@@ -14,8 +14,8 @@ from scipy.optimize import brentq
 
 from symbeam import AssumedModes, HermiteFEM, NSPIM
 from symbeam.bc import End, check_well_posed
-from symbeam.exact import elastica
-from symbeam.static import Load, natural_frequencies, solve_static
+from symbeam.analysis.closed_form import elastica
+from symbeam.analysis.static import Load, natural_frequencies, solve_static
 
 from chain_reference import chain_sag
 
@@ -199,7 +199,7 @@ def test_exact_guided_beam_is_two_elasticas(basis, mirrored, alpha):
     """A beam clamped at one end and guided (sliding: slope 0, free to move) at the other under a
     transverse force ``P`` at the guided end bends point-symmetrically about its middle, where
     the moment vanishes: each half is a cantilever of length ``L/2`` under the tip force ``P``
-    (Euler's elastica in elliptic integrals, :func:`symbeam.exact.elastica`, checked against
+    (Euler's elastica in elliptic integrals, :func:`symbeam.analysis.closed_form.elastica`, checked against
     Mattiasson's table). So the guided end moves by twice that cantilever's tip displacement
     and the first half follows its elastica. ``alpha = P (L/2)^2 / EI`` up to 2: the guided end
     moves by 0.49 L, where the linear model gives 35 % more. Mirrored: the guide at x = 0 with a

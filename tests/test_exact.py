@@ -17,8 +17,8 @@ from symbeam import (AssumedModes, Beam, HermiteFEM, HubBeamModel, NSPIM, SineTo
 from symbeam import End
 from symbeam.bases import base as base_module
 from symbeam.cli import main as cli_main
-from symbeam.exact import circular_arc, elastica
-from symbeam.static import Load, solve_static
+from symbeam.analysis.closed_form import circular_arc, elastica
+from symbeam.analysis.static import Load, solve_static
 
 WU_HAUG = Beam.named("wu-haug")
 BASES = {"nspim": lambda L, bc="cantilever": NSPIM(9, L, bc), "fem": lambda L, bc="cantilever": HermiteFEM(4, L, bc),

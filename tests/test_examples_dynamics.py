@@ -126,7 +126,7 @@ def test_two_beam_hub_example(tmp_path):
     """The structure the example writes as TOML reads back as the one it ran; the two rigid arms
     balance about the axis; the energy balance holds; each beam sags its own way."""
     from symbeam import Beam
-    from symbeam.structure_file import read_structure
+    from symbeam.model.structure_file import read_structure
     out = load("two_beam_hub").main(["--nodes", "7", "--elements", "3", "--t-end", "1", "--out", str(tmp_path)])
     res, structure = out["result"], out["structure"]
     back = read_structure(tmp_path / "two_beams.toml", Beam.named("kane"), "nspim", 7, "exact")

@@ -1,4 +1,4 @@
-"""The explicit form solved from the implicit form assembled from cells (symbeam.explicit)."""
+"""The explicit form solved from the implicit form assembled from cells (symbeam.assembly.explicit)."""
 
 from __future__ import annotations
 
@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 
 from symbeam import HubBeamModel, SineTorque, SpinUp
-from symbeam.codegen import functions
-from symbeam.dae import system
+from symbeam.codegen.generate import functions
+from symbeam.assembly.dae import system
 
 DRIVES = {"spin-up": SpinUp(4.0, 15.0), "torque": SineTorque(10.0, 10.0)}
 

@@ -1,4 +1,4 @@
-"""The FMU of the explicit form (symbeam.fmu): its derivatives and outputs as FMPy reads them."""
+"""The FMU of the explicit form (symbeam.codegen.fmu): its derivatives and outputs as FMPy reads them."""
 
 from __future__ import annotations
 
@@ -8,9 +8,9 @@ import numpy as np
 import pytest
 
 from symbeam import HubBeamModel, SpinUp
-from symbeam.codegen import find_compiler, functions
-from symbeam.dae import system
-from symbeam.fmu import fmi3_include, write_fmu
+from symbeam.codegen.generate import find_compiler, functions
+from symbeam.assembly.dae import system
+from symbeam.codegen.fmu import fmi3_include, write_fmu
 
 fmpy = pytest.importorskip("fmpy", reason="FMPy (the FMI 3 headers and an FMU importer) is not installed")
 pytestmark = pytest.mark.skipif(find_compiler() is None or fmi3_include() is None,

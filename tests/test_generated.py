@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from symbeam import HubBeamModel, SpinUp, cases, simulate
-from symbeam.codegen import find_compiler
+from symbeam.codegen.generate import find_compiler
 
 GENERATED = Path(__file__).resolve().parent.parent / "generated"
 MODEL = "nspim21"
@@ -96,6 +96,6 @@ def test_float_build_at_loose_tolerances(programs):
 def test_the_programs_integrator_is_the_librarys():
     """generated/ carries a copy of the integrator: the package's own (regenerate with
     ``symbeam codegen --basis nspim --nodes 21 --integrator --out generated/nspim21``)."""
-    from symbeam.radau import SOURCE_DIR, SOURCES
+    from symbeam.simulation.radau import SOURCE_DIR, SOURCES
     for name in SOURCES:
         assert (GENERATED / MODEL / name).read_text() == (SOURCE_DIR / name).read_text(), name

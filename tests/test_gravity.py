@@ -12,8 +12,8 @@ import pytest
 
 from chain_reference import chain_sag
 from symbeam import Beam, HubBeamModel, PrescribedSpin, SineTorque, simulate
-from symbeam.equilibrium import static_equilibrium
-from symbeam.modal import steady_state
+from symbeam.analysis.equilibrium import static_equilibrium
+from symbeam.analysis.modal import steady_state
 
 WU_HAUG = Beam.named("wu-haug")
 #: stiff enough that the sag is linear to 1e-5: rho S g L^4 / (8 EI) = 0.0179 m
@@ -80,7 +80,7 @@ def test_a_hanging_beam_is_stiffened_by_the_weight_below_it(basis, size, tol):
     collocation, independent of every basis: +10.8 % on the first mode); every model with the
     foreshortening or exact kinematics gets it on the first two modes (FEM 10: 8e-7 and 3.2e-5), the
     zero model misses it as it misses the centrifugal stiffening."""
-    from symbeam.modal import modal_analysis, reference_frequencies
+    from symbeam.analysis.modal import modal_analysis, reference_frequencies
     beam = WU_HAUG.replace(gravity=9.81, gravity_angle=math.pi / 2)
     c = beam.mass_per_length * beam.gravity * beam.length**3 / beam.EI
     ref = reference_frequencies(math.sqrt(c / 1e8), 1e8, 2, inplane=False)     # the tension c (1 - xi)

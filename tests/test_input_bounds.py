@@ -16,8 +16,8 @@ from symbeam import Beam, HermiteFEM
 from symbeam.cli import main as cli_main
 from symbeam.drive import SineTorque, SpinUp
 from symbeam.errors import SymbeamError, real_number
-from symbeam.exact import elastica
-from symbeam.static import Load, solve_static
+from symbeam.analysis.closed_form import elastica
+from symbeam.analysis.static import Load, solve_static
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -127,9 +127,9 @@ UNWRITABLE = "/proc/x/y"          # a folder that cannot be made, even by root
     (["codegen", "--basis", "fem", "--elements", "2"], "--out", ""),
 ])
 def test_an_output_that_cannot_be_written_is_refused_before_any_work(args, flag, suffix, tmp_path, monkeypatch, capsys):
-    import symbeam.model
-    monkeypatch.setattr(symbeam.model.HubBeamModel, "__init__", lambda *a, **k: pytest.fail("computed first"))
-    monkeypatch.setattr("symbeam.static.solve_static", lambda *a, **k: pytest.fail("computed first"))
+    import symbeam.model.hub_beam
+    monkeypatch.setattr(symbeam.model.hub_beam.HubBeamModel, "__init__", lambda *a, **k: pytest.fail("computed first"))
+    monkeypatch.setattr("symbeam.analysis.static.solve_static", lambda *a, **k: pytest.fail("computed first"))
     args = [str(tmp_path / "ok.json") if a == "@ok" else a for a in args]
     assert cli_main([*args, flag, UNWRITABLE + suffix]) == 2
     err = one_line(capsys)
@@ -170,7 +170,7 @@ def test_too_many_assumed_modes_are_refused_before_their_shapes_are_tabulated(ar
 
 
 def test_the_modal_analysis_of_an_impossible_size_is_refused_before_the_derivation(monkeypatch, capsys):
-    import symbeam.modal.studies as studies
+    import symbeam.analysis.modal.studies as studies
     monkeypatch.setattr(studies, "sweep", lambda *a, **k: pytest.fail("derived first"))
     assert cli_main(["modes", "--nodes", "5000"]) == 2
     err = one_line(capsys)
@@ -204,7 +204,7 @@ def test_the_memory_estimate_honours_the_address_space_limit():
 # --- the same checks on every path -------------------------------------------------------
 @pytest.mark.parametrize("out", ["1st", "a.b", "a b", "x+y"])
 def test_codegen_out_must_end_in_a_c_name_before_any_work(out, tmp_path, monkeypatch, capsys):
-    import symbeam.commands.codegen as cmd
+    import symbeam.cli.commands.codegen as cmd
     monkeypatch.setattr(cmd, "model_from", lambda *a, **k: pytest.fail("derived first"))
     assert cli_main(["codegen", "--basis", "fem", "--elements", "2", "--out", str(tmp_path / out)]) == 2
     err = one_line(capsys)
@@ -212,8 +212,8 @@ def test_codegen_out_must_end_in_a_c_name_before_any_work(out, tmp_path, monkeyp
 
 
 def test_codegen_api_refuses_a_folder_that_is_no_c_name(tmp_path):
-    from symbeam.codegen import write_sources
-    from symbeam.compiler import c_name
+    from symbeam.codegen.generate import write_sources
+    from symbeam.codegen.compiler import c_name
     assert c_name(tmp_path / "wu-haug_2") == "wu_haug_2"
     with pytest.raises(ValueError, match=r"^out=.*C name"):
         write_sources(None, None, tmp_path / "2x")
@@ -234,7 +234,7 @@ def test_every_solver_refuses_a_zero_hub_inertia_on_nspim_at_the_start(solver):
 def test_a_missing_cc_is_reported_once_with_the_fallback(monkeypatch):
     import warnings
     import shutil
-    from symbeam import compiler
+    from symbeam.codegen import compiler
     monkeypatch.setenv("CC", "/no/such/cc-i24")
     monkeypatch.setattr(compiler, "_REPORTED", set())
     fallback = next((shutil.which(n) for n in ("cc", "gcc", "clang") if shutil.which(n)), None)
@@ -281,7 +281,7 @@ def test_a_hub_rate_beyond_the_bars_wave_speed_is_refused_naming_the_drive():
     Haug beam); a spin-up that reaches it within the run, or a torque whose impulse would give the
     rigid system more, is refused up front; one within it runs."""
     from symbeam import HubBeamModel, simulate
-    from symbeam.checks import spin_limit
+    from symbeam.simulation.checks import spin_limit
     beam = Beam.named("wu-haug")
     limit = spin_limit(beam)
     assert limit == pytest.approx(np.sqrt(68.952e9 / 2766.7) / 8.0)
@@ -313,9 +313,9 @@ def test_the_static_command_beyond_the_elastica_warns_and_keeps_its_solution(tmp
 @pytest.mark.parametrize("command", [["static"], ["spinup", "--nodes", "5", "--t-end", "0.1"]])
 def test_a_folder_that_exists_but_takes_no_file_is_refused_by_the_probe(command, monkeypatch, capsys):
     """``/proc`` exists and even root may not create a file in it: only trying shows it."""
-    import symbeam.model
-    monkeypatch.setattr(symbeam.model.HubBeamModel, "__init__", lambda *a, **k: pytest.fail("computed first"))
-    monkeypatch.setattr("symbeam.static.solve_static", lambda *a, **k: pytest.fail("computed first"))
+    import symbeam.model.hub_beam
+    monkeypatch.setattr(symbeam.model.hub_beam.HubBeamModel, "__init__", lambda *a, **k: pytest.fail("computed first"))
+    monkeypatch.setattr("symbeam.analysis.static.solve_static", lambda *a, **k: pytest.fail("computed first"))
     assert cli_main([*command, "--json", "/proc/y.json"]) == 2
     err = one_line(capsys)
     assert "--json='/proc/y.json'" in err and "can be written" in err

@@ -42,7 +42,7 @@ def test_the_hub_rate_bound_holds_for_every_beam_of_a_structure():
     give the rigid structure (J_h + both beams' rigid inertia, computed here) more is refused."""
     from symbeam.bases import make_basis
     from symbeam.drive import SpinUp
-    from symbeam.structure import Mount, Structure
+    from symbeam.model.structure import Mount, Structure
     b1 = Beam.named("wu-haug")
     b2 = b1.replace(length=16.0, hub_radius=1.0)
     pair = HubBeamModel.of(Structure((Mount(b1, make_basis("fem", 2, 8.0), "exact", 0.0),
@@ -72,7 +72,7 @@ def test_exact_statics_past_the_elastic_laws_strains_warn_with_the_strain_of_the
     at P / EA = 0.05 no word; the CLI's 1e30 N (strain 1e24) warns in one line, exit 0."""
     import warnings
     from symbeam import HermiteFEM
-    from symbeam.static import STRAIN_WARN, Load, solve_static
+    from symbeam.analysis.static import STRAIN_WARN, Load, solve_static
     x = np.linspace(0.0, 1.0, 2001)
     for P, loud in ((20.0, True), (5.0, False)):
         with warnings.catch_warnings(record=True) as seen:

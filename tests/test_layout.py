@@ -1,5 +1,5 @@
-"""The layout of the package: imports flow one way, every module imports on its own, no module
-grows past what a reader takes in at once."""
+"""The layout of the package: a subpackage a stage of the pipeline, imports flowing one way (down
+the stages), every module importing on its own, no module past what a reader takes in at once."""
 
 from __future__ import annotations
 
@@ -14,6 +14,23 @@ import pytest
 PACKAGE = Path(__file__).resolve().parent.parent / "symbeam"
 #: Lines a module may have (a package of focused modules, each one idea).
 MAX_LINES = 400
+#: The stages of the pipeline, lowest first: a module may import from its own stage and the stages
+#: before it, never from one after it. ``vocabulary``: the top-level modules every stage uses
+#: (the beam's parameters, end conditions, drives, errors, limits); the package's ``__init__``
+#: is the public face over all of them.
+STAGES = {
+    "vocabulary": ("symbeam.beam", "symbeam.bc", "symbeam.drive", "symbeam.errors", "symbeam.limits",
+                   "symbeam.version"),
+    "bases": ("symbeam.bases",),
+    "model": ("symbeam.model",),
+    "assembly": ("symbeam.assembly",),
+    "codegen": ("symbeam.codegen",),
+    "simulation": ("symbeam.simulation",),
+    "analysis": ("symbeam.analysis",),
+    "control": ("symbeam.control",),
+    "cli": ("symbeam.cli",),
+    "api": ("symbeam",),
+}
 
 
 def _modules() -> dict[str, Path]:
@@ -30,33 +47,34 @@ def _is_type_checking(test: ast.expr) -> bool:
         isinstance(test, ast.Attribute) and test.attr == "TYPE_CHECKING")
 
 
-def _imports(tree: ast.AST):
+def _imports(tree: ast.AST, type_checking: bool = False):
     """Every import statement of a module, at module level and inside functions and classes,
-    except those under ``if TYPE_CHECKING:`` (never executed)."""
+    except those under ``if TYPE_CHECKING:`` (never executed) unless ``type_checking``."""
     for node in ast.iter_child_nodes(tree):
-        if isinstance(node, ast.If) and _is_type_checking(node.test):
+        if isinstance(node, ast.If) and _is_type_checking(node.test) and not type_checking:
             yield from (n for stmt in node.orelse for n in _imports(ast.Module([stmt], [])))
             continue
         if isinstance(node, (ast.Import, ast.ImportFrom)):
             yield node
-        yield from _imports(node)
+        yield from _imports(node, type_checking)
 
 
-def import_graph() -> dict[str, set[str]]:
+def import_graph(type_checking: bool = False) -> dict[str, set[str]]:
     """``module -> modules of the package it imports``.
 
     Relative imports are resolved against the importing module's package. ``from P import x``
     is an edge to ``P.x`` when that is a module, else to ``P`` (its ``__init__``). The import
     of a module's parent packages that Python performs first is not an edge (every submodule
     would form a cycle with its package's ``__init__`` otherwise); an explicit import of a
-    package, ``from . import name`` included, is.
+    package, ``from . import name`` included, is. ``type_checking``: the imports under ``if
+    TYPE_CHECKING:`` too.
     """
     modules = _modules()
     graph: dict[str, set[str]] = {}
     for name, path in modules.items():
         package = name if path.name == "__init__.py" else name.rpartition(".")[0]
         edges = set()
-        for node in _imports(ast.parse(path.read_text(), str(path))):
+        for node in _imports(ast.parse(path.read_text(), str(path)), type_checking):
             if isinstance(node, ast.Import):
                 targets = [a.name for a in node.names]
             else:
@@ -103,13 +121,49 @@ def test_the_graph_walker_sees_a_cycle():
 
 def test_the_graph_sees_the_edges_that_matter():
     graph = import_graph()
-    assert {"symbeam.dae", "symbeam.codegen"} <= graph["symbeam.simulate"]
-    assert "symbeam.dae" in graph["symbeam.codegen"]
-    assert "symbeam.modal.steady" in graph["symbeam.modal.eigen"]                  # relative, same package
-    assert "symbeam.simulate" in graph["symbeam.optimize.verify"]                  # two levels up
-    assert "symbeam.plotting" in graph["symbeam.modal.plots"]                      # inside a function
-    assert "symbeam.modal.studies" not in graph["symbeam.modal.plots"]            # TYPE_CHECKING only
-    assert "symbeam.cases" in graph["symbeam"]                                     # from . import cases
+    assert {"symbeam.assembly.dae", "symbeam.codegen.generate"} <= graph["symbeam.simulation.simulate"]
+    assert "symbeam.assembly.dae" in graph["symbeam.codegen.generate"]
+    assert "symbeam.analysis.modal.steady" in graph["symbeam.analysis.modal.eigen"]      # relative, same package
+    assert "symbeam.simulation.simulate" in graph["symbeam.control.optimize.verify"]    # three levels up
+    assert "symbeam.simulation.plotting" in graph["symbeam.analysis.modal.plots"]       # inside a function
+    assert "symbeam.analysis.cases" in graph["symbeam"]                                  # from .analysis import cases
+    assert "symbeam.bases" in graph["symbeam.model.hub_beam"]                            # a package's __init__
+
+
+def stage_of(module: str) -> str:
+    """The stage a module belongs to: the longest prefix of :data:`STAGES` it falls under."""
+    best = max(((prefix, stage) for stage, prefixes in STAGES.items() for prefix in prefixes
+                if module == prefix or module.startswith(prefix + ".")), key=lambda ps: len(ps[0]))
+    return best[1]
+
+
+def climbing(graph: dict[str, set[str]]) -> list[str]:
+    """The imports of ``graph`` from a stage to a later one, as ``"a (stage) -> b (stage)"``."""
+    order = list(STAGES)
+    return sorted(f"{a} ({stage_of(a)}) -> {b} ({stage_of(b)})" for a, targets in graph.items() for b in targets
+                  if order.index(stage_of(b)) > order.index(stage_of(a)))
+
+
+def test_the_stage_table_sees_every_module_and_a_climb():
+    assert stage_of("symbeam.assembly.dae") == "assembly" and stage_of("symbeam") == "api"
+    assert stage_of("symbeam.bases.nspim") == "bases" and stage_of("symbeam.limits") == "vocabulary"
+    assert climbing({"symbeam.model.energies": {"symbeam.simulation.result", "symbeam.bases"}}) == [
+        "symbeam.model.energies (model) -> symbeam.simulation.result (simulation)"]
+    stages = {stage_of(m) for m in _modules()}          # every module falls under a stage
+    assert stages == set(STAGES), stages ^ set(STAGES)
+
+
+def test_no_import_climbs_to_a_later_stage():
+    """Each stage imports only from the stages before it (and its own): data flows one way,
+    beam and basis -> model -> assembly -> codegen -> simulation -> analysis -> control -> cli."""
+    assert not (up := climbing(import_graph())), "imports that climb the stages:\n" + "\n".join(up)
+
+
+def test_every_stage_is_a_package_with_its_summary():
+    for stage, prefixes in STAGES.items():
+        for prefix in prefixes:
+            path = _modules()[prefix]
+            assert ast.get_docstring(ast.parse(path.read_text())), f"{path}: say what the stage holds"
 
 
 def test_the_package_has_no_import_cycle():
@@ -120,11 +174,12 @@ def test_the_package_has_no_import_cycle():
 
 def test_every_module_imports_alone():
     """Each module imported first, in a fresh interpreter (the package's modules dropped from
-    ``sys.modules`` before each; third-party libraries stay loaded, for speed)."""
+    ``sys.modules`` before each; third-party libraries stay loaded, for speed); a ``__main__``,
+    which runs the command line, aside."""
     script = (
         "import importlib, json, sys, traceback\n"
         "failed = {}\n"
-        f"for name in {sorted(_modules())!r}:\n"
+        f"for name in {sorted(m for m in _modules() if not m.endswith('.__main__'))!r}:\n"
         "    for m in [m for m in sys.modules if m == 'symbeam' or m.startswith('symbeam.')]:\n"
         "        del sys.modules[m]\n"
         "    try:\n"
@@ -153,3 +208,12 @@ def test_no_private_name_crosses_a_module():
                 offenders += [f"{name}: from {'.' * node.level}{node.module or ''} import {a.name}"
                               for a in node.names if a.name.startswith("_") and not a.name.startswith("__")]
     assert not offenders, "\n".join(offenders)
+
+
+def test_no_circle_even_among_the_imports_a_type_checker_sees():
+    """An import under ``if TYPE_CHECKING:`` still ties two modules together (the modal figures
+    read a protocol of the diagram, not the study's class that imports them)."""
+    graph = import_graph(type_checking=True)
+    cycle = find_cycle(graph)
+    assert cycle is None, "import cycle: " + " -> ".join(cycle)
+    assert not (up := climbing(graph)), "imports that climb the stages:\n" + "\n".join(up)

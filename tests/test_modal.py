@@ -2,7 +2,7 @@
 
 References used (none of them a shape basis):
 
-* the cantilever coefficients 3.5160, 22.0345, 61.6972 (``symbeam.exact``);
+* the cantilever coefficients 3.5160, 22.0345, 61.6972 (``symbeam.analysis.closed_form``);
 * the classical table of the first flapwise frequency of a rotating cantilever (delta = 0;
   Wright, Smith, Thresher & Wang 1982, also Hodges & Rutkowski 1981), reproduced by the
   Chebyshev collocation ``reference_frequencies``; its in-plane (chordwise) values follow as
@@ -20,11 +20,11 @@ import scipy.linalg
 
 from symbeam import Beam, PrescribedSpin, simulate
 from symbeam.cli import main as cli_main
-from symbeam.exact import cantilever_frequency_coefficients, cantilever_roots
-from symbeam.modal import (campbell, convergence_study, exact_axial_stretch, linearise, measured_frequency,
+from symbeam.analysis.closed_form import cantilever_frequency_coefficients, cantilever_roots
+from symbeam.analysis.modal import (campbell, convergence_study, exact_axial_stretch, linearise, measured_frequency,
                            modal_analysis, reference_frequencies, steady_state)
-from symbeam.static import natural_frequencies
-from symbeam.sweep import ModelSpec, model_for
+from symbeam.analysis.static import natural_frequencies
+from symbeam.analysis.sweep import ModelSpec, model_for
 
 C = cantilever_frequency_coefficients(3)          # 3.5160, 22.0345, 61.6972
 #: First flapwise omega_bar of the rotating cantilever, delta = 0, gamma = 0..10 (literature).

@@ -13,9 +13,9 @@ from symbeam.bases import NSPIM
 from symbeam.bases.projected import ProjectedBasis
 from symbeam.drive import SineTorque
 from symbeam.errors import SymbeamError
-from symbeam.optimize import (Collocation, InfeasibleSlewError, Slew, TorqueProfile, compare,
+from symbeam.control.optimize import (Collocation, InfeasibleSlewError, Slew, TorqueProfile, compare,
                               rigid_inertia, verify_torque)
-from symbeam.simulate import simulate
+from symbeam.simulation.simulate import simulate
 
 
 @pytest.fixture(scope="module")
@@ -239,7 +239,7 @@ def test_the_command_takes_the_fem_size_as_the_other_commands_do(capsys):
     """``symbeam optimize --basis fem --elements 4`` builds FEM 4 (``--nodes`` stays the size of
     any basis); ``--elements`` with another basis, or disagreeing with ``--nodes``, exits 2 naming it."""
     from symbeam.cli import build_parser, main
-    from symbeam.commands.optimize import _size
+    from symbeam.cli.commands.optimize import _size
     parse = lambda *a: build_parser().parse_args(["optimize", "--angle", "1", "--time", "2", *a])
     assert _size(parse("--basis", "fem", "--elements", "4")) == 4
     assert _size(parse("--basis", "fem", "--nodes", "6")) == 6
@@ -284,7 +284,7 @@ def test_an_unlike_pair_of_beams_is_slewed_with_less_vibration_than_the_sine_tor
     model, ends the slew at its angle, at rest, with a fraction of the sine torque's vibration
     energy (computed here from the simulated states)."""
     from symbeam import AppliedTorque, HermiteFEM
-    from symbeam.optimize import sine_tau0, vibration_energy
+    from symbeam.control.optimize import sine_tau0, vibration_energy
     beam = Beam.named("wu-haug")
     model = _rotor([beam.replace(tip_mass=0.5), beam.replace(length=5.0)], 2.0,
                    [NSPIM(7, beam.length), HermiteFEM(3, 5.0)])
@@ -320,7 +320,7 @@ def test_the_projector_of_several_beams_recovers_the_reduced_coordinates_of_each
     """Full coordinates built from reduced ones (each beam's fields are its reduced modes, which
     are combinations of its basis functions: U a, V b) project back onto them exactly."""
     from symbeam import HermiteFEM
-    from symbeam.optimize import Reduction
+    from symbeam.control.optimize import Reduction
     beam = Beam.named("wu-haug")
     model = _rotor([beam.replace(tip_mass=0.5), beam.replace(length=5.0)], 2.0,
                    [NSPIM(7, beam.length), HermiteFEM(3, 5.0)])
@@ -337,7 +337,7 @@ def test_the_projector_of_several_beams_recovers_the_reduced_coordinates_of_each
 def test_the_transverse_terminal_conditions_of_several_beams_hold_every_beams_bending_only():
     """``terminal("transverse")``: every beam's transverse coordinates and rates at rest at T_f,
     none of the axial ones (the beams' coordinates are interleaved: theta, A_1, B_1, A_2, B_2)."""
-    from symbeam.optimize.transcription import Transcription
+    from symbeam.control.optimize.transcription import Transcription
     beam = Beam.named("wu-haug")
     model = _rotor([beam, beam.replace(length=5.0)], 2.0, [NSPIM(5, 8.0), NSPIM(5, 5.0)])
     p = Slew(model, 1.0, 5.0).control("linear", 12).terminal("transverse").reduce(2, 1)

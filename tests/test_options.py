@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from symbeam import Beam, HubBeamModel, SineTorque, simulate
-from symbeam.linear import linearize
+from symbeam.analysis.linear import linearize
 
 WU_HAUG = Beam.named("wu-haug")
 
@@ -97,7 +97,7 @@ def test_slews_rest_torque_and_hessian_options_reach_the_qp_optimum_solved_here(
     the least effort, linear profile on 8 intervals: with rest_torque the torque starts and
     ends at 0, without it the analytic 6 J dtheta / T^2 (1 - 2 t / T); each against the QP over
     the hats solved in the test, under either Hessian of the collocation."""
-    from symbeam.optimize import Collocation, Slew, rigid_inertia
+    from symbeam.control.optimize import Collocation, Slew, rigid_inertia
     model = HubBeamModel.build("nspim", 3, WU_HAUG.replace(E=WU_HAUG.E * 1e6), "first-order")
     J, N = rigid_inertia(model), 8
     sol = (Slew(model, 1.0, 2.0).control("linear", N).minimize("effort", smoothing=0.0)
@@ -120,7 +120,7 @@ def test_the_mixed_objectives_weight_trades_effort_for_vibration_as_an_optimum_m
     inequalities of w1 < w2); as w grows the effort tends to that of the slew forced to rest
     at T_f, which bounds it from above. A small slew (0.05 rad in 2 s), where the NLP is nearly
     the convex problem of the linear plant, so IPOPT's optimum is the global one."""
-    from symbeam.optimize import Collocation, Slew
+    from symbeam.control.optimize import Collocation, Slew
     model = HubBeamModel.build("nspim", 4, coupling="first-order")
 
     def solve(weight, rest):
@@ -144,7 +144,7 @@ def test_slews_terminal_deformation_options_fix_what_they_say_and_cost_in_that_o
     effort: "all" fixes every coordinate and rate at T_f, "transverse" (and True, the same) the
     bending ones only, leaving the axial mode moving, False none. Each drops constraints of the
     one before, so its optimal effort can only be lower, strictly here."""
-    from symbeam.optimize import Collocation, Slew
+    from symbeam.control.optimize import Collocation, Slew
     model = HubBeamModel.build("fem", 3, coupling="exact")
     sols = {}
     for rest in ("all", "transverse", True, False):
@@ -208,7 +208,7 @@ def test_robust_measure_worst_and_sum_minimise_what_they_name():
     optimality requires; the largest simulated energy is the optimiser's reported one; and the
     worst-case optimum balances its two largest copies (a minimax optimum where the largest
     is not alone)."""
-    from symbeam.optimize import Collocation, Slew, verify_torque
+    from symbeam.control.optimize import Collocation, Slew, verify_torque
     model = HubBeamModel.build("nspim", 4, coupling="first-order")
     energies = {}
     for measure in ("worst", "sum"):

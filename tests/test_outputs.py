@@ -173,7 +173,7 @@ def test_the_static_command_reference_and_deflection_on_a_non_unit_beam(bc, exac
 
 
 def test_the_in_plane_reference_is_the_flapwise_one_less_the_spin():
-    from symbeam.modal.reference import reference_frequencies
+    from symbeam.analysis.modal.reference import reference_frequencies
     for gamma in (0.0, 2.0, 6.0):
         flap = reference_frequencies(gamma, inplane=False)
         chord = reference_frequencies(gamma, inplane=True)
@@ -185,8 +185,8 @@ def test_the_campbell_options_are_honoured():
     """Without the gyroscopic coupling the frequencies are those of the symmetric problem
     ``K phi = omega^2 M phi`` about the steady state; with it they differ where the spin is
     not zero. The first axial frequency at rest is the bar's, ``pi/2 sqrt(E/rho) / L``."""
-    from symbeam.modal import campbell
-    from symbeam.sweep import ModelSpec
+    from symbeam.analysis.modal import campbell
+    from symbeam.analysis.sweep import ModelSpec
     spec = ModelSpec("fem", 12, Beam.named("wu-haug"))
     with_g = campbell(spec, [0.0, 5.0], 3)
     without = campbell(spec, [0.0, 5.0], 3, gyroscopic=False)
@@ -214,7 +214,7 @@ def test_the_vibration_energy_is_the_free_vibrations_conserved_energy():
     strain energy less that of the rigid rotation with the same momentum, computed here from the
     result's channels and the mass matrix."""
     from symbeam.drive import SineTorque
-    from symbeam.optimize import sine_tau0, vibration_energy
+    from symbeam.control.optimize import sine_tau0, vibration_energy
     model = HubBeamModel.build("fem", 3, Beam.named("wu-haug"))
     E = vibration_energy(model)
     z = np.zeros(model.n)
@@ -250,7 +250,7 @@ def test_the_vibration_energy_is_the_free_vibrations_conserved_energy():
 def test_the_amplitude_table_is_the_half_range_of_each_run_and_its_error_against_the_reference(files):
     """Tables 4-5: each row's amplitude is the half range of its run's raw samples in the window,
     its error relative to the reference's amplitude, its time relative to the timing base."""
-    from symbeam.compare import MethodRun, amplitude_table
+    from symbeam.analysis.compare import MethodRun, amplitude_table
     res = files["res"]
     other = simulate(HubBeamModel.build("fem", 2, Beam.named("wu-haug")), SpinUp(omega0=OMEGA0, ts=TS), t_end=T_END,
                      dt=DT, progress=False)
@@ -275,8 +275,8 @@ def test_a_verification_reports_its_simulation_after_the_manoeuvre():
     manoeuvre's own deflection is larger), the final angle and rate those at ``T_f``: for the
     sine torque of a rigid slew by 1 rad, about 1 rad, with no angular momentum left."""
     from symbeam.drive import SineTorque
-    from symbeam.optimize import sine_tau0, vibration_energy
-    from symbeam.optimize.verify import verify_torque
+    from symbeam.control.optimize import sine_tau0, vibration_energy
+    from symbeam.control.optimize.verify import verify_torque
     model = HubBeamModel.build("fem", 3, Beam.named("wu-haug"))
     T_f, after = 2.0, 1.0
     v = verify_torque(model, SineTorque(tau0=sine_tau0(model, 1.0, T_f), tt=T_f), T_f, after=after, dt=0.01)

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from symbeam import Beam, HubBeamModel, SineTorque, SpinUp, simulate
-from symbeam.dae import system
+from symbeam.assembly.dae import system
 
 WU_HAUG = Beam.named("wu-haug")
 #: other values of every parameter (the length stays: it is structural)
@@ -91,7 +91,7 @@ def test_any_beam_from_the_command_line():
     """--beam names the beam, each option overrides one of its parameters."""
     import argparse
 
-    from symbeam.commands._common import add_simulation_arguments, beam_from
+    from symbeam.cli.commands._common import add_simulation_arguments, beam_from
     p = argparse.ArgumentParser()
     add_simulation_arguments(p)
     kane = Beam.named("kane")
@@ -147,7 +147,7 @@ def test_a_sweep_of_the_tip_mass_shares_one_derivation(tmp_path):
     import json
 
     from symbeam.cli import main
-    from symbeam.sweep import cache_stats, clear_model_cache
+    from symbeam.analysis.sweep import cache_stats, clear_model_cache
     clear_model_cache()
     out = tmp_path / "tip.json"
     assert main(["sweep", "spinup", "--basis", "nspim", "--nodes", "5", "--tip-mass", "0:2:1", "--t-end", "4",

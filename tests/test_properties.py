@@ -16,7 +16,7 @@ from symbeam.bases import NSPIM, HermiteFEM
 from symbeam.cli import main as cli_main
 from symbeam.drive import SineTorque, SpinUp
 from symbeam.errors import SymbeamError
-from symbeam.static import Load, solve_static
+from symbeam.analysis.static import Load, solve_static
 
 # Under CI (CI=true) the examples are derandomised, so that a landing never depends on the draw;
 # by hand they are random (explore further with --hypothesis-seed=N).

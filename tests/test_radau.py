@@ -1,4 +1,4 @@
-"""The Radau IIA integrator in C (symbeam.radau, symbeam/c/symbeam_radau.c)."""
+"""The Radau IIA integrator in C (symbeam.simulation.radau, symbeam/c/symbeam_radau.c)."""
 
 from __future__ import annotations
 
@@ -12,9 +12,9 @@ import numpy as np
 import pytest
 
 from symbeam import HubBeamModel, SineTorque, SpinUp, cases, simulate
-from symbeam.codegen import find_compiler
+from symbeam.codegen.generate import find_compiler
 from symbeam.errors import Interrupted, SimulationError
-from symbeam.radau import Points, Radau, integrator_library
+from symbeam.simulation.radau import Points, Radau, integrator_library
 
 needs_cc = pytest.mark.skipif(find_compiler() is None, reason="no C compiler: the radau solver is C")
 pytestmark = needs_cc
@@ -160,7 +160,7 @@ def test_bad_options_are_named():
 
 
 def test_without_a_compiler_runs_idas_with_a_warning(monkeypatch):
-    monkeypatch.setattr("symbeam.codegen.find_compiler", lambda: None)
+    monkeypatch.setattr("symbeam.codegen.generate.find_compiler", lambda: None)
     model = HubBeamModel.build("nspim", 4)
     with pytest.warns(RuntimeWarning, match="radau solver needs a C compiler"):
         res = simulate(model, SpinUp(), t_end=0.2, dt=0.05, solver="radau", progress=False)
@@ -171,8 +171,8 @@ def test_points_evaluates_a_generated_function_at_every_point(tmp_path, monkeypa
     """The readout's loop in C (sb_eval_points): a generated function with a dense and a sparse
     output at 7 points in blocks of 3, one input given a row a point and one shared, against the
     closed form; sizes that fit neither are refused."""
-    import symbeam.radau
-    monkeypatch.setattr(symbeam.radau, "POINTS_BLOCK", 3)
+    import symbeam.simulation.radau
+    monkeypatch.setattr(symbeam.simulation.radau, "POINTS_BLOCK", 3)
     t, x, p = ca.SX.sym("t"), ca.SX.sym("x", 3), ca.SX.sym("p", 2)
     sparse = ca.SX(4, 1)
     sparse[1], sparse[3] = x[0] * x[2], p[1] - t
@@ -203,9 +203,9 @@ def test_compiled_readout_matches_the_virtual_machines_on_the_runs_states():
     """The readout a compiled run uses (the loop in C over the library's readout) against the
     CasADi virtual machine's readout of the model's own DAE, every channel, at the run's states
     with consistent algebraic variables."""
-    from symbeam.dae import system
-    from symbeam.evaluation import evaluate_columns
-    from symbeam.start import initial_algebraic
+    from symbeam.assembly.dae import system
+    from symbeam.simulation.evaluation import evaluate_columns
+    from symbeam.simulation.start import initial_algebraic
 
     case = cases.get("spinup-slow")
     model = HubBeamModel.build("fem", 3, beam=case.beam, coupling="exact")

@@ -19,7 +19,7 @@ from symbeam.bases import HermiteFEM
 from symbeam.cli import main as cli_main
 from symbeam.drive import AppliedTorque, PrescribedSpin, SineTorque, SpinUp
 from symbeam.errors import Interrupted, SimulationError
-from symbeam.sweep import ModelSpec, process_pool, sweep
+from symbeam.analysis.sweep import ModelSpec, process_pool, sweep
 
 ROOT = Path(__file__).resolve().parents[1]
 BEAM = Beam.named("wu-haug")
@@ -86,7 +86,7 @@ def _interrupt_after(seconds):
 def test_ctrl_c_during_a_compilation_leaves_no_compiler_running(tmp_path):
     """The compiler's children (cc1, as) go with it: a "compiler" that starts a long child and
     waits for it, interrupted after 0.5 s, leaves no child behind."""
-    from symbeam.compiler import compile_library
+    from symbeam.codegen.compiler import compile_library
 
     fake = tmp_path / "cc"
     fake.write_text(f"#!/bin/sh\nsleep 30 &\necho $! > {tmp_path}/child.pid\nwait\n")
@@ -188,7 +188,7 @@ def test_a_crashed_worker_loses_only_its_points():
 
 
 def test_a_campbell_diagram_keeps_the_good_spin_rates():
-    from symbeam.modal import campbell
+    from symbeam.analysis.modal import campbell
     d = campbell(ModelSpec("fem", 4), [0.0, 1e308, 2.0], 2)
     assert np.all(np.isfinite(d.omega_bar[[0, 2]])) and np.all(np.isnan(d.omega_bar[1]))
     assert d.errors[1] is not None and d.to_dict()["errors"][1]
@@ -220,7 +220,7 @@ def test_the_newton_matrix_factorises_without_fill_at_any_step_size(basis, size,
     import casadi as ca
     import scipy.sparse as sps
     from scipy.sparse.linalg import splu
-    from symbeam.dae import system
+    from symbeam.assembly.dae import system
     model = HubBeamModel.build(basis, size, Beam.named("wu-haug"), "exact")
     drive = SineTorque(10.0, 10.0) if torque else SpinUp(4.0, 15.0)
     s = system(model, drive)
@@ -242,7 +242,7 @@ def test_the_start_mass_matrix_is_the_hessian_of_the_kinetic_energy(basis, size,
     """The mass matrix of the consistent start, from a few products ``M v`` (a colouring of a
     banded pattern; one a column, in blocks of 256, when dense: 279 DOFs of the full model),
     equals ``d(dT/dq')/dq'`` formed by AD, at a deformed, moving state of a non-unit beam."""
-    from symbeam.start import mass_matrix_at
+    from symbeam.simulation.start import mass_matrix_at
     model = HubBeamModel.build(basis, size, Beam.named("wu-haug").replace(E=5e10, rho=2000.0, hub_radius=0.3), coupling)
     eom, rng = model.equations, np.random.default_rng(8)
     q, qd = rng.normal(0, 1e-2, model.n), rng.normal(0, 1e-1, model.n)
@@ -325,7 +325,7 @@ def _cached_run(nodes, cache):
 
 def test_a_damaged_or_foreign_library_is_rebuilt_and_an_unusable_cache_falls_back(tmp_path):
     """Each run in a fresh process, as a user's next run would load the cache."""
-    from symbeam import codegen
+    from symbeam.codegen import generate as codegen
     if codegen.find_compiler() is None:
         pytest.skip("no C compiler")
     ref = simulate(HubBeamModel.build("nspim", 3), SpinUp(), t_end=0.5)["tip_uy"]

@@ -12,8 +12,8 @@ import pytest
 
 from symbeam import AppliedTorque, Beam, HubBeamModel, SineTorque, SpinUp, simulate
 from symbeam.bases import make_basis
-from symbeam.modal import modal_analysis
-from symbeam.structure import Mount, Structure
+from symbeam.analysis.modal import modal_analysis
+from symbeam.model.structure import Mount, Structure
 
 WU_HAUG = Beam.named("wu-haug")
 TIGHT = dict(rtol=1e-10, atol=1e-12, progress=False)
@@ -123,8 +123,8 @@ def test_two_sagged_beams_stay_at_rest_on_a_held_hub():
                                                                       make_basis("nspim", 5, 8.0), "full", 2.5))
     model = HubBeamModel.of(Structure(mounts))
     q0, _ = static_equilibrium(model)
-    from symbeam.dae import system
-    from symbeam.start import initial_algebraic
+    from symbeam.assembly.dae import system
+    from symbeam.simulation.start import initial_algebraic
     hold = PrescribedSpin(0.0)
     s = system(model, hold)
     P = s.parameters(model, hold)
@@ -166,7 +166,7 @@ def test_the_linearisation_of_several_beams_reads_the_first_beams_tip_and_root_c
     """The outputs of linearize (the input shapers' design model): the first beam's tip and root
     curvature rows are those of that beam alone, nothing on the second beam's coordinates."""
     from symbeam import HermiteFEM, NSPIM
-    from symbeam.linear import linearize
+    from symbeam.analysis.linear import linearize
     beam = Beam.named("wu-haug")
     single = HubBeamModel.build("nspim", 5, beam)
     both = HubBeamModel.of(Structure((Mount(beam, NSPIM(5, beam.length)),

@@ -11,7 +11,7 @@ import scipy.linalg
 import scipy.sparse
 
 from symbeam import AppliedTorque, HubBeamModel, PrescribedSpin, SimulationError, SpinUp, cases, simulate
-from symbeam.simulate import SOLVERS
+from symbeam.simulation.simulate import SOLVERS
 
 FREE = PrescribedSpin(0.0)                     # the hub held still: the beam vibrates freely
 
@@ -129,7 +129,7 @@ def test_a_run_starting_under_load_starts_from_consistent_derivatives():
 def test_progress_is_drawn_while_the_integrator_runs(monkeypatch, capsys):
     """One integrator call, its progress read from the outputs it has written so far: lines
     before the end, and the same result as without progress."""
-    monkeypatch.setattr("symbeam.integrate.PROGRESS_PERIOD", 0.002)
+    monkeypatch.setattr("symbeam.simulation.integrate.PROGRESS_PERIOD", 0.002)
     model = HubBeamModel.build("fem", 4, coupling="exact")
     quiet = simulate(model, SpinUp(4.0, 15.0), t_end=6.0, dt=0.01, progress=False)
     shown = simulate(model, SpinUp(4.0, 15.0), t_end=6.0, dt=0.01, progress=True)
@@ -142,8 +142,8 @@ def test_the_mass_check_of_a_large_model_finds_its_extreme_eigenvalues_and_refus
     """Above 200 coordinates the start's mass matrix is checked by its factors and Lanczos
     (NS-PIM 120: 238 coordinates): the extreme eigenvalues are the dense spectrum's to 1e-3;
     shifted by its smallest eigenvalue (singular) or twice that (indefinite) it is refused."""
-    from symbeam.checks import DENSE_SPECTRUM, MassFactors, _extreme_eigenvalues, check_mass
-    from symbeam.start import mass_matrix_at
+    from symbeam.simulation.checks import DENSE_SPECTRUM, MassFactors, _extreme_eigenvalues, check_mass
+    from symbeam.simulation.start import mass_matrix_at
     model = HubBeamModel.build("nspim", 120, coupling="exact")
     zero = np.zeros(model.n)
     M = mass_matrix_at(model.equations, zero, zero, model.parameter_values, {})[1:, 1:]
@@ -181,10 +181,10 @@ def test_the_command_line_integrates_as_the_library_does(tmp_path):
 
 
 def test_evaluate_lays_out_sparse_outputs_as_casadi_does():
-    """The output layouts read once (:func:`symbeam.evaluation.evaluate`): a sparse, non-square
+    """The output layouts read once (:func:`symbeam.simulation.evaluation.evaluate`): a sparse, non-square
     output comes back as the transpose of CasADi's own dense result, an output with no entries
     as zeros, and a second call of the same Function (its layout reused) likewise."""
-    from symbeam.evaluation import evaluate
+    from symbeam.simulation.evaluation import evaluate
 
     x = ca.SX.sym("x", 3)
     A = ca.SX(2, 3)

@@ -10,8 +10,8 @@ import pytest
 
 from symbeam import AssumedModes, HermiteFEM, NSPIM, ShapeBasis
 from symbeam.cli import main as cli_main
-from symbeam.exact import exact_deflection, exact_polynomial
-from symbeam.static import Load, solve_static
+from symbeam.analysis.closed_form import exact_deflection, exact_polynomial
+from symbeam.analysis.static import Load, solve_static
 
 UNIFORM_BCS = ["cantilever", "simply-simply", "clamped-simply"]
 X = np.linspace(0.0, 1.0, 2001)
@@ -235,7 +235,7 @@ def test_bad_static_input_names_the_argument():
     basis = NSPIM(5, length=1.0)
     with pytest.raises(ValueError, match=r"EI=0.0 is not allowed: a finite number > 0"):
         solve_static(basis, EI=0.0)
-    with pytest.raises(ValueError, match=r"load=1.0 is not allowed: a symbeam.static.Load"):
+    with pytest.raises(ValueError, match=r"load=1.0 is not allowed: a symbeam.analysis.static.Load"):
         solve_static(basis, 1.0, 1.0)
     with pytest.raises(ValueError, match=r"x0=.*1.5.* is not allowed: points in \[0, L\]"):
         solve_static(basis, 1.0, Load(point=(1.5, 1.0)))

@@ -14,10 +14,10 @@ import pytest
 from symbeam import Beam, HubBeamModel, SineTorque, simulate
 from symbeam.bases import make_basis
 from symbeam.cli import build_parser, main
-from symbeam.commands._common import TERM_OPTIONS, beam_from
-from symbeam.equilibrium import static_equilibrium
-from symbeam.result import SimulationResult
-from symbeam.structure import Mount, Structure
+from symbeam.cli.commands._common import TERM_OPTIONS, beam_from
+from symbeam.analysis.equilibrium import static_equilibrium
+from symbeam.simulation.result import SimulationResult
+from symbeam.model.structure import Mount, Structure
 
 TERMS = ["--tip-mass", "2", "--tip-inertia", "0.3", "--tip-offset", "0.1", "--axial-damping", "100",
          "--bending-damping", "4", "--gravity", "9.81", "--gravity-angle", "0.2"]
@@ -148,7 +148,7 @@ def test_optimize_takes_a_structure_file(tmp_path, capsys):
     model = HubBeamModel.of(Structure(tuple(
         Mount(Beam.named("wu-haug").replace(hub_radius=0.5, hub_inertia=5.0, **kw), make_basis(b, n, 8.0), angle=a)
         for kw, b, n, a in (({"tip_mass": 0.5}, "fem", 3, 0.0), ({}, "nspim", 6, np.pi)))))
-    from symbeam.optimize import TorqueProfile, verify_torque
+    from symbeam.control.optimize import TorqueProfile, verify_torque
     torque = TorqueProfile(d["control"]["profile"], d["T_f"], np.array(d["control"]["values"]))
     v = verify_torque(model, torque.drive(), d["T_f"], 1.0)
     np.testing.assert_allclose(d["t"], v.simulation.t)

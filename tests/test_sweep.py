@@ -7,8 +7,8 @@ import numpy as np
 import pytest
 
 from symbeam.beam import Beam
-from symbeam.modal import campbell, convergence_study
-from symbeam.sweep import ModelSpec, cache_stats, grid, model_for, process_pool, sweep
+from symbeam.analysis.modal import campbell, convergence_study
+from symbeam.analysis.sweep import ModelSpec, cache_stats, grid, model_for, process_pool, sweep
 
 GAMMA = [0.0, 2.5, 5.0, 7.5, 10.0]
 SPEC = ModelSpec("fem", 6)
@@ -105,7 +105,7 @@ def test_a_sweep_over_E_derives_and_compiles_once(tmp_path, monkeypatch):
     """Five values of E: one derivation, one compiled library, and the trajectories of models
     with each E baked into their expressions (1e-10 m)."""
     from symbeam import HubBeamModel, SpinUp, simulate
-    from symbeam.codegen import find_compiler
+    from symbeam.codegen.generate import find_compiler
     monkeypatch.setenv("SYMBEAM_CACHE", str(tmp_path))
     spec, values = ModelSpec("nspim", 7, coupling="full"), [30e9, 45e9, 60e9, 68.952e9, 80e9]   # 7: compiled nowhere else
     before = cache_stats()["builds"]

@@ -12,7 +12,7 @@ import pytest
 from scipy.optimize import brentq
 
 from symbeam import Beam, HubBeamModel, SineTorque, SpinUp, simulate
-from symbeam.modal import modal_analysis, steady_state
+from symbeam.analysis.modal import modal_analysis, steady_state
 
 WU_HAUG = Beam.named("wu-haug")
 COUPLINGS = ("exact", "full", "first-order", "zero")

@@ -24,7 +24,7 @@ from pathlib import Path
 # --- API reference ----------------------------------------------------------------------------
 #: Modules left out of the reference: the CLI's subcommands are documented from their parsers
 #: (``cli.rst``).
-SKIP_MODULES = ("symbeam.commands",)
+SKIP_MODULES = ("symbeam.cli.commands",)
 
 
 def _public_modules(package: str = "symbeam") -> list[str]:
@@ -86,14 +86,7 @@ def write_api_pages(out: Path, package: str = "symbeam") -> list[str]:
         members, elsewhere = _members(module, claimed)
         title = f"``{modname}``"
         lines = [title, "=" * len(title), ""]
-        # a module whose name a top-level function shadows (symbeam.simulate) is not indexed
-        # as a module, so that the function keeps the name
-        shadowed = getattr(importlib.import_module(package), modname.rsplit(".", 1)[-1], module) is not module \
-            and modname.count(".") == 1
-        lines += [f".. automodule:: {modname}", "   :no-members:"]
-        if shadowed:
-            lines += ["   :no-index:", "", f".. py:currentmodule:: {modname}"]
-        lines.append("")
+        lines += [f".. automodule:: {modname}", "   :no-members:", ""]
         if elsewhere:
             lines += ["Also exported here (documented where they are first exported): "
                       + ", ".join(f":obj:`~{full}`" for full in elsewhere) + ".", ""]

@@ -7,6 +7,7 @@ A user basis subclasses :class:`ShapeBasis` and is passed around as an instance;
 from __future__ import annotations
 
 from ..errors import bad_value
+from ..limits import check_amm_modes
 from .amm import AssumedModes
 from .base import ShapeBasis
 from .fem import HermiteFEM
@@ -89,3 +90,11 @@ def size_from_dofs(name: str, dofs: int) -> int:
 
 __all__ = ["ShapeBasis", "NSPIM", "HermiteFEM", "AssumedModes", "BASES", "register_basis",
            "make_basis", "size_from_dofs"]
+
+
+def model_basis(name: str, size, length: float, bc="cantilever"):
+    """``make_basis(name, size, length, bc)`` for a model, its size checked first (an assumed-modes
+    basis past :data:`~symbeam.limits.MAX_AMM_MODES`)."""
+    if name == "amm":
+        check_amm_modes(size)
+    return make_basis(name, size, length, bc)

@@ -38,7 +38,7 @@ class ProjectedBasis(ShapeBasis):
     constants). The breakpoints and the polynomial degree are the parent's, so the
     quadratures of the energies stay exact, and the bending stiffness is
     ``V^T K_parent V``, so a parent with its own bending energy (NS-PIM's smoothed
-    curvature) keeps it. A :class:`~symbeam.model.HubBeamModel` on this basis is the
+    curvature) keeps it. A :class:`~symbeam.model.hub_beam.HubBeamModel` on this basis is the
     Rayleigh-Ritz reduction of the parent's model: the generic Lagrange derivation gives
     its (nonlinear, foreshortening-coupled) equations; nothing is derived by hand.
 

@@ -3,7 +3,7 @@
 :class:`StrainCells` says how: cell ``j`` sees a few rows of some sparse matrices applied to the
 axial and transverse coordinates (slopes and curvatures at its points, say), and a function
 gives its strains from them and from its data (whence its strain energy and, with damping, its
-dissipation). :mod:`symbeam.compact` evaluates that
+dissipation). :mod:`symbeam.assembly.compact` evaluates that
 function, written once, in every cell; a basis states its own with
 :meth:`ShapeBasis.strain_cells <symbeam.bases.base.ShapeBasis.strain_cells>`.
 """

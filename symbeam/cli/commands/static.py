@@ -1,0 +1,107 @@
+"""``symbeam static``: deflection of a non-rotating beam, compared with the exact solution.
+
+Examples::
+
+    symbeam static --bc cantilever --load uniform --basis nspim --dofs 22 --json out/v.json
+    symbeam static --model exact --load tip-moment --moment 3.14159 --basis fem --dofs 42
+    symbeam static --model exact --load tip-force --force 5 --basis nspim --dofs 81 --steps 40
+
+``--model exact`` solves the geometrically exact beam (large deflection) by Newton's method
+under ``--steps`` load increments; its references are the circular arc (tip moment) and the
+elastica (tip force) of an inextensible cantilever.
+"""
+
+from __future__ import annotations
+
+import argparse
+import warnings
+from pathlib import Path
+
+import numpy as np
+
+from ...bases import BASES, make_basis, size_from_dofs
+from ...bc import parse_bc
+from ...analysis.closed_form import circular_arc, elastica, exact_deflection
+from ...analysis.static import LOAD_KINDS, STATIC_MODELS, Load, StaticSolution, solve_static
+from ._common import output_paths, write_json
+
+#: End conditions offered on the command line (those with an exact reference).
+BCS = ("cantilever", "simply-simply", "clamped-simply")
+
+
+def add_parser(subparsers) -> argparse.ArgumentParser:
+    """Register ``static`` on the CLI's subparsers."""
+    p = subparsers.add_parser(
+        "static", help="static deflection (linear or geometrically exact) under a uniform load, an end moment or an end force",
+        description="Static deflection of a non-rotating Euler-Bernoulli beam with one basis, "
+                    "tabulated against the exact solution (unit beam L = EI = q = Me = 1 by default).")
+    p.add_argument("--bc", choices=BCS, default="cantilever", help="end conditions (x=0 - x=L)")
+    p.add_argument("--model", choices=STATIC_MODELS, default="linear",
+                   help="linear beam theory (default) or the geometrically exact beam (large deflection)")
+    p.add_argument("--load", choices=LOAD_KINDS, default="uniform",
+                   help="uniform load q, moment Me at x = L, or transverse force P at x = L")
+    p.add_argument("--basis", choices=sorted(BASES), default="nspim")
+    p.add_argument("--dofs", type=int, default=22,
+                   help="DOFs before boundary conditions, as in the paper: NS-PIM nodes, "
+                        "2 x FEM nodes (22 -> 10 elements), AMM modes (default 22)")
+    p.add_argument("--q", type=float, default=1.0, help="uniform load (N/m) for --load uniform")
+    p.add_argument("--moment", type=float, default=1.0, help="end moment Me (N m) for --load tip-moment")
+    p.add_argument("--force", type=float, default=1.0, help="end force P (N) for --load tip-force")
+    p.add_argument("--EA", type=float, default=None,
+                   help="axial stiffness (N) of the exact model (default 1e6 EI/L^2: stretching negligible)")
+    p.add_argument("--steps", type=int, default=20, help="load increments of the exact model (default 20)")
+    p.add_argument("--EI", type=float, default=1.0, help="bending stiffness (N m^2)")
+    p.add_argument("--length", type=float, default=1.0, help="beam length L (m)")
+    p.add_argument("--json", type=Path, metavar="PATH", help="also write x, v, v_exact as JSON")
+    p.set_defaults(func=run)
+    return p
+
+
+def solve(args: argparse.Namespace) -> tuple[StaticSolution, np.ndarray | None, np.ndarray | None]:
+    """The solution the arguments ask for and the exact ``(u, v)`` at its sample points (or None)."""
+    basis = make_basis(args.basis, size_from_dofs(args.basis, args.dofs), args.length, args.bc)
+    magnitude = {"uniform": args.q, "tip-moment": args.moment, "tip-force": args.force}[args.load]
+    sol = solve_static(basis, args.EI, Load.named(args.load, magnitude), model=args.model, EA=args.EA,
+                       steps=args.steps)
+    if args.model == "linear":
+        v = exact_deflection(args.bc, args.load, sol.x, q=args.q, EI=args.EI, L=args.length,
+                             Me=args.moment, P=args.force)
+        return sol, (None if v is None else np.zeros_like(v)), v
+    if parse_bc(args.bc) != parse_bc("cantilever") or args.load == "uniform":
+        return sol, None, None                    # no closed form of the exact model
+    if args.load == "tip-moment":
+        return sol, *circular_arc(sol.x, args.moment, args.EI)
+    if args.force == 0:
+        return sol, np.zeros_like(sol.x), np.zeros_like(sol.x)
+    try:
+        u, v = elastica(sol.x, abs(args.force), args.EI, args.length)      # a negative force mirrors it
+    except ValueError as err:                 # beyond the reference's range: the solution alone
+        warnings.warn(f"symbeam: no exact reference: {err}", stacklevel=2)
+        return sol, None, None
+    return sol, u, np.sign(args.force) * v
+
+
+def run(args: argparse.Namespace) -> int:
+    outputs = output_paths(args, {"json": ()})
+    sol, u_exact, v_exact = solve(args)
+    print(f"# {sol.basis.describe()}; load {args.load}; model {args.model}")
+    exact = args.model == "exact"
+    head = (f"{'u':>14} " if exact else "") + f"{'v':>14}"
+    if v_exact is not None:
+        head += (f" {'u_exact':>14}" if exact else "") + f" {'v_exact':>14} {'error':>11}"
+    print(f"{'x':>10} {head}")
+    for i, x in enumerate(sol.x):
+        row = (f"{sol.u[i]:14.6e} " if exact else "") + f"{sol.v[i]:14.6e}"
+        if v_exact is not None:
+            err = np.hypot(sol.u[i] - u_exact[i], sol.v[i] - v_exact[i])
+            row += (f" {u_exact[i]:14.6e}" if exact else "") + f" {v_exact[i]:14.6e} {err:11.2e}"
+        print(f"{x:10.5f} {row}")
+    if outputs:
+        listed = lambda a: None if a is None else a.tolist()
+        write_json(outputs["json"], {
+            "x": sol.x.tolist(), "u": sol.u.tolist(), "v": sol.v.tolist(),
+            "u_exact": listed(u_exact), "v_exact": listed(v_exact), "model": args.model,
+            "basis": args.basis, "dofs": args.dofs, "bc": args.bc, "load": args.load,
+        }, indent=1)
+        print(f"# wrote {args.json}")
+    return 0

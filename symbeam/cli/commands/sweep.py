@@ -1,0 +1,204 @@
+"""``symbeam sweep``: a spin-up or torque case over a grid of parameters, one derivation and
+(``--compiled``) one library for all of them.
+
+    symbeam sweep spinup --basis nspim --nodes 21 --omega0 2:20:2 --E 20e9,50e9,68.952e9 --json out.json
+
+Each axis is a comma list (``20e9,50e9``) or a range ``start:stop:step`` (``stop`` included);
+the points are their Cartesian product (the beam's own axes include its tip body, damping and
+gravity: ``--tip-mass 0:4:1``, ``--bending-damping``, ``--gravity 9.81``). One row a point: its parameters, the peak tip
+deflection, the residual amplitude over the case's window (after the manoeuvre), the final hub
+angle, ``ok`` or ``failed`` with the error, and the wall time. A failing point is recorded and
+the sweep goes on; an existing ``--json`` file is resumed (its ``ok`` points are skipped).
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import json
+import sys
+from pathlib import Path
+
+import numpy as np
+
+from ...bases import BASES
+from ...beam import NAMED_BEAMS, TERMS, Beam
+from ...model.energies import COUPLINGS, DEFAULT_COUPLING
+from ...errors import bad_value
+from ...analysis.sweep import ModelSpec, model_for, process_pool, sweep
+from ._common import basis_size, output_paths, plot_suffixes
+
+#: The axes of each kind of sweep: command-line option -> (parameter, what it moves).
+AXES = {"spinup": {"omega0": "omega0", "ts": "ts"}, "torque": {"tau0": "tau0", "tt": "tt"}}
+BEAM_AXES = {"E": "E", "rho": "rho", "S": "S", "I": "I", "jh": "hub_inertia", "hub_radius": "hub_radius",
+             "tip_mass": "tip_mass", "tip_inertia": "tip_inertia", "tip_offset": "tip_offset",
+             "axial_damping": "axial_damping", "bending_damping": "bending_damping", "gravity": "gravity",
+             "gravity_angle": "gravity_angle"}
+DEFAULTS = {"spinup": {"omega0": 4.0, "ts": 15.0}, "torque": {"tau0": 10.0, "tt": 10.0}}
+
+
+def axis_values(name: str, text: str) -> list[float]:
+    """``a,b,c`` or ``start:stop:step`` (stop included) as a list of numbers."""
+    try:
+        if ":" in text:
+            start, stop, step = (float(v) for v in text.split(":"))
+            if step <= 0 or stop < start:
+                raise ValueError
+            return list(np.round(np.arange(start, stop + 0.5 * step, step), 12))
+        return [float(v) for v in text.split(",") if v.strip()]
+    except ValueError:
+        raise bad_value(f"--{name.replace('_', '-')}", text,
+                        "a comma list of numbers or start:stop:step with step > 0") from None
+
+
+def point(spec: ModelSpec, kind: str, t_end: float, dt: float, compiled: bool, **params) -> dict:
+    """One point: the case's figures (module level: it is sent to the workers)."""
+    from ...drive import SineTorque, SpinUp
+    from ...simulation.simulate import simulate
+    beam = spec.beam.replace(**{BEAM_AXES[k]: v for k, v in params.items() if k in BEAM_AXES})
+    model = model_for(ModelSpec(spec.basis, spec.size, beam, spec.coupling, spec.terms))
+    drive_params = {**DEFAULTS[kind], **{k: v for k, v in params.items() if k in AXES[kind]}}
+    drive = SpinUp(**drive_params) if kind == "spinup" else SineTorque(**drive_params)
+    res = simulate(model, drive, t_end=t_end, dt=dt, progress=False, compiled=compiled)
+    start = drive.ts if kind == "spinup" else drive.tt
+    inside = res.window(start, t_end).any()
+    return {"peak_tip_uy": float(np.abs(res["tip_uy"]).max()),
+            "residual_amplitude": float(res.amplitude("tip_uy", start, t_end)) if inside else None,
+            "final_theta": float(res["theta"][-1]), "compiled": bool(res.meta["compiled"])}
+
+
+def add_parser(sub) -> None:
+    p = sub.add_parser("sweep", help="a spin-up or torque case over a grid of parameters",
+                       description=__doc__.split("\n\n")[0])
+    p.add_argument("kind", choices=sorted(AXES), help="the case: spinup (omega0, ts) or torque (tau0, tt)")
+    g = p.add_argument_group("axes (a comma list or start:stop:step; the Cartesian product is swept)")
+    for name in ("omega0", "ts", "tau0", "tt", *BEAM_AXES):
+        g.add_argument(f"--{name.replace('_', '-')}", dest=name, metavar="VALUES")
+    d = p.add_argument_group("model")
+    d.add_argument("--basis", default="nspim", choices=sorted(BASES))
+    d.add_argument("--nodes", type=int)
+    d.add_argument("--elements", type=int)
+    d.add_argument("--modes", type=int)
+    d.add_argument("--model", default=DEFAULT_COUPLING, choices=COUPLINGS)
+    d.add_argument("--beam", default="wu-haug", choices=sorted(NAMED_BEAMS))
+    d.add_argument("--length", type=float, help="beam length in m (structural: one model)")
+    r = p.add_argument_group("run")
+    r.add_argument("--t-end", type=float, default=20.0)
+    r.add_argument("--dt", type=float, default=0.01)
+    r.add_argument("--compiled", action="store_true", help="generated C (one library for every point)")
+    r.add_argument("--workers", type=int, default=1, help="local processes (default 1: in this process)")
+    r.add_argument("--scheduler", metavar="ADDRESS", help="a running Dask scheduler (instead of --workers)")
+    o = p.add_argument_group("output")
+    o.add_argument("--json", metavar="PATH", required=True, help="one row a point (resumed if it exists)")
+    o.add_argument("--csv", metavar="PATH")
+    o.add_argument("--plot", metavar="PNG", help="peak tip deflection against the first axis")
+    p.set_defaults(func=run)
+
+
+def run(args) -> int:
+    output_paths(args, {"json": (), "csv": (), "plot": plot_suffixes})
+    axes = {name: axis_values(name, getattr(args, name)) for name in (*AXES[args.kind], *BEAM_AXES)
+            if getattr(args, name) is not None}
+    other = [n for n in AXES["torque" if args.kind == "spinup" else "spinup"] if getattr(args, n) is not None]
+    if other:
+        raise bad_value(f"--{other[0]}", getattr(args, other[0]), f"an axis of {args.kind} ({sorted(AXES[args.kind])})")
+    if not axes:
+        raise bad_value("axes", "none", f"at least one of --{', --'.join(list(AXES[args.kind]) + list(BEAM_AXES))}")
+    beam = Beam.named(args.beam) if args.length is None else Beam.named(args.beam).replace(length=args.length)
+    # the terms an axis moves are in the one derivation of every point (a tip mass from 0 too)
+    terms = {t for t, fields in TERMS.items() for name in axes if BEAM_AXES.get(name) in fields.values()}
+    spec = ModelSpec(args.basis, basis_size(args), beam, args.model, tuple(terms))
+    path = Path(args.json)
+    rows = json.loads(path.read_text())["rows"] if path.exists() else []
+    done = {tuple(sorted(r["parameters"].items())) for r in rows if r["status"] == "ok"}
+    rows = [r for r in rows if r["status"] == "ok"]
+    names = list(axes)
+    grid = [dict(zip(names, combo)) for combo in np.array(np.meshgrid(*axes.values(), indexing="ij")).reshape(
+        len(names), -1).T.tolist()]
+    todo = [pt for pt in grid if tuple(sorted(pt.items())) not in done]
+    print(f"symbeam sweep: {len(grid)} points, {len(grid) - len(todo)} done, {len(todo)} to run "
+          f"({spec.label()}, model {spec.coupling})", file=sys.stderr, flush=True)
+    fixed = {"spec": spec, "kind": args.kind, "t_end": args.t_end, "dt": args.dt, "compiled": args.compiled}
+    batch = max(1, args.workers) * 2
+    with _executor(args) as ex:
+        for i in range(0, len(todo), batch):
+            res = sweep(point, todo[i:i + batch], fixed=fixed, executor=ex, on_error="keep")
+            for pt, value, run_, err in zip(res.points, res.values, res.runs, res.errors):
+                row = {"parameters": pt, "status": "ok" if err is None else "failed",
+                       "error": None if err is None else f"{type(err).__name__}: {err}",
+                       "seconds": None if run_ is None else run_.seconds, **(value or {})}
+                rows.append(row)
+            _write(path, rows, args)
+            print(f"symbeam sweep: {min(i + batch, len(todo))} / {len(todo)} points", file=sys.stderr, flush=True)
+    _write(path, rows, args)
+    failed = sum(r["status"] != "ok" for r in rows)
+    print(f"wrote {path} ({len(rows)} rows, {failed} failed)")
+    if args.csv:
+        _csv(Path(args.csv), rows, names)
+        print(f"wrote {args.csv}")
+    if args.plot:
+        _plot(Path(args.plot), rows, names)
+        print(f"wrote {args.plot}")
+    return 0
+
+
+class _InProcess:
+    def __enter__(self):
+        return None
+
+    def __exit__(self, *exc):
+        return False
+
+
+def _executor(args):
+    if args.scheduler:
+        from distributed import Client
+        return _DaskExecutor(Client(args.scheduler))
+    return process_pool(args.workers) if args.workers > 1 else _InProcess()
+
+
+class _DaskExecutor:
+    def __init__(self, client):
+        self.client = client
+
+    def __enter__(self):
+        return self.client.get_executor()
+
+    def __exit__(self, *exc):
+        self.client.close()
+        return False
+
+
+def _write(path: Path, rows: list, args) -> None:
+    tmp = path.with_suffix(path.suffix + ".tmp")
+    tmp.write_text(json.dumps({"kind": args.kind, "basis": args.basis, "model": args.model, "rows": rows}, indent=1))
+    tmp.replace(path)
+
+
+def _csv(path: Path, rows: list, names: list) -> None:
+    fields = ["peak_tip_uy", "residual_amplitude", "final_theta", "status", "error", "seconds"]
+    with path.open("w", newline="") as f:
+        w = csv.writer(f)
+        w.writerow(names + fields)
+        for r in rows:
+            w.writerow([r["parameters"].get(n) for n in names] + [r.get(k) for k in fields])
+
+
+def _plot(path: Path, rows: list, names: list) -> None:
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    ok = [r for r in rows if r["status"] == "ok"]
+    x, other = names[0], names[1] if len(names) > 1 else None
+    fig, ax = plt.subplots(figsize=(6, 4))
+    for value in sorted({r["parameters"].get(other) for r in ok}, key=lambda v: (v is None, v)):
+        sel = sorted((r for r in ok if r["parameters"].get(other) == value), key=lambda r: r["parameters"][x])
+        ax.plot([r["parameters"][x] for r in sel], [r["peak_tip_uy"] for r in sel], "o-",
+                label=f"{other} = {value:g}" if other else None)
+    ax.set_xlabel(x)
+    ax.set_ylabel("peak |tip u_y| (m)")
+    if other:
+        ax.legend()
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)

@@ -1,0 +1,397 @@
+"""C code of the hub-beam equations: generate, compile, cache and load back.
+
+The integrators need two functions (and the results a third), written here as self-contained
+C by CasADi's ``CodeGenerator`` (no CasADi runtime is needed to compile or call them):
+
+``dae(t, x, z, p, u) -> (ode, alg, quad, zero)``
+    The layout ``casadi.integrator`` takes in place of a DAE dict.
+    *implicit* form (IDAS): ``x' = ode``, ``0 = alg = M(q) a - f(q, q', t)`` with the
+    accelerations ``z = a``; *explicit* form (CVODES): ``x' = ode`` with ``M(q)^-1 f``
+    solved inside (a sparse LDL factorisation of the generated mass matrix), no ``z``.
+``jac_dae(t, x, z, p, u, out_ode, out_alg, out_quad, out_zero) -> (jac_ode_t, jac_ode_x, ...)``
+    Its Jacobian blocks, the name CasADi looks for when it differentiates an external
+    function. The explicit form's Jacobian is formed without differentiating the solve:
+    with ``a = M^-1 f`` and the residual ``r(x, t, a) = M a - f``,
+    ``da/dx = -M^-1 dr/dx`` (the dense ``dM/dq`` tensor never appears).
+
+``readout(t, x, z, p) -> (q, qd, torque, tip_ux, tip_uy, tip_vy, kinetic, strain, angular_momentum)``
+    The channels of a result from the states (mapped over the output times).
+
+In running sums (the implicit form's default) the Jacobian is sparse and banded, so its code
+grows linearly with the DOFs. The explicit library also exports ``rhs(t, x, p) -> xdot``,
+``rhs_jac(t, x, p) -> J`` (dense) and ``tip(t, x, p) -> (tip_ux, tip_uy, tip_vy)`` for use
+from plain C (see ``generated/``).
+
+They go into two translation units, compiled side by side (:mod:`symbeam.codegen.compiler`):
+``_dae.c``, the equations, with ``-O1`` (as fast as ``-O2`` on the equations assembled from
+cells, measured, and half the compile time); ``_jac.c``, the Jacobian (evaluated when the
+integrator refreshes its Newton matrix) and the readout (once a run), with ``-O1`` too unless
+it is long (:data:`symbeam.codegen.compiler.OPTIMISE_MAX_LINES`), ``-O0`` then.
+
+Compiled libraries are cached under ``$SYMBEAM_CACHE`` (default ``~/.cache/symbeam``) by a
+hash of the serialised equations, the compiler and its flags.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import functools
+import hashlib
+import os
+import pickle
+import subprocess
+import tempfile
+import time
+import warnings
+from pathlib import Path
+
+import casadi as ca
+import numpy as np
+
+from .compiler import FLAGS, c_name, compile_library, find_compiler
+from ..assembly.dae import SystemDAE, build_dae, compactable, coordinates, structure, system
+from ..errors import bad_value
+from ..model.hub_beam import HubBeamModel
+from ..version import __version__
+
+FORMS = ("explicit", "implicit")
+def cache_dir() -> Path:
+    """Where compiled libraries are kept: ``$SYMBEAM_CACHE`` or ``~/.cache/symbeam``."""
+    return Path(os.environ.get("SYMBEAM_CACHE") or Path.home() / ".cache" / "symbeam")
+
+
+@dataclasses.dataclass(frozen=True)
+class GeneratedFunctions:
+    """The Functions written to C: ``dae`` and ``jac_dae``, plus the helpers of the explicit form."""
+
+    form: str
+    dae: ca.Function
+    jac: ca.Function
+    helpers: tuple[ca.Function, ...]
+    sys_dae: SystemDAE
+
+
+
+def library_key(dae: ca.Function, form: str, compiler: str = "") -> str:
+    """Hash naming the compiled library: the serialised equations (which determine their
+    Jacobian and helpers), the form, the CasADi and symbeam versions, the compiler and flags."""
+    h = hashlib.sha256(dae.serialize().encode())
+    h.update(f"{form}|{ca.__version__}|{__version__}|{compiler}|{FLAGS}".encode())
+    return h.hexdigest()[:20]
+
+
+def model_key(model: HubBeamModel, drive, sys_dae: SystemDAE, compiler: str = "", cells: bool = False) -> str | None:
+    """A cheaper :func:`library_key` when the model is symbeam's own: the package's source,
+    the pickled beam length, basis, coupling and drive structure (for a parametric model: not
+    the values of the parameters, which are inputs of the library; the whole beam and drive
+    for one with baked numbers), the DAE's layout, whether the code is assembled from cells
+    (``cells``, :mod:`symbeam.assembly.compact`), CasADi and the compiler.
+
+    ``None`` (use the serialised equations) for a basis or drive defined outside symbeam, whose
+    code the source hash would not cover, and for drives holding a callable.
+    """
+    if not (all(type(m.basis).__module__.startswith("symbeam.") for m in model.structure.mounts)
+            and type(drive).__module__ == "symbeam.drive"):
+        return None
+    if any(callable(v) for v in vars(drive).values()):
+        return None
+    try:
+        state = pickle.dumps((model.structure_key(), structure(model, drive)), protocol=4)
+    except (pickle.PicklingError, TypeError, AttributeError):
+        return None
+    h = hashlib.sha256(_source_digest())
+    h.update(state)
+    h.update(f"{sys_dae.form}|{cells}|{sys_dae.n_x}|{sys_dae.n_z}|{sys_dae.p_names}|{ca.__version__}|{compiler}|"
+             f"{FLAGS}".encode())
+    return "m" + h.hexdigest()[:19]
+
+
+@functools.lru_cache(maxsize=1)
+def _source_digest() -> bytes:
+    """Digest of every module of the installed package (any change of the code changes it)."""
+    h = hashlib.sha256()
+    for path in sorted(Path(__file__).resolve().parents[1].rglob("*.py")):
+        h.update(path.read_bytes())
+    return h.digest()
+
+
+def functions(model: HubBeamModel, drive, form: str = "implicit", sys_dae: SystemDAE | None = None
+              ) -> GeneratedFunctions:
+    """The Functions of ``model`` moved by ``drive`` that :func:`write_sources` turns into C."""
+    if form not in FORMS:
+        raise bad_value("form", form, f"one of {FORMS}")
+    sys_dae = sys_dae if sys_dae is not None and sys_dae.form == form else build_dae(model, drive, form)
+    dae = sys_dae.function()
+    if form == "implicit":
+        jac = dae.jacobian() if sys_dae.jacobian is None else _jacobian_blocks(dae, sys_dae.jacobian)
+        return GeneratedFunctions(form, dae, jac, (sys_dae.readout,), sys_dae)
+    if sys_dae.jacobian is None:                 # the flat expressions
+        jac, helpers = _explicit_jacobian(model, drive, dae, sys_dae)
+    else:                                        # solved from the implicit form (symbeam.assembly.explicit)
+        jac = _jacobian_blocks(dae, sys_dae.jacobian)
+        helpers = _plain_c_helpers(dae, jac, sys_dae)
+    return GeneratedFunctions(form, dae, jac, helpers, sys_dae)
+
+
+def _jacobian_blocks(dae: ca.Function, jacobian: ca.Function) -> ca.Function:
+    """``jac_dae`` (the signature CasADi looks for) from a Jacobian ``(t, x, z, p, alg) ->
+    jac_ode_t, ..., jac_alg_p`` (``alg`` the nominal algebraic equations, ``jac_dae``'s
+    ``out_alg``); the other blocks are zero."""
+    ins = [ca.MX.sym(nm, dae.sparsity_in(nm)) for nm in dae.name_in()]
+    nom = [ca.MX.sym(f"out_{o}", dae.sparsity_out(o)) for o in dae.name_out()]
+    given = dict(zip(jacobian.name_out(), jacobian(*ins[:4], nom[dae.name_out().index("alg")])))
+    pairs = [(o, i) for o in dae.name_out() for i in dae.name_in()]
+    names = [f"jac_{o}_{i}" for o, i in pairs]
+    outs = [given.get(nm, ca.MX(dae.nnz_out(o), dae.nnz_in(i))) for nm, (o, i) in zip(names, pairs)]
+    return ca.Function("jac_dae", ins + nom, outs, dae.name_in() + [f"out_{o}" for o in dae.name_out()], names)
+
+
+def _explicit_jacobian(model, drive, dae, sys_dae):
+    """``jac_dae`` of the explicit form by ``da/dx = -M^-1 dr/dx``, and the plain-C helpers."""
+    x, t, P, pmod, drv, q, qd, alpha = coordinates(model, drive, ca.SX)
+    eom, n = model.equations, model.n
+    if sys_dae.kind == "prescribed":
+        a = ca.SX.sym("a", n - 1)
+        r = eom.residual(q, qd, ca.vertcat(alpha, a), 0, pmod)[1:]
+        M = eom.mass_matrix(q, qd, pmod)[1:, 1:]
+        structural = ca.vertcat(drv, x[n:])            # theta' = Omega(t), q_f' = v_f
+    else:
+        a = ca.SX.sym("a", n)
+        r = eom.residual(q, qd, a, drv, pmod)
+        M = eom.mass_matrix(q, qd, pmod)
+        structural = qd
+    # the states after the coordinates and rates (the energy the damping took): their rates are
+    # the power the damping takes, differentiated as they are
+    spent = ca.SX.sym("spent", len(sys_dae.energy_states))
+    power = [model.dissipation_function(q, qd, pmod)] if spent.numel() else []
+    extra = [ca.jacobian(e, v) for e in power for v in (x, t, P)]
+    pieces = ca.Function("pieces", [x, t, P, a],
+                         [M, *(ca.jacobian(e, v) for e in (r, structural) for v in (x, t, P)), *extra])
+    nx, nq = sys_dae.n_x, x.numel()
+    xm, tm, pm = ca.MX.sym("x", nx), ca.MX.sym("t"), ca.MX.sym("p", P.numel())
+    zm, um = ca.MX(0, 1), ca.MX(0, 1)
+    ode, _, quad, _ = dae(tm, xm, zm, pm, um)
+    acc = ode[nq - a.numel():nq]
+    Mm, rx, rt, rp, sx, st, sp, *ex = pieces(xm[:nq], tm, pm, acc)
+    solve = lambda b: -ca.solve(Mm, ca.densify(b), "ldl")      # da/dv = -M^-1 dr/dv
+    jx, jt, jp = ca.vertcat(sx, solve(rx), *ex[0:1]), ca.vertcat(st, solve(rt), *ex[1:2]), \
+        ca.vertcat(sp, solve(rp), *ex[2:3])
+    jx = ca.horzcat(jx, ca.MX(jx.size1(), nx - nq))             # nothing depends on the spent energy
+    blocks = {("ode", "t"): jt, ("ode", "x"): jx, ("ode", "p"): jp}
+    ins = [tm, xm, zm, pm, um]
+    names_in, names_out = dae.name_in(), dae.name_out()
+    outs, onames = [], []
+    for o in names_out:
+        for i, v in zip(names_in, ins):
+            rows = dae.size1_out(o)
+            outs.append(blocks.get((o, i), ca.MX(rows, v.numel())))
+            onames.append(f"jac_{o}_{i}")
+    nom = [ca.MX.sym(f"out_{o}", dae.sparsity_out(o)) for o in names_out]
+    jac = ca.Function("jac_dae", ins + nom, outs, names_in + [f"out_{o}" for o in names_out], onames)
+    return jac, _plain_c_helpers(dae, jac, sys_dae)
+
+
+def _plain_c_helpers(dae: ca.Function, jac: ca.Function, sys_dae: SystemDAE) -> tuple:
+    """``rhs(t, x, p)``, ``rhs_jac(t, x, p)`` (dense), ``tip(t, x, p)``, ``work_rate(t, x, p)``
+    and the readout of the explicit form, for use from plain C: calls of ``dae``, ``jac_dae``
+    and ``readout`` (their code is written once)."""
+    tm, xm, pm = ca.MX.sym("t"), ca.MX.sym("x", sys_dae.n_x), ca.MX.sym("p", len(sys_dae.p_names))
+    none = ca.MX(0, 1)
+    ode, alg, quad, zero = dae.call([tm, xm, none, pm, none])
+    jx = jac.call([tm, xm, none, pm, none, ode, alg, quad, zero])[jac.name_out().index("jac_ode_x")]
+    rhs = ca.Function("rhs", [tm, xm, pm], [ode], ["t", "x", "p"], ["xdot"])
+    rhs_jac = ca.Function("rhs_jac", [tm, xm, pm], [ca.densify(jx)], ["t", "x", "p"], ["J"])
+    work_rate = ca.Function("work_rate", [tm, xm, pm], [quad], ["t", "x", "p"], ["work_rate"])
+    outs = sys_dae.readout.call([tm, xm, none, pm])
+    tip = ca.Function("tip", [tm, xm, pm], outs[3:6], ["t", "x", "p"], ["tip_ux", "tip_uy", "tip_vy"])
+    return rhs, rhs_jac, tip, work_rate, sys_dae.readout
+
+
+_FORM_DOC = {"implicit": "IDAS: x' = ode, 0 = alg, z = accelerations",
+             "explicit": "CVODES: x' = ode = F(t, x, p), mass-matrix solve inside"}
+
+
+def _layout_header(model: HubBeamModel, drive, gen: GeneratedFunctions, name: str) -> str:
+    s = gen.sys_dae
+    defaults = ", ".join(f"{v:.17g}" for v in s.parameters(model, drive))
+    lines = [f"/* {name}.h: generated by symbeam (CasADi {ca.__version__} CodeGenerator).",
+             f" * Model: {model.describe()}".replace("\n", "\n * "),
+             f" * Form: {gen.form} ({_FORM_DOC[gen.form]})",
+             " *",
+             " * Calling convention (CasADi): int f(const casadi_real** arg, casadi_real** res,",
+             " *   casadi_int* iw, casadi_real* w, int mem); sizes from f_work(); NULL inputs read as 0.",
+             " * dae(t, x, z, p, u) -> (ode, alg, quad, zero); jac_dae(t, x, z, p, u, out_...) -> Jacobian",
+             " * blocks jac_<out>_<in> (sparse, column compressed: see jac_dae_sparsity_out).",
+             " *",
+             f" * t : local time (s); the drive sees t + t_shift.  u: none.",
+             f" * p[{len(s.p_names)}] (parameters; SYMBEAM_P_DEFAULTS the values this was generated with):",
+             *(f" *   p[{i:3d}] = {nm}" for i, nm in enumerate(s.p_names)),
+             (" * quad : none (the work of the hub torque is the last state)." if s.work_in_state
+              else " * quad : rate of work of the hub torque (W)."),
+             f" * readout(t, x, z, p) -> (q, qd, {', '.join(s.channels)})"
+             + (" (beams: tip_ux, tip_uy, tip_vy of each beam in turn)." if "beams" in s.channels else "."),
+             f" * x[{s.n_x}] (state layout):"]
+    lines += [f" *   x[{i:3d}] = {nm}" for i, nm in enumerate(s.x_names)]
+    if s.n_z:
+        lines.append(f" * z[{s.n_z}] = accelerations of x[{s.n_x - s.n_z}..{s.n_x - 1}]'s coordinates"
+                     " (d/dt of the rates)")
+    lines += [" */", f"#define SYMBEAM_NX {s.n_x}", f"#define SYMBEAM_NZ {s.n_z}",
+              f"#define SYMBEAM_NP {len(s.p_names)}", f"#define SYMBEAM_P_DEFAULTS {{{defaults}}}",
+              "#define SYMBEAM_P_NAMES {" + ", ".join(f'"{nm}"' for nm in s.p_names) + "}",
+              *(f"#define SYMBEAM_P_{nm.upper().replace('[', '_').replace(']', '')} {i}"
+                for i, nm in enumerate(s.p_names)), ""]
+    return "\n".join(lines)
+
+
+def write_sources(model: HubBeamModel, drive, out: str | Path, form: str = "implicit",
+                  gen: GeneratedFunctions | None = None) -> list[Path]:
+    """Write ``<out>/<name>_dae.c`` (the equations), ``<name>_jac.c`` (their Jacobian and the
+    readout) and ``<name>.h`` (``name`` = last part of ``out``).
+
+    Returns the paths written. The header documents the state and parameter layout and
+    declares every exported function.
+    """
+    name = c_name(out)
+    gen = gen or functions(model, drive, form)
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    paths = []
+    # the readout (the prescribed drive's torque is the hub row of the equations) shares the
+    # cell functions the Jacobian is assembled from: written once, in the Jacobian's unit
+    groups = (("dae", [gen.dae] + [h for h in gen.helpers if h.name() not in ("rhs_jac", "readout")]),
+              ("jac", [gen.jac] + [h for h in gen.helpers if h.name() in ("rhs_jac", "readout")]))
+    if gen.form == "explicit" and gen.sys_dae.jacobian is not None:
+        # solved from the implicit form, whose Jacobian (the mass matrix) the right-hand side
+        # needs too: one translation unit, not the implicit form's code twice
+        groups = (("dae", [gen.dae, gen.jac, *gen.helpers]),)
+    decls = []
+    for part, funs in groups:
+        fname = f"{name}_{part}.c"
+        cg = ca.CodeGenerator(fname, {"with_header": True, "prefix": f"{name}_{part}_"})
+        for f in funs:
+            cg.add(f)
+        cwd = os.getcwd()
+        try:
+            os.chdir(out)
+            cg.generate()
+        finally:
+            os.chdir(cwd)
+        paths.append(out / fname)
+        hdr = out / fname.replace(".c", ".h")
+        decls.append(f'#include "{hdr.name}"')
+        paths.append(hdr)
+    header = out / f"{name}.h"
+    header.write_text(f"#ifndef SYMBEAM_{name.upper()}_H\n#define SYMBEAM_{name.upper()}_H\n"
+                      + _layout_header(model, drive, gen, name) + "\n".join(decls) + "\n#endif\n")
+    paths.append(header)
+    return paths
+
+
+@dataclasses.dataclass(frozen=True)
+class CompiledDAE:
+    """A compiled DAE: the external Functions and what it cost to get them."""
+
+    dae: ca.Function
+    readout: ca.Function
+    library: Path
+    codegen_s: float
+    cached: bool
+
+
+_LOADED: dict[str, CompiledDAE] = {}
+
+
+def compiled_dae(model: HubBeamModel, drive, form: str = "implicit", directory: str | Path | None = None,
+                 sys_dae: SystemDAE | None = None, cells: bool = True) -> CompiledDAE | None:
+    """The DAE of ``model`` as compiled C, generated and compiled unless cached.
+
+    ``cells``: generate the C from the equations assembled from cells (:mod:`symbeam.assembly.compact`;
+    compact code, quick to compile) where the model allows it, else from the flat expressions
+    of ``sys_dae``; the library computes the same DAE, on the same layout, either way. A
+    ``sys_dae`` built with ``compact=True`` is generated as it is.
+
+    Returns ``None`` (with a warning) when no C compiler is found or compiling fails; the
+    caller then uses the CasADi virtual machine.
+    """
+    compiler = find_compiler()
+    if compiler is None:
+        warnings.warn("symbeam: no C compiler found (set $CC); running on the CasADi virtual machine",
+                      RuntimeWarning, stacklevel=2)
+        return None
+    start = time.perf_counter()
+    sys_dae = sys_dae if sys_dae is not None and sys_dae.form == form else system(model, drive, form)
+    n_a = model.n - 1 if sys_dae.kind == "prescribed" else model.n      # accelerations solved for
+    running_sums = model.equations.chained is None or sys_dae.n_z > n_a
+    # the explicit form solved from the cells' implicit one is compact but evaluates the implicit
+    # form's Jacobian in every right-hand side (CVODES, NS-PIM 21: 1.49 s a run against 0.38 s):
+    # CVODES keeps the flat explicit form unless given the solved one
+    cells = sys_dae.jacobian is not None or (cells and form == "implicit" and compactable(model, form, running_sums))
+    key = sys_dae.cache.get(("library_key", compiler, cells))
+    if key is None:
+        key = (model_key(model, drive, sys_dae, compiler, cells)
+               or library_key(sys_dae.function(), form + ("|cells" if cells else ""), compiler))
+        sys_dae.cache[("library_key", compiler, cells)] = key
+    if key in _LOADED:
+        return dataclasses.replace(_LOADED[key], codegen_s=0.0, cached=True)
+    directory = Path(directory) if directory is not None else cache_dir()
+    lib = directory / f"symbeam_{key}.so"
+    for attempt in range(2):          # a library that fails its digest or its load is rebuilt once
+        cached = attempt == 0 and _verified(lib)
+        try:
+            if not cached:
+                source = sys_dae if sys_dae.jacobian is not None or not cells else \
+                    system(model, drive, form, running_sums, compact=True)
+                _build(model, drive, form, source, directory, lib, key, compiler)
+            dae, readout = ca.external("dae", str(lib)), ca.external("readout", str(lib))
+            _check_layout(dae, sys_dae)
+            break
+        except (subprocess.CalledProcessError, OSError) as err:
+            detail = getattr(err, "stderr", "") or str(err)
+            warnings.warn(f"symbeam: compiling the generated C in {directory} failed ({detail.strip()[:300]}); "
+                          "running on the CasADi virtual machine", RuntimeWarning, stacklevel=2)
+            return None
+        except RuntimeError as err:              # CasADi could not load it, or its layout is not this model's
+            if attempt == 1:
+                warnings.warn(f"symbeam: the compiled library {lib} cannot be used ({str(err).strip()[-200:]}); "
+                              "running on the CasADi virtual machine", RuntimeWarning, stacklevel=2)
+                return None
+    result = CompiledDAE(dae=dae, readout=readout, library=lib,
+                         codegen_s=0.0 if cached else time.perf_counter() - start, cached=cached)
+    _LOADED[key] = result
+    return result
+
+
+def _digest(path: Path) -> str:
+    return hashlib.sha256(path.read_bytes()).hexdigest()
+
+
+def _verified(lib: Path) -> bool:
+    """Whether ``lib`` exists and matches the digest written beside it when it was built (a
+    truncated library, or another model's copied over the name, does not)."""
+    try:
+        return lib.exists() and lib.with_suffix(".sha256").read_text().strip() == _digest(lib)
+    except OSError:
+        return False
+
+
+def _build(model, drive, form, sys_dae, directory: Path, lib: Path, key: str, compiler: str) -> None:
+    """Generate and compile ``lib`` (moved into place atomically), then its digest beside it."""
+    directory.mkdir(parents=True, exist_ok=True)
+    with tempfile.TemporaryDirectory(dir=directory) as tmp:
+        gen = functions(model, drive, form, sys_dae)
+        sources = write_sources(model, drive, Path(tmp) / f"m{key[:8]}", form, gen)
+        compile_library(sources, lib, compiler)
+    digest = lib.with_suffix(f".{os.getpid()}.sha256")
+    digest.write_text(_digest(lib))
+    os.replace(digest, lib.with_suffix(".sha256"))
+
+
+def _check_layout(dae: ca.Function, sys_dae: SystemDAE) -> None:
+    """The loaded ``dae`` takes and gives what this model's DAE does (else RuntimeError)."""
+    ref = sys_dae.function()
+    for i in range(ref.n_in()):
+        if dae.sparsity_in(i) != ref.sparsity_in(i):
+            raise RuntimeError(f"input {ref.name_in(i)} of the library has another layout")
+    for i in range(ref.n_out()):
+        if dae.size_out(i) != ref.size_out(i):
+            raise RuntimeError(f"output {ref.name_out(i)} of the library has another size")

@@ -1,0 +1,113 @@
+"""The model the optimiser works on: a Rayleigh-Ritz reduction of the given one to a few modes
+(:class:`~symbeam.bases.projected.ProjectedBasis`, through the same Lagrange derivation)."""
+
+from __future__ import annotations
+
+import dataclasses
+import weakref
+
+import numpy as np
+
+from ...bases.projected import ProjectedBasis
+from ...model.energies import PAPER_COUPLING
+from ...errors import bad_value
+from ...model.hub_beam import HubBeamModel
+from ...model.structure import Structure
+
+
+@dataclasses.dataclass(frozen=True)
+class Reduction:
+    """The model the optimiser works on: a few modes of the given model's basis.
+
+    The optimiser's model is ``HubBeamModel(beam, ProjectedBasis(basis, k, m, ...), coupling)``
+    (a Rayleigh-Ritz reduction derived by the same generic Lagrange code), with the bending
+    modes of the beam on the free hub (``hub="free"``: the reduced model has exactly the
+    given model's first ``k`` hub-coupled frequencies at rest) or clamped to a fixed hub
+    (``hub="clamped"``). The verification still simulates the given, full model. Of several
+    beams on the hub (:meth:`HubBeamModel.of <symbeam.model.hub_beam.HubBeamModel.of>`) each beam is
+    reduced to its own modes, on a free hub that carries the other beams as rigid bodies (their
+    rotary inertia added to the hub's) or clamped.
+
+    ``transverse_modes`` larger than the basis has are capped at what it has (the command line
+    refuses them).
+
+    Of an ``exact`` model the reduction is the ``first-order`` model of the reduced basis (the
+    paper's; within 1 % of the exact one at small deformation), which the given model's own
+    simulations then correct (:mod:`symbeam.control.optimize.correction`): a reduced exact model needs
+    axial functions that carry the foreshortening (:class:`~symbeam.bases.projected.ProjectedBasis`
+    with ``foreshortening=True``), whose axial stiffness makes the collocation problem stiff
+    (2 modes with their 3 foreshortening shapes: IPOPT did not converge in 300 iterations
+    where the first-order reduction converges in a few seconds).
+    """
+
+    transverse_modes: int = 3
+    axial_modes: int = 0
+    hub: str = "free"
+
+    def __post_init__(self):
+        if not (isinstance(self.transverse_modes, int) and self.transverse_modes >= 1):
+            raise bad_value("transverse_modes", self.transverse_modes, "an integer >= 1")
+        if not (isinstance(self.axial_modes, int) and self.axial_modes >= 0):
+            raise bad_value("axial_modes", self.axial_modes, "an integer >= 0")
+        if self.hub not in ("free", "clamped"):
+            raise bad_value("hub", self.hub, "'free' or 'clamped'")
+
+    def apply(self, model: HubBeamModel) -> HubBeamModel:
+        """The reduced model of ``model`` (cached per model): each beam's basis reduced to its
+        modes, the hub, the mount angles and the parameters as they are."""
+        cache = _REDUCED.setdefault(model, {})
+        if self not in cache:
+            s = model.structure
+            coupling = lambda c: PAPER_COUPLING if c == "exact" else c
+            mounts = [dataclasses.replace(m, basis=self._basis(model, k), coupling=coupling(m.coupling))
+                      for k, m in enumerate(s.mounts)]
+            if len(mounts) == 1:
+                cache[self] = HubBeamModel(model.beam, mounts[0].basis, mounts[0].coupling)
+            else:
+                cache[self] = HubBeamModel.of(Structure(tuple(mounts), s.hub_inertia, s.gravity, s.gravity_angle),
+                                              parametric=model.parametric)
+        return cache[self]
+
+    def _basis(self, model: HubBeamModel, k: int) -> ProjectedBasis:
+        """Beam ``k``'s reduced basis: its modes clamped, or on a free hub whose inertia is the
+        hub's and the other beams' (taken rigid, with their tip bodies)."""
+        m = model.structure.mounts[k]
+        b, beam = m.basis, m.beam
+        hub = None
+        if self.hub == "free":
+            others = sum(_rigid_inertia(o.beam) for j, o in enumerate(model.structure.mounts) if j != k)
+            hub = (beam.hub_inertia + others) / beam.mass_per_length
+        return ProjectedBasis(b, min(self.transverse_modes, b.n_transverse), min(self.axial_modes, b.n_axial),
+                              hub_inertia=hub, hub_radius=beam.hub_radius)
+
+    def projector(self, model: HubBeamModel) -> np.ndarray:
+        """The matrix taking ``model``'s coordinates ``(theta, A_1, B_1, ...)`` to the reduced
+        model's: the hub angle as it is, each field of each beam by its least-squares (L2)
+        projection onto the reduced functions, ``P = (int Phi_r^T Phi_r)^-1 int Phi_r^T Phi``."""
+        reduced = self.apply(model)
+        P = np.zeros((reduced.n, model.n))
+        P[0, 0] = 1.0
+        pairs = zip(model.structure.mounts, reduced.structure.mounts, model.field_blocks, reduced.field_blocks)
+        for m, r, fields, rfields in pairs:
+            full, red = m.basis, r.basis
+            x, w, _ = full.quadrature(2 * max(full.degree or 0, red.degree or 0) + 2)
+            for field, cols, rows in zip(("axial", "transverse"), fields, rfields):
+                phi_r = getattr(red, field)(x)
+                if phi_r.shape[1] == 0:
+                    continue
+                phi = getattr(full, field + "_sparse")(x).toarray()
+                P[np.ix_(1 + rows, 1 + cols)] = np.linalg.solve((phi_r * w[:, None]).T @ phi_r,
+                                                                (phi_r * w[:, None]).T @ phi)
+        return P
+
+    def describe(self) -> str:
+        return f"{self.transverse_modes} bending ({self.hub}-hub) + {self.axial_modes} axial modes"
+
+
+_REDUCED: "weakref.WeakKeyDictionary[HubBeamModel, dict]" = weakref.WeakKeyDictionary()
+
+
+def _rigid_inertia(beam) -> float:
+    """A beam's rotary inertia about the hub axis, undeformed, with its tip body."""
+    arm = beam.hub_radius + beam.length + beam.tip_offset
+    return beam.beam_inertia + beam.tip_mass * arm**2 + beam.tip_inertia

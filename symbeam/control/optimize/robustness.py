@@ -1,0 +1,126 @@
+"""How well torques tolerate parameters off their nominal values: the parameters a robust slew
+tolerates (:class:`RobustParameter`), and the residual vibration of each torque, verified by IDAS
+at parameter values across the robust problem's ranges (between its copies too)."""
+
+from __future__ import annotations
+
+import dataclasses
+import itertools
+
+import numpy as np
+
+from ...errors import bad_value, finite_number
+from .verify import verify_torque
+
+#: At most this many parameter points are checked (a grid over several parameters is thinned).
+MAX_POINTS = 25
+#: At most this many copies of the dynamics in a robust problem.
+MAX_COPIES = 27
+
+
+@dataclasses.dataclass(frozen=True)
+class RobustParameter:
+    """A parameter of the model that the torque must tolerate: ``count`` values from ``low`` to
+    ``high`` times its nominal value (one copy of the dynamics each)."""
+
+    name: str
+    low: float
+    high: float
+    count: int
+
+    def __post_init__(self):
+        for key in ("low", "high"):
+            finite_number(getattr(self, key), key, "a finite factor > 0 of the nominal value")
+        if self.low > self.high:
+            raise bad_value("low", self.low, f"at most high = {self.high}")
+        if not (isinstance(self.count, int) and not isinstance(self.count, bool) and 1 <= self.count <= MAX_COPIES):
+            raise bad_value("count", self.count, f"an integer in 1..{MAX_COPIES}")
+
+    @property
+    def factors(self) -> np.ndarray:
+        return np.linspace(self.low, self.high, self.count)
+
+    @classmethod
+    def parse(cls, text: str) -> "RobustParameter":
+        """``NAME=LO:HI:COUNT``, e.g. ``E=0.9:1.1:3``."""
+        try:
+            name, rng = text.split("=")
+            lo, hi, count = rng.split(":")
+            return cls(name.strip(), float(lo), float(hi), int(count))
+        except ValueError as err:
+            if "is not allowed" in str(err):
+                raise
+            raise bad_value("robust", text, "NAME=LO:HI:COUNT, e.g. E=0.9:1.1:3 (factors of the nominal "
+                            "value)") from None
+
+
+@dataclasses.dataclass(frozen=True)
+class RobustCheck:
+    """Residual tip vibration amplitudes (m) of torques at parameter values.
+
+    Attributes
+    ----------
+    names : tuple of str
+        The parameters varied.
+    factors : ndarray
+        ``(points, len(names))``: each point's values as factors of the nominal ones.
+    residuals : dict
+        Label (``"robust"``, ``"nominal"``, ...) -> residual amplitude at each point.
+    """
+
+    names: tuple[str, ...]
+    factors: np.ndarray
+    residuals: dict
+
+    def worst(self, label: str) -> float:
+        """The largest residual amplitude of ``label``'s torque over the points (m)."""
+        return float(np.max(self.residuals[label]))
+
+    def to_dict(self) -> dict:
+        return {"parameters": list(self.names), "factors": self.factors.tolist(),
+                "residual_amplitude": {k: np.asarray(v).tolist() for k, v in self.residuals.items()},
+                "worst": {k: self.worst(k) for k in self.residuals}}
+
+    def plot(self, path=None):
+        """Residual amplitude against the (first) parameter's factor, one line a torque."""
+        import matplotlib.pyplot as plt
+
+        from ...simulation.plotting import save_figure
+        fig, ax = plt.subplots(figsize=(6.5, 3.6))
+        x = self.factors[:, 0]
+        order = np.argsort(x, kind="stable")
+        for label, r in self.residuals.items():
+            ax.semilogy(x[order], np.asarray(r)[order], "o-", ms=4, label=f"{label}: worst {self.worst(label):.2e} m")
+        ax.set_xlabel(f"{self.names[0]} / nominal")
+        ax.set_ylabel("residual tip $u_y$ amplitude (m)")
+        ax.grid(alpha=0.3, which="both")
+        ax.legend(fontsize=8)
+        return save_figure(fig, path, dpi=120)
+
+
+def check_points(robust) -> tuple[tuple[str, ...], np.ndarray]:
+    """Parameter points across the ranges of ``robust`` (a tuple of
+    :class:`~symbeam.control.optimize.RobustParameter`): ``2 count - 1`` values of each (its copies and
+    the midpoints between them; at least 5), every combination, thinned to :data:`MAX_POINTS`."""
+    names = tuple(r.name for r in robust)
+    grids = [np.linspace(r.low, r.high, max(2 * r.count - 1, 5)) for r in robust]
+    points = np.array(list(itertools.product(*grids)))
+    if len(points) > MAX_POINTS:
+        points = points[np.unique(np.linspace(0, len(points) - 1, MAX_POINTS).round().astype(int))]
+    return names, points
+
+
+def robust_check(problem, torques: dict, after: float = 10.0, dt: float = 0.01, **kwargs) -> RobustCheck:
+    """The residual vibration of each of ``torques`` (label -> :class:`TorqueProfile`) on
+    ``problem.model`` (a robust :class:`~symbeam.control.optimize.Slew`) at the points of
+    :func:`check_points`, verified by :func:`~symbeam.control.optimize.verify_torque`."""
+    names, points = check_points(problem.robust)
+    model = problem.model
+    nominal = dict(zip(model.parameter_names, model.parameter_values))
+    residuals = {label: [] for label in torques}
+    for point in points:
+        other = model.with_parameters({n: f * nominal[n] for n, f in zip(names, point)})
+        for label, torque in torques.items():
+            v = verify_torque(other, torque.drive(), torque.T_f, after, dt, label=label, **kwargs)
+            residuals[label].append(v.residual_amplitude)
+    return RobustCheck(names=names, factors=points, residuals={k: np.array(v) for k, v in residuals.items()})

@@ -1,0 +1,66 @@
+"""The verification of a torque on the full model: an independent IDAS simulation on a fine
+grid and the residual vibration after the manoeuvre."""
+
+from __future__ import annotations
+
+import dataclasses
+import time
+
+import numpy as np
+
+from ...errors import finite_number
+from ...model.hub_beam import HubBeamModel
+from ...simulation.result import SimulationResult
+from ...simulation.simulate import simulate
+from .measures import vibration_energy
+
+
+@dataclasses.dataclass(frozen=True)
+class Verification:
+    """An independent IDAS simulation of a torque and the residual vibration after ``T_f``.
+
+    Attributes
+    ----------
+    simulation : SimulationResult
+        From ``t = 0`` to ``T_f + after`` on a fine grid.
+    residual_amplitude : float
+        ``(max - min)/2`` of the tip ``u_y`` over ``[T_f, T_f + after]`` (m); of several beams,
+        the largest of their tips'.
+    final_angle : float
+        Hub angle at ``T_f`` (rad).
+    vibration_energy : float
+        ``E_vib`` at ``T_f`` from the simulation (J).
+    """
+
+    label: str
+    simulation: SimulationResult
+    T_f: float
+    after: float
+    residual_amplitude: float
+    final_angle: float
+    final_rate: float
+    vibration_energy: float
+    simulate_s: float
+
+
+def verify_torque(model: HubBeamModel, drive, T_f: float, after: float = 10.0, dt: float = 0.01,
+                  rtol: float = 1e-7, atol: float = 1e-9, label: str = "", compiled: bool = False) -> Verification:
+    """Simulate ``drive`` with IDAS on ``[0, T_f + after]`` (step ``dt``, ``T_f`` on the grid)
+    and measure the residual tip vibration after ``T_f``."""
+    finite_number(after, "after")
+    finite_number(dt, "dt")
+    n1, n2 = max(1, round(T_f / dt)), max(1, round(after / dt))
+    grid = np.concatenate([np.linspace(0.0, T_f, n1 + 1), T_f + np.linspace(0.0, after, n2 + 1)[1:]])
+    start = time.perf_counter()
+    res = simulate(model, drive, t=grid, solver="idas", rtol=rtol, atol=atol, progress=False, label=label or None,
+                   compiled=compiled)
+    elapsed = time.perf_counter() - start
+    i_f = n1
+    E = float(vibration_energy(model)(res.q[i_f], res.qd[i_f]))
+    k = len(model.structure.mounts)
+    tips = [f"tip_uy[{i + 1}]" for i in range(k)] if k > 1 else ["tip_uy"]
+    return Verification(label=label, simulation=res, T_f=T_f, after=after,
+                        residual_amplitude=max(res.amplitude(c, T_f, T_f + after) for c in tips),
+                        final_angle=float(res["theta"][i_f]), final_rate=float(res["omega"][i_f]),
+                        vibration_energy=E, simulate_s=elapsed)
+

@@ -1,0 +1,114 @@
+"""A structure from a TOML file (the command line's ``--structure FILE.toml``).
+
+The schema, every key checked (an unknown or wrong key is named in the error)::
+
+    [hub]
+    inertia = 5.0          # J_h, kg m^2 (prescribed drives ignore it)
+    gravity = 9.81         # optional, m/s^2 (else the command line's --gravity), and gravity_angle (rad)
+    [[beam]]               # one table per beam, in order
+    angle = 0.0            # mount angle alpha_k, rad
+    radius = 0.5           # hub radius a_k at the root, m
+    length = 10.0          # and rho, S, I, E as for --length --rho --S --I --E
+    basis = "fem"          # optional, else the command line's --basis and size
+    elements = 16          # or nodes / modes
+    model = "exact"        # optional, else the command line's --model
+    tip_mass = 2.0         # optional: tip_inertia, tip_offset, axial_damping, bending_damping
+
+A beam's parameters not in its table are those of the command line's beam (``--beam`` and its
+options); its size key must be its basis's (``nodes`` for NS-PIM, ``elements`` for FEM,
+``modes`` for AMM).
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+try:                                   # Python 3.11 has it; 3.10 the ``tomli`` package, its original
+    import tomllib
+except ModuleNotFoundError:            # pragma: no cover - Python 3.10
+    import tomli as tomllib
+
+from ..bases import BASES, model_basis
+from ..beam import Beam
+from ..errors import bad_value
+from .structure import COUPLINGS, Mount, Structure
+
+#: The keys of ``[hub]``: key -> Beam field.
+HUB_KEYS = {"inertia": "hub_inertia", "gravity": "gravity", "gravity_angle": "gravity_angle"}
+#: The keys of a ``[[beam]]`` that are numbers: key -> Beam field (``angle`` is the mount's).
+BEAM_NUMBERS = {"radius": "hub_radius", "length": "length", "rho": "rho", "S": "S", "I": "I", "E": "E",
+                "tip_mass": "tip_mass", "tip_inertia": "tip_inertia", "tip_offset": "tip_offset",
+                "axial_damping": "axial_damping", "bending_damping": "bending_damping"}
+#: The size key of each basis.
+SIZE_KEYS = {"nspim": "nodes", "fem": "elements", "amm": "modes"}
+BEAM_KEYS = ("angle", *BEAM_NUMBERS, "basis", "model", *SIZE_KEYS.values())
+
+
+def read_structure(path, beam: Beam, basis: str, size: int, coupling: str) -> Structure:
+    """The :class:`~symbeam.model.structure.Structure` of the TOML file ``path``; ``beam``, ``basis``,
+    ``size`` and ``coupling`` are what a beam's table does not say (the command line's).
+
+    Raises
+    ------
+    ValueError
+        Naming the file, the table and the key that is unknown, missing or of a wrong value.
+    """
+    path = Path(path)
+    try:
+        data = tomllib.loads(path.read_text())
+    except OSError as err:
+        raise bad_value("--structure", str(path), f"a readable TOML file ({err.strerror or err})") from None
+    except tomllib.TOMLDecodeError as err:
+        raise bad_value("--structure", str(path), f"a TOML file ({err})") from None
+    for key in data:
+        if key not in ("hub", "beam"):
+            raise bad_value(f"{path.name}: table", key, "[hub] or [[beam]]")
+    hub = data.get("hub", {})
+    if not isinstance(hub, dict):
+        raise bad_value(f"{path.name}: hub", hub, "a table [hub]")
+    fields = {}
+    for key, value in hub.items():
+        if key not in HUB_KEYS:
+            raise bad_value(f"{path.name}: [hub] key", key, f"one of {list(HUB_KEYS)}")
+        fields[HUB_KEYS[key]] = _number(f"{path.name}: [hub] {key}", value, minimum=None if key == "gravity_angle" else 0.0)
+    beams = data.get("beam")
+    if not isinstance(beams, list) or not beams or not all(isinstance(b, dict) for b in beams):
+        raise bad_value(f"{path.name}: beam", beams if beams is not None else "none",
+                        "one table [[beam]] a beam, at least one")
+    mounts = [_mount(f"{path.name}: [[beam]] {k + 1}", table, beam, basis, size, coupling)
+              for k, table in enumerate(beams)]
+    return Structure(tuple(mounts), **fields)
+
+
+def _number(where: str, value, minimum: float | None = None) -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value) \
+            or (minimum is not None and value < minimum):
+        raise bad_value(where, value, "a finite number" + (f" >= {minimum:g}" if minimum is not None else ""))
+    return float(value)
+
+
+def _mount(where: str, table: dict, beam: Beam, basis: str, size: int, coupling: str) -> Mount:
+    for key in table:
+        if key not in BEAM_KEYS:
+            raise bad_value(f"{where} key", key, f"one of {list(BEAM_KEYS)}")
+    name = table.get("basis", basis)
+    if name not in BASES:
+        raise bad_value(f"{where} basis", name, f"one of {sorted(BASES)}")
+    model = table.get("model", coupling)
+    if model not in COUPLINGS:
+        raise bad_value(f"{where} model", model, f"one of {list(COUPLINGS)}")
+    for other in set(SIZE_KEYS.values()) - {SIZE_KEYS.get(name)}:
+        if other in table:
+            raise bad_value(f"{where} {other}", table[other], f"only with basis {next(b for b, k in SIZE_KEYS.items() if k == other)!r} "
+                            f"(this beam's basis is {name!r}: {SIZE_KEYS.get(name, 'its size')})")
+    n = table.get(SIZE_KEYS.get(name, ""), size if name == basis or "basis" not in table else None)
+    if n is None or isinstance(n, bool) or not isinstance(n, int) or n < 1:
+        raise bad_value(f"{where} {SIZE_KEYS.get(name, 'size')}", n, "an integer >= 1 (the basis's size)")
+    changes = {f: _number(f"{where} {k}", table[k]) for k, f in BEAM_NUMBERS.items() if k in table}
+    angle = _number(f"{where} angle", table.get("angle", 0.0))
+    try:                                 # the beam's own checks, said of this table
+        own = beam.replace(**changes)
+        return Mount(own, model_basis(name, n, own.length), model, angle)
+    except ValueError as err:
+        raise ValueError(f"{where}: {err}") from None
