@@ -40,9 +40,9 @@ def measure(model, drive, form: str, compact: bool, max_compile_s: float) -> dic
     """Lines, generation and compile time of one form's sources."""
     start = time.perf_counter()
     sys_dae = build_dae(model, drive, form, compact=compact)
-    gen = functions(model, drive, form, sys_dae)
+    gen = functions(sys_dae)
     with tempfile.TemporaryDirectory() as tmp:
-        paths = write_sources(model, drive, Path(tmp) / "model", form, gen)
+        paths = write_sources(model, drive, Path(tmp) / "model", gen)
         generate_s = time.perf_counter() - start
         sources = [p for p in paths if p.suffix == ".c"]
         lines = {p.name: p.read_text().count("\n") for p in sources}

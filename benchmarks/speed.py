@@ -37,7 +37,7 @@ import numpy as np
 
 from symbeam import cases
 from symbeam.codegen.generate import functions, write_sources
-from symbeam.assembly.dae import compactable, system
+from symbeam.assembly.dae import build_dae, compactable, system
 from symbeam.model.hub_beam import HubBeamModel
 
 HERE = Path(__file__).resolve().parent
@@ -46,7 +46,7 @@ HERE = Path(__file__).resolve().parent
 def scipy_baseline(model, drive, grid, rtol, atol, max_s):
     """``solve_ivp(method="Radau")`` on the explicit form; returns (seconds, tip u_y or None)."""
     from scipy.integrate import solve_ivp
-    gen = functions(model, drive, "explicit")
+    gen = functions(build_dae(model, drive, "explicit"))
     rhs, jac, tip = gen.helpers[0], gen.helpers[1], gen.helpers[2]
     P = gen.sys_dae.parameters(model, drive)          # the clock shift (0), the beam's and the drive's values
     deadline = time.perf_counter() + max_s
@@ -79,7 +79,7 @@ def source_lines(model, drive) -> int:
     """Lines of the generated C (equations, Jacobian and readout) that ``compiled=True`` compiles."""
     sys_dae = system(model, drive, compact=compactable(model))
     with tempfile.TemporaryDirectory() as tmp:
-        paths = write_sources(model, drive, Path(tmp) / "model", gen=functions(model, drive, sys_dae=sys_dae))
+        paths = write_sources(model, drive, Path(tmp) / "model", functions(sys_dae))
         return sum(len(p.read_text().splitlines()) for p in paths if p.suffix == ".c")
 
 

@@ -55,7 +55,7 @@ def structures(basis: str, size: int, coupling: str):
 def lines_of_c(model, drive) -> int:
     sys_dae = system(model, drive, compact=compactable(model))
     with tempfile.TemporaryDirectory() as tmp:
-        paths = write_sources(model, drive, Path(tmp) / "m", gen=functions(model, drive, sys_dae=sys_dae))
+        paths = write_sources(model, drive, Path(tmp) / "m", functions(sys_dae))
         return sum(len(p.read_text().splitlines()) for p in paths if p.suffix == ".c")
 
 

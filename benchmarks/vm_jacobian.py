@@ -31,7 +31,7 @@ import numpy as np
 from symbeam import Beam, HubBeamModel, SpinUp
 from symbeam.codegen.generate import _jacobian_blocks
 from symbeam.assembly.dae import build_dae
-from symbeam.simulation.simulate import absolute_tolerances
+from symbeam.simulation.tolerances import absolute_tolerances
 from symbeam.simulation.start import initial_algebraic
 
 

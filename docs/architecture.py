@@ -1,7 +1,7 @@
 """Draw the stages of symbeam and the imports between them, from the package's own source.
 
-The stages and the import graph are those that ``tests/test_layout.py`` enforces (its
-``STAGES`` table, its ``import_graph``), so the figure cannot drift from the code: the
+The stages and the import graph are those that ``tests/test_layout.py`` enforces (the
+``STAGES`` table and ``import_graph`` of ``tests/layout.py``), so the figure cannot drift from the code: the
 documentation's build draws it anew (``docs/conf.py``), and ``python docs/architecture.py
 [out.png]`` draws it by hand.
 
@@ -19,7 +19,7 @@ from pathlib import Path
 HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE.parent / "tests"))
 
-from test_layout import STAGES, import_graph, stage_of  # noqa: E402
+from layout import STAGES, import_graph, stage_of  # noqa: E402
 
 #: What each stage holds, in a few words (the guide's architecture page says more).
 ROLES = {

@@ -52,6 +52,11 @@ html_static_path = ["_static"]
 
 # --- API reference: pages written from the package at every build --------------------------
 API_MODULES = symbeam_docs.write_api_pages(HERE / "api" / "generated")
+# --- the architecture page's figure: the stages drawn from the package's own imports ----------
+sys.path.insert(0, str(HERE))
+import architecture  # noqa: E402
+
+architecture.draw(HERE / "guide" / "generated" / "architecture.png")
 autosummary_generate = False
 autodoc_member_order = "bysource"
 autodoc_typehints = "none"                  # the numpydoc sections give the types

@@ -12,7 +12,7 @@ import pytest
 
 from symbeam import HubBeamModel, SpinUp, SineTorque, cases, simulate
 from symbeam.codegen.generate import compiled_dae, find_compiler, functions
-from symbeam.assembly.dae import system
+from symbeam.assembly.dae import build_dae, system
 
 needs_cc = pytest.mark.skipif(find_compiler() is None, reason="no C compiler")
 GENERATED = Path(__file__).resolve().parent.parent / "generated"
@@ -45,8 +45,8 @@ def test_compiled_rhs_and_jacobian_match_the_virtual_machine(basis, form, drive,
     """The library (for the implicit form: of the equations assembled from cells, as
     simulate(compiled=True) builds it) and its Jacobian against the flat expressions on the VM."""
     model = HubBeamModel.build(basis, SMALL[basis], coupling=coupling)
-    gen = functions(model, drive, form)
-    lib = compiled_dae(model, drive, form, sys_dae=system(model, drive, form, compact=form == "implicit"))
+    gen = functions(build_dae(model, drive, form))
+    lib = compiled_dae(model, drive, system(model, drive, form, compact=form == "implicit"))
     jac_c = ca.external("jac_dae", str(lib.library))
     rng = np.random.default_rng(1)
     for _ in range(3):
@@ -67,7 +67,7 @@ def test_compiled_rhs_and_jacobian_match_the_virtual_machine(basis, form, drive,
 def test_explicit_jacobian_is_the_derivative_of_the_rhs():
     """The explicit Jacobian avoids differentiating the solve: check it against AD of F."""
     model = HubBeamModel.build("nspim", 4)
-    gen = functions(model, SpinUp(4.0, 15.0), "explicit")
+    gen = functions(build_dae(model, SpinUp(4.0, 15.0), "explicit"))
     x = ca.MX.sym("x", gen.sys_dae.n_x)
     ad = ca.Function("ad", [x], [ca.jacobian(gen.dae(0.7, x, ca.MX(0, 1), 0.3, ca.MX(0, 1))[0], x)])
     x0 = np.random.default_rng(2).normal(0, 1e-2, gen.sys_dae.n_x)

@@ -25,9 +25,9 @@ def test_explicit_form_is_the_flat_mass_matrix_solve(basis, size, drive, couplin
     model = HubBeamModel.build(basis, size, coupling=coupling)
     d = DRIVES[drive]
     compact, flat = system(model, d, "explicit", compact=True), system(model, d, "explicit")
-    assert compact.jacobian is not None and flat.jacobian is None
+    assert compact.jacobian is not None and flat.jacobian is None and compact.cells and not flat.cells
     assert compact.x_names == flat.x_names and np.array_equal(compact.x_scale, flat.x_scale)
-    gc, gf = functions(model, d, "explicit", compact), functions(model, d, "explicit", flat)
+    gc, gf = functions(compact), functions(flat)
     rng = np.random.default_rng(3)
     P = compact.parameters(model, d) * rng.uniform(0.7, 1.3, len(compact.p_names))
     for _ in range(3):
@@ -48,7 +48,7 @@ def test_explicit_jacobian_against_finite_differences(basis, size, drive):
     model = HubBeamModel.build(basis, size)
     d = DRIVES[drive]
     sys_dae = system(model, d, "explicit", compact=True)
-    gen = functions(model, d, "explicit", sys_dae)
+    gen = functions(sys_dae)
     rng = np.random.default_rng(5)
     P = sys_dae.parameters(model, d)
     t, x = 3.3, _state(sys_dae, rng)
@@ -91,7 +91,7 @@ def test_the_solved_explicit_form_carries_the_terms_and_several_beams():
     d = DRIVES["torque"]
     compact, flat = system(model, d, "explicit", compact=True), system(model, d, "explicit")
     assert compact.x_names == flat.x_names and compact.x_names[-1] == "dissipated"
-    gc, gf = functions(model, d, "explicit", compact), functions(model, d, "explicit", flat)
+    gc, gf = functions(compact), functions(flat)
     rng = np.random.default_rng(7)
     P = compact.parameters(model, d)
     t, x = 2.1, _state(compact, rng)

@@ -41,7 +41,7 @@ def test_fmu_derivatives_are_the_flat_explicit_form(tmp_path):
         fmu.exitInitializationMode()
         fmu.enterContinuousTimeMode()
         flat = system(model, drive, "explicit")
-        gen = functions(model, drive, "explicit", flat)
+        gen = functions(flat)
         P = flat.parameters(model, drive)
         P[flat.p_names.index("E")] = 50e9
         n = md.numberOfContinuousStates

@@ -216,7 +216,7 @@ def test_codegen_api_refuses_a_folder_that_is_no_c_name(tmp_path):
     from symbeam.codegen.compiler import c_name
     assert c_name(tmp_path / "wu-haug_2") == "wu_haug_2"
     with pytest.raises(ValueError, match=r"^out=.*C name"):
-        write_sources(None, None, tmp_path / "2x")
+        write_sources(None, None, tmp_path / "2x", None)
 
 
 @pytest.mark.parametrize("solver", ["idas", "cvodes"])

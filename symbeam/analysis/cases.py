@@ -52,7 +52,7 @@ class Case:
         return HubBeamModel.build(basis, size, self.beam, coupling)
 
     def run(self, basis: str | HubBeamModel, size=None, coupling: str = PAPER_COUPLING, **kwargs) -> SimulationResult:
-        """Simulate this case; ``kwargs`` go to :func:`symbeam.simulation.simulate.simulate` (``t_end`` defaults to the case's)."""
+        """Simulate this case; ``kwargs`` go to :func:`symbeam.simulate` (``t_end`` defaults to the case's)."""
         model = basis if isinstance(basis, HubBeamModel) else self.model(basis, size, coupling)
         kwargs.setdefault("t_end", self.t_end)
         return simulate(model, self.drive, **kwargs)

@@ -32,7 +32,6 @@ import dataclasses
 
 import casadi as ca
 import numpy as np
-import scipy.sparse as sp
 
 from ..model import attachments
 from ..bases.base import ShapeBasis, sparse_dm
@@ -188,6 +187,65 @@ def compact_equations(structure, layout) -> CompactEquations:
                             outputs=outputs, given_cells=given, cells=cell.map(N), cell=cell,
                             cell_jacobian=cell_jac.map(N), blocks=ca.diagcat(*[cell_jac_sp] * N), data=DATA,
                             dissipation=dissipation)
+
+
+class GivenCells:
+    """:attr:`symbeam.assembly.compact.CompactEquations.given_cells` called as ``eom.residual`` or
+    ``eom.chained`` are, the cells' outputs the symbols ``CO``; keeps the cells' inputs ``ci``."""
+
+    def __init__(self, given: ca.Function, CO):
+        self.given, self.CO, self.ci, self.power = given, CO, None, None
+
+    def size1_in(self, name: str) -> int:
+        return self.given.size1_in(name)
+
+    def __call__(self, *args):
+        outs = dict(zip(self.given.name_out(), self.given(*args, self.CO)))
+        self.ci = self.given(*args, ca.DM.zeros(self.CO.sparsity()))[-1]     # not a function of CO
+        self.power = outs.pop("power", None)          # of a damped model: the power the damping takes
+        outs.pop("ci")
+        return outs["res"] if len(outs) == 1 else list(outs.values())
+
+
+def closed_dae(dae: dict, ce, CO, CI, read: list, qqp, scaling, spent: list, names_out: tuple):
+    """The DAE, its Jacobian and its readout with the cells evaluated by one mapped Function
+    (:class:`symbeam.assembly.compact.Stages`). The Jacobian is assembled as a finite-element code
+    assembles a stiffness matrix, ``dF/dy = dF/dy|_co + dF/dco blockdiag(d co_j/d ci_j) dci/dy``
+    (``y = (t, x, z, p)``; the glue's derivatives by AD on its scalar expressions, the cells'
+    from one mapped Function). ``read``: ``q``, ``qd`` and the hub torque; ``qqp = (q, qd, p)``
+    for the readout's channels. ``scaling = (s, scale)``: the algebraic equations are divided by
+    the symbol ``s``, to be ``scale(p)``; the glue is differentiated at fixed ``s`` and the
+    scale's own derivative, ``-alg ds/dp / s``, added from the nominal ``alg`` (an input of
+    the Jacobian, as of CasADi's ``jac_dae``): the glue's code is not repeated for it.
+    ``spent``: the states of the energy the damping took, read out last (``names_out``)."""
+    s, scale = scaling
+    ins, names = [dae["t"], dae["x"], dae["z"], dae["p"]], ["t", "x", "z", "p"]
+    stages = Stages(ce.data.shape[1])
+    stages.add(ce.cell, [CI, ce.data], [CO])
+    raw = ca.substitute(dae["alg"], s, 1)                # divided by the scale in MX, one operation
+    closed = stages.lower("dae_cells", ins, [dae["ode"], raw], names, ["ode", "alg"])
+    channels = ce.staged_outputs(*qqp, stages)
+    readout = stages.lower("readout", ins, read + channels + spent, names, ["q", "qd", *names_out])
+    y, ci = ca.vertcat(*ins), ca.vec(CI)
+    F = [dae["ode"], raw]
+    glue = gathering("glue_jacobians", ins + [CO], [ca.jacobian(f, v) for f in F for v in ins]
+                     + [ca.jacobian(f, CO) for f in F] + [ca.jacobian(ci, v) for v in ins])
+    insm = [ca.MX.sym(nm, v.sparsity()) for nm, v in zip(names, ins)]
+    alg_nominal = ca.MX.sym("alg", dae["alg"].sparsity())
+    cim = stages.arguments[0, 0](*insm)
+    sv, dsdp = ca.Function("scale", ins, [scale, ca.jacobian(scale, dae["p"])])(*insm)
+    out = glue(*insm, ce.cells(cim, ce.data))
+    Fy, Fco, ciy = out[:8], out[8:10], out[10:]
+    blocks = ca.MX(ce.blocks, ca.vec(ce.cell_jacobian(cim, ce.data)))
+    cells = [ca.mtimes(blocks, c) for c in ciy]          # d co / d(t, x, z, p)
+    J = [Fy[4 * k + i] + ca.mtimes(Fco[k], cells[i]) for k in range(2) for i in range(4)]
+    J[4:] = [j / sv for j in J[4:]]                       # the algebraic equations are divided by s
+    J[7] = J[7] - ca.mtimes(alg_nominal, dsdp) / sv
+    jac = ca.Function("jacobian", insm + [alg_nominal], J, names + ["alg"],
+                      [f"jac_{o}_{i}" for o in ("ode", "alg") for i in names])
+    ode, alg = closed(*insm)
+    alg = alg / sv
+    return {"t": insm[0], "x": insm[1], "z": insm[2], "p": insm[3], "ode": ode, "alg": alg}, jac, readout
 
 
 def _each(fun: ca.Function, args: list, n_cells: int) -> list:

@@ -11,23 +11,25 @@ Two forms of the same equations:
 With a prescribed hub rate the states are ``x = (theta, A, B, dA, dB)`` and ``theta'``,
 ``theta''`` come from the drive; with an applied torque ``x = (theta, A, B, dtheta, dA, dB)``.
 
-:func:`build_dae` builds a :class:`SystemDAE`, :func:`system` keeps it with the model;
-:mod:`symbeam.simulation.simulate` integrates it and :mod:`symbeam.codegen.generate` writes it as C.
+:func:`build_dae` builds a :class:`SystemDAE`, :func:`system` keeps it with the model, and
+:func:`uses_cells` is the one place where the flat or the cell-assembled equations are chosen;
+:mod:`symbeam.simulation.simulate` integrates the product and :mod:`symbeam.codegen.generate`
+writes it as C, neither going back to the model for a piece of it.
 """
 
 from __future__ import annotations
 
 import dataclasses
+import functools
 
 import casadi as ca
 import numpy as np
-import scipy.sparse
 
 from .cell_data import alike
-from .compact import COMPACT_COUPLINGS, Stages, compact_equations
-from .gathers import gathering, run_shift
+from .compact import COMPACT_COUPLINGS, GivenCells, closed_dae, compact_equations
+from .gathers import run_shift
 from ..errors import bad_value
-from .explicit import solved_explicit
+from .explicit import flat_jacobian, solved_explicit
 from ..model.hub_beam import HubBeamModel
 from .ordering import banded_order
 
@@ -67,9 +69,13 @@ class SystemDAE:
     cache: dict = dataclasses.field(default_factory=dict, compare=False, repr=False)
     p_names: tuple[str, ...] = ("t_shift",)
     n_model_p: int = 0
-    #: assembled from cells (``compact``): ``(t, x, z, p, alg) -> jac_ode_t, ..., jac_alg_p``, the
-    #: blocks of ``d(ode, alg)/d(t, x, z, p)``, ``alg`` the nominal algebraic equations
+    #: assembled from cells: ``(t, x, z, p, alg) -> jac_ode_t, ..., jac_alg_p``, the blocks of
+    #: ``d(ode, alg)/d(t, x, z, p)``, ``alg`` the nominal algebraic equations (see :meth:`blocks`)
     jacobian: ca.Function | None = None
+    #: assembled from cells (``compact``, :mod:`symbeam.assembly.compact`), else the flat expressions
+    cells: bool = False
+    #: the flat explicit form: what forms its Jacobian blocks on first use (:meth:`blocks`)
+    later_jacobian: object = dataclasses.field(default=None, compare=False, repr=False)
     #: states after the coordinates and rates (before the implicit form's work), from 0:
     #: ``("dissipated",)``, the energy the damping took, for a damped model
     energy_states: tuple[str, ...] = ()
@@ -98,6 +104,24 @@ class SystemDAE:
         model's own (:attr:`HubBeamModel.channels <symbeam.model.hub_beam.HubBeamModel.channels>`) and
         :attr:`energy_states`."""
         return tuple(self.readout.name_out()[2:])
+
+    def blocks(self) -> ca.Function | None:
+        """The Jacobian blocks with :attr:`jacobian`'s signature: the cells' (:attr:`jacobian`), the
+        flat explicit form's (formed by :func:`~symbeam.assembly.explicit.flat_jacobian` without
+        differentiating the solve, on first use: it costs as much again as the form, which a run
+        on the virtual machine never needs), or ``None`` where CasADi's own AD of
+        :meth:`function` is the Jacobian (the flat implicit form)."""
+        if self.jacobian is not None or self.later_jacobian is None:
+            return self.jacobian
+        if "blocks" not in self.cache:
+            self.cache["blocks"] = self.later_jacobian(self)
+        return self.cache["blocks"]
+
+    @property
+    def n_accelerations(self) -> int:
+        """The accelerations among the algebraic variables (all coordinates but a prescribed hub's)."""
+        n = self.n_x - len(self.energy_states) - (1 if self.work_in_state else 0)
+        return (n - 1) // 2 if self.kind == "prescribed" else n // 2
 
     def initial_state(self, q0: np.ndarray, qd0: np.ndarray) -> np.ndarray:
         x0 = np.concatenate([q0, qd0[1:]] if self.kind == "prescribed" else [q0, qd0])
@@ -191,6 +215,29 @@ def system(model: HubBeamModel, drive, form: str = "implicit", running_sums: boo
     return per_model[key]
 
 
+#: What a DAE is built for (:func:`uses_cells`): ``"vm"`` a run on CasADi's virtual machine, ``"run"`` a
+#: compiled run of :func:`symbeam.simulate`, ``"sources"`` C sources to keep (``symbeam codegen``, the FMU).
+PURPOSES = ("vm", "run", "sources")
+
+
+def uses_cells(model: HubBeamModel, form: str = "implicit", running_sums: bool = True, purpose: str = "vm") -> bool:
+    """Whether the DAE of ``model`` built for ``purpose`` is assembled from cells (``compact``): the
+    one place where the flat and the cell-assembled equations are chosen.
+
+    * ``"vm"``: flat; the virtual machine runs the scalar expressions faster than the cells' maps.
+    * ``"run"``: cells for the implicit form where the model allows them (:func:`compactable`:
+      compact code, quick to compile). The explicit form stays flat: solved from the cells'
+      implicit form it evaluates the implicit form's Jacobian in every right-hand side (CVODES,
+      NS-PIM 21: 1.49 s a run against 0.38 s).
+    * ``"sources"``: cells wherever the model allows them (the code the size of one cell).
+    """
+    if purpose not in PURPOSES:
+        raise bad_value("purpose", purpose, f"one of {PURPOSES}")
+    if purpose == "vm" or purpose == "run" and form != "implicit":
+        return False
+    return compactable(model, form, running_sums)
+
+
 def build_dae(model: HubBeamModel, drive, form: str = "implicit", running_sums: bool = True,
               compact: bool = False) -> SystemDAE:
     """The integrator's DAE for ``model`` moved by ``drive``; ``form`` is ``"implicit"`` or ``"explicit"``.
@@ -241,7 +288,7 @@ def build_dae(model: HubBeamModel, drive, form: str = "implicit", running_sums: 
         order, CO, CI = None, None, None
         if ce is not None:                 # the cells' outputs as symbols CO, their inputs CI
             CO = X.sym("co", ce.given_cells.sparsity_in("co"))
-            given = _GivenCells(ce.given_cells, CO)
+            given = GivenCells(ce.given_cells, CO)
             eom = dataclasses.replace(eom, residual=given if ce.residual is not None else None,
                                       chained=given if ce.chained is not None else None)
         if eom.chained is None or not running_sums:
@@ -279,11 +326,11 @@ def build_dae(model: HubBeamModel, drive, form: str = "implicit", running_sums: 
             readout = ca.Function("readout", [t, xw, z, P], [q, qd, tau, *outputs(q, qd, pm), *spent],
                                   ["t", "x", "z", "p"], ["q", "qd", *channels])
         else:
-            dae, jacobian, readout = _assembled(dae, ce, CO, CI, [q, qd, tau], (q, qd, pm), (s, scale), spent,
+            dae, jacobian, readout = closed_dae(dae, ce, CO, CI, [q, qd, tau], (q, qd, pm), (s, scale), spent,
                                                 channels)
         return SystemDAE(dae=dae, form=form, kind=kind, n_x=xw.numel(), readout=readout,
                          drive_terms=drive_terms, x_names=labels + ("work",), n_z=z.numel(), z_order=order,
-                         x_scale=np.r_[x_scale, 1.0], jacobian=jacobian, **layout)
+                         x_scale=np.r_[x_scale, 1.0], jacobian=jacobian, cells=ce is not None, **layout)
     # the explicit form needs M^-1: MX around a sparse LDL solve of the SX mass matrix
     M, f = eom.mass_matrix(q, qd, pm), eom.forcing(q, qd, 0 if kind == "prescribed" else drv, pm)
     if kind == "prescribed":
@@ -302,67 +349,10 @@ def build_dae(model: HubBeamModel, drive, form: str = "implicit", running_sums: 
     readout = ca.Function("readout", [tm, xm, zm, sm], [qm, qdm, torque, *model.output_function(qm, qdm, pmm),
                                                         *ca.vertsplit(xm[x.numel():])],
                           ["t", "x", "z", "p"], ["q", "qd", *channels])
-    return SystemDAE(dae=dae, form=form, kind=kind, n_x=xm.numel(), readout=readout,
-                     drive_terms=drive_terms, x_names=labels, x_scale=x_scale, **layout)
-
-
-class _GivenCells:
-    """:attr:`symbeam.assembly.compact.CompactEquations.given_cells` called as ``eom.residual`` or
-    ``eom.chained`` are, the cells' outputs the symbols ``CO``; keeps the cells' inputs ``ci``."""
-
-    def __init__(self, given: ca.Function, CO):
-        self.given, self.CO, self.ci, self.power = given, CO, None, None
-
-    def size1_in(self, name: str) -> int:
-        return self.given.size1_in(name)
-
-    def __call__(self, *args):
-        outs = dict(zip(self.given.name_out(), self.given(*args, self.CO)))
-        self.ci = self.given(*args, ca.DM.zeros(self.CO.sparsity()))[-1]     # not a function of CO
-        self.power = outs.pop("power", None)          # of a damped model: the power the damping takes
-        outs.pop("ci")
-        return outs["res"] if len(outs) == 1 else list(outs.values())
-
-
-def _assembled(dae: dict, ce, CO, CI, read: list, qqp, scaling, spent: list, names_out: tuple):
-    """The DAE, its Jacobian and its readout with the cells evaluated by one mapped Function
-    (:class:`symbeam.assembly.compact.Stages`). The Jacobian is assembled as a finite-element code
-    assembles a stiffness matrix, ``dF/dy = dF/dy|_co + dF/dco blockdiag(d co_j/d ci_j) dci/dy``
-    (``y = (t, x, z, p)``; the glue's derivatives by AD on its scalar expressions, the cells'
-    from one mapped Function). ``read``: ``q``, ``qd`` and the hub torque; ``qqp = (q, qd, p)``
-    for the readout's channels. ``scaling = (s, scale)``: the algebraic equations are divided by
-    the symbol ``s``, to be ``scale(p)``; the glue is differentiated at fixed ``s`` and the
-    scale's own derivative, ``-alg ds/dp / s``, added from the nominal ``alg`` (an input of
-    the Jacobian, as of CasADi's ``jac_dae``): the glue's code is not repeated for it.
-    ``spent``: the states of the energy the damping took, read out last (``names_out``)."""
-    s, scale = scaling
-    ins, names = [dae["t"], dae["x"], dae["z"], dae["p"]], ["t", "x", "z", "p"]
-    stages = Stages(ce.data.shape[1])
-    stages.add(ce.cell, [CI, ce.data], [CO])
-    raw = ca.substitute(dae["alg"], s, 1)                # divided by the scale in MX, one operation
-    closed = stages.lower("dae_cells", ins, [dae["ode"], raw], names, ["ode", "alg"])
-    channels = ce.staged_outputs(*qqp, stages)
-    readout = stages.lower("readout", ins, read + channels + spent, names, ["q", "qd", *names_out])
-    y, ci = ca.vertcat(*ins), ca.vec(CI)
-    F = [dae["ode"], raw]
-    glue = gathering("glue_jacobians", ins + [CO], [ca.jacobian(f, v) for f in F for v in ins]
-                     + [ca.jacobian(f, CO) for f in F] + [ca.jacobian(ci, v) for v in ins])
-    insm = [ca.MX.sym(nm, v.sparsity()) for nm, v in zip(names, ins)]
-    alg_nominal = ca.MX.sym("alg", dae["alg"].sparsity())
-    cim = stages.arguments[0, 0](*insm)
-    sv, dsdp = ca.Function("scale", ins, [scale, ca.jacobian(scale, dae["p"])])(*insm)
-    out = glue(*insm, ce.cells(cim, ce.data))
-    Fy, Fco, ciy = out[:8], out[8:10], out[10:]
-    blocks = ca.MX(ce.blocks, ca.vec(ce.cell_jacobian(cim, ce.data)))
-    cells = [ca.mtimes(blocks, c) for c in ciy]          # d co / d(t, x, z, p)
-    J = [Fy[4 * k + i] + ca.mtimes(Fco[k], cells[i]) for k in range(2) for i in range(4)]
-    J[4:] = [j / sv for j in J[4:]]                       # the algebraic equations are divided by s
-    J[7] = J[7] - ca.mtimes(alg_nominal, dsdp) / sv
-    jac = ca.Function("jacobian", insm + [alg_nominal], J, names + ["alg"],
-                      [f"jac_{o}_{i}" for o in ("ode", "alg") for i in names])
-    ode, alg = closed(*insm)
-    alg = alg / sv
-    return {"t": insm[0], "x": insm[1], "z": insm[2], "p": insm[3], "ode": ode, "alg": alg}, jac, readout
+    later = functools.partial(flat_jacobian, eom, coordinates(model, drive, ca.SX),
+                              dissipation=model.dissipation_function if spent else None) if X is ca.SX else None
+    return SystemDAE(dae=dae, form=form, kind=kind, n_x=xm.numel(), readout=readout, drive_terms=drive_terms,
+                     x_names=labels, x_scale=x_scale, later_jacobian=later, **layout)
 
 
 def compactable(model: HubBeamModel, form: str = "implicit", running_sums: bool = True) -> bool:

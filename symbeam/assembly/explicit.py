@@ -23,6 +23,10 @@ The generated code holds the implicit form's cell functions once, called by both
 as compact as the implicit form's. The work of the hub torque, the implicit form's last state,
 is the explicit form's quadrature; the energy the damping took (a damped model's) stays a state,
 its rate the power the damping takes.
+
+The flat explicit form's Jacobian (:func:`flat_jacobian`) is formed the same way, from the
+flat equations: with ``a = M^-1 f`` and the residual ``r(x, t, a) = M a - f``,
+``da/dy = -M^-1 dr/dy``.
 """
 
 from __future__ import annotations
@@ -104,3 +108,45 @@ def accelerations_only(implicit) -> bool:
     n = implicit.n_x - 1 - len(implicit.energy_states)
     n_a = n // 2 if implicit.kind == "torque" else (n - 1) // 2
     return implicit.jacobian is not None and implicit.n_z == n_a
+
+
+def flat_jacobian(eom, coordinates: tuple, flat, dissipation=None) -> ca.Function:
+    """The Jacobian blocks of the flat explicit form ``flat`` (a :class:`~symbeam.assembly.dae.SystemDAE`
+    without them), with the signature of :func:`solved_explicit`'s: ``(t, x, z, p, alg) ->
+    jac_ode_t, ..., jac_alg_p`` (``z``, ``alg`` empty), by ``da/dy = -M^-1 dr/dy`` (the dense
+    ``dM/dq`` tensor never appears).
+
+    ``eom``: the model's :class:`~symbeam.model.lagrange.EquationsOfMotion`; ``coordinates``: what
+    :func:`symbeam.assembly.dae.coordinates` gives in ``SX``; ``dissipation``: a damped model's
+    ``(q, qd, p) -> power``, the rate of the energy the damping took (its states after the
+    coordinates and rates), else ``None``.
+    """
+    x, t, P, pmod, drv, q, qd, alpha = coordinates
+    n = q.numel()
+    if flat.kind == "prescribed":
+        a = ca.SX.sym("a", n - 1)
+        r = eom.residual(q, qd, ca.vertcat(alpha, a), 0, pmod)[1:]
+        M = eom.mass_matrix(q, qd, pmod)[1:, 1:]
+        structural = ca.vertcat(drv, x[n:])            # theta' = Omega(t), q_f' = v_f
+    else:
+        a = ca.SX.sym("a", n)
+        r = eom.residual(q, qd, a, drv, pmod)
+        M = eom.mass_matrix(q, qd, pmod)
+        structural = qd
+    power = [dissipation(q, qd, pmod)] if dissipation is not None else []
+    extra = [ca.jacobian(e, v) for e in power for v in (x, t, P)]
+    pieces = ca.Function("pieces", [x, t, P, a],
+                         [M, *(ca.jacobian(e, v) for e in (r, structural) for v in (x, t, P)), *extra])
+    nx, nq = flat.n_x, x.numel()
+    tm, xm, pm = ca.MX.sym("t"), ca.MX.sym("x", nx), ca.MX.sym("p", P.numel())
+    zm, algm = ca.MX.sym("z", 0, 1), ca.MX.sym("alg", 0, 1)
+    ode = flat.function()(tm, xm, zm, pm, ca.MX(0, 1))[0]
+    Mm, rx, rt, rp, sx, st, sp, *ex = pieces(xm[:nq], tm, pm, ode[nq - a.numel():nq])
+    solve = lambda b: -ca.solve(Mm, ca.densify(b), "ldl")      # da/dv = -M^-1 dr/dv
+    jx, jt, jp = ca.vertcat(sx, solve(rx), *ex[0:1]), ca.vertcat(st, solve(rt), *ex[1:2]), \
+        ca.vertcat(sp, solve(rp), *ex[2:3])
+    jx = ca.horzcat(jx, ca.MX(jx.size1(), nx - nq))             # nothing depends on the spent energy
+    names = ["t", "x", "z", "p"]
+    outs = [jt, jx, ca.MX(nx, 0), jp] + [ca.MX(0, v.numel()) for v in (tm, xm, zm, pm)]
+    return ca.Function("explicit_jacobian", [tm, xm, zm, pm, algm], outs, names + ["alg"],
+                       [f"jac_{o}_{v}" for o in ("ode", "alg") for v in names])

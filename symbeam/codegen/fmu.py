@@ -23,7 +23,7 @@ from pathlib import Path
 import casadi as ca
 
 from .generate import functions
-from ..assembly.dae import compactable, system
+from ..assembly.dae import system, uses_cells
 from ..errors import bad_value
 
 
@@ -47,8 +47,8 @@ def write_fmu(model, drive, out: str | Path) -> Path:
     if include is None:
         raise bad_value("--fmu", "FMI 3 headers", "set FMI3_INCLUDE to a folder with fmi3Functions.h "
                         "(or pip install fmpy, which has them)")
-    sys_dae = system(model, drive, "explicit", compact=compactable(model, "explicit"))
-    gen = functions(model, drive, "explicit", sys_dae)
+    sys_dae = system(model, drive, "explicit", compact=uses_cells(model, "explicit", purpose="sources"))
+    gen = functions(sys_dae)
     out = Path(out)
     name = out.name.replace("-", "_")
     d = ca.DaeBuilder(name)

@@ -46,11 +46,9 @@ import warnings
 from pathlib import Path
 
 import casadi as ca
-import numpy as np
 
 from .compiler import FLAGS, c_name, compile_library, find_compiler
-from ..assembly.dae import SystemDAE, build_dae, compactable, coordinates, structure, system
-from ..errors import bad_value
+from ..assembly.dae import SystemDAE, structure
 from ..model.hub_beam import HubBeamModel
 from ..version import __version__
 
@@ -115,22 +113,14 @@ def _source_digest() -> bytes:
     return h.digest()
 
 
-def functions(model: HubBeamModel, drive, form: str = "implicit", sys_dae: SystemDAE | None = None
-              ) -> GeneratedFunctions:
-    """The Functions of ``model`` moved by ``drive`` that :func:`write_sources` turns into C."""
-    if form not in FORMS:
-        raise bad_value("form", form, f"one of {FORMS}")
-    sys_dae = sys_dae if sys_dae is not None and sys_dae.form == form else build_dae(model, drive, form)
-    dae = sys_dae.function()
-    if form == "implicit":
-        jac = dae.jacobian() if sys_dae.jacobian is None else _jacobian_blocks(dae, sys_dae.jacobian)
-        return GeneratedFunctions(form, dae, jac, (sys_dae.readout,), sys_dae)
-    if sys_dae.jacobian is None:                 # the flat expressions
-        jac, helpers = _explicit_jacobian(model, drive, dae, sys_dae)
-    else:                                        # solved from the implicit form (symbeam.assembly.explicit)
-        jac = _jacobian_blocks(dae, sys_dae.jacobian)
-        helpers = _plain_c_helpers(dae, jac, sys_dae)
-    return GeneratedFunctions(form, dae, jac, helpers, sys_dae)
+def functions(sys_dae: SystemDAE) -> GeneratedFunctions:
+    """The Functions of ``sys_dae`` that :func:`write_sources` turns into C: the DAE, its Jacobian
+    (the DAE's own blocks, :meth:`~symbeam.assembly.dae.SystemDAE.blocks`, or CasADi's AD of
+    the flat implicit form) and the readout, with the plain-C helpers of the explicit form."""
+    dae, blocks = sys_dae.function(), sys_dae.blocks()
+    jac = dae.jacobian() if blocks is None else _jacobian_blocks(dae, blocks)
+    helpers = (sys_dae.readout,) if sys_dae.form == "implicit" else _plain_c_helpers(dae, jac, sys_dae)
+    return GeneratedFunctions(sys_dae.form, dae, jac, helpers, sys_dae)
 
 
 def _jacobian_blocks(dae: ca.Function, jacobian: ca.Function) -> ca.Function:
@@ -144,51 +134,6 @@ def _jacobian_blocks(dae: ca.Function, jacobian: ca.Function) -> ca.Function:
     names = [f"jac_{o}_{i}" for o, i in pairs]
     outs = [given.get(nm, ca.MX(dae.nnz_out(o), dae.nnz_in(i))) for nm, (o, i) in zip(names, pairs)]
     return ca.Function("jac_dae", ins + nom, outs, dae.name_in() + [f"out_{o}" for o in dae.name_out()], names)
-
-
-def _explicit_jacobian(model, drive, dae, sys_dae):
-    """``jac_dae`` of the explicit form by ``da/dx = -M^-1 dr/dx``, and the plain-C helpers."""
-    x, t, P, pmod, drv, q, qd, alpha = coordinates(model, drive, ca.SX)
-    eom, n = model.equations, model.n
-    if sys_dae.kind == "prescribed":
-        a = ca.SX.sym("a", n - 1)
-        r = eom.residual(q, qd, ca.vertcat(alpha, a), 0, pmod)[1:]
-        M = eom.mass_matrix(q, qd, pmod)[1:, 1:]
-        structural = ca.vertcat(drv, x[n:])            # theta' = Omega(t), q_f' = v_f
-    else:
-        a = ca.SX.sym("a", n)
-        r = eom.residual(q, qd, a, drv, pmod)
-        M = eom.mass_matrix(q, qd, pmod)
-        structural = qd
-    # the states after the coordinates and rates (the energy the damping took): their rates are
-    # the power the damping takes, differentiated as they are
-    spent = ca.SX.sym("spent", len(sys_dae.energy_states))
-    power = [model.dissipation_function(q, qd, pmod)] if spent.numel() else []
-    extra = [ca.jacobian(e, v) for e in power for v in (x, t, P)]
-    pieces = ca.Function("pieces", [x, t, P, a],
-                         [M, *(ca.jacobian(e, v) for e in (r, structural) for v in (x, t, P)), *extra])
-    nx, nq = sys_dae.n_x, x.numel()
-    xm, tm, pm = ca.MX.sym("x", nx), ca.MX.sym("t"), ca.MX.sym("p", P.numel())
-    zm, um = ca.MX(0, 1), ca.MX(0, 1)
-    ode, _, quad, _ = dae(tm, xm, zm, pm, um)
-    acc = ode[nq - a.numel():nq]
-    Mm, rx, rt, rp, sx, st, sp, *ex = pieces(xm[:nq], tm, pm, acc)
-    solve = lambda b: -ca.solve(Mm, ca.densify(b), "ldl")      # da/dv = -M^-1 dr/dv
-    jx, jt, jp = ca.vertcat(sx, solve(rx), *ex[0:1]), ca.vertcat(st, solve(rt), *ex[1:2]), \
-        ca.vertcat(sp, solve(rp), *ex[2:3])
-    jx = ca.horzcat(jx, ca.MX(jx.size1(), nx - nq))             # nothing depends on the spent energy
-    blocks = {("ode", "t"): jt, ("ode", "x"): jx, ("ode", "p"): jp}
-    ins = [tm, xm, zm, pm, um]
-    names_in, names_out = dae.name_in(), dae.name_out()
-    outs, onames = [], []
-    for o in names_out:
-        for i, v in zip(names_in, ins):
-            rows = dae.size1_out(o)
-            outs.append(blocks.get((o, i), ca.MX(rows, v.numel())))
-            onames.append(f"jac_{o}_{i}")
-    nom = [ca.MX.sym(f"out_{o}", dae.sparsity_out(o)) for o in names_out]
-    jac = ca.Function("jac_dae", ins + nom, outs, names_in + [f"out_{o}" for o in names_out], onames)
-    return jac, _plain_c_helpers(dae, jac, sys_dae)
 
 
 def _plain_c_helpers(dae: ca.Function, jac: ca.Function, sys_dae: SystemDAE) -> tuple:
@@ -243,16 +188,15 @@ def _layout_header(model: HubBeamModel, drive, gen: GeneratedFunctions, name: st
     return "\n".join(lines)
 
 
-def write_sources(model: HubBeamModel, drive, out: str | Path, form: str = "implicit",
-                  gen: GeneratedFunctions | None = None) -> list[Path]:
+def write_sources(model: HubBeamModel, drive, out: str | Path, gen: GeneratedFunctions) -> list[Path]:
     """Write ``<out>/<name>_dae.c`` (the equations), ``<name>_jac.c`` (their Jacobian and the
-    readout) and ``<name>.h`` (``name`` = last part of ``out``).
+    readout) and ``<name>.h`` (``name`` = last part of ``out``) of ``gen`` (:func:`functions`).
 
-    Returns the paths written. The header documents the state and parameter layout and
-    declares every exported function.
+    Returns the paths written. The header documents the state and parameter layout of ``model``
+    moved by ``drive`` (its description, the parameters' values) and declares every exported
+    function.
     """
     name = c_name(out)
-    gen = gen or functions(model, drive, form)
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     paths = []
@@ -260,7 +204,7 @@ def write_sources(model: HubBeamModel, drive, out: str | Path, form: str = "impl
     # cell functions the Jacobian is assembled from: written once, in the Jacobian's unit
     groups = (("dae", [gen.dae] + [h for h in gen.helpers if h.name() not in ("rhs_jac", "readout")]),
               ("jac", [gen.jac] + [h for h in gen.helpers if h.name() in ("rhs_jac", "readout")]))
-    if gen.form == "explicit" and gen.sys_dae.jacobian is not None:
+    if gen.form == "explicit" and gen.sys_dae.cells:
         # solved from the implicit form, whose Jacobian (the mass matrix) the right-hand side
         # needs too: one translation unit, not the implicit form's code twice
         groups = (("dae", [gen.dae, gen.jac, *gen.helpers]),)
@@ -301,14 +245,15 @@ class CompiledDAE:
 _LOADED: dict[str, CompiledDAE] = {}
 
 
-def compiled_dae(model: HubBeamModel, drive, form: str = "implicit", directory: str | Path | None = None,
-                 sys_dae: SystemDAE | None = None, cells: bool = True) -> CompiledDAE | None:
-    """The DAE of ``model`` as compiled C, generated and compiled unless cached.
+def compiled_dae(model: HubBeamModel, drive, sys_dae: SystemDAE, source=None,
+                 directory: str | Path | None = None) -> CompiledDAE | None:
+    """``sys_dae``, the DAE of ``model`` moved by ``drive``, as compiled C, generated and compiled
+    unless cached.
 
-    ``cells``: generate the C from the equations assembled from cells (:mod:`symbeam.assembly.compact`;
-    compact code, quick to compile) where the model allows it, else from the flat expressions
-    of ``sys_dae``; the library computes the same DAE, on the same layout, either way. A
-    ``sys_dae`` built with ``compact=True`` is generated as it is.
+    ``source``: the DAE the C is generated from, the same equations on ``sys_dae``'s layout
+    (:func:`symbeam.assembly.dae.uses_cells` chooses whether they are assembled from cells): a
+    :class:`~symbeam.assembly.dae.SystemDAE`, ``(cells, build)`` with ``build()`` returning it
+    (called only when the library is not in the cache), or ``None`` for ``sys_dae`` itself.
 
     Returns ``None`` (with a warning) when no C compiler is found or compiling fails; the
     caller then uses the CasADi virtual machine.
@@ -319,13 +264,9 @@ def compiled_dae(model: HubBeamModel, drive, form: str = "implicit", directory: 
                       RuntimeWarning, stacklevel=2)
         return None
     start = time.perf_counter()
-    sys_dae = sys_dae if sys_dae is not None and sys_dae.form == form else system(model, drive, form)
-    n_a = model.n - 1 if sys_dae.kind == "prescribed" else model.n      # accelerations solved for
-    running_sums = model.equations.chained is None or sys_dae.n_z > n_a
-    # the explicit form solved from the cells' implicit one is compact but evaluates the implicit
-    # form's Jacobian in every right-hand side (CVODES, NS-PIM 21: 1.49 s a run against 0.38 s):
-    # CVODES keeps the flat explicit form unless given the solved one
-    cells = sys_dae.jacobian is not None or (cells and form == "implicit" and compactable(model, form, running_sums))
+    source = sys_dae if source is None else source
+    cells, build = (source.cells, lambda: source) if isinstance(source, SystemDAE) else source
+    form = sys_dae.form
     key = sys_dae.cache.get(("library_key", compiler, cells))
     if key is None:
         key = (model_key(model, drive, sys_dae, compiler, cells)
@@ -339,9 +280,7 @@ def compiled_dae(model: HubBeamModel, drive, form: str = "implicit", directory: 
         cached = attempt == 0 and _verified(lib)
         try:
             if not cached:
-                source = sys_dae if sys_dae.jacobian is not None or not cells else \
-                    system(model, drive, form, running_sums, compact=True)
-                _build(model, drive, form, source, directory, lib, key, compiler)
+                _build(model, drive, build(), directory, lib, key, compiler)
             dae, readout = ca.external("dae", str(lib)), ca.external("readout", str(lib))
             _check_layout(dae, sys_dae)
             break
@@ -374,12 +313,11 @@ def _verified(lib: Path) -> bool:
         return False
 
 
-def _build(model, drive, form, sys_dae, directory: Path, lib: Path, key: str, compiler: str) -> None:
+def _build(model, drive, sys_dae: SystemDAE, directory: Path, lib: Path, key: str, compiler: str) -> None:
     """Generate and compile ``lib`` (moved into place atomically), then its digest beside it."""
     directory.mkdir(parents=True, exist_ok=True)
     with tempfile.TemporaryDirectory(dir=directory) as tmp:
-        gen = functions(model, drive, form, sys_dae)
-        sources = write_sources(model, drive, Path(tmp) / f"m{key[:8]}", form, gen)
+        sources = write_sources(model, drive, Path(tmp) / f"m{key[:8]}", functions(sys_dae))
         compile_library(sources, lib, compiler)
     digest = lib.with_suffix(f".{os.getpid()}.sha256")
     digest.write_text(_digest(lib))

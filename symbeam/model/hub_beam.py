@@ -351,7 +351,7 @@ def acceleration_roundoff(beam: Beam, basis: ShapeBasis) -> float:
     with the displacements instead, far less.
 
     IDAS's Newton iteration cannot bring the accelerations closer than this, so their
-    tolerance (:func:`symbeam.simulation.simulate.simulate`) never falls below it: it grows as ``1/h^2``
+    tolerance (:func:`symbeam.simulate`) never falls below it: it grows as ``1/h^2``
     (axial) or ``1/h^4`` (bending) with the mesh, and only shows at small steps, where the mass
     rather than the stiffness sets the Newton matrix (a restart of a fine mesh).
 

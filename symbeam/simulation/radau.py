@@ -302,7 +302,7 @@ def write_integrator(out: str | Path, rtol: float, atol: np.ndarray) -> list[Pat
     :func:`symbeam.codegen.generate.write_sources` of the implicit form) and write ``<name>_radau.h``:
     the model's header, the integrator's, ``SYMBEAM_MODEL`` (the ``sb_model`` of the generated
     functions) and the library's default tolerances, ``SYMBEAM_RTOL`` and ``SYMBEAM_ATOL`` (one a
-    state and algebraic variable, :func:`symbeam.simulation.simulate.absolute_tolerances`). Returns the paths."""
+    state and algebraic variable, :func:`symbeam.simulation.tolerances.absolute_tolerances`). Returns the paths."""
     out = Path(out)
     name = out.name.replace("-", "_")
     paths = [Path(shutil.copy(SOURCE_DIR / f, out / f)) for f in SOURCES]

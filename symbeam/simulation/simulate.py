@@ -13,41 +13,39 @@ Two forms of the same equations, three solvers:
 With a prescribed hub rate the states are ``x = (theta, A, B, dA, dB)`` and ``theta'``,
 ``theta''`` come from the drive; with an applied torque ``x = (theta, A, B, dtheta, dA, dB)``.
 
-The DAE comes from :mod:`symbeam.assembly.dae` (kept with the model by :func:`~symbeam.assembly.dae.system`), its
-compiled C, on request, from :func:`symbeam.codegen.generate.compiled_dae`; this module integrates it.
+:func:`simulate` runs five phases, each a function of this module a reader can call on its own,
+each taking what the one before it produced: :func:`check_inputs` (a :class:`Request`),
+:func:`build` (a :class:`Built`: the DAE of :mod:`symbeam.assembly.dae`, kept with the model, and
+on request its compiled C from :func:`symbeam.codegen.generate.compiled_dae`),
+:func:`consistent_start` (a :class:`Start`), :func:`integrate_run` (an :class:`Integration`) and
+:func:`read_out` (the :class:`~symbeam.simulation.result.SimulationResult`).
 """
 
 from __future__ import annotations
 
-import math
+import dataclasses
 import time
 import warnings
+from pathlib import Path
 
 import numpy as np
 
 from . import radau
 from ..codegen.generate import compiled_dae, find_compiler
-from ..assembly.dae import READOUT, SystemDAE, build_dae, system  # noqa: F401 (READOUT, build_dae: importable from here, as before)
+from ..assembly.dae import SystemDAE, system, uses_cells
 from ..errors import Interrupted, SimulationError, bad_value, watch_interrupts
 from .checks import check_drive, check_tolerances, time_grid, validity_notes
 from .integrate import INTERRUPTED, Progress, integrate
 from ..model.hub_beam import HubBeamModel
 from .start import initial_algebraic, start_accelerations
 from .readout import collect
+from .tolerances import DEFAULT_ATOL, DEFAULT_RTOL, absolute_tolerances, integrator_options
 from .result import SimulationResult
 
 SOLVERS = ("idas", "cvodes", "radau")
 #: ``solver="auto"`` (the default): the fastest at equal accuracy on the paper's spin-ups
 #: (``benchmarks/work_precision.py``): Radau IIA on a compiled model, IDAS on the virtual machine.
 AUTO = "auto"
-#: Default tolerances of :func:`simulate` (``atol`` in metres of beam displacement).
-DEFAULT_RTOL, DEFAULT_ATOL = 1e-6, 1e-8
-#: Least absolute tolerance of IDAS's algebraic variables (see :func:`simulate`).
-ALGEBRAIC_ATOL = 1e-8
-#: Factor on the roundoff of the accelerations for their least tolerance (:func:`~symbeam.model.hub_beam.acceleration_roundoff`).
-ROUNDOFF_MARGIN = 1.0
-#: Factor on ``atol`` for the rates of the axial coordinates (see :func:`simulate`).
-AXIAL_RATE_TOLERANCE = 100.0
 
 
 def simulate(model: HubBeamModel, drive, t_end: float = 20.0, dt: float = 0.01, t=None,
@@ -151,7 +149,78 @@ def simulate(model: HubBeamModel, drive, t_end: float = 20.0, dt: float = 0.01, 
     >>> bool(res["tip_uy"][-1] < 0)
     True
     """
-    start = time.perf_counter()
+    began = time.perf_counter()
+    request = check_inputs(model, t_end, dt, t, solver, rtol, atol, q0, qd0, progress, options, label, compiled,
+                           running_sums, chunks)
+    built = build(model, drive, request)
+    state = consistent_start(model, drive, request, built)
+    run = integrate_run(model, request, built, state)
+    return read_out(model, request, built, run, began)
+
+
+@dataclasses.dataclass(frozen=True)
+class Request:
+    """What :func:`simulate` was asked for, checked (:func:`check_inputs`)."""
+
+    solver: str                  # "auto" resolved (radau may still fall back to IDAS in build)
+    form: str                    # "implicit" or "explicit"
+    grid: np.ndarray             # the output times
+    q0: np.ndarray               # the initial coordinates and rates asked for (zeros by default)
+    qd0: np.ndarray
+    rtol: float
+    atol: float
+    options: dict | None
+    compiled: bool
+    running_sums: bool
+    chunks: int | None
+    progress: bool | None
+    label: str | None
+    notes: tuple[str, ...]       # warnings of the tolerances, for the result's meta
+
+
+@dataclasses.dataclass(frozen=True)
+class Built:
+    """The run's DAE and what integrates it (:func:`build`)."""
+
+    sys_dae: SystemDAE
+    P: np.ndarray                # the DAE's parameter values
+    drive_at: np.ndarray         # the drive's values at the output times (checked finite)
+    solver: str                  # the solver that runs
+    oracle: object               # the DAE the integrator is given: a dict, or the compiled Function
+    readout: object              # the readout: a Function, or the loop in C over the library
+    library: Path | None         # the compiled library, or None on the virtual machine
+    codegen_s: float             # the time generating and compiling took (0 from the cache)
+
+
+@dataclasses.dataclass(frozen=True)
+class Start:
+    """A consistent start (:func:`consistent_start`)."""
+
+    q0: np.ndarray               # all coordinates and rates, the hub's from the drive
+    qd0: np.ndarray
+    x0: np.ndarray               # the states
+    z0: np.ndarray | None        # the algebraic variables (implicit form), consistent with x0
+    xdot0: np.ndarray | None     # the states' rates given to IDAS (None: it starts from 0)
+
+
+@dataclasses.dataclass(frozen=True)
+class Integration:
+    """What the integrator returned (:func:`integrate_run`)."""
+
+    X: list                      # states at the output times reached
+    Z: list                      # algebraic variables there
+    W: list                      # the work of the hub torque there
+    error: tuple | None          # (t, reason) of a failure or an interrupt, else None
+    steps: int
+    seconds: float
+
+
+def check_inputs(model: HubBeamModel, t_end: float = 20.0, dt: float = 0.01, t=None, solver: str = AUTO,
+                 rtol: float = DEFAULT_RTOL, atol: float = DEFAULT_ATOL, q0=None, qd0=None,
+                 progress: bool | None = None, options: dict | None = None, label: str | None = None,
+                 compiled: bool = False, running_sums: bool = True, chunks: int | None = None) -> Request:
+    """The first phase of :func:`simulate`: its arguments checked (a ``ValueError`` naming a bad
+    one), ``solver="auto"`` resolved, the output grid and the start's coordinates formed."""
     if solver not in SOLVERS + (AUTO,):
         raise bad_value("solver", solver, f"one of {SOLVERS + (AUTO,)}")
     solver = _chosen(solver, compiled, options, chunks)
@@ -163,22 +232,40 @@ def simulate(model: HubBeamModel, drive, t_end: float = 20.0, dt: float = 0.01, 
         if v.shape != (model.n,) or not np.all(np.isfinite(v)):
             raise bad_value(name, v, f"{model.n} finite numbers, ordered as {model.equations.labels}")
     form = "explicit" if solver == "cvodes" else "implicit"
-    # the virtual machine runs the flat scalar expressions (faster there); generated C comes
-    # from the equations assembled from cells (compact code, quick to compile; compiled_dae)
+    return Request(solver, form, grid, q0, qd0, rtol, atol, options, compiled or solver == "radau", running_sums,
+                   chunks, progress, label, tuple(notes))
+
+
+def build(model: HubBeamModel, drive, request: Request) -> Built:
+    """The second phase of :func:`simulate`: the run's DAE (kept with the model, so a second run
+    builds nothing), the drive checked on the grid and, for a compiled run, the library (from
+    the cache, or generated from the DAE :func:`~symbeam.assembly.dae.uses_cells` chooses)."""
+    form, running_sums = request.form, request.running_sums
     sys_dae = system(model, drive, form, running_sums)
     P = sys_dae.parameters(model, drive)
-    drive_at = check_drive(drive, sys_dae, grid, P, model)
-    oracle, readout, codegen_s = sys_dae.dae, sys_dae.readout, 0.0
-    lib = compiled_dae(model, drive, sys_dae.form, sys_dae=sys_dae) if compiled or solver == "radau" else None
-    if lib is not None:
-        oracle, codegen_s = lib.dae, lib.codegen_s
-        key = ("readout points", str(lib.library))      # the readout by one loop in C where it can be had
-        if key not in sys_dae.cache:
-            sys_dae.cache[key] = radau.points(lib.readout, lib.library, find_compiler()) or lib.readout
-        readout = sys_dae.cache[key]
-    elif solver == "radau":                      # radau is C: without a compiler, IDAS
-        warnings.warn("symbeam: the radau solver needs a C compiler; running IDAS", RuntimeWarning, stacklevel=2)
-        solver = "idas"
+    drive_at = check_drive(drive, sys_dae, request.grid, P, model)
+    solver, lib = request.solver, None
+    if request.compiled:
+        source = (True, lambda: system(model, drive, form, running_sums, compact=True)) \
+            if uses_cells(model, form, running_sums, "run") else sys_dae
+        lib = compiled_dae(model, drive, sys_dae, source)
+    if lib is None:
+        if solver == "radau":                    # radau is C: without a compiler, IDAS
+            warnings.warn("symbeam: the radau solver needs a C compiler; running IDAS", RuntimeWarning, stacklevel=3)
+            solver = "idas"
+        return Built(sys_dae, P, drive_at, solver, sys_dae.dae, sys_dae.readout, None, 0.0)
+    key = ("readout points", str(lib.library))      # the readout by one loop in C where it can be had
+    if key not in sys_dae.cache:
+        sys_dae.cache[key] = radau.points(lib.readout, lib.library, find_compiler()) or lib.readout
+    return Built(sys_dae, P, drive_at, solver, lib.dae, sys_dae.cache[key], lib.library, lib.codegen_s)
+
+
+def consistent_start(model: HubBeamModel, drive, request: Request, built: Built) -> Start:
+    """The third phase of :func:`simulate`: the hub's start from the drive, the states, the
+    algebraic variables consistent with them (the start's mass matrix checked) and, under a
+    load at ``t0``, the states' rates for IDAS."""
+    sys_dae, P, grid = built.sys_dae, built.P, request.grid
+    q0, qd0 = request.q0.copy(), request.qd0.copy()
     if sys_dae.kind == "torque" and q0[0] == 0 and qd0[0] == 0:
         q0[0], qd0[0] = drive.theta0, drive.rate0
     elif sys_dae.kind == "prescribed":
@@ -188,62 +275,58 @@ def simulate(model: HubBeamModel, drive, t_end: float = 20.0, dt: float = 0.01, 
     z0 = initial_algebraic(model, sys_dae, q0, qd0, grid[0], P) if sys_dae.n_z else None
     if z0 is None:                     # the explicit form: its start's mass matrix checked as the implicit's
         start_accelerations(model, sys_dae, q0, qd0, grid[0], P)
-    # BDF orders 3-5 are not A-stable: the undamped axial and high bending modes (eigenvalues
-    # near the imaginary axis, up to ~1e4 rad/s) make them collapse the step; BDF2 is A-stable.
-    # The Newton matrix of IDAS, [[-cj I, 0, 0], [0, -cj I, I], [dr/dq, dr/dv, M]], is solved
-    # by sparse LU (csparse): twice as fast as CasADi's default sparse QR on these blocks.
-    opts = {"abstol": atol, "reltol": rtol, "max_num_steps": 20000, "max_order": 2,
-            "linear_solver": "csparse",
-            # SUNDIALS's own messages on stderr ("At t = ..., mxstep steps taken ...") repeat what
-            # the SimulationError says, once per retried chunk
-            "disable_internal_warnings": True}
-    if solver == "idas":
-        opts["suppress_algebraic"] = True
-        opts["abstolv"] = list(absolute_tolerances(model, sys_dae, atol))
-        if model.layout.gravity and z0 is not None:
-            # gravity loads the structure at once at t = 0 (a sagged start: its hub): IDAS's own
-            # first step is then too long at tight tolerances (the error test fails down to
-            # 1e-11 s); a thousandth of the time the start's largest acceleration takes to move by atol
-            n_a = model.n - 1 if sys_dae.kind == "prescribed" else model.n
-            accelerations = np.arange(sys_dae.n_z) if sys_dae.z_order is None else sys_dae.z_order
-            a0 = float(np.abs(z0[accelerations < n_a]).max(initial=0.0))
-            if a0 > 0:
-                opts["step0"] = min(1e-3 * math.sqrt(2 * atol / a0), 1e-3 * (grid[1] - grid[0]))
-    else:
-        opts["abstol"] = atol / sys_dae.x_scale.max()      # CVODES takes one: the strictest
-    opts.update(options or {} if solver != "radau" else {})
-    label = label or f"{model.basis.name} {solver}"
-    # a deformation coordinate beyond 1000 beam lengths has left any meaning: stop as a failure
     # IDAS starts from x0' = 0 unless told: right from rest, not under a load at t0 (a torque that
     # starts at a finite value), where its error test then fails at once at tight tolerances
     xdot0 = None
-    if solver == "idas" and z0 is not None and np.any(z0 != 0):
+    if built.solver == "idas" and z0 is not None and np.any(z0 != 0):
         xdot0 = np.array(sys_dae.function()(grid[0], x0, z0, np.r_[grid[0], P[1:]], [])[0]).ravel()
+    return Start(q0, qd0, x0, z0, xdot0)
+
+
+def integrate_run(model: HubBeamModel, request: Request, built: Built, start: Start) -> Integration:
+    """The fourth phase of :func:`simulate`: the integration, by Radau IIA in C on the library or
+    by SUNDIALS, each output time kept as it is reached (a failure or a Ctrl-C ends it with
+    ``error`` set, not with an exception); progress on stderr for a long run."""
+    sys_dae, grid = built.sys_dae, request.grid
+    progress = Progress(request.label or f"{model.basis.name} {built.solver}", grid[-1], request.progress)
+    # a deformation coordinate beyond 1000 beam lengths has left any meaning: stop as a failure
+    diverged = 1e3 * model.beam.length
     began = time.perf_counter()
     with watch_interrupts():
-        if solver == "radau":                    # the C integrator of symbeam.simulation.radau on the library
-            X, Z, W, err, steps = radau.run(sys_dae, lib.library, find_compiler(), grid, x0, z0, P, rtol,
-                                            absolute_tolerances(model, sys_dae, atol), options,
-                                            Progress(label, grid[-1], progress), model.n, 1e3 * model.beam.length,
-                                            INTERRUPTED)
+        if built.solver == "radau":              # the C integrator of symbeam.simulation.radau on the library
+            X, Z, W, err, steps = radau.run(sys_dae, built.library, find_compiler(), grid, start.x0, start.z0,
+                                            built.P, request.rtol, absolute_tolerances(model, sys_dae, request.atol),
+                                            request.options, progress, model.n, diverged, INTERRUPTED)
         else:
-            X, Z, W, err, steps = integrate(sys_dae, oracle, solver, grid, x0, z0, opts,
-                                            Progress(label, grid[-1], progress), P, n_q=model.n,
-                                            diverged=1e3 * model.beam.length, chunks=chunks, xdot0=xdot0)
-    integrate_s = time.perf_counter() - began
-    res = collect(model, sys_dae, readout, grid[:len(X)], X, Z, W, solver, rtol, atol, P, drive_at[:, :len(X)])
-    res.meta.update(codegen_s=codegen_s, compiled=oracle is not sys_dae.dae, steps=steps, integrate_s=integrate_s,
-                    simulate_s=time.perf_counter() - start - codegen_s,
-                    warnings=notes + validity_notes(model, res), status="complete" if err is None else "failed")
+            X, Z, W, err, steps = integrate(sys_dae, built.oracle, built.solver, grid, start.x0, start.z0,
+                                            integrator_options(model, request, built, start), progress, built.P,
+                                            n_q=model.n, diverged=diverged, chunks=request.chunks,
+                                            xdot0=start.xdot0)
+    return Integration(X, Z, W, err, steps, time.perf_counter() - began)
+
+
+def read_out(model: HubBeamModel, request: Request, built: Built, run: Integration,
+             began: float | None = None) -> SimulationResult:
+    """The last phase of :func:`simulate`: the named channels at the output times reached, the
+    run's meta data and warnings; a failure or an interrupt raised with the result as its
+    ``partial``. ``began``: the ``time.perf_counter()`` of the call, for ``meta["simulate_s"]``."""
+    sys_dae, grid, n = built.sys_dae, request.grid, len(run.X)
+    res = collect(model, sys_dae, built.readout, grid[:n], run.X, run.Z, run.W, built.solver, request.rtol,
+                  request.atol, built.P, built.drive_at[:, :n])
+    spent = time.perf_counter() - began - built.codegen_s if began is not None else float("nan")
+    res.meta.update(codegen_s=built.codegen_s, compiled=built.library is not None, steps=run.steps,
+                    integrate_s=run.seconds, simulate_s=spent,
+                    warnings=list(request.notes) + validity_notes(model, res),
+                    status="complete" if run.error is None else "failed")
     for note in res.meta["warnings"]:
-        warnings.warn(f"symbeam: {note}", RuntimeWarning, stacklevel=2)
-    if err is not None and err[1] == INTERRUPTED:
-        res.meta.update(status="interrupted", error=f"interrupted at t = {err[0]:.6g} s")
-        raise Interrupted(f"t = {err[0]:.6g} s of {grid[-1]:g} s", partial=res)
-    if err is not None:
-        t_fail, why = err
+        warnings.warn(f"symbeam: {note}", RuntimeWarning, stacklevel=3)
+    if run.error is not None and run.error[1] == INTERRUPTED:
+        res.meta.update(status="interrupted", error=f"interrupted at t = {run.error[0]:.6g} s")
+        raise Interrupted(f"t = {run.error[0]:.6g} s of {grid[-1]:g} s", partial=res)
+    if run.error is not None:
+        t_fail, why = run.error
         raise SimulationError(
-            f"{solver} failed at t = {t_fail:.6g} s ({model.basis.name}, {model.dofs} DOFs, coupling "
+            f"{built.solver} failed at t = {t_fail:.6g} s ({model.basis.name}, {model.dofs} DOFs, coupling "
             f"{model.coupling}): {why}. The trajectory up to t = {res.t[-1]:.6g} s is kept (the error's "
             ".partial; on the command line, the files asked for). "
             "Hints: a diverging response (large deformation with coupling='zero' or too few modes) cannot "
@@ -261,34 +344,3 @@ def _chosen(solver: str, compiled: bool, options, chunks) -> str:
     if solver == "radau" and chunked:
         raise bad_value("chunks", chunks, "None with solver='radau' (one integration, each output kept as it is reached)")
     return solver
-
-
-def absolute_tolerances(model: HubBeamModel, sys_dae: SystemDAE, atol: float) -> np.ndarray:
-    """The absolute tolerance of every state and algebraic variable of the implicit form.
-
-    The algebraic variables (accelerations, running sums, their recurrences) are kept out of
-    the error test; their tolerance enters only the Newton iterations' convergence test, where
-    at tight tolerances the roundoff of the stiff axial forces in them exceeds atol and the
-    corrector never converges (NS-PIM 41 at rtol 1e-10, atol 1e-12: 15331 convergence failures
-    of IDAS, 37 s for 5 s of spin-up; with 1e-10 or more on them: none, 0.3 s, the same result).
-    A floor, so that the default tolerances keep their accuracy. The roundoff grows with the
-    mesh: NS-PIM 161 at rtol 1e-10 needs 1e-6 on the accelerations (options={"abstolv": [...]},
-    as benchmarks/speed.py does for its references).
-    """
-    # atol is in metres (m/s) of beam displacement: a coordinate moving the beam by s metres
-    # a unit (a Hermite slope, a normalised mode) gets atol / s (ShapeBasis.coordinate_scales)
-    tol = atol / sys_dae.x_scale
-    # the axial rates move at the axial frequencies (~1e4 rad/s): a rate error dv there
-    # displaces the beam by about dv / omega_axial, so they get AXIAL_RATE_TOLERANCE x atol
-    # (the exact model, whose u1 carries the foreshortening, excites them: 3235 instead of
-    # 9880 steps for FEM 10 at 4 rad/s, the tip as accurate; other models: no change)
-    first = model.n if sys_dae.kind == "prescribed" else model.n + 1
-    tol[first - 1 + model.axial_coordinates] *= AXIAL_RATE_TOLERANCE
-    ztol = np.full(sys_dae.n_z, max(atol, ALGEBRAIC_ATOL))
-    accelerations = np.arange(sys_dae.n_z) if sys_dae.z_order is None else sys_dae.z_order
-    n_a = model.n - 1 if sys_dae.kind == "prescribed" else model.n
-    # the exact model forms its strains from positions (|r'| - 1, of order L): their roundoff
-    # is acceleration_roundoff; the linear strains of the others round off with the displacements
-    floor = ROUNDOFF_MARGIN * model.acceleration_roundoff
-    ztol[accelerations < n_a] = max(atol, ALGEBRAIC_ATOL, floor)
-    return np.r_[tol, ztol]

@@ -11,7 +11,7 @@ equations) and ``_jac.c`` (their Jacobian and the readout); ``nspim21.h`` docume
 and parameter layout. ``--integrator`` writes the implicit form with the Radau IIA integrator
 (``symbeam_radau.c``, ``symbeam_radau.h``) and ``nspim21_radau.h``, the model for it, as
 ``generated/`` holds them. ``--compile`` also builds the shared library that
-:func:`symbeam.simulation.simulate.simulate` loads with ``compiled=True``.
+:func:`symbeam.simulate` loads with ``compiled=True``.
 """
 
 from __future__ import annotations
@@ -24,11 +24,11 @@ from ...bases import BASES
 from ...analysis.cases import CASES, PAPER_SIZES, get
 from ...codegen.generate import FORMS, c_name, compile_library, find_compiler, functions, write_sources
 from ...model.energies import COUPLINGS, DEFAULT_COUPLING, PAPER_COUPLING
-from ...assembly.dae import compactable, system
+from ...assembly.dae import system, uses_cells
 from ...errors import bad_value
 from ...codegen.fmu import write_fmu
 from ...simulation.radau import write_integrator
-from ...simulation.simulate import DEFAULT_ATOL, DEFAULT_RTOL, absolute_tolerances
+from ...simulation.tolerances import DEFAULT_ATOL, DEFAULT_RTOL, absolute_tolerances
 from ._common import add_beam_arguments, add_structure_arguments, model_from, output_path
 
 
@@ -75,10 +75,8 @@ def run(args: argparse.Namespace) -> int:
     args.form = args.form or ("implicit" if args.integrator else "explicit")
     start = time.perf_counter()
     model = model_from(args, case.beam)
-    # the implicit form from the equations assembled from cells (compact code), as compiled=True
-    cells = compactable(model, args.form)
-    gen = functions(model, case.drive, args.form, system(model, case.drive, args.form, compact=cells))
-    paths = write_sources(model, case.drive, args.out, args.form, gen)
+    gen = functions(system(model, case.drive, args.form, compact=uses_cells(model, args.form, purpose="sources")))
+    paths = write_sources(model, case.drive, args.out, gen)
     if args.integrator:
         paths += write_integrator(args.out, DEFAULT_RTOL, absolute_tolerances(model, gen.sys_dae, DEFAULT_ATOL))
     if args.fmu:

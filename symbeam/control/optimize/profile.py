@@ -86,7 +86,7 @@ class TorqueProfile:
         return sum(terms[1:], terms[0]) if terms else 0.0 * t
 
     def drive(self) -> "ProfileTorque":
-        """This torque as a drive for :func:`symbeam.simulation.simulate.simulate`, its values parameters."""
+        """This torque as a drive for :func:`symbeam.simulate`, its values parameters."""
         return ProfileTorque(self)
 
     def effort(self) -> float:
