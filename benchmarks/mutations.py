@@ -175,6 +175,30 @@ MUTATIONS = [
      'tips = [f"tip_uy[{i + 1}]" for i in range(k)] if k > 1 else ["tip_uy"]', 'tips = ["tip_uy"]'),
     ("several beams: a named parameter set on the first beam", "symbeam/model/hub_beam.py",
      "beams[k] = beams[k].replace(**{field: float(value)})", "beams[0] = beams[0].replace(**{field: float(value)})"),
+    # the stages of the pipeline: the layering, simulate's phases, the DAE built once
+    ("stages: an import climbing from the model to the simulation", "symbeam/model/energies.py",
+     "from .structure import", "from ..simulation import result  # noqa\nfrom .structure import"),
+    ("stages: the start's hub rate not the drive's", "symbeam/simulation/simulate.py",
+     '        qd0[0] = float(sys_dae.drive_terms(grid[0], np.zeros(sys_dae.drive_terms.nnz_in("x")), P)[0])', "        pass"),
+    ("stages: IDAS started from zero rates under load", "symbeam/simulation/simulate.py",
+     '    if built.solver == "idas" and z0 is not None and np.any(z0 != 0):', "    if False:"),
+    ("stages: a failure's partial without its last point", "symbeam/simulation/simulate.py",
+     "    sys_dae, grid, n = built.sys_dae, request.grid, len(run.X)",
+     "    sys_dae, grid, n = built.sys_dae, request.grid, max(len(run.X) - (run.error is not None), 1)"),
+    ("stages: the flat explicit Jacobian's solve without its sign", "symbeam/assembly/explicit.py",
+     '    solve = lambda b: -ca.solve(Mm, ca.densify(b), "ldl")', '    solve = lambda b: ca.solve(Mm, ca.densify(b), "ldl")'),
+    ("stages: the flat explicit Jacobian without the drive's rate in t", "symbeam/assembly/explicit.py",
+     "ca.vertcat(st, solve(rt), *ex[1:2])", "ca.vertcat(0 * st, solve(rt), *ex[1:2])"),
+    ("stages: a compiled run's C from the flat equations", "symbeam/assembly/dae.py",
+     '    if purpose == "vm" or purpose == "run" and form != "implicit":', '    if purpose in ("vm", "run"):'),
+    ("stages: the roundoff floor on one acceleration fewer", "symbeam/simulation/tolerances.py",
+     "ztol[accelerations < sys_dae.n_accelerations] = ", "ztol[accelerations < sys_dae.n_accelerations - 1] = "),
+    ("stages: a prescribed hub's accelerations one too many", "symbeam/assembly/dae.py",
+     '        return (n - 1) // 2 if self.kind == "prescribed" else n // 2',
+     '        return (n + 1) // 2 if self.kind == "prescribed" else n // 2'),
+    ("stages: the library built from the run's DAE, not the source given", "symbeam/codegen/generate.py",
+     "                _build(model, drive, build(), directory, lib, key, compiler)",
+     "                _build(model, drive, sys_dae, directory, lib, key, compiler)"),
 ]
 
 #: The fast subset (no code generation, no examples of the paper's long runs, no pools).
@@ -187,7 +211,8 @@ NEW = OLD + ["tests/test_channels.py", "tests/test_properties.py", "tests/test_e
              "tests/test_end_conditions.py", "tests/test_outputs.py", "tests/test_options.py",
              "tests/test_radau.py::test_points_evaluates_a_generated_function_at_every_point",
              "tests/test_reliability.py::test_a_run_without_a_plot_does_not_import_the_plotting_or_optimisation_libraries",
-             "tests/test_structure_cli.py::test_optimize_takes_a_structure_file"]
+             "tests/test_structure_cli.py::test_optimize_takes_a_structure_file",
+             "tests/test_phases.py", "tests/test_layout.py", "tests/test_explicit.py"]
 
 
 def run(tests: list[str], mutation=None) -> tuple[bool, float, str]:

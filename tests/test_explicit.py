@@ -41,13 +41,16 @@ def test_explicit_form_is_the_flat_mass_matrix_solve(basis, size, drive, couplin
             assert np.abs(c - f).max() <= 1e-11 * max(np.abs(f).max(), 1e-30)
 
 
+@pytest.mark.parametrize("cells", [True, False], ids=["solved-from-cells", "flat"])
 @pytest.mark.parametrize("basis,size,drive", [("nspim", 6, "spin-up"), ("fem", 3, "torque")])
-def test_explicit_jacobian_against_finite_differences(basis, size, drive):
-    """dF/dx, dF/dt and dF/dp from the implicit form's blocks and one factorisation, against
-    central differences of F itself (fourth-order Richardson, step by the variable's size)."""
+def test_explicit_jacobian_against_finite_differences(basis, size, drive, cells):
+    """dF/dx, dF/dt and dF/dp from the implicit form's blocks and one factorisation (solved from
+    the cells), or from the flat equations by da/dy = -M^-1 dr/dy, against central differences
+    of F itself (fourth-order Richardson, step by the variable's size)."""
     model = HubBeamModel.build(basis, size)
     d = DRIVES[drive]
-    sys_dae = system(model, d, "explicit", compact=True)
+    sys_dae = system(model, d, "explicit", compact=cells)
+    assert sys_dae.cells == cells
     gen = functions(sys_dae)
     rng = np.random.default_rng(5)
     P = sys_dae.parameters(model, d)

@@ -91,3 +91,43 @@ def test_read_out_keeps_what_a_failed_integration_reached():
     partial = info.value.partial
     assert np.allclose(partial.t, [0.0, 0.1, 0.2, 0.3]) and partial.meta["status"] == "failed"
     assert np.array_equal(partial["tip_uy"], read_out(model, request, built, run)["tip_uy"][:4])
+
+
+@pytest.mark.parametrize("coupling", ["exact", "full"])
+@pytest.mark.parametrize("drive", [SpinUp(4.0, 15.0), SineTorque(10.0, 10.0)], ids=["prescribed", "torque"])
+def test_the_accelerations_and_only_they_get_the_roundoff_floor(drive, coupling):
+    """IDAS's tolerances of the algebraic variables: the accelerations (every coordinate but a
+    prescribed hub's, wherever the banded order put them) at least the exact strains' roundoff,
+    the running sums of the foreshortening integrals (``full``) the plain floor; counted here
+    from the model's own size."""
+    from symbeam.simulation.tolerances import ALGEBRAIC_ATOL, absolute_tolerances
+    model = HubBeamModel.build("nspim", 11, coupling=coupling)
+    sys_dae = system(model, drive)
+    atol = 1e-12
+    ztol = absolute_tolerances(model, sys_dae, atol)[sys_dae.n_x:]
+    n_a = model.n - (drive.kind == "prescribed")
+    natural = np.asarray(sys_dae.z_order)                 # z[k] is natural variable z_order[k]
+    floor = max(atol, ALGEBRAIC_ATOL, model.acceleration_roundoff)
+    assert np.all(ztol[natural < n_a] == floor) and np.all(ztol[natural >= n_a] == ALGEBRAIC_ATOL)
+    assert np.sum(natural < n_a) == n_a == sys_dae.n_accelerations
+    if coupling == "exact":                               # the floor is the roundoff's, above the plain one
+        assert floor > 5 * ALGEBRAIC_ATOL and sys_dae.n_z == n_a
+    else:                                                 # the running sums follow the accelerations
+        assert sys_dae.n_z > n_a
+
+
+def test_a_compiled_run_builds_the_cells_dae_only_when_its_library_is_built(tmp_path, monkeypatch):
+    from symbeam.codegen import generate
+    if generate.find_compiler() is None:
+        pytest.skip("no C compiler")
+    monkeypatch.setenv("SYMBEAM_CACHE", str(tmp_path))
+    monkeypatch.setattr(generate, "_LOADED", {})
+    model, drive = HubBeamModel.build("fem", 2), SpinUp(4.0, 15.0)
+    flat, cells = system(model, drive), system(model, drive, compact=True)
+    built = []
+    source = (True, lambda: built.append(1) or cells)
+    lib = generate.compiled_dae(model, drive, flat, source)
+    assert lib is not None and not lib.cached and built == [1]
+    monkeypatch.setattr(generate, "_LOADED", {})
+    again = generate.compiled_dae(model, drive, flat, source)        # from the cache on disk
+    assert again.cached and built == [1] and again.library == lib.library
