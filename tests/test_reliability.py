@@ -309,15 +309,16 @@ import json, sys, warnings
 from symbeam import HubBeamModel, SpinUp, simulate
 with warnings.catch_warnings(record=True) as caught:
     warnings.simplefilter("always")
-    res = simulate(HubBeamModel.build("nspim", int(sys.argv[1])), SpinUp(), t_end=0.5, compiled=True, solver="idas")
-print(json.dumps({"compiled": res.meta["compiled"], "tip": res["tip_uy"].tolist(),
+    res = simulate(HubBeamModel.build("nspim", int(sys.argv[1])), SpinUp(), t_end=0.5, compiled=True,
+                   solver=sys.argv[2])
+print(json.dumps({"compiled": res.meta["compiled"], "solver": res.meta["solver"], "tip": res["tip_uy"].tolist(),
                   "warnings": [str(w.message) for w in caught]}))
 """
 
 
-def _cached_run(nodes, cache):
+def _cached_run(nodes, cache, solver="idas"):
     env = {**os.environ, "PYTHONPATH": str(ROOT), "SYMBEAM_CACHE": str(cache)}
-    p = subprocess.run([sys.executable, "-c", CACHED_RUN, str(nodes)], capture_output=True, text=True,
+    p = subprocess.run([sys.executable, "-c", CACHED_RUN, str(nodes), solver], capture_output=True, text=True,
                        env=env, timeout=300)
     assert p.returncode == 0, p.stderr[-2000:]
     return json.loads(p.stdout)
@@ -341,9 +342,71 @@ def test_a_damaged_or_foreign_library_is_rebuilt_and_an_unusable_cache_falls_bac
         assert run["compiled"] and np.allclose(run["tip"], ref, atol=1e-9)
     blocker = tmp_path / "file"
     blocker.write_text("")
-    run = _cached_run(3, blocker / "cache")
-    assert not run["compiled"] and any("virtual machine" in w for w in run["warnings"])
-    assert np.allclose(run["tip"], ref, atol=1e-12)
+    run = _cached_run(3, blocker / "cache")               # a cache that cannot be made: a temporary one
+    assert run["compiled"] and np.allclose(run["tip"], ref, atol=1e-9)
+    assert [w for w in run["warnings"] if "cache" in w] == run["warnings"] and len(run["warnings"]) == 1
+    assert str(blocker / "cache") in run["warnings"][0] and "cannot be written" in run["warnings"][0]
+
+
+DAMAGES = {
+    "truncated": lambda lib, other: lib.write_bytes(lib.read_bytes()[:100]),
+    # a disk that filled while the library was written, its digest taken of what was written
+    "truncated, its digest matching": lambda lib, other: (lib.write_bytes(lib.read_bytes()[:len(lib.read_bytes()) // 2]),
+                                                          lib.with_suffix(".sha256").write_text(_sha(lib))),
+    "garbage": lambda lib, other: lib.write_bytes(np.random.default_rng(1).bytes(20000)),
+    "garbage, its digest matching": lambda lib, other: (lib.write_bytes(np.random.default_rng(2).bytes(20000)),
+                                                        lib.with_suffix(".sha256").write_text(_sha(lib))),
+    "empty": lambda lib, other: lib.write_bytes(b""),
+    "another library's, with its digest": lambda lib, other: (lib.write_bytes(other.read_bytes()),
+                                                              lib.with_suffix(".sha256").write_text(_sha(other))),
+}
+
+
+def _sha(path):
+    import hashlib
+    return hashlib.sha256(path.read_bytes()).hexdigest()
+
+
+@pytest.mark.parametrize("damage", list(DAMAGES))
+@pytest.mark.parametrize("kind", ["model", "integrator"])
+def test_every_cached_library_damaged_is_rebuilt_in_place_with_one_warning(kind, damage, tmp_path):
+    """The model's library and the Radau integrator's, each damaged as a disk, a crash or a copy
+    would leave it: the next run (a fresh process) loads neither, rebuilds the one damaged in
+    place with one warning naming it, and computes what the undamaged cache computed."""
+    from symbeam.codegen.cache import verified
+    from symbeam.codegen.compiler import find_compiler
+    if find_compiler() is None:
+        pytest.skip("no C compiler")
+    first = _cached_run(3, tmp_path, "radau")
+    assert first["compiled"] and first["solver"] == "radau" and first["warnings"] == []
+    assert _cached_run(4, tmp_path, "radau")["warnings"] == []
+    integrator, = tmp_path.glob("symbeam_radau_*.so")
+    lib3, lib4 = sorted((p for p in tmp_path.glob("symbeam_m*.so")), key=lambda p: p.stat().st_mtime)
+    target, other = (lib3, lib4) if kind == "model" else (integrator, lib3)
+    DAMAGES[damage](target, other)
+    run = _cached_run(3, tmp_path, "radau")
+    assert run["compiled"] and run["solver"] == "radau" and np.allclose(run["tip"], first["tip"], atol=1e-12)
+    assert len(run["warnings"]) == 1 and target.name in run["warnings"][0] and "rebuilding" in run["warnings"][0], \
+        run["warnings"]
+    assert verified(target) is None and verified(other) is None
+    assert _cached_run(3, tmp_path, "radau")["warnings"] == []        # healed: the next run says nothing
+
+
+def test_a_library_without_its_digest_is_rebuilt_quietly(tmp_path):
+    """A library of a version that wrote no digest, or whose writer stopped between the two, is
+    not known to be damaged: rebuilt and given its digest, without a warning."""
+    from symbeam.codegen.cache import verified
+    from symbeam.codegen.compiler import find_compiler
+    if find_compiler() is None:
+        pytest.skip("no C compiler")
+    first = _cached_run(3, tmp_path, "radau")
+    libs = sorted(tmp_path.glob("symbeam_*.so"))
+    assert len(libs) == 2
+    for lib in libs:
+        lib.with_suffix(".sha256").unlink()
+    run = _cached_run(3, tmp_path, "radau")
+    assert run["warnings"] == [] and run["compiled"] and np.allclose(run["tip"], first["tip"], atol=1e-12)
+    assert all(verified(lib) is None for lib in libs)
 
 
 def test_a_reader_that_closes_the_pipe_ends_the_printing_not_the_run(tmp_path):

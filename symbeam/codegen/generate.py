@@ -28,7 +28,8 @@ cells, measured, and half the compile time); ``_jac.c``, the Jacobian (evaluated
 integrator refreshes its Newton matrix) and the readout (once a run), with ``-O1`` too unless
 it is long (:data:`symbeam.codegen.compiler.OPTIMISE_MAX_LINES`), ``-O0`` then.
 
-Compiled libraries are cached under ``$SYMBEAM_CACHE`` (default ``~/.cache/symbeam``) by a
+Compiled libraries are cached under ``$SYMBEAM_CACHE`` (default ``~/.cache/symbeam``;
+:mod:`symbeam.codegen.cache`, which checks each before it is loaded) by a
 hash of the serialised equations, the compiler and its flags.
 """
 
@@ -47,15 +48,13 @@ from pathlib import Path
 
 import casadi as ca
 
+from .cache import cache_dir, fresh_name, publish, rebuilt, verified
 from .compiler import FLAGS, c_name, compile_library, find_compiler
 from ..assembly.dae import SystemDAE, structure
 from ..model.hub_beam import HubBeamModel
 from ..version import __version__
 
 FORMS = ("explicit", "implicit")
-def cache_dir() -> Path:
-    """Where compiled libraries are kept: ``$SYMBEAM_CACHE`` or ``~/.cache/symbeam``."""
-    return Path(os.environ.get("SYMBEAM_CACHE") or Path.home() / ".cache" / "symbeam")
 
 
 @dataclasses.dataclass(frozen=True)
@@ -276,12 +275,15 @@ def compiled_dae(model: HubBeamModel, drive, sys_dae: SystemDAE, source=None,
         return dataclasses.replace(_LOADED[key], codegen_s=0.0, cached=True)
     directory = Path(directory) if directory is not None else cache_dir()
     lib = directory / f"symbeam_{key}.so"
-    for attempt in range(2):          # a library that fails its digest or its load is rebuilt once
-        cached = attempt == 0 and _verified(lib)
+    why, loaded = verified(lib), lib
+    for attempt in range(2):          # a library that fails its checks or its load is rebuilt once
+        cached = why is None
         try:
             if not cached:
+                rebuilt(lib, why)
                 _build(model, drive, build(), directory, lib, key, compiler)
-            dae, readout = ca.external("dae", str(lib)), ca.external("readout", str(lib))
+                loaded = fresh_name(lib) if attempt else lib      # the file loaded under lib's name is another
+            dae, readout = ca.external("dae", str(loaded)), ca.external("readout", str(loaded))
             _check_layout(dae, sys_dae)
             break
         except (subprocess.CalledProcessError, OSError) as err:
@@ -290,27 +292,15 @@ def compiled_dae(model: HubBeamModel, drive, sys_dae: SystemDAE, source=None,
                           "running on the CasADi virtual machine", RuntimeWarning, stacklevel=2)
             return None
         except RuntimeError as err:              # CasADi could not load it, or its layout is not this model's
+            why = f"another model's, or not loadable: {str(err).strip()[-120:]}"
             if attempt == 1:
                 warnings.warn(f"symbeam: the compiled library {lib} cannot be used ({str(err).strip()[-200:]}); "
                               "running on the CasADi virtual machine", RuntimeWarning, stacklevel=2)
                 return None
-    result = CompiledDAE(dae=dae, readout=readout, library=lib,
+    result = CompiledDAE(dae=dae, readout=readout, library=loaded,
                          codegen_s=0.0 if cached else time.perf_counter() - start, cached=cached)
     _LOADED[key] = result
     return result
-
-
-def _digest(path: Path) -> str:
-    return hashlib.sha256(path.read_bytes()).hexdigest()
-
-
-def _verified(lib: Path) -> bool:
-    """Whether ``lib`` exists and matches the digest written beside it when it was built (a
-    truncated library, or another model's copied over the name, does not)."""
-    try:
-        return lib.exists() and lib.with_suffix(".sha256").read_text().strip() == _digest(lib)
-    except OSError:
-        return False
 
 
 def _build(model, drive, sys_dae: SystemDAE, directory: Path, lib: Path, key: str, compiler: str) -> None:
@@ -319,9 +309,7 @@ def _build(model, drive, sys_dae: SystemDAE, directory: Path, lib: Path, key: st
     with tempfile.TemporaryDirectory(dir=directory) as tmp:
         sources = write_sources(model, drive, Path(tmp) / f"m{key[:8]}", functions(sys_dae))
         compile_library(sources, lib, compiler)
-    digest = lib.with_suffix(f".{os.getpid()}.sha256")
-    digest.write_text(_digest(lib))
-    os.replace(digest, lib.with_suffix(".sha256"))
+    publish(lib)
 
 
 def _check_layout(dae: ca.Function, sys_dae: SystemDAE) -> None:

@@ -28,6 +28,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ..codegen.cache import fresh_name, publish, rebuilt, verified
 from ..codegen.compiler import OTHER_FLAGS, compile_library
 
 #: The integrator's C source and header.
@@ -63,18 +64,32 @@ class _Stats(ctypes.Structure):
 
 @functools.lru_cache(maxsize=None)
 def integrator_library(compiler: str, directory: str) -> ctypes.CDLL:
-    """The compiled integrator (built into ``directory`` once per source and compiler)."""
+    """The compiled integrator (built into ``directory`` once per source and compiler, its digest
+    beside it; a damaged or foreign library of that name is rebuilt, :mod:`symbeam.codegen.cache`)."""
     h = hashlib.sha256()
     for name in SOURCES:
         h.update((SOURCE_DIR / name).read_bytes())
     h.update(f"{compiler}|{OTHER_FLAGS}".encode())
     target = Path(directory) / f"symbeam_radau_{h.hexdigest()[:16]}.so"
-    if not target.exists():
-        target.parent.mkdir(parents=True, exist_ok=True)
-        with tempfile.TemporaryDirectory(dir=target.parent) as tmp:   # objects beside a copy, not the package
-            sources = [Path(shutil.copy(SOURCE_DIR / name, Path(tmp) / name)) for name in SOURCES]
-            compile_library(sources[:1], target, compiler)
-    lib = ctypes.CDLL(str(target))
+    why = verified(target)           # checked as the model libraries are: a damaged one is rebuilt
+    for attempt in range(2):
+        if why is not None:
+            rebuilt(target, why)
+            target.parent.mkdir(parents=True, exist_ok=True)
+            with tempfile.TemporaryDirectory(dir=target.parent) as tmp:   # objects beside a copy, not the package
+                sources = [Path(shutil.copy(SOURCE_DIR / name, Path(tmp) / name)) for name in SOURCES]
+                compile_library(sources[:1], target, compiler)
+            publish(target)
+        try:                         # the file loaded under target's name is another: load the new one by its own
+            return _declared(ctypes.CDLL(str(fresh_name(target) if attempt else target)))
+        except (OSError, AttributeError) as err:     # another library under the name, with its digest
+            if attempt:
+                raise
+            why = f"not the integrator, or not loadable: {str(err)[-120:]}"
+
+
+def _declared(lib: ctypes.CDLL) -> ctypes.CDLL:
+    """``lib`` with the signatures of the integrator's functions (AttributeError if it has none)."""
     P, D = ctypes.POINTER, ctypes.POINTER(ctypes.c_double)
     lib.sb_default_options.restype, lib.sb_default_options.argtypes = _Options, [ctypes.c_double, D]
     lib.sb_radau_new.restype, lib.sb_radau_new.argtypes = ctypes.c_void_p, [P(_Model), P(_Options)]

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import warnings
+
 import numpy as np
 
 from ...drive import SineTorque
@@ -22,7 +24,11 @@ def initial_guess(p, kind: str) -> tuple[np.ndarray, np.ndarray]:
         if p.tau_max is not None:
             tau0 = float(np.clip(tau0, -p.tau_max, p.tau_max))
         if tau0 != 0.0:
-            res = simulate(model, SineTorque(tau0, p.T_f), t=t, progress=False)
+            with warnings.catch_warnings():          # its notes are said below, of the reduction
+                warnings.simplefilter("ignore", RuntimeWarning)
+                res = simulate(model, SineTorque(tau0, p.T_f), t=t, progress=False)
+            for note in res.meta["warnings"]:
+                warnings.warn(f"symbeam: {reduction_note(note, p, model)}", RuntimeWarning, stacklevel=4)
             X = np.hstack([res.q, res.qd]).T
         else:
             X = np.zeros((2 * n, t.size))
@@ -42,6 +48,15 @@ def initial_guess(p, kind: str) -> tuple[np.ndarray, np.ndarray]:
     else:
         u = fn(np.linspace(0, p.T_f, p.intervals + 1))
     return X, u
+
+
+def reduction_note(note: str, p, model) -> str:
+    """A note of a run of the optimiser's reduced model said of the reduction, not as if the
+    user had chosen its kinematics (``"... of the 'first-order' model"``)."""
+    name = f"the optimiser's {p.reduction.transverse_modes}-mode reduction"
+    return note.replace(f"the '{model.coupling}' model",
+                        f"{name} ('{model.coupling}' kinematics; the torque is verified on the "
+                        f"'{p.model.coupling}' model)").replace("max |tip u_y|", "the sine torque's guess: max |tip u_y|")
 
 
 def state_scales(p, X: np.ndarray) -> np.ndarray:
