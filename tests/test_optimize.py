@@ -351,3 +351,20 @@ def test_the_transverse_terminal_conditions_of_several_beams_hold_every_beams_be
     for i in range(1, n):
         assert fixed(last + i) == fixed(last + n + i) == (i not in axial), i
     assert tr.lbx[last] == tr.ubx[last] == pytest.approx(1.0)   # the angle (unit scale)
+
+
+def test_the_guess_speaks_of_the_optimisers_reduction_not_of_a_model_the_user_did_not_choose():
+    """A fast slew of a soft beam: the sine torque's guess on the first-order reduction bends the
+    tip past 0.1 L. The note names the optimiser's reduction and the model chosen (exact)."""
+    import warnings
+    from symbeam.control.optimize.guess import initial_guess
+    beam = Beam.named("wu-haug").replace(E=2e10)
+    model = HubBeamModel(beam, NSPIM(7, beam.length))
+    p = Slew(model, 4.49, 6.0).control("linear", 10)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        initial_guess(p, "sine")
+    notes = [str(w.message) for w in caught]
+    assert len(notes) == 1 and "the optimiser's 3-mode reduction" in notes[0], notes
+    assert "'exact' model" in notes[0] and "of the 'first-order' model" not in notes[0]
+    assert p.optimiser_model.coupling == "first-order"        # what the reduction's kinematics are
