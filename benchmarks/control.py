@@ -1,5 +1,6 @@
-"""Vibration control of the exact model: the optimised slews of the Wu-Haug beam against the sine
-torque and the input shapers, a robust profile against the nominal one, and an LQR slew.
+"""Vibration control of the exact model: the optimised slews of the Wu-Haug beam and of the
+structures users bring (payloads, a tip body, two beams on a free hub) against the sine torque
+and the input shapers, a robust profile against the nominal one, and an LQR slew.
 
 Every row runs ``symbeam optimize`` in a fresh process with the command line's defaults (the
 exact model; the reduction corrected by it) and reads its JSON; the optimisation's wall time is
@@ -9,6 +10,7 @@ figures of the guide's "Vibration control" page (``docs/_static/control_*.png``)
 
     python benchmarks/control.py                     # both slews on NS-PIM 21 and FEM 10, robust, LQR
     python benchmarks/control.py --cases 4.49 --bases nspim:21 --no-robust --no-lqr
+    python benchmarks/control.py --cases "" --structures payload,body --no-robust --no-lqr
 """
 
 from __future__ import annotations
@@ -25,8 +27,29 @@ from pathlib import Path
 
 HERE = Path(__file__).resolve().parent
 STATIC = HERE.parent / "docs" / "_static"
-#: The two slews of the issue's table: (angle, time, torque bound).
+#: The two slews of the paper's beam: (angle, time, torque bound).
 SLEWS = {"4.49": (4.49, 10.0, 10.0), "1": (1.0, 3.0, 40.0)}
+#: Slews of the structures users bring (the guide's "Structures"), each on the command line's
+#: beam (NS-PIM 11 nodes, exact): name -> (what, the command's arguments).
+STRUCTURES = {
+    "payload": ("0.5 kg at the tip", ["--tip-mass", "0.5", "--angle", "1", "--time", "6", "--tau-max", "20"]),
+    "heavy": ("1 kg at the tip", ["--tip-mass", "1.0", "--angle", "1", "--time", "6", "--tau-max", "20"]),
+    "body": ("1 kg, 0.02 kg m^2, 0.1 m beyond", ["--tip-mass", "1.0", "--tip-inertia", "0.02", "--tip-offset", "0.1",
+                                                "--angle", "1", "--time", "6", "--tau-max", "20"]),
+    "two beams": ("two beams on a free hub", ["--structure", "@two", "--angle", "1", "--time", "6", "--tau-max", "40"]),
+}
+#: The two beams' structure: the beam with a payload, a 6 m beam with a body opposite it.
+TWO_BEAMS = """[hub]
+inertia = 5.0
+[[beam]]
+angle = 0.0
+tip_mass = 0.5
+[[beam]]
+angle = 3.141592653589793
+length = 6.0
+tip_mass = 0.2
+tip_inertia = 0.01
+"""
 SIZE_FLAG = {"nspim": "--nodes", "fem": "--nodes", "amm": "--nodes"}
 
 
@@ -45,13 +68,13 @@ def optimize(args: list[str], tmp: Path, name: str) -> dict:
     return data
 
 
-def row(case: str, basis: str, size: int, d: dict) -> dict:
+def row(case: str, basis: str, size: int, d: dict, structure: str = "bare beam") -> dict:
     base = d["baselines"]
     solve_s = d["build_s"] + d["solve_s"] + d["simulate_s"]
-    return {"slew": case, "basis": basis, "size": size, "residual_m": d["residual_amplitude"],
+    return {"slew": case, "structure": structure, "basis": basis, "size": size, "residual_m": d["residual_amplitude"],
             "sine_m": base["sine"]["residual_amplitude"], "reduction": d["reduction"],
-            "zv_m": base["zv"]["residual_amplitude"], "zvd_m": base["zvd"]["residual_amplitude"],
-            "ei_m": base["ei"]["residual_amplitude"],
+            "zv_m": base["zv"].get("residual_amplitude"), "zvd_m": base["zvd"].get("residual_amplitude"),
+            "ei_m": base["ei"].get("residual_amplitude"), "limits": d.get("limits"),
             "peak_torque": d["peak_torque"], "zvd_peak_torque": base["zvd"]["peak_torque"],
             "passes": len(d["passes"]), "ipopt_iterations": d["iterations"], "optimise_s": solve_s,
             "ipopt_s": d["solve_s"], "model_simulations_s": d["simulate_s"], "command_s": d["command_s"],
@@ -84,6 +107,7 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.partition("\n")[0])
     ap.add_argument("--cases", default="4.49,1", help="slews: 4.49 (rad in 10 s, 10 N m) and/or 1 (in 3 s, 40 N m)")
     ap.add_argument("--bases", default="nspim:21,fem:10", help="BASIS:SIZE list")
+    ap.add_argument("--structures", default=",".join(STRUCTURES), help=f"slews of {', '.join(STRUCTURES)} ('' none)")
     ap.add_argument("--no-robust", action="store_true")
     ap.add_argument("--no-lqr", action="store_true")
     ap.add_argument("--out", type=Path, default=HERE / "results_control.json")
@@ -92,7 +116,7 @@ def main() -> None:
     rows, robust = [], None
     with tempfile.TemporaryDirectory() as tmp:
         tmp = Path(tmp)
-        for case in args.cases.split(","):
+        for case in filter(None, args.cases.split(",")):
             angle, T, tau = SLEWS[case]
             for spec in args.bases.split(","):
                 basis, size = spec.split(":")
@@ -107,6 +131,17 @@ def main() -> None:
                 if case == "4.49" and basis == "nspim":
                     STATIC.mkdir(exist_ok=True)
                     Path(d["png"]).replace(STATIC / "control_slew.png")
+        (tmp / "two.toml").write_text(TWO_BEAMS)
+        for name in filter(None, args.structures.split(",")):
+            what, extra = STRUCTURES[name]
+            d = optimize([str(tmp / "two.toml") if a == "@two" else a for a in extra], tmp, name.replace(" ", "_"))
+            r = row(f"{extra[extra.index('--angle') + 1]} rad in {extra[extra.index('--time') + 1]} s, "
+                    f"{extra[extra.index('--tau-max') + 1]} N m", "nspim", 11, d, what)
+            rows.append(r)
+            show = lambda v: f"{v:.2e}" if v is not None else "n/f"
+            print(f"{what:>32}: residual {r['residual_m']:.3e} m, sine {r['sine_m']:.3e} m ({r['reduction']:.0f}x), "
+                  f"ZV {show(r['zv_m'])}, ZVD {show(r['zvd_m'])}, EI {show(r['ei_m'])}; optimise {r['optimise_s']:.1f} s "
+                  f"({r['passes']} passes), command {r['command_s']:.1f} s", flush=True)
         if not args.no_robust:
             d = optimize(["--angle", "4.49", "--time", "10", "--tau-max", "10", "--basis", "nspim", "--nodes", "11",
                           "--robust", "E=0.9:1.1:5", "--baselines", "sine", "--robust-plot",

@@ -215,17 +215,15 @@ def test_projected_basis_keeps_the_parents_first_frequencies(hub_free):
 def test_reduced_model_optimum_leaves_far_less_vibration_than_the_sine(coupling):
     """Optimised on 2 free-hub modes, verified by IDAS on the full NS-PIM model: the beam ends
     nearly at rest, while the sine torque with the same slew leaves it vibrating. An exact
-    model is reduced to the first-order model of its modes and verified exact: on a 6 s slew
-    (tip deflection about 0.1 m) that leaves 76 times less vibration than the sine; on the 3 s
-    slew of the full model (0.2 m residual after the sine) only 6.7 times less, the first-order
-    and full models being poor surrogates of the exact one at those accelerations."""
+    model is reduced to the full model of its modes and verified exact, on a 6 s slew (tip
+    deflection about 0.1 m); the full model itself on the 3 s slew (0.2 m residual after the sine)."""
     model = HubBeamModel.build("nspim", 6, coupling=coupling)
     J = rigid_inertia(model)
     T_f = 3.0 if coupling == "full" else 6.0
     problem = (Slew(model, 1.0, T_f).control("linear", 16, tau_max=12 * J / T_f**2)
                .reduce(2, 0).method(Collocation(4, 2, points="legendre")))
     assert problem.optimiser_model.n == 3 and problem.model.n == 11
-    assert problem.optimiser_model.coupling == ("full" if coupling == "full" else "first-order")
+    assert problem.optimiser_model.coupling == {"exact": "full"}.get(coupling, coupling)
     sol = problem.solve()
     assert sol.stats["success"]
     assert sol.torque.values[0] == 0.0 and sol.torque.values[-1] == 0.0
@@ -297,11 +295,16 @@ def test_an_unlike_pair_of_beams_is_slewed_with_less_vibration_than_the_sine_tor
     tau0 = sine_tau0(model, 1.0, 5.0)
     sine = simulate(model, SineTorque(tau0, 5.0), t=grid, rtol=1e-8, atol=1e-10, progress=False)
     e_ours, e_sine = (float(E(r.q[-1], r.qd[-1])) for r in (ours, sine))
-    # at its angle; no angular momentum left (the torque's integral is 0: the hub's rate is the
-    # beams' residual vibration's reaction)
+    # at its angle; the angular momentum left is the torque's integral (conserved), and so small
+    # that the hub it turns drifts by less than 1e-4 rad in the next 10 s (the beams' residual
+    # vibration carries it: 4e-6 of the slew's mean momentum with 3e-6 of the sine's energy left)
     J = rigid_inertia(model)
-    assert abs(ours["theta"][-1] - 1.0) < 1e-3 and abs(ours["angular_momentum"][-1]) < 1e-6 * J * 1.0 / 5.0
-    assert e_ours < 0.01 * e_sine, (e_ours, e_sine)          # 9e-4 measured
+    fine = np.linspace(0.0, 5.0, 30001)                       # the piecewise-linear torque's integral
+    tau = sol.torque(fine)
+    impulse = float(np.sum(np.diff(fine) * 0.5 * (tau[1:] + tau[:-1])))
+    assert ours["angular_momentum"][-1] == pytest.approx(impulse, abs=1e-7 * J)
+    assert abs(ours["theta"][-1] - 1.0) < 1e-3 and abs(ours["angular_momentum"][-1]) / J * 10.0 < 1e-4
+    assert e_ours < 1e-4 * e_sine, (e_ours, e_sine)          # 2.8e-6 measured (9e-4 on the bare beam's modes)
     # both beams' tips move (the second beam's channel is its own)
     assert min(np.abs(ours[f"tip_uy[{k}]"]).max() for k in (1, 2)) > 1e-3
 
@@ -367,4 +370,94 @@ def test_the_guess_speaks_of_the_optimisers_reduction_not_of_a_model_the_user_di
     notes = [str(w.message) for w in caught]
     assert len(notes) == 1 and "the optimiser's 3-mode reduction" in notes[0], notes
     assert "'exact' model" in notes[0] and "of the 'first-order' model" not in notes[0]
-    assert p.optimiser_model.coupling == "first-order"        # what the reduction's kinematics are
+    assert p.optimiser_model.coupling == "full"              # what the reduction's kinematics are
+
+
+@pytest.mark.parametrize("hub", ["free", "clamped"])
+def test_the_reduction_of_a_beam_with_a_payload_keeps_its_first_frequencies(hub):
+    """Rayleigh-Ritz on the modes of the beam *with* its tip body (mass, inertia, offset):
+    the reduced model's first three frequencies at rest are the given model's to roundoff; on
+    the bare beam's modes they are not (the loaded modes bend with another end slope)."""
+    from symbeam.analysis.linear import linearize
+    from symbeam.analysis.modal import modal_analysis
+    from symbeam.control.optimize import Reduction
+    beam = Beam.named("wu-haug").replace(tip_mass=0.5, tip_inertia=0.02, tip_offset=0.3, hub_inertia=3.0)
+    model = HubBeamModel.build("fem", 8, beam)
+    reduced = Reduction(3, 0, hub).apply(model)
+    assert reduced.basis.tip == pytest.approx((0.5 / beam.mass_per_length, 0.02 / beam.mass_per_length, 0.3))
+    if hub == "free":
+        full, red = linearize(model).modes()[0][:3], linearize(reduced).modes()[0][:3]
+    else:                                       # the hub held: the cantilever's frequencies
+        full, red = (modal_analysis(m, Omega=0.0).frequencies(3) * m.beam.omega_ref for m in (model, reduced))
+    np.testing.assert_allclose(red, full, rtol=1e-10)
+    bare = ProjectedBasis(model.basis, 3, 0, hub_inertia=reduced.basis.hub_inertia, hub_radius=beam.hub_radius)
+    bare_model = HubBeamModel(beam, bare, "first-order")
+    off = (linearize(bare_model).modes()[0][:3] if hub == "free"
+           else modal_analysis(bare_model, Omega=0.0).frequencies(3) * beam.omega_ref)
+    assert np.max(np.abs(off - full) / full) > 1e-3
+
+
+def test_a_poor_optimum_says_what_limits_it():
+    """A heavy payload slewed 8 % above the rigid minimum time on one uncorrected mode: the
+    optimum is poor, and the report says why in the summary and the JSON: the time against
+    the rigid bang-bang time ``2 sqrt(dtheta J / tau_max)`` (computed here from the rigid
+    inertia), the share of the slew at the torque bound (from the torque itself), --min-time."""
+    import json
+    from symbeam.control.optimize.report import POOR
+    beam = Beam.named("wu-haug").replace(tip_mass=1.0)
+    model = HubBeamModel(beam, NSPIM(7, beam.length))
+    J = beam.hub_inertia + beam.mass_per_length * ((beam.hub_radius + beam.length) ** 3 - beam.hub_radius ** 3) / 3 \
+        + beam.tip_mass * (beam.hub_radius + beam.length) ** 2
+    t_min = 2 * np.sqrt(1.0 * J / 20.0)
+    sol = Slew(model, 1.0, 1.08 * t_min).control("linear", 50, tau_max=20.0).reduce(1, 0, corrections=0).solve()
+    rep = compare(sol, after=5.0)
+    assert rep.reduction < POOR
+    why = rep.limits()
+    assert why["rigid_minimum_time"] == pytest.approx(t_min, rel=1e-12)
+    assert why["time_over_rigid_minimum"] == pytest.approx(1.08, rel=1e-12)
+    t = np.linspace(0, sol.T_f, 2001)
+    assert why["torque_bound_share"] == pytest.approx(np.mean(np.abs(sol.torque(t)) >= 0.99 * 20.0))
+    assert why["torque_bound_share"] > 0.3 and why["suggest"] == "--min-time"
+    assert any("8 % above the rigid minimum time" in w for w in why["why"])
+    summary = rep.summary()
+    assert "the optimum is poor" in summary and "try --min-time" in summary
+    data = json.loads(json.dumps(rep.to_dict(), allow_nan=False))       # valid JSON: no Infinity
+    assert data["limits"]["suggest"] == "--min-time"
+
+
+def test_a_payload_slew_leaves_less_vibration_than_the_best_shaper_and_a_hundredth_of_the_sines():
+    """0.5 kg at the tip of the exact Wu-Haug beam, 1 rad in 6 s, |tau| <= 20 N m (NS-PIM 7 for
+    the suite): every baseline verified on the same model; the optimum below each shaper's
+    residual and 100 times below the sine torque's (on the bare beam's modes it was 12 times)."""
+    beam = Beam.named("wu-haug").replace(tip_mass=0.5)
+    model = HubBeamModel(beam, NSPIM(7, beam.length))
+    sol = Slew(model, 1.0, 6.0).control("linear", 50, tau_max=20.0).solve()
+    rep = compare(sol)
+    shapers = [b.residual_amplitude for name, b in rep.baselines.items() if name != "sine" and b.verification]
+    assert len(shapers) == 3 and rep.residual_amplitude < min(shapers)
+    assert rep.residual_amplitude < rep.baseline_residual_amplitude / 100
+    assert rep.limits() is None
+
+
+def test_the_kinematics_of_an_exact_models_reduction_are_chosen_by_the_model_itself():
+    """Each candidate's uncorrected optimum, simulated here on the exact model (IDAS, its own
+    grid): the energy it leaves is what the choice saw, and the one chosen leaves the least."""
+    from symbeam.control.optimize.reduction import EXACT_REDUCED
+    from symbeam.control.optimize.solve import choose_kinematics
+    from symbeam.control.optimize import vibration_energy
+    beam = Beam.named("wu-haug").replace(tip_mass=1.0)
+    model = HubBeamModel(beam, NSPIM(7, beam.length))
+    p = Slew(model, 1.0, 6.0).control("linear", 30, tau_max=20.0)
+    chosen, tried = choose_kinematics(p)
+    assert set(tried) == set(EXACT_REDUCED) | {"chosen"}
+    E = vibration_energy(model)
+    for kinematics in EXACT_REDUCED:
+        alone = p.reduce(3, 0, corrections=0, kinematics=kinematics).solve()
+        res = simulate(model, alone.torque.drive(), t=np.linspace(0, 6.0, 601), rtol=1e-9, atol=1e-11, progress=False)
+        # (the choice simulates at rtol 1e-7: the energy left, a residual of the slew's, to 0.2 %)
+        assert float(E(res.q[-1], res.qd[-1])) == pytest.approx(tried[kinematics], rel=1e-2)
+    assert tried["chosen"] == min(EXACT_REDUCED, key=tried.get)
+    assert chosen.reduction.kinematics == tried["chosen"] and chosen.optimiser_model.coupling == tried["chosen"]
+    forced = p.reduce(3, 0, kinematics="first-order")
+    assert choose_kinematics(forced) == (forced, {})                      # a choice made is kept
+    assert choose_kinematics(p.reduce(3, 0, corrections=0))[1] == {}     # nothing corrected: nothing to choose

@@ -24,6 +24,25 @@ def _modes(K: np.ndarray, M: np.ndarray, count: int) -> np.ndarray:
     return phi
 
 
+def tip_motion(basis: ShapeBasis, offset: float) -> tuple[np.ndarray, np.ndarray]:
+    """The rows ``s = Phi2(L) + d_t Phi2'(L)`` and ``r = Phi2'(L)`` of ``basis``: how its bending
+    coordinates move a tip body's centre (``d_t`` beyond the end) and turn it, at rest."""
+    end = np.array([basis.length])
+    r = basis.transverse(end, 1)[0]
+    return basis.transverse(end)[0] + offset * r, r
+
+
+def tip_mass(tip, a: ShapeBasis, b: ShapeBasis) -> np.ndarray:
+    """The tip body's mass at rest between the bending coordinates of ``a`` and ``b``,
+    ``m_t s_a^T s_b + J_t r_a^T r_b`` (``tip = (m_t, J_t, d_t)`` over ``rho S``, see
+    :class:`ProjectedBasis`; zero without one)."""
+    if tip is None:
+        return np.zeros((a.n_transverse, b.n_transverse))
+    m, J, d = tip
+    (sa, ra), (sb, rb) = tip_motion(a, d), tip_motion(b, d)
+    return m * np.outer(sa, sb) + J * np.outer(ra, rb)
+
+
 class ProjectedBasis(ShapeBasis):
     """The lowest free-vibration modes of a parent basis, as a basis of their own.
 
@@ -59,6 +78,16 @@ class ProjectedBasis(ShapeBasis):
         frequencies exactly.
     hub_radius : float
         Hub radius ``a`` (m), used with ``hub_inertia``.
+    tip : (float, float, float), optional
+        A tip body carried by the modes: ``(m_t / (rho S), J_t / (rho S), d_t)``, its mass (m) and
+        rotary inertia about its centre (m^3) over the beam's mass per length and the offset of
+        its centre along the end tangent (m). The modes are then those of the beam with the
+        body, which adds ``m_t s^T s + J_t r^T r`` to the bending mass (``s = Phi2(L) + d_t
+        Phi2'(L)`` moves its centre, ``r = Phi2'(L)`` turns it) and, on a free hub,
+        ``m_t R s + J_t r`` to the hub coupling and ``m_t R^2 + J_t`` to the hub
+        (``R = a + L + d_t``): the Rayleigh-Ritz model of a beam with that body keeps its first
+        frequencies exactly. Without it the modes of the bare beam would stand for a loaded
+        one, whose first mode bends with a larger end slope.
     foreshortening : bool
         Add to the axial functions the foreshortening shapes of the kept bending modes,
         ``-1/2 int_0^x phi_i' phi_j'`` (``i <= j``), projected onto the parent's axial
@@ -79,7 +108,8 @@ class ProjectedBasis(ShapeBasis):
     name = "projected"
 
     def __init__(self, parent: ShapeBasis, transverse_modes: int = 4, axial_modes: int = 1,
-                 hub_inertia: float | None = None, hub_radius: float = 0.0, foreshortening: bool = False):
+                 hub_inertia: float | None = None, hub_radius: float = 0.0, foreshortening: bool = False,
+                 tip: tuple[float, float, float] | None = None):
         if not isinstance(parent, ShapeBasis):
             raise bad_value("parent", parent, "a ShapeBasis")
         super().__init__(parent.length, parent.bc)
@@ -90,10 +120,13 @@ class ProjectedBasis(ShapeBasis):
             raise bad_value("hub_inertia", hub_inertia, "None or a finite J_h / (rho S) >= 0 (m^3)")
         if not np.isfinite(hub_radius) or hub_radius < 0:
             raise bad_value("hub_radius", hub_radius, "a finite number >= 0 (m)")
+        if tip is not None and not (len(tip) == 3 and all(np.isfinite(v) for v in tip) and min(tip[:2]) >= 0):
+            raise bad_value("tip", tip, "None or (m_t / (rho S) >= 0, J_t / (rho S) >= 0, d_t), finite")
         self.hub_inertia, self.hub_radius = hub_inertia, float(hub_radius)
+        self.tip = tuple(float(v) for v in tip) if tip is not None and any(tip[:2]) else None
         self._counts = (k, m)
         self.degree = parent.degree
-        Kb, Mb = parent.bending_stiffness(1.0), parent.transverse_mass(1.0)
+        Kb, Mb = parent.bending_stiffness(1.0), parent.transverse_mass(1.0) + self._tip_terms()[2]
         if hub_inertia is None:
             V = _modes(Kb, Mb, k)
         else:
@@ -120,8 +153,9 @@ class ProjectedBasis(ShapeBasis):
         p = self.parent
         x, w, _ = p.quadrature((p.degree or 0) + 2)
         r = self.hub_radius + x
-        c = (w * r) @ p.transverse(x)
-        J = self.hub_inertia + float(w @ r**2)
+        dJ, dc, _ = self._tip_terms()
+        c = (w * r) @ p.transverse(x) + dc
+        J = self.hub_inertia + float(w @ r**2) + dJ
         n = Kb.shape[0]
         M = np.block([[np.array([[J]]), c[None, :]], [c[:, None], Mb]])
         K = np.zeros((n + 1, n + 1))
@@ -131,6 +165,17 @@ class ProjectedBasis(ShapeBasis):
         # mass-orthonormal basis of span(V): V L^-T with V^T M V = L L^T
         L = np.linalg.cholesky(V.T @ Mb @ V)
         return np.linalg.solve(L, V.T).T
+
+    def _tip_terms(self) -> tuple[float, np.ndarray, np.ndarray]:
+        """What the tip body adds at rest (over ``rho S``): to the hub's inertia, to the hub
+        coupling of the bending coordinates and to their mass (see ``tip``)."""
+        n = self.parent.n_transverse
+        if self.tip is None:
+            return 0.0, np.zeros(n), np.zeros((n, n))
+        m, J, d = self.tip
+        s, r = tip_motion(self.parent, d)
+        R = self.hub_radius + self.length + d
+        return m * R**2 + J, m * R * s + J * r, tip_mass(self.tip, self.parent, self.parent)
 
     def _with_foreshortening(self, U: np.ndarray, V: np.ndarray) -> np.ndarray:
         """``U`` and the foreshortening shapes of the modes ``V``, mass-orthonormal."""
@@ -207,10 +252,12 @@ class ProjectedBasis(ShapeBasis):
         if parent is self.parent and foreshortening == self.foreshortening:
             return self
         return ProjectedBasis(parent, *self._counts, hub_inertia=self.hub_inertia, hub_radius=self.hub_radius,
-                              foreshortening=foreshortening)
+                              foreshortening=foreshortening, tip=self.tip)
 
     def describe(self) -> str:
         hub = "clamped modes" if self.hub_inertia is None else \
             f"free-hub modes (J_h/rho S = {self.hub_inertia:.4g} m^3)"
+        if self.tip is not None:
+            hub += " with the tip body (m_t, J_t / rho S = {:.4g} m, {:.4g} m^3, d_t = {:.4g} m)".format(*self.tip)
         return (f"projected: {self.V.shape[1]} bending + {self.U.shape[1]} axial {hub} of "
                 f"[{self.parent.describe()}]")

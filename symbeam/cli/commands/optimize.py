@@ -27,6 +27,7 @@ from ...bases import BASES
 from ...model.energies import COUPLINGS, DEFAULT_COUPLING
 from ...errors import Interrupted, bad_value, finite_number
 from ...control.optimize import OBJECTIVES, PROFILES, Collocation, Reduction, RobustParameter, Slew, compare, rigid_inertia
+from ...control.optimize.reduction import EXACT_REDUCED
 from ...control.optimize.report import BASELINES
 from ...control.optimize.robustness import robust_check
 from ._common import (add_beam_arguments, add_structure_arguments, model_from, output_paths, plot_suffixes,
@@ -67,6 +68,10 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     p.add_argument("--rest-deformation", action="store_true", help=argparse.SUPPRESS)  # the default now
     p.add_argument("--modes", type=int, default=3, help="bending modes of the optimiser's model (default 3)")
     p.add_argument("--axial-modes", type=int, default=0, help="axial modes of the optimiser's model (default 0)")
+    p.add_argument("--kinematics", choices=EXACT_REDUCED + ("auto",), default="auto",
+                   help="the kinematics of an exact model's reduction: the full or the first-order model of its "
+                        "modes, or auto (default): the one whose uncorrected optimum the model itself leaves with "
+                        "less vibration")
     p.add_argument("--full-model", action="store_true",
                    help="optimise on the full model instead of a modal reduction (slow)")
     p.add_argument("--corrections", type=int, default=6,
@@ -144,7 +149,7 @@ def run(args: argparse.Namespace) -> int:
                              ("--axial-modes", args.axial_modes, model.basis.n_axial)):
         if not args.full_model and count > top:
             raise bad_value(flag, count, f"at most the {top} coordinates of the model's basis ({model.basis.describe()})")
-    reduction = None if args.full_model else Reduction(args.modes, args.axial_modes)
+    reduction = None if args.full_model else Reduction(args.modes, args.axial_modes, kinematics=args.kinematics)
     problem = Slew(model, args.angle, T_f, profile=args.control, intervals=args.intervals,
                    tau_max=args.tau_max, rate_max=args.rate_max,
                    objective="time" if args.min_time else args.objective, weight=args.weight,

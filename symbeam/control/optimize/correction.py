@@ -67,3 +67,78 @@ class Corrector:
             modal_energy.append(float(self.reduced_energy(q[-1], qd[-1], pm)))
         return {"D": np.concatenate(D), "model_energy": np.array(model_energy),
                 "modal_energy": np.array(modal_energy), "simulate_s": time.perf_counter() - start}
+
+
+class Steps:
+    """The corrections of the next pass, from those of the passes made: a safeguarded fixed-point
+    iteration of ``D_{k+1} = G(D_k)`` (``G(D)``: the corrections along the given model's response
+    to the torque the reduced model corrected by ``D`` gives).
+
+    Plain iteration converges linearly, slowly where the reduced model misses much that depends
+    on the torque (a heavy payload, a slew near its minimum time: the modal energy fell 2x a
+    pass, 13 passes to 5e-5 J), and not at all where the mismatch grows with the correction
+    (a payload with a rotary inertia: pass 1 left 7x pass 0's energy, and so did every
+    fraction of its step). So:
+
+    * after a pass better than the best, Anderson's acceleration (:class:`Anderson`): the next
+      ``D`` from the last few pairs ``(D_j, G_j)``, the linear part of ``G`` taken from them;
+    * after a pass worse than the best, first the same step through it (the secant that a
+      growing mismatch needs), then half the step from the best pass's ``D``, at most
+      :data:`RETRIES` passes in a row; then the passes end, as they do once a pass improves on
+      the best by less than :data:`SETTLED`.
+    """
+
+    def __init__(self, depth: int = 3):
+        self.anderson, self.best, self.retries, self.settled = Anderson(depth), None, 0, False
+
+    def __call__(self, D: np.ndarray, G: np.ndarray, energy: float) -> np.ndarray | None:
+        """The next corrections after a pass with corrections ``D`` gave ``G = G(D)`` and left
+        ``energy``; ``None`` when the passes should end: settled (a pass better than the best by
+        less than :data:`SETTLED`) or :data:`RETRIES` passes in a row worse than the best."""
+        if self.best is None or energy < self.best[2]:
+            self.settled = self.best is not None and energy > (1 - SETTLED) * self.best[2]
+            self.best, self.retries = (D, G, energy), 0
+            return None if self.settled else self.anderson(D, G)
+        self.retries += 1
+        if self.retries > RETRIES:
+            return None
+        if self.retries == 1:
+            return self.anderson(D, G)
+        self.anderson = Anderson(self.anderson.depth)
+        self.anderson(self.best[0], self.best[1])
+        return 0.5 * (self.best[0] + D)
+
+
+#: Passes in a row worse than the best (one secant step, then halved steps) before the passes end.
+RETRIES = 3
+#: A pass better than the best by less than this share of its energy ends the passes: the
+#: corrections have settled (their fixed point, or the floor the reduction's modes can see).
+SETTLED = 0.05
+
+
+class Anderson:
+    """Anderson's acceleration of the fixed-point iteration of the corrections, ``D_{k+1} =
+    G(D_k)`` (``G(D)``: the corrections along the given model's response to the torque the
+    corrected reduced model gives for ``D``).
+
+    Plain iteration converges linearly, slowly where the reduced model misses much that depends
+    on the torque (a heavy payload, a slew near its minimum time: the corrected modal energy fell
+    2x a pass, 13 passes to 5e-5 J). With the last ``depth`` pairs ``(D_j, G_j)`` the next ``D``
+    is ``G_k - dG gamma``, ``gamma`` the least-squares fit of the residual ``f_k = G_k - D_k`` by
+    its differences ``df`` (Walker & Ni 2011), which takes the linear part of ``G`` from the
+    passes already made.
+    """
+
+    def __init__(self, depth: int = 3):
+        self.depth, self.D, self.G = depth, [], []
+
+    def __call__(self, D: np.ndarray, G: np.ndarray) -> np.ndarray:
+        """The next corrections after ``G = G(D)``."""
+        self.D, self.G = (self.D + [D])[-self.depth - 1:], (self.G + [G])[-self.depth - 1:]
+        if len(self.D) < 2:
+            return G
+        f = [g - d for g, d in zip(self.G, self.D)]
+        df = np.stack([b - a for a, b in zip(f[:-1], f[1:])], axis=1)
+        dG = np.stack([b - a for a, b in zip(self.G[:-1], self.G[1:])], axis=1)
+        gamma = np.linalg.lstsq(df, f[-1], rcond=None)[0]
+        return G - dG @ gamma

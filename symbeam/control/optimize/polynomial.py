@@ -4,7 +4,8 @@ A few-mode reduction has few coordinates but long expressions: every mode spans 
 so its residual sums the energies' integrands over every quadrature point (thousands of
 operations for 4 coordinates). The first-order and zero models' residuals are polynomials of
 low degree in ``z = (q, qd, qdd, u)`` (the kinetic energy quadratic in the deformation, the hub
-angle absent), so the Taylor expansion at ``z = 0`` to that degree *is* the residual:
+angle absent), and the full model's of degree 5 (:data:`DEGREES`), so the Taylor expansion at
+``z = 0`` to that degree *is* the residual:
 
 .. math:: R(z) = \\sum_{|\\alpha| \\le d} \\frac{\\partial^\\alpha R(0)}{\\alpha!} z^\\alpha
 
@@ -23,6 +24,11 @@ import numpy as np
 
 #: The degree of the expansion (the first-order and zero models' residuals have degree 3).
 DEGREE = 3
+#: The degree of each model's residual: the first-order and zero models' kinetic energies are
+#: quadratic in the deformation; the full model's holds the foreshortening ``wc``, quadratic in
+#: it, squared (degree 4 times the hub rate squared: residual of degree 5); the exact one's
+#: strains hold square roots (no polynomial).
+DEGREES = {"zero": 3, "first-order": 3, "full": 5}
 #: Largest relative difference at the random test states that counts as the same residual.
 EXACT = 1e-10
 

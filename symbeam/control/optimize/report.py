@@ -12,11 +12,20 @@ import numpy as np
 from ...drive import SineTorque
 from ...analysis.linear import linearize
 from .measures import rigid_inertia, sine_tau0
+from .reduction import EXACT_REDUCED
 from .shaping import SHAPERS, shaped_slew, shaper
 from .solution import SlewSolution
 from .verify import Verification, verify_torque
 
 BASELINES = ("sine",) + SHAPERS
+#: An optimum whose residual is not this many times below the sine torque's is explained
+#: (:meth:`SlewReport.limits`).
+POOR = 10.0
+#: A manoeuvre time within this factor of the rigid minimum time for ``tau_max`` is named as
+#: what limits the optimum (and ``--min-time`` suggested).
+NEAR_MINIMUM_TIME = 1.3
+#: A torque bound active over more than this share of the slew is named as a limit.
+BOUND_SHARE = 0.3
 
 
 @dataclasses.dataclass(frozen=True)
@@ -112,6 +121,39 @@ class SlewReport:
         a = self.residual_amplitude
         return self.baseline_residual_amplitude / a if a > 0 else math.inf
 
+    def limits(self) -> dict | None:
+        """Why the optimum is poor, when its residual is not :data:`POOR` times below the sine
+        torque's (else ``None``): the manoeuvre time against the rigid minimum time for
+        ``tau_max`` (``2 sqrt(|dtheta| J / tau_max)``, bang-bang, ``J`` the rigid inertia), the
+        share of the slew with the torque at its bound, how the corrections' passes ended, and
+        in ``why`` what of these limits it (``suggest``: ``--min-time`` where the time does)."""
+        if not self.reduction < POOR:
+            return None
+        sol, p = self.solution, self.solution.problem
+        passes = sol.stats.get("passes", [])
+        out = {"reduction": self.reduction, "poor_below": POOR, "passes": len(passes) or 1,
+               "stopped": next((r["stopped"] for r in reversed(passes) if r.get("stopped")), None),
+               "rigid_minimum_time": None, "time_over_rigid_minimum": None, "torque_bound_share": None,
+               "why": [], "suggest": None}
+        if p.tau_max is not None:
+            t_min = 2 * math.sqrt(abs(p.dtheta) * rigid_inertia(p.model) / p.tau_max)
+            t = np.linspace(0.0, sol.T_f, 2001)
+            share = float(np.mean(np.abs(sol.torque(t)) >= 0.99 * p.tau_max))
+            out.update(rigid_minimum_time=t_min, time_over_rigid_minimum=sol.T_f / t_min, torque_bound_share=share)
+            if sol.T_f < NEAR_MINIMUM_TIME * t_min:
+                out["why"].append(f"the time {sol.T_f:.4g} s is only {100 * (sol.T_f / t_min - 1):.0f} % above the "
+                                  f"rigid minimum time {t_min:.4g} s for tau_max = {p.tau_max:g} N m")
+                out["suggest"] = "--min-time"
+            if share > BOUND_SHARE:
+                out["why"].append(f"the torque is at its bound over {100 * share:.0f} % of the slew")
+        if out["stopped"]:
+            out["why"].append(f"the corrections' passes ended: {out['stopped']} ({out['passes']} passes)")
+        if not out["why"]:
+            out["why"].append(f"the optimiser's {p.reduction.transverse_modes}-mode reduction sees too little of "
+                              "the model's vibration (try --modes 5)" if p.reduction is not None
+                              else "the optimum found leaves this much")
+        return out
+
     def to_dict(self) -> dict:
         """The CLI's JSON: the verification simulation of the optimised torque, the residual
         amplitudes, IPOPT's statistics and the baselines (``baselines``: one entry a baseline
@@ -128,7 +170,8 @@ class SlewReport:
                 "status": st["status"], "iterations": st["iterations"],
                 "solve_s": st["solve_s"], "build_s": st["build_s"], "simulate_s": st["simulate_s"],
                 "passes": st.get("passes", []), "probes": st.get("probes", []),
-                "reduction": self.reduction, "baseline_tau0": self.baseline_tau0,
+                "reduction": self.reduction if math.isfinite(self.reduction) else None,
+                "limits": self.limits(), "baseline_tau0": self.baseline_tau0,
                 "control": {"profile": p.profile, "intervals": p.intervals,
                             "edges": self.solution.torque.edges.tolist(),
                             "values": self.solution.torque.values.tolist()},
@@ -145,7 +188,8 @@ class SlewReport:
                 **({"beam_tip_uy": [sim[f"tip_uy[{k + 1}]"].tolist() for k in range(len(p.model.structure.mounts))]}
                    if len(p.model.structure.mounts) > 1 else {}),
                 "optimiser_model": "; ".join(m.basis.describe() for m in p.optimiser_model.structure.mounts),
-                "optimiser_dofs": p.optimiser_model.dofs, "scheme": p.scheme.describe(),
+                "optimiser_dofs": p.optimiser_model.dofs, "optimiser_coupling": p.optimiser_model.coupling,
+                "kinematics": st.get("kinematics") or None, "scheme": p.scheme.describe(),
                 "smoothing": p.smoothing,
                 "baselines": {k: b.to_dict() for k, b in self.baselines.items()}}
 
@@ -156,7 +200,10 @@ class SlewReport:
             f"IPOPT: {st['status']}, {st['iterations']} iterations in {len(st.get('passes', [])) or 1} pass(es), "
             f"{st['solve_s']:.1f} s (build {st['build_s']:.1f} s, guess {st['guess_s']:.1f} s, the model's "
             f"simulations {st['simulate_s']:.1f} s; {st['variables']} variables; optimiser's model: "
-            f"{p.optimiser_model.dofs} DOFs, verified on {p.model.dofs} DOFs)",
+            f"{p.optimiser_model.dofs} DOFs, verified on {p.model.dofs} DOFs)"
+            + (lambda k: f"; the reduction's kinematics: {k['chosen']} (the model's vibration energy after each "
+               "uncorrected optimum: " + ", ".join(f"{name} {k[name]:.3g} J" for name in EXACT_REDUCED if name in k)
+               + f"; {k['seconds']:.1f} s)" if k else "")(st.get("kinematics")),
             (f"minimum time: {self.solution.T_f:.6g} s ({len(st['probes'])} times tried; the reduction's own "
              f"estimate {st['estimate_T_f']:.6g} s; vibration bound {st['vibration_bound']:.3g} J)"
              if "probes" in st else f"manoeuvre time {self.solution.T_f:.6g} s") + f"; effort int tau^2 dt: optimised {st['effort']:.4g}, "
@@ -166,6 +213,9 @@ class SlewReport:
             f"residual tip u_y amplitude: optimised {self.residual_amplitude:.3e} m, sine "
             f"(tau0 = {self.baseline_tau0:.4g} N m) {self.baseline_residual_amplitude:.3e} m, "
             f"reduction {self.reduction:.0f}x"]
+        if (why := self.limits()) is not None:
+            lines.append(f"the optimum is poor (less than {POOR:g}x below the sine): " + "; ".join(why["why"])
+                         + (f"; try {why['suggest']}" if why["suggest"] else ""))
         for name, b in self.baselines.items():
             if name != "sine":
                 lines.append(f"  {name.upper():4s} shaper: " + (

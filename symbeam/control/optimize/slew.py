@@ -6,6 +6,7 @@ from __future__ import annotations
 import dataclasses
 import itertools
 import math
+import time
 
 import numpy as np
 
@@ -17,7 +18,7 @@ from .profile import PROFILES, TorqueProfile
 from .reduction import Reduction
 from .robustness import MAX_COPIES, RobustParameter
 from .mintime import minimum_time
-from .solve import GUESSES, InfeasibleSlewError, solve
+from .solve import GUESSES, InfeasibleSlewError, choose_kinematics, solve
 
 OBJECTIVES = ("effort", "vibration", "mixed", "time")
 ROBUST_MEASURES = ("worst", "sum")
@@ -175,11 +176,11 @@ class Slew:
         return dataclasses.replace(self, rest_deformation=deformation, rest_torque=torque)
 
     def reduce(self, transverse_modes: int | None = 3, axial_modes: int = 0, hub: str = "free",
-               corrections: int | None = None) -> "Slew":
+               corrections: int | None = None, kinematics: str = "auto") -> "Slew":
         """Optimise on ``transverse_modes`` bending and ``axial_modes`` axial modes of the
-        model (see :class:`Reduction`), corrected at most ``corrections`` times by the model;
-        ``None``: on the model itself."""
-        red = None if transverse_modes is None else Reduction(transverse_modes, axial_modes, hub)
+        model (see :class:`Reduction`; ``kinematics`` those of an exact model's), corrected at
+        most ``corrections`` times by the model; ``None``: on the model itself."""
+        red = None if transverse_modes is None else Reduction(transverse_modes, axial_modes, hub, kinematics)
         return dataclasses.replace(self, reduction=red,
                                    corrections=self.corrections if corrections is None else corrections)
 
@@ -352,9 +353,16 @@ class Slew:
             raise bad_value("tau_max", self.tau_max, "a torque bound (N m) with objective='time'")
         if check:
             self.check_feasible()
+        options = dict(guess=guess, verbose=verbose, ipopt=ipopt, max_iter=max_iter, max_time=max_time,
+                       accept_unconverged=accept_unconverged)
+        began = time.perf_counter()
+        problem, tried = choose_kinematics(self, **options)
+        chosen_s = time.perf_counter() - began
         run = minimum_time if self.objective == "time" else solve
-        return run(self, guess=guess, verbose=verbose, ipopt=ipopt, max_iter=max_iter, max_time=max_time,
-                   accept_unconverged=accept_unconverged, progress=progress)
+        sol = run(problem, progress=progress, **options)
+        if tried:
+            sol.stats["kinematics"] = dict(tried, seconds=chosen_s)
+        return sol
 
 
 def optimize_slew(model: HubBeamModel, dtheta: float, T_f: float, **options):

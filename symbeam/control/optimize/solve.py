@@ -3,14 +3,17 @@ the torque is for (:mod:`~symbeam.control.optimize.correction`), pass after pass
 
 Pass 0 solves the reduced model as it is. Each further pass simulates the given model (every
 copy of a robust problem) under the last torque, computes the corrections from that response and
-solves again, warm-started. It stops when a pass no longer reduces the vibration the optimiser
-can see (the given model's terminal state in the reduced coordinates, ``modal_vibration_energy``)
-by more than :data:`CONVERGED` times, or after ``corrections`` passes; the torque returned is
-the pass whose response by the given model ends with the least of it.
+solves again, warm-started, with the corrections of :class:`~symbeam.control.optimize.correction.Steps`
+(accelerated while the passes improve on the best, halved steps from the best when they do
+not). It stops after ``corrections`` passes, when the corrections no longer change, or when
+passes in a row leave more of the vibration the optimiser can see (the given model's terminal
+state in the reduced coordinates, ``modal_vibration_energy``) than the best; the torque returned
+is the pass whose response by the given model ends with the least of it.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import sys
 import time
@@ -18,16 +21,16 @@ import time
 import numpy as np
 
 from ...errors import Interrupted, SimulationError, SymbeamError, bad_value, option_complaints, raise_if_interrupted, watch_interrupts
-from .correction import Corrector
+from ...simulation.simulate import simulate
+from .correction import CORRECTION_ATOL, CORRECTION_RTOL, RETRIES, Corrector, Steps
+from .measures import vibration_energy
 from .guess import initial_guess, state_scales
 from .profile import TorqueProfile
+from .reduction import EXACT_REDUCED
 from .solution import SlewSolution
 from .transcription import Transcription
 
 GUESSES = ("sine", "rigid")
-#: A pass that leaves more than this share of the last pass's modal vibration energy ends the
-#: corrections (a factor 2 less in the amplitude at least).
-CONVERGED = 0.25
 #: IPOPT's limits that still leave a usable iterate.
 LIMITS = ("Maximum_Iterations_Exceeded", "Maximum_WallTime_Exceeded", "Maximum_CpuTime_Exceeded")
 #: MUMPS without its own row and column scaling (the variables are scaled already): on these
@@ -114,6 +117,7 @@ def solve(p, guess: str = "sine", verbose: bool = False, ipopt: dict | None = No
     build_s = time.perf_counter() - start - guess_s
     w = tr.pack(X0, u0)
     D, warm, passes, best = np.zeros(tr.n_correction), {}, [], None
+    step = Steps()
     stats = {"guess": guess, "guess_s": guess_s, "build_s": build_s, "variables": tr.nw, "constraints": tr.ng,
              "copies": tr.C, "solve_s": 0.0, "simulate_s": 0.0, "iterations": 0, "passes": passes}
     try:
@@ -163,14 +167,46 @@ def solve(p, guess: str = "sine", verbose: bool = False, ipopt: dict | None = No
             if best is None or record["modal_vibration_energy"] < last:
                 best = (w, st, record)
             _show(progress, start, k, record)      # after best: a Ctrl-C on seeing it keeps this pass
-            if record["modal_vibration_energy"] > CONVERGED * last or np.allclose(c["D"], D, rtol=1e-6, atol=0):
+            used, D = D, step(D, c["D"], record["modal_vibration_energy"])
+            if D is None:
+                record["stopped"] = ("the corrections settled" if step.settled
+                                     else f"{RETRIES} passes in a row left more than the best pass")
                 break
-            D = c["D"]
+            if np.allclose(c["D"], used, rtol=1e-6, atol=0):       # a fixed point of the corrections
+                break
         return _solution(tr, *best, stats)
     except KeyboardInterrupt as err:            # a Ctrl-C between the solves and the corrections, or after
         if isinstance(err, Interrupted):
             raise
         raise Interrupted(f"pass {k}", partial=best and _solution(tr, *best, stats)) from err
+
+
+def choose_kinematics(p, **options) -> tuple:
+    """``p`` with the kinematics of its reduction chosen (an exact model's, ``kinematics="auto"``,
+    see :class:`~symbeam.control.optimize.Reduction`), and what was tried: ``{kinematics: the
+    vibration energy (J) the model is left with at T_f by that reduction's uncorrected optimum,
+    ..., "chosen": kinematics}`` (``{}`` when there was nothing to choose). Each candidate's
+    pass 0 is solved and its torque simulated on the (nominal) model; the one that leaves less
+    is corrected. A candidate IPOPT cannot solve is passed over."""
+    red = p.reduction
+    if red is None or red.kinematics != "auto" or p.corrections == 0 or p.objective == "time" or \
+            all(m.coupling != "exact" for m in p.model.structure.mounts):
+        return p, {}
+    energy, tried, best = vibration_energy(p.model, parametric=True), {}, None
+    for kinematics in EXACT_REDUCED:
+        q = dataclasses.replace(p, reduction=dataclasses.replace(red, kinematics=kinematics))
+        try:
+            sol = solve(dataclasses.replace(q, corrections=0), progress=False, **options)
+            res = simulate(p.model, sol.torque.drive(), t=np.linspace(0.0, sol.T_f, 101), rtol=CORRECTION_RTOL,
+                           atol=CORRECTION_ATOL, progress=False)
+        except (SymbeamError, ValueError):
+            continue
+        tried[kinematics] = float(energy(res.q[-1], res.qd[-1], p.model.parameter_values))
+        if best is None or tried[kinematics] < tried[best[0]]:
+            best = (kinematics, q)
+    if best is None:
+        return p, {}
+    return best[1], dict(tried, chosen=best[0])
 
 
 def _ipopt(tr: Transcription, solver, w0, D, warm: dict, where: str):

@@ -9,7 +9,7 @@ import numpy as np
 import scipy.sparse as sp
 
 from .measures import rigid_inertia, vibration_energy
-from .polynomial import polynomial_residual
+from .polynomial import DEGREES, polynomial_residual
 from .profile import TorqueProfile, effort_integral
 
 #: Weight of the effort term that regularises the pure vibration objective.
@@ -57,7 +57,8 @@ class Transcription:
 
         # --- one collocation interval, in SX: the equations, their Jacobian and Lagrangian Hessian
         generic = _residual(model)
-        polys = [polynomial_residual(generic, pk, sx) for pk in copies]
+        degree = DEGREES.get(model.coupling) if len(set(m.coupling for m in model.structure.mounts)) == 1 else None
+        polys = [polynomial_residual(generic, pk, sx, degree) if degree else None for pk in copies]
         self.polynomial = all(f is not None for f in polys)     # else the residual as derived, shared
         blocks = ([_interval(p, f, n, copies.shape[1], sx) for f in polys] if self.polynomial
                   else [_interval(p, generic, n, copies.shape[1], sx)] * C)
