@@ -6,29 +6,32 @@ from __future__ import annotations
 import json
 
 import numpy as np
+import pytest
 
 from symbeam import HubBeamModel, SpinUp, simulate
 from symbeam.beam import Beam
 from symbeam.cli import main
 
-ARGS = ["sweep", "spinup", "--basis", "nspim", "--nodes", "5", "--model", "full", "--omega0", "2:6:2",
-        "--E=-1,50e9", "--t-end", "2", "--dt", "0.1"]
+#: a grid whose fastest spin-ups (6 rad/s in 1 s) diverge on the zero model: failed rows
+ARGS = ["sweep", "spinup", "--basis", "nspim", "--nodes", "5", "--model", "zero", "--omega0", "2:6:2",
+        "--E", "5e9,50e9", "--ts", "1", "--t-end", "2", "--dt", "0.1"]
 
 
 def test_sweep_writes_records_failures_and_resumes(tmp_path, capsys):
     out = tmp_path / "s.json"
     assert main(ARGS + ["--json", str(out), "--csv", str(tmp_path / "s.csv")]) == 0
     rows = json.loads(out.read_text())["rows"]
-    assert len(rows) == 6 and sum(r["status"] == "failed" for r in rows) == 3
-    assert all("E=-1.0" in r["error"] for r in rows if r["status"] == "failed")
+    assert len(rows) == 6 and sum(r["status"] == "failed" for r in rows) == 2
+    assert all(r["error"].startswith("SimulationError") and r["parameters"]["omega0"] == 6.0
+               for r in rows if r["status"] == "failed")
     # a point's figures are those of the same run made directly
-    r = next(r for r in rows if r["status"] == "ok" and r["parameters"]["omega0"] == 4.0)
+    r = next(r for r in rows if r["status"] == "ok" and r["parameters"] == {"omega0": 4.0, "ts": 1.0, "E": 50e9})
     beam = Beam.named("wu-haug").replace(E=50e9)
-    ref = simulate(HubBeamModel.build("nspim", 5, beam, "full"), SpinUp(4.0, 15.0), t_end=2.0, dt=0.1, progress=False)
+    ref = simulate(HubBeamModel.build("nspim", 5, beam, "zero"), SpinUp(4.0, 1.0), t_end=2.0, dt=0.1, progress=False)
     assert r["peak_tip_uy"] == np.abs(ref["tip_uy"]).max() and r["final_theta"] == ref["theta"][-1]
     capsys.readouterr()
     assert main(ARGS + ["--json", str(out)]) == 0                    # resumed: the ok points are kept
-    assert "3 done, 3 to run" in capsys.readouterr().err
+    assert "4 done, 2 to run" in capsys.readouterr().err
     again = json.loads(out.read_text())["rows"]
     assert [r for r in again if r["status"] == "ok"] == [r for r in rows if r["status"] == "ok"]
     assert len((tmp_path / "s.csv").read_text().splitlines()) == 7
@@ -53,3 +56,25 @@ def test_a_dask_cluster_gives_the_same_rows(tmp_path):
     key = lambda r: (r["parameters"]["omega0"], r["parameters"]["E"])
     a, b = (sorted(json.loads(p.read_text())["rows"], key=key) for p in (pool, dask))
     assert [(r["status"], r.get("peak_tip_uy")) for r in a] == [(r["status"], r.get("peak_tip_uy")) for r in b]
+
+
+@pytest.mark.parametrize("args, complaint", [
+    (["--omega0", "0:1:0.000001"], "--omega0='0:1:0.000001' is not allowed: at most 10000 points (this range has 1000001)"),
+    (["--omega0", "nan,1"], "--omega0='nan,1' is not allowed: a comma list of finite numbers"),
+    (["--omega0", "1e300"], "--omega0='1e300' is not allowed"),
+    (["--gravity", "0:1e300:1e299"], "--gravity='0:1e300:1e299' is not allowed"),
+    (["--tip-mass=-1:1:1"], "--tip-mass='-1:1:1' is not allowed: values allowed for tip_mass, not -1"),
+    (["--omega0=-2,2"], "--omega0='-2,2' is not allowed: values allowed for omega0, not -2"),
+    (["--omega0", "1,2", "--E", "1e9:1e11:1e7"], "axes='2 omega0 x 9901 E' is not allowed: at most 10000 points"),
+    (["--omega0", "1,2", "--workers", "0"], "--workers=0 is not allowed: an integer >= 1"),
+    (["--omega0", "1,2", "--workers", "-1"], "--workers=-1 is not allowed: an integer >= 1"),
+])
+def test_every_axis_value_is_checked_before_a_point_runs(args, complaint, tmp_path, capsys):
+    """What a point would refuse (a negative mass, a spin that is not positive) or what no point
+    could hold (a non-finite value, a grid past the limit) is refused at the door, exit 2, nothing
+    written: not a row of failures with exit 0."""
+    out = tmp_path / "s.json"
+    assert main(["sweep", "spinup", "--nodes", "3", "--t-end", "0.1", *args, "--json", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert complaint in err and len(err.strip().splitlines()) == 1, err
+    assert not out.exists()

@@ -16,6 +16,7 @@ from __future__ import annotations
 import argparse
 import csv
 import json
+import math
 import sys
 from pathlib import Path
 
@@ -24,7 +25,8 @@ import numpy as np
 from ...bases import BASES
 from ...beam import NAMED_BEAMS, TERMS, Beam
 from ...model.energies import COUPLINGS, DEFAULT_COUPLING
-from ...errors import bad_value
+from ...errors import MAGNITUDE, bad_value
+from ...limits import MAX_SWEEP_POINTS
 from ...analysis.sweep import ModelSpec, model_for, process_pool, sweep
 from ._common import basis_size, output_paths, plot_suffixes
 
@@ -38,17 +40,51 @@ DEFAULTS = {"spinup": {"omega0": 4.0, "ts": 15.0}, "torque": {"tau0": 10.0, "tt"
 
 
 def axis_values(name: str, text: str) -> list[float]:
-    """``a,b,c`` or ``start:stop:step`` (stop included) as a list of numbers."""
+    """``a,b,c`` or ``start:stop:step`` (stop included) as a list of numbers: finite, of physical
+    size (:data:`~symbeam.errors.MAGNITUDE`), at most :data:`~symbeam.limits.MAX_SWEEP_POINTS` of them."""
+    option = f"--{name.replace('_', '-')}"
     try:
         if ":" in text:
             start, stop, step = (float(v) for v in text.split(":"))
-            if step <= 0 or stop < start:
+            if not all(math.isfinite(v) and abs(v) <= MAGNITUDE for v in (start, stop, step)) or step <= 0 \
+                    or stop < start:
                 raise ValueError
-            return list(np.round(np.arange(start, stop + 0.5 * step, step), 12))
-        return [float(v) for v in text.split(",") if v.strip()]
-    except ValueError:
-        raise bad_value(f"--{name.replace('_', '-')}", text,
-                        "a comma list of numbers or start:stop:step with step > 0") from None
+            count = math.floor((stop - start) / step + 0.5) + 1
+            if count > MAX_SWEEP_POINTS:
+                raise bad_value(option, text, f"at most {MAX_SWEEP_POINTS} points (this range has {count})")
+            values = [float(v) for v in np.round(start + step * np.arange(count), 12)]
+        else:
+            values = [float(v) for v in text.split(",") if v.strip()]
+        if not values or not all(math.isfinite(v) and abs(v) <= MAGNITUDE for v in values):
+            raise ValueError
+        return values
+    except ValueError as err:
+        if str(err).startswith(option):
+            raise
+        raise bad_value(option, text, f"a comma list of finite numbers or start:stop:step with step > 0 "
+                                      f"(magnitudes up to {MAGNITUDE:g})") from None
+
+
+def check_axes(kind: str, beam: Beam, axes: dict, texts: dict) -> None:
+    """Every value of every axis allowed for what it moves (the beam's parameter, the drive's),
+    and the grid within :data:`~symbeam.limits.MAX_SWEEP_POINTS`: refused before any point runs,
+    naming the option (a point would otherwise fail on its own, as a row)."""
+    from ...drive import SineTorque, SpinUp
+    drive = SpinUp if kind == "spinup" else SineTorque
+    for name, values in axes.items():
+        for v in values:
+            try:
+                if name in BEAM_AXES:
+                    beam.replace(**{BEAM_AXES[name]: v})
+                else:
+                    drive(**{**DEFAULTS[kind], name: v})
+            except ValueError as err:
+                raise bad_value(f"--{name.replace('_', '-')}", texts[name],
+                                f"values allowed for {BEAM_AXES.get(name, name)}, not {v:g} ({err})") from None
+    count = math.prod(len(v) for v in axes.values())
+    if count > MAX_SWEEP_POINTS:
+        raise bad_value("axes", " x ".join(f"{len(v)} {n}" for n, v in axes.items()),
+                        f"at most {MAX_SWEEP_POINTS} points in all (the grid has {count})")
 
 
 def point(spec: ModelSpec, kind: str, t_end: float, dt: float, compiled: bool, **params) -> dict:
@@ -104,7 +140,10 @@ def run(args) -> int:
         raise bad_value(f"--{other[0]}", getattr(args, other[0]), f"an axis of {args.kind} ({sorted(AXES[args.kind])})")
     if not axes:
         raise bad_value("axes", "none", f"at least one of --{', --'.join(list(AXES[args.kind]) + list(BEAM_AXES))}")
+    if args.workers < 1:
+        raise bad_value("--workers", args.workers, "an integer >= 1")
     beam = Beam.named(args.beam) if args.length is None else Beam.named(args.beam).replace(length=args.length)
+    check_axes(args.kind, beam, axes, {name: getattr(args, name) for name in axes})
     # the terms an axis moves are in the one derivation of every point (a tip mass from 0 too)
     terms = {t for t, fields in TERMS.items() for name in axes if BEAM_AXES.get(name) in fields.values()}
     spec = ModelSpec(args.basis, basis_size(args), beam, args.model, tuple(terms))
