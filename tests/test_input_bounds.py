@@ -12,7 +12,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from symbeam import Beam, HermiteFEM
+from symbeam import Beam, HermiteFEM, HubBeamModel
 from symbeam.cli import main as cli_main
 from symbeam.drive import SineTorque, SpinUp
 from symbeam.errors import SymbeamError, real_number
@@ -319,3 +319,32 @@ def test_a_folder_that_exists_but_takes_no_file_is_refused_by_the_probe(command,
     assert cli_main([*command, "--json", "/proc/y.json"]) == 2
     err = one_line(capsys)
     assert "--json='/proc/y.json'" in err and "can be written" in err
+
+
+@pytest.mark.parametrize("args, words", [
+    (["linearize", "--about", "spin", "--omega", "1e300"], "--omega=1e+300 is not allowed: |Omega| <= 624 rad/s"),
+    (["linearize", "--about", "spin", "--omega", "nan"], "--omega=nan is not allowed: a finite number"),
+    (["optimize", "--angle", "1", "--time", "6", "--robust", "E=1:1:3"], "robust='E=1:1:3' is not allowed: NAME=LO:HI:COUNT"),
+    (["optimize", "--angle", "1", "--time", "6", "--robust", "E=0.9:1.1:0"], ", COUNT an integer in 1..27"),
+    (["optimize", "--angle", "1", "--time", "6", "--robust", "E=0:1:3"], ", LO a finite factor > 0"),
+])
+def test_the_newer_commands_refuse_bad_input_naming_the_option(args, words, tmp_path, capsys):
+    """Identical robust copies (300 IPOPT iterations, nothing written), a robust count of 0 named
+    by its internal name, a spin past the bar's wave speed (a singular tangent stiffness, exit 1):
+    each is bad input now, exit 2, one line naming the option and what is allowed."""
+    assert cli_main([*args, "--nodes", "3"]) == 2
+    assert words in one_line(capsys)
+
+
+def test_the_spin_limit_of_a_steady_state_is_the_tip_speed_at_the_bars_wave_speed():
+    """``sqrt(E / rho) / (a + L)`` of the Wu-Haug beam, computed here: just below it a steady
+    state is looked for, just above it the spin rate is refused."""
+    from symbeam.analysis.modal.spin import spin_rate
+    model = HubBeamModel.build("nspim", 3)
+    b = model.beam
+    top = (b.E / b.rho) ** 0.5 / (b.hub_radius + b.length)
+    assert spin_rate(model, 0.999 * top, None) == 0.999 * top
+    with pytest.raises(ValueError, match=r"^Omega=.*\|Omega\| <= 624"):
+        spin_rate(model, 1.001 * top, None)
+    with pytest.raises(ValueError, match=r"^gamma="):
+        spin_rate(model, None, 1.001 * top / b.omega_ref)

@@ -158,3 +158,16 @@ def test_optimize_takes_a_structure_file(tmp_path, capsys):
     after = t >= d["T_f"] - 1e-9
     amplitudes = [(tip[after].max() - tip[after].min()) / 2 for tip in tips]
     assert min(amplitudes) > 0 and d["residual_amplitude"] == pytest.approx(max(amplitudes), rel=1e-6)
+
+
+@pytest.mark.parametrize("text, complaint", [
+    (b"[hub]\ninertia = 5.0\n[[beam]]\nangle = 1e300\n", "[[beam]] 1 angle=1e+300 is not allowed: a finite number of magnitude up to 1e+30"),
+    (b"[hub]\ninertia = 5.0\n[[beam]]\nangle = 0.0 # caf\x92\n", "a TOML file in UTF-8 (byte 46 is 0x92"),
+    (b"[[beam]]\nbasis = \"fem\"\nelements = 100000\n", "[[beam]] 1: elements=100000 is not allowed: a size that fits in memory"),
+])
+def test_a_structure_file_is_refused_naming_the_file_the_table_and_the_key(text, complaint, tmp_path, capsys):
+    path = tmp_path / "s.toml"
+    path.write_bytes(text)
+    assert main(["spinup", "--structure", str(path), "--t-end", "0.1", "--quiet"]) == 2
+    err = capsys.readouterr().err
+    assert complaint in err and len(err.strip().splitlines()) == 1, err

@@ -78,3 +78,27 @@ def test_every_axis_value_is_checked_before_a_point_runs(args, complaint, tmp_pa
     err = capsys.readouterr().err
     assert complaint in err and len(err.strip().splitlines()) == 1, err
     assert not out.exists()
+
+
+def test_a_sweep_resumes_only_a_file_of_the_same_case(tmp_path, capsys):
+    """Rows of another kind, size or time are not reused as this case's; a truncated or foreign
+    file is named as such; the same case resumes (its rows kept)."""
+    out = tmp_path / "s.json"
+    base = ["sweep", "spinup", "--nodes", "3", "--t-end", "0.2", "--omega0", "1,2", "--json", str(out)]
+    assert main(base) == 0
+    rows = json.loads(out.read_text())["rows"]
+    capsys.readouterr()
+    for change, differs in ((["--nodes", "4"], "size: 3 there, 4 here"), (["--t-end", "0.3"], "t_end: 0.2 there, 0.3 here"),
+                            (["--model", "full"], "model: 'exact' there, 'full' here")):
+        assert main(base + change) == 2
+        assert differs in capsys.readouterr().err
+    assert main(["sweep", "torque", "--nodes", "3", "--t-end", "0.2", "--tau0", "1,2", "--json", str(out)]) == 2
+    assert "kind: 'spinup' there, 'torque' here" in capsys.readouterr().err
+    assert json.loads(out.read_text())["rows"] == rows                  # nothing overwritten
+    for name, text, why in (("cut.json", out.read_text()[:200], "line "), ("list.json", "[1, 2, 3]", "not a sweep's rows")):
+        (tmp_path / name).write_text(text)
+        assert main(base[:-1] + [str(tmp_path / name)]) == 2
+        err = capsys.readouterr().err
+        assert "a sweep file of symbeam to resume, or a new path" in err and why in err
+    assert main(base[:-3] + ["1,2,3", "--json", str(out)]) == 0
+    assert "3 points, 2 done, 1 to run" in capsys.readouterr().err

@@ -31,7 +31,8 @@ except ModuleNotFoundError:            # pragma: no cover - Python 3.10
 
 from ..bases import BASES, model_basis
 from ..beam import Beam
-from ..errors import bad_value
+from ..errors import MAGNITUDE, bad_value
+from ..limits import check_memory, model_bytes
 from .structure import COUPLINGS, Mount, Structure
 
 #: The keys of ``[hub]``: key -> Beam field.
@@ -56,7 +57,10 @@ def read_structure(path, beam: Beam, basis: str, size: int, coupling: str) -> St
     """
     path = Path(path)
     try:
-        data = tomllib.loads(path.read_text())
+        data = tomllib.loads(path.read_text(encoding="utf-8"))
+    except UnicodeDecodeError as err:
+        raise bad_value("--structure", str(path), f"a TOML file in UTF-8 (byte {err.start} is 0x{err.object[err.start]:02x}; "
+                        "save it as UTF-8)") from None
     except OSError as err:
         raise bad_value("--structure", str(path), f"a readable TOML file ({err.strerror or err})") from None
     except tomllib.TOMLDecodeError as err:
@@ -82,9 +86,11 @@ def read_structure(path, beam: Beam, basis: str, size: int, coupling: str) -> St
 
 
 def _number(where: str, value, minimum: float | None = None) -> float:
+    """A key's number: finite, of physical size (:data:`~symbeam.errors.MAGNITUDE`), at least ``minimum``."""
     if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value) \
-            or (minimum is not None and value < minimum):
-        raise bad_value(where, value, "a finite number" + (f" >= {minimum:g}" if minimum is not None else ""))
+            or abs(value) > MAGNITUDE or (minimum is not None and value < minimum):
+        raise bad_value(where, value, "a finite number" + (f" >= {minimum:g}" if minimum is not None else "")
+                        + f" of magnitude up to {MAGNITUDE:g}")
     return float(value)
 
 
@@ -109,6 +115,9 @@ def _mount(where: str, table: dict, beam: Beam, basis: str, size: int, coupling:
     angle = _number(f"{where} angle", table.get("angle", 0.0))
     try:                                 # the beam's own checks, said of this table
         own = beam.replace(**changes)
-        return Mount(own, model_basis(name, n, own.length), model, angle)
+        made = model_basis(name, n, own.length)
+        check_memory(SIZE_KEYS.get(name, "size"), n, model_bytes(made.n_axial + made.n_transverse),
+                     f"{made.raw_dofs} raw DOFs; use fewer nodes, elements or modes")
+        return Mount(own, made, model, angle)
     except ValueError as err:
         raise ValueError(f"{where}: {err}") from None

@@ -18,6 +18,7 @@ import casadi as ca
 import numpy as np
 
 from ...errors import bad_value
+from ...simulation.checks import spin_limit
 from ...model.hub_beam import HubBeamModel
 
 #: Largest number of deformation coordinates whose dense eigenproblem runs on one BLAS thread.
@@ -105,4 +106,11 @@ def spin_rate(model: HubBeamModel, Omega, gamma) -> float:
     name, value = ("Omega", Omega) if Omega is not None else ("gamma", gamma)
     if not (isinstance(value, (int, float, np.number)) and math.isfinite(value)):
         raise bad_value(name, value, "a finite number")
-    return float(Omega) if Omega is not None else float(gamma) * model.beam.omega_ref
+    W = float(Omega) if Omega is not None else float(gamma) * model.beam.omega_ref
+    top = min(spin_limit(b) for b in model.structure.beams)     # as a simulation's drive is held
+    if abs(W) > top:
+        scale = 1.0 if Omega is not None else model.beam.omega_ref
+        raise bad_value(name, value, f"|{name}| <= {top / scale:.4g}{' rad/s' if Omega is not None else ''} (the "
+                        "tip's speed at most the bar's wave speed sqrt(E / rho), where the root's centrifugal "
+                        "strain reaches 1/2)")
+    return W

@@ -14,6 +14,7 @@ import numpy as np
 
 from ...errors import bad_value
 from ...analysis.linear import ABOUT, HUBS, linearize
+from ...analysis.modal.spin import spin_rate
 from ._common import add_beam_arguments, add_discretisation_arguments, model_from, output_paths, write_all, write_json
 
 
@@ -49,6 +50,11 @@ def run(args: argparse.Namespace) -> int:
     if not (isinstance(args.show, int) and args.show >= 0):
         raise bad_value("--show", args.show, "an integer >= 0")
     model = model_from(args)
+    if args.omega is not None:                   # the spin rate's checks, said of the option
+        try:
+            spin_rate(model, args.omega, None)
+        except ValueError as err:
+            raise bad_value("--omega", args.omega, str(err).partition("is not allowed: ")[2]) from None
     lin = linearize(model, args.about, Omega=args.omega, hub=args.hub)
     print(f"{model.describe().splitlines()[0]}")
     print(lin.describe())

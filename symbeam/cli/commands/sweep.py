@@ -148,7 +148,9 @@ def run(args) -> int:
     terms = {t for t, fields in TERMS.items() for name in axes if BEAM_AXES.get(name) in fields.values()}
     spec = ModelSpec(args.basis, basis_size(args), beam, args.model, tuple(terms))
     path = Path(args.json)
-    rows = json.loads(path.read_text())["rows"] if path.exists() else []
+    args.case = {"kind": args.kind, "basis": args.basis, "size": spec.size, "model": args.model, "beam": args.beam,
+                 "length": beam.length, "t_end": args.t_end, "dt": args.dt, "axes": sorted(axes)}
+    rows = _resumed(path, args.case)
     done = {tuple(sorted(r["parameters"].items())) for r in rows if r["status"] == "ok"}
     rows = [r for r in rows if r["status"] == "ok"]
     names = list(axes)
@@ -208,9 +210,34 @@ class _DaskExecutor:
         return False
 
 
+def _resumed(path: Path, case: dict) -> list:
+    """The rows of an earlier sweep of the same ``case`` in ``path`` to resume (none if there is
+    no file): a file that is not such a sweep, or a sweep of another case (kind, basis, size,
+    model, beam, times, axes), is refused rather than its rows reused under this case."""
+    if not path.exists():
+        return []
+    try:
+        data = json.loads(path.read_text(encoding="utf-8"))
+        rows = data["rows"]
+        if not (isinstance(rows, list) and all(isinstance(r, dict) and isinstance(r.get("parameters"), dict)
+                                               and "status" in r for r in rows)):
+            raise TypeError
+    except (OSError, UnicodeDecodeError, ValueError, TypeError, KeyError) as err:
+        why = f"line {err.lineno}: {err.msg}" if isinstance(err, json.JSONDecodeError) else "not a sweep's rows"
+        raise bad_value("--json", str(path), f"a sweep file of symbeam to resume, or a new path ({why})") from None
+    old = data.get("case")
+    if old != case:
+        differ = sorted(k for k in case if (old or {}).get(k) != case[k])
+        raise bad_value("--json", str(path), "a sweep of this case to resume, or a new path (the file's differs in "
+                        + (", ".join(f"{k}: {(old or {}).get(k)!r} there, {case[k]!r} here" for k in differ)
+                           if old else "having no case recorded") + ")")
+    return rows
+
+
 def _write(path: Path, rows: list, args) -> None:
     tmp = path.with_suffix(path.suffix + ".tmp")
-    tmp.write_text(json.dumps({"kind": args.kind, "basis": args.basis, "model": args.model, "rows": rows}, indent=1))
+    tmp.write_text(json.dumps({"kind": args.kind, "basis": args.basis, "model": args.model, "case": args.case,
+                               "rows": rows}, indent=1))
     tmp.replace(path)
 
 

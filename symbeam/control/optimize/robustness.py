@@ -35,6 +35,8 @@ class RobustParameter:
             raise bad_value("low", self.low, f"at most high = {self.high}")
         if not (isinstance(self.count, int) and not isinstance(self.count, bool) and 1 <= self.count <= MAX_COPIES):
             raise bad_value("count", self.count, f"an integer in 1..{MAX_COPIES}")
+        if self.count > 1 and self.low == self.high:        # copies at one value are one copy
+            raise bad_value("high", self.high, f"above low = {self.low} for {self.count} copies (or count = 1)")
 
     @property
     def factors(self) -> np.ndarray:
@@ -43,15 +45,18 @@ class RobustParameter:
     @classmethod
     def parse(cls, text: str) -> "RobustParameter":
         """``NAME=LO:HI:COUNT``, e.g. ``E=0.9:1.1:3``."""
+        form = "NAME=LO:HI:COUNT, e.g. E=0.9:1.1:3 (factors of the nominal value)"
         try:
             name, rng = text.split("=")
             lo, hi, count = rng.split(":")
-            return cls(name.strip(), float(lo), float(hi), int(count))
-        except ValueError as err:
-            if "is not allowed" in str(err):
-                raise
-            raise bad_value("robust", text, "NAME=LO:HI:COUNT, e.g. E=0.9:1.1:3 (factors of the nominal "
-                            "value)") from None
+            lo, hi, count = float(lo), float(hi), int(count)
+        except ValueError:
+            raise bad_value("robust", text, form) from None
+        try:
+            return cls(name.strip(), lo, hi, count)
+        except ValueError as err:              # said of the text given, its part named as in the form
+            part = {"low": "LO", "high": "HI", "count": "COUNT"}[str(err).partition("=")[0]]
+            raise bad_value("robust", text, f"{form}, {part} {str(err).partition('is not allowed: ')[2]}") from None
 
 
 @dataclasses.dataclass(frozen=True)

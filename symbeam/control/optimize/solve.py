@@ -17,6 +17,7 @@ import dataclasses
 import math
 import sys
 import time
+import warnings
 
 import numpy as np
 
@@ -196,7 +197,9 @@ def choose_kinematics(p, **options) -> tuple:
     for kinematics in EXACT_REDUCED:
         q = dataclasses.replace(p, reduction=dataclasses.replace(red, kinematics=kinematics))
         try:
-            sol = solve(dataclasses.replace(q, corrections=0), progress=False, **options)
+            with warnings.catch_warnings():         # the candidates' guesses: said by the solve that follows
+                warnings.simplefilter("ignore", RuntimeWarning)
+                sol = solve(dataclasses.replace(q, corrections=0), progress=False, **options)
             res = simulate(p.model, sol.torque.drive(), t=np.linspace(0.0, sol.T_f, 101), rtol=CORRECTION_RTOL,
                            atol=CORRECTION_ATOL, progress=False)
         except (SymbeamError, ValueError):
