@@ -116,18 +116,29 @@ def test_the_accelerations_and_only_they_get_the_roundoff_floor(drive, coupling)
         assert sys_dae.n_z > n_a
 
 
-def test_a_compiled_run_builds_the_cells_dae_only_when_its_library_is_built(tmp_path, monkeypatch):
+def test_a_compiled_library_is_the_code_of_its_source_and_found_without_building_it(tmp_path, monkeypatch):
+    """``compiled_dae(..., source)`` compiles the source's code (the cells' DAE: a library other
+    than the flat DAE's, of another size) under the run's layout; ``cached_dae`` then finds it,
+    from memory or from the cache on disk, without generating anything; of the other kind of
+    code it finds nothing."""
     from symbeam.codegen import generate
     if generate.find_compiler() is None:
         pytest.skip("no C compiler")
-    monkeypatch.setenv("SYMBEAM_CACHE", str(tmp_path))
     monkeypatch.setattr(generate, "_LOADED", {})
-    model, drive = HubBeamModel.build("fem", 2), SpinUp(4.0, 15.0)
+    model, drive = HubBeamModel.build("nspim", 11), SpinUp(4.0, 15.0)
     flat, cells = system(model, drive), system(model, drive, compact=True)
-    built = []
-    source = (True, lambda: built.append(1) or cells)
-    lib = generate.compiled_dae(model, drive, flat, source)
-    assert lib is not None and not lib.cached and built == [1]
+    assert generate.cached_dae(model, drive, flat, True, tmp_path) is None
+    from_cells = generate.compiled_dae(model, drive, flat, cells, tmp_path)
+    from_flat = generate.compiled_dae(model, drive, flat, flat, tmp_path)
+    assert not from_cells.cached and not from_flat.cached and from_cells.library != from_flat.library
+    assert from_cells.library.stat().st_size != from_flat.library.stat().st_size
     monkeypatch.setattr(generate, "_LOADED", {})
-    again = generate.compiled_dae(model, drive, flat, source)        # from the cache on disk
-    assert again.cached and built == [1] and again.library == lib.library
+    monkeypatch.setattr(generate, "_build", lambda *a: pytest.fail("built again"))
+    again = generate.cached_dae(model, drive, flat, True, tmp_path)
+    assert again.cached and again.library == from_cells.library
+    x0 = flat.initial_state(np.zeros(model.n), np.zeros(model.n))
+    P = flat.parameters(model, drive)
+    z = np.random.default_rng(2).normal(size=flat.n_z)
+    ref = flat.function()(1.0, x0, z, P, [])
+    for a, b in zip(again.dae(1.0, x0, z, P, []), ref):              # the same DAE either way
+        np.testing.assert_allclose(np.asarray(a), np.asarray(b), rtol=1e-10, atol=1e-12)

@@ -244,15 +244,48 @@ class CompiledDAE:
 _LOADED: dict[str, CompiledDAE] = {}
 
 
-def compiled_dae(model: HubBeamModel, drive, sys_dae: SystemDAE, source=None,
+def _key(model: HubBeamModel, drive, sys_dae: SystemDAE, compiler: str, cells: bool) -> str:
+    """The name of ``sys_dae``'s library (C from the cells' DAE when ``cells``), kept with the DAE."""
+    key = sys_dae.cache.get(("library_key", compiler, cells))
+    if key is None:
+        key = (model_key(model, drive, sys_dae, compiler, cells)
+               or library_key(sys_dae.function(), sys_dae.form + ("|cells" if cells else ""), compiler))
+        sys_dae.cache[("library_key", compiler, cells)] = key
+    return key
+
+
+def cached_dae(model: HubBeamModel, drive, sys_dae: SystemDAE, cells: bool,
+               directory: str | Path | None = None) -> CompiledDAE | None:
+    """``sys_dae``'s compiled library (its C generated from the DAE assembled from cells when
+    ``cells``) if this process has it or the cache holds it whole, loaded; ``None`` otherwise
+    (then :func:`compiled_dae` builds it), without generating or compiling anything."""
+    compiler = find_compiler()
+    if compiler is None:
+        return None
+    key = _key(model, drive, sys_dae, compiler, cells)
+    if key in _LOADED:
+        return dataclasses.replace(_LOADED[key], codegen_s=0.0, cached=True)
+    lib = (Path(directory) if directory is not None else cache_dir()) / f"symbeam_{key}.so"
+    if verified(lib) is not None:
+        return None
+    try:
+        dae, readout = ca.external("dae", str(lib)), ca.external("readout", str(lib))
+        _check_layout(dae, sys_dae)
+    except RuntimeError:                      # another model's: compiled_dae rebuilds it, and says so
+        return None
+    _LOADED[key] = CompiledDAE(dae=dae, readout=readout, library=lib, codegen_s=0.0, cached=True)
+    return _LOADED[key]
+
+
+def compiled_dae(model: HubBeamModel, drive, sys_dae: SystemDAE, source: SystemDAE | None = None,
                  directory: str | Path | None = None) -> CompiledDAE | None:
     """``sys_dae``, the DAE of ``model`` moved by ``drive``, as compiled C, generated and compiled
     unless cached.
 
     ``source``: the DAE the C is generated from, the same equations on ``sys_dae``'s layout
-    (:func:`symbeam.assembly.dae.uses_cells` chooses whether they are assembled from cells): a
-    :class:`~symbeam.assembly.dae.SystemDAE`, ``(cells, build)`` with ``build()`` returning it
-    (called only when the library is not in the cache), or ``None`` for ``sys_dae`` itself.
+    (:func:`symbeam.assembly.dae.uses_cells` chooses whether they are assembled from cells;
+    ``None``: ``sys_dae`` itself). A caller that builds the source only when it is needed asks
+    :func:`cached_dae` first.
 
     Returns ``None`` (with a warning) when no C compiler is found or compiling fails; the
     caller then uses the CasADi virtual machine.
@@ -264,13 +297,7 @@ def compiled_dae(model: HubBeamModel, drive, sys_dae: SystemDAE, source=None,
         return None
     start = time.perf_counter()
     source = sys_dae if source is None else source
-    cells, build = (source.cells, lambda: source) if isinstance(source, SystemDAE) else source
-    form = sys_dae.form
-    key = sys_dae.cache.get(("library_key", compiler, cells))
-    if key is None:
-        key = (model_key(model, drive, sys_dae, compiler, cells)
-               or library_key(sys_dae.function(), form + ("|cells" if cells else ""), compiler))
-        sys_dae.cache[("library_key", compiler, cells)] = key
+    key = _key(model, drive, sys_dae, compiler, source.cells)
     if key in _LOADED:
         return dataclasses.replace(_LOADED[key], codegen_s=0.0, cached=True)
     directory = Path(directory) if directory is not None else cache_dir()
@@ -281,7 +308,7 @@ def compiled_dae(model: HubBeamModel, drive, sys_dae: SystemDAE, source=None,
         try:
             if not cached:
                 rebuilt(lib, why)
-                _build(model, drive, build(), directory, lib, key, compiler)
+                _build(model, drive, source, directory, lib, key, compiler)
                 loaded = fresh_name(lib) if attempt else lib      # the file loaded under lib's name is another
             dae, readout = ca.external("dae", str(loaded)), ca.external("readout", str(loaded))
             _check_layout(dae, sys_dae)

@@ -31,7 +31,7 @@ from pathlib import Path
 import numpy as np
 
 from . import radau
-from ..codegen.generate import compiled_dae, find_compiler
+from ..codegen.generate import cached_dae, compiled_dae, find_compiler
 from ..assembly.dae import SystemDAE, system, uses_cells
 from ..errors import Interrupted, SimulationError, bad_value, watch_interrupts
 from .checks import check_drive, check_tolerances, time_grid, validity_notes
@@ -246,9 +246,11 @@ def build(model: HubBeamModel, drive, request: Request) -> Built:
     drive_at = check_drive(drive, sys_dae, request.grid, P, model)
     solver, lib = request.solver, None
     if request.compiled:
-        source = (True, lambda: system(model, drive, form, running_sums, compact=True)) \
-            if uses_cells(model, form, running_sums, "run") else sys_dae
-        lib = compiled_dae(model, drive, sys_dae, source)
+        cells = uses_cells(model, form, running_sums, "run")
+        lib = cached_dae(model, drive, sys_dae, cells)
+        if lib is None:                          # the DAE the C is generated from, built only then
+            source = system(model, drive, form, running_sums, compact=True) if cells else sys_dae
+            lib = compiled_dae(model, drive, sys_dae, source)
     if lib is None:
         if solver == "radau":                    # radau is C: without a compiler, IDAS
             warnings.warn("symbeam: the radau solver needs a C compiler; running IDAS", RuntimeWarning, stacklevel=3)

@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
+import sys
 from pathlib import Path
 
 from ...bases import BASES
@@ -187,7 +188,13 @@ def run(args: argparse.Namespace) -> int:
                "robust_plot": lambda path: check.plot(path)}
     for path in write_all(outputs, writers):
         print(f"# wrote {path}")
-    return 0 if solution.stats["success"] else 1
+    if not solution.stats["success"]:          # an iterate at IPOPT's limit: said, and exit 1
+        st = solution.stats
+        print(f"symbeam optimize: failed: IPOPT stopped at {st['status']} ({st['iterations']} iterations): the "
+              "torque verified and written is its last iterate, not a converged optimum; allow more --max-time, "
+              "or try fewer --intervals or --modes", file=sys.stderr)
+        return 1
+    return 0
 
 
 def _keep_partial(err: KeyboardInterrupt, outputs: dict, solution, where: str) -> Interrupted:

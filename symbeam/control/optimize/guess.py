@@ -52,7 +52,7 @@ def initial_guess(p, kind: str) -> tuple[np.ndarray, np.ndarray]:
 
 def reduction_note(note: str, p, model) -> str:
     """A note of a run of the optimiser's reduced model said of the reduction, not as if the
-    user had chosen its kinematics (``"... of the 'first-order' model"``)."""
+    user had chosen its kinematics (a note ending in "of the 'first-order' model")."""
     name = f"the optimiser's {p.reduction.transverse_modes}-mode reduction"
     return note.replace(f"the '{model.coupling}' model",
                         f"{name} ('{model.coupling}' kinematics; the torque is verified on the "

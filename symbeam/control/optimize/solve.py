@@ -188,7 +188,8 @@ def choose_kinematics(p, **options) -> tuple:
     vibration energy (J) the model is left with at T_f by that reduction's uncorrected optimum,
     ..., "chosen": kinematics}`` (``{}`` when there was nothing to choose). Each candidate's
     pass 0 is solved and its torque simulated on the (nominal) model; the one that leaves less
-    is corrected. A candidate IPOPT cannot solve is passed over."""
+    is corrected; a candidate whose pass 0 stopped at IPOPT's limit only when no other converged,
+    one IPOPT cannot solve not at all."""
     red = p.reduction
     if red is None or red.kinematics != "auto" or p.corrections == 0 or p.objective == "time" or \
             all(m.coupling != "exact" for m in p.model.structure.mounts):
@@ -205,8 +206,10 @@ def choose_kinematics(p, **options) -> tuple:
         except (SymbeamError, ValueError):
             continue
         tried[kinematics] = float(energy(res.q[-1], res.qd[-1], p.model.parameter_values))
-        if best is None or tried[kinematics] < tried[best[0]]:
-            best = (kinematics, q)
+        # a converged optimum before an iterate at IPOPT's limit, then the one that leaves less
+        rank = (not sol.stats["success"], tried[kinematics])
+        if best is None or rank < best[2]:
+            best = (kinematics, q, rank)
     if best is None:
         return p, {}
     return best[1], dict(tried, chosen=best[0])
