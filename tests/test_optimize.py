@@ -461,3 +461,37 @@ def test_the_kinematics_of_an_exact_models_reduction_are_chosen_by_the_model_its
     forced = p.reduce(3, 0, kinematics="first-order")
     assert choose_kinematics(forced) == (forced, {})                      # a choice made is kept
     assert choose_kinematics(p.reduce(3, 0, corrections=0))[1] == {}     # nothing corrected: nothing to choose
+
+
+def test_the_corrections_steps_accelerate_retry_and_settle():
+    """The safeguarded fixed-point iteration of the corrections, on a linear map ``G(D) = A D + b``
+    whose plain iteration diverges (an eigenvalue 1.5): it reaches the fixed point ``(I - A)^-1 b``
+    (computed here); after passes worse than the best it steps by the secant, then halves the
+    step from the best pass's ``D``; a pass within 5 % of the best ends the passes."""
+    from symbeam.control.optimize.correction import RETRIES, SETTLED, Steps
+    A, b = np.diag([1.5, 0.3]), np.array([1.0, -2.0])
+    fixed = np.linalg.solve(np.eye(2) - A, b)
+    steps, D, best = Steps(), np.zeros(2), np.inf
+    for _ in range(12):
+        G = A @ D + b
+        energy = float(np.sum((G - D) ** 2))
+        best = min(best, energy)
+        nxt = steps(D, G, energy)
+        if nxt is None:
+            break
+        D = nxt
+    assert np.allclose(steps.best[0], fixed, atol=1e-8) and best < 1e-16
+    # scripted energies: the best, then two passes worse than it
+    s = Steps()
+    D0, D1, D2 = np.array([0.0]), np.array([1.0]), np.array([3.0])
+    s(D0, np.array([1.0]), 1.0)
+    secant = s(D1, np.array([5.0]), 2.0)                # worse: the step through it (Anderson's)
+    f0, f1 = 1.0 - 0.0, 5.0 - 1.0                       # the residuals G - D of the two passes
+    assert s.retries == 1 and secant == pytest.approx(0.0 - f0 * (1.0 - 0.0) / (f1 - f0))   # the secant's root
+    halved = s(D2, np.array([9.0]), 1.5)                # worse again: halfway from the best pass's D
+    assert s.retries == 2 and halved == pytest.approx(0.5 * (D0 + D2))
+    assert s(np.array([2.0]), np.array([9.0]), 1.2) is not None and s.retries == 3
+    assert s(np.array([2.5]), np.array([9.0]), 1.3) is None and RETRIES == 3   # passes in a row worse: the end
+    settle = Steps()
+    settle(D0, np.array([1.0]), 1.0)
+    assert settle(D1, np.array([1.1]), 1.0 - 0.5 * SETTLED) is None and settle.settled
