@@ -202,7 +202,7 @@ def test_the_memory_estimate_honours_the_address_space_limit():
 
 
 # --- the same checks on every path -------------------------------------------------------
-@pytest.mark.parametrize("out", ["1st", "a.b", "a b", "x+y"])
+@pytest.mark.parametrize("out", ["1st", "a.b", "a b", "x+y", "-dash", "_x", "a--b"])   # CasADi refused the last three
 def test_codegen_out_must_end_in_a_c_name_before_any_work(out, tmp_path, monkeypatch, capsys):
     import symbeam.cli.commands.codegen as cmd
     monkeypatch.setattr(cmd, "model_from", lambda *a, **k: pytest.fail("derived first"))
@@ -348,3 +348,20 @@ def test_the_spin_limit_of_a_steady_state_is_the_tip_speed_at_the_bars_wave_spee
         spin_rate(model, 1.001 * top, None)
     with pytest.raises(ValueError, match=r"^gamma="):
         spin_rate(model, None, 1.001 * top / b.omega_ref)
+
+
+def test_an_overdamped_model_and_an_unconverged_optimum_are_said_plainly(tmp_path, capsys):
+    """``modes --bending-damping 1e8``: no bending mode oscillates (it answered "an integer in
+    [1, 0]" of an internal count); ``optimize --max-time 0.001``: IPOPT's last iterate is written,
+    marked partial, and stderr says so (it exited 1 with nothing on stderr)."""
+    assert cli_main(["modes", "--bending-damping", "1e8", "--nodes", "5"]) == 2
+    assert "--modes=3 is not allowed: none: no bending mode of this model oscillates" in one_line(capsys)
+    assert cli_main(["modes", "--nodes", "5", "--modes", "9", "--gamma", "0"]) == 2
+    assert "an integer in [1, 4] (the bending modes of this model that oscillate)" in one_line(capsys)
+    out = tmp_path / "o.json"
+    assert cli_main(["optimize", "--angle", "1", "--time", "6", "--nodes", "5", "--max-time", "0.001", "--quiet",
+                     "--baselines", "none", "--json", str(out)]) == 1
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "IPOPT stopped at Maximum_WallTime_Exceeded" in err[0] and "last iterate" in err[0]
+    data = json.loads(out.read_text())
+    assert data["partial"] is True and data["status"] == "Maximum_WallTime_Exceeded"

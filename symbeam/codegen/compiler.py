@@ -45,12 +45,13 @@ def c_name(out: str | Path, flag: str = "out") -> str:
     >>> c_name("build/1st.try")
     Traceback (most recent call last):
     ...
-    ValueError: out='build/1st.try' is not allowed: a folder whose last part is a C name (letters, digits, _ or -, not starting with a digit): it names the generated functions
+    ValueError: out='build/1st.try' is not allowed: a folder whose last part is a C name (letters, digits, _ or -, starting with a letter, no two _ or - in a row): it names the generated functions
     """
     name = Path(out).name.replace("-", "_")
-    if not re.fullmatch(r"[A-Za-z_][A-Za-z0-9_]*", name):
-        raise bad_value(flag, str(out), "a folder whose last part is a C name (letters, digits, _ or -, not starting "
-                                        "with a digit): it names the generated functions")
+    # CasADi's own rule for the names of the functions it writes: a letter first, no "__"
+    if not re.fullmatch(r"[A-Za-z][A-Za-z0-9_]*", name) or "__" in name:
+        raise bad_value(flag, str(out), "a folder whose last part is a C name (letters, digits, _ or -, starting "
+                                        "with a letter, no two _ or - in a row): it names the generated functions")
     return name
 
 

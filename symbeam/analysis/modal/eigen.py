@@ -217,7 +217,9 @@ class ModalAnalysis:
         idx = self.indices(kind)
         count = len(idx) if count is None else count
         if not (isinstance(count, (int, np.integer)) and not isinstance(count, bool) and 1 <= count <= len(idx)):
-            raise bad_value("count", count, f"an integer in [1, {len(idx)}] ({kind} modes of this basis)")
+            raise bad_value("count", count, f"an integer in [1, {len(idx)}] (the {kind} modes of this model that "
+                            "oscillate)" if len(idx) else f"none: no {kind} mode of this model oscillates (all "
+                            "overdamped by its structural damping, or none in its basis)")
         values = self.omega_bar if dimensionless else self.omega
         return values[idx[:count]]
 

@@ -151,6 +151,10 @@ def run(args: argparse.Namespace) -> int:
     except Interrupted as err:
         keep_partial(err, outputs, _writers)
         raise
+    except ValueError as err:                  # more modes asked for than the model has: said of --modes
+        if not str(err).startswith("count="):
+            raise
+        raise bad_value("--modes", args.modes, str(err).partition("is not allowed: ")[2]) from None
     print(diagram.table())
     failed = np.array([e is not None for e in diagram.errors], dtype=bool)
     if not (diagram.stable | failed).all():

@@ -184,6 +184,8 @@ def run(args: argparse.Namespace) -> int:
               + ", ".join(f"{r.low:g}..{r.high:g}" for r in robust)
               + f" x nominal ({len(check.factors)} points): robust {check.worst('robust'):.3e} m, nominal optimum "
               f"{check.worst('nominal'):.3e} m (ratio {data['robust']['ratio']:.3g})")
+    if not solution.stats["success"]:          # IPOPT's last iterate, not an optimum: marked so
+        data["partial"] = True
     writers = {"json": lambda path: write_json(path, data), "plot": report.plot,
                "robust_plot": lambda path: check.plot(path)}
     for path in write_all(outputs, writers):
