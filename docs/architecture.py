@@ -49,11 +49,11 @@ def stage_edges() -> tuple[dict[str, list[str]], collections.Counter]:
 
 def _short(stage: str, names: list[str]) -> str:
     """The modules of a stage as a reader names them (``dae``, ``modal.eigen``), wrapped."""
-    prefix = STAGES[stage][0]
     if stage == "api":
         return "symbeam/__init__.py"
-    parts = sorted(n[len(prefix) + 1:] if n.startswith(prefix + ".") else n.rpartition(".")[2]
-                   for n in names if n != prefix)
+    package = STAGES[stage][0] if len(STAGES[stage]) == 1 else None      # the vocabulary: modules
+    parts = sorted(n[len(package) + 1:] if package and n.startswith(package + ".") else n.rpartition(".")[2]
+                   for n in names if n != package)
     lines, line = [], ""
     for p in parts:
         if len(line) + len(p) > 78:

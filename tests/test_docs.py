@@ -84,3 +84,19 @@ def test_guide_pages_in_order_and_todo_markers_invisible(html):
     assert all(p >= 0 for p in positions) and positions == sorted(positions), positions
     for page in (html / "guide").glob("*.html"):
         assert "TODO" not in page.read_text(), f"{page.name} shows a TODO"
+
+
+def test_the_architecture_figure_names_every_module_in_its_stage():
+    """Each box of the figure lists its stage's modules (the vocabulary's beam was once left out:
+    its name was taken for the stage's package)."""
+    sys.path.insert(0, str(ROOT / "docs"))
+    import architecture
+    modules, edges = architecture.stage_edges()
+    for stage, names in modules.items():
+        listed = architecture._short(stage, names).replace("\n", " ").split(", ") if stage != "api" else []
+        listed = {w.strip(",") for item in listed for w in item.split()}
+        short = {n.rpartition(".")[2] for n in names if n not in architecture.STAGES[stage]} if stage != "vocabulary" \
+            else {n.rpartition(".")[2] for n in names}
+        assert short <= {w.rpartition(".")[2] for w in listed}, (stage, short - listed)
+    order = list(architecture.STAGES)
+    assert edges and all(order.index(a) > order.index(b) for a, b in edges)     # every arrow points down
