@@ -197,11 +197,11 @@ MUTATIONS = [
      '        return (n - 1) // 2 if self.kind == "prescribed" else n // 2',
      '        return (n + 1) // 2 if self.kind == "prescribed" else n // 2'),
     ("stages: the library built from the run's DAE, not the source given", "symbeam/codegen/generate.py",
-     "                _build(model, drive, source, directory, lib, key, compiler)",
-     "                _build(model, drive, sys_dae, directory, lib, key, compiler)"),
+     "lambda: _build(model, drive, source, lib.parent, lib, key, compiler)",
+     "lambda: _build(model, drive, sys_dae, lib.parent, lib, key, compiler)"),
     # the optimiser on the slews users bring, the cache, the newer doors
     ("slews: the reduction's modes without the tip body's mass", "symbeam/bases/projected.py",
-     "parent.transverse_mass(1.0) + self._tip_terms()[2]", "parent.transverse_mass(1.0)"),
+     "parent.transverse_mass(1.0) + dM", "parent.transverse_mass(1.0)"),
     ("slews: the tip body's rotary inertia left out of its mass", "symbeam/bases/projected.py",
      "return m * np.outer(sa, sb) + J * np.outer(ra, rb)", "return m * np.outer(sa, sb)"),
     ("slews: the tip body's offset lever dropped from the hub coupling", "symbeam/bases/projected.py",
@@ -220,10 +220,12 @@ MUTATIONS = [
     ("cache: a truncated library passing as whole", "symbeam/codegen/cache.py",
      "return shoff > 0 and shoff + shentsize * shnum <= size", "return shoff > 0"),
     ("cache: the integrator's library not verified", "symbeam/simulation/radau.py",
-     "    why = verified(target)           # checked as the model libraries are: a damaged one is rebuilt",
-     "    why = None if target.exists() else 'missing'"),
+     "    return load_or_build(target, build,",
+     "    return _declared(ctypes.CDLL(str(target))) if target.exists() else load_or_build(target, build,"),
     # (a sweep's grid left uncounted is not listed: the test's grid of 19,802 points then runs, a
     # failure by time rather than by an assertion)
+    ("cache: a rebuilt library loaded under the name the process had", "symbeam/codegen/cache.py",
+     "path = fresh_name(lib) if attempt else lib", "path = lib"),
     ("doors: a sweep resumed whatever its case", "symbeam/cli/commands/sweep.py", "    if old != case:", "    if False:"),
 ]
 

@@ -72,8 +72,6 @@ class SystemDAE:
     #: assembled from cells: ``(t, x, z, p, alg) -> jac_ode_t, ..., jac_alg_p``, the blocks of
     #: ``d(ode, alg)/d(t, x, z, p)``, ``alg`` the nominal algebraic equations (see :meth:`blocks`)
     jacobian: ca.Function | None = None
-    #: assembled from cells (``compact``, :mod:`symbeam.assembly.compact`), else the flat expressions
-    cells: bool = False
     #: the flat explicit form: what forms its Jacobian blocks on first use (:meth:`blocks`)
     later_jacobian: object = dataclasses.field(default=None, compare=False, repr=False)
     #: states after the coordinates and rates (before the implicit form's work), from 0:
@@ -104,6 +102,12 @@ class SystemDAE:
         model's own (:attr:`HubBeamModel.channels <symbeam.model.hub_beam.HubBeamModel.channels>`) and
         :attr:`energy_states`."""
         return tuple(self.readout.name_out()[2:])
+
+    @property
+    def cells(self) -> bool:
+        """Assembled from cells (``compact``, :mod:`symbeam.assembly.compact`: the cells' Jacobian
+        blocks come with it), else the flat expressions."""
+        return self.jacobian is not None
 
     def blocks(self) -> ca.Function | None:
         """The Jacobian blocks with :attr:`jacobian`'s signature: the cells' (:attr:`jacobian`), the
@@ -330,7 +334,7 @@ def build_dae(model: HubBeamModel, drive, form: str = "implicit", running_sums: 
                                                 channels)
         return SystemDAE(dae=dae, form=form, kind=kind, n_x=xw.numel(), readout=readout,
                          drive_terms=drive_terms, x_names=labels + ("work",), n_z=z.numel(), z_order=order,
-                         x_scale=np.r_[x_scale, 1.0], jacobian=jacobian, cells=ce is not None, **layout)
+                         x_scale=np.r_[x_scale, 1.0], jacobian=jacobian, **layout)
     # the explicit form needs M^-1: MX around a sparse LDL solve of the SX mass matrix
     M, f = eom.mass_matrix(q, qd, pm), eom.forcing(q, qd, 0 if kind == "prescribed" else drv, pm)
     if kind == "prescribed":
@@ -349,7 +353,8 @@ def build_dae(model: HubBeamModel, drive, form: str = "implicit", running_sums: 
     readout = ca.Function("readout", [tm, xm, zm, sm], [qm, qdm, torque, *model.output_function(qm, qdm, pmm),
                                                         *ca.vertsplit(xm[x.numel():])],
                           ["t", "x", "z", "p"], ["q", "qd", *channels])
-    later = functools.partial(flat_jacobian, eom, coordinates(model, drive, ca.SX),
+    # the Jacobian blocks, formed on first use from the flat equations in the symbols above
+    later = functools.partial(flat_jacobian, eom, (x, t, P, pm, drv, q, qd, alpha),
                               dissipation=model.dissipation_function if spent else None) if X is ca.SX else None
     return SystemDAE(dae=dae, form=form, kind=kind, n_x=xm.numel(), readout=readout, drive_terms=drive_terms,
                      x_names=labels, x_scale=x_scale, later_jacobian=later, **layout)

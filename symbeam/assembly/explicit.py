@@ -117,9 +117,9 @@ def flat_jacobian(eom, coordinates: tuple, flat, dissipation=None) -> ca.Functio
     ``dM/dq`` tensor never appears).
 
     ``eom``: the model's :class:`~symbeam.model.lagrange.EquationsOfMotion`; ``coordinates``: what
-    :func:`symbeam.assembly.dae.coordinates` gives in ``SX``; ``dissipation``: a damped model's
-    ``(q, qd, p) -> power``, the rate of the energy the damping took (its states after the
-    coordinates and rates), else ``None``.
+    :func:`symbeam.assembly.dae.coordinates` gives in ``SX`` (the flat form's own symbols);
+    ``dissipation``: a damped model's ``(q, qd, p) -> power``, the rate of the energy the damping
+    took (its states after the coordinates and rates), else ``None``.
     """
     x, t, P, pmod, drv, q, qd, alpha = coordinates
     n = q.numel()

@@ -126,11 +126,12 @@ class ProjectedBasis(ShapeBasis):
         self.tip = tuple(float(v) for v in tip) if tip is not None and any(tip[:2]) else None
         self._counts = (k, m)
         self.degree = parent.degree
-        Kb, Mb = parent.bending_stiffness(1.0), parent.transverse_mass(1.0) + self._tip_terms()[2]
+        dJ, dc, dM = self._tip_terms()
+        Kb, Mb = parent.bending_stiffness(1.0), parent.transverse_mass(1.0) + dM
         if hub_inertia is None:
             V = _modes(Kb, Mb, k)
         else:
-            V = self._hub_coupled_modes(Kb, Mb, k)
+            V = self._hub_coupled_modes(Kb, Mb, k, dJ, dc)
         self.V = V
         self.U = _modes(parent.axial_stiffness(1.0), parent.axial_mass(1.0), m)
         self.foreshortening = bool(foreshortening)
@@ -142,18 +143,18 @@ class ProjectedBasis(ShapeBasis):
                 phi *= np.where(end[0] < 0, -1.0, 1.0)
             phi.setflags(write=False)
 
-    def _hub_coupled_modes(self, Kb: np.ndarray, Mb: np.ndarray, k: int) -> np.ndarray:
+    def _hub_coupled_modes(self, Kb: np.ndarray, Mb: np.ndarray, k: int, dJ: float, dc: np.ndarray) -> np.ndarray:
         """Deformation parts of the ``k`` lowest flexible modes with the hub angle free.
 
         At rest the linearised system in ``(theta, B)`` has the mass
         ``[[J, c^T], [c, M]]`` with ``J = J_h/(rho S) + int (a + x)^2`` and
-        ``c = int (a + x) Phi2^T``, and the stiffness ``diag(0, K)``. The deformation
-        parts are made mass-orthonormal (they span the same subspace).
+        ``c = int (a + x) Phi2^T``, and the stiffness ``diag(0, K)``; ``dJ``, ``dc`` and (in ``Mb``)
+        the tip body's shares of them (:meth:`_tip_terms`). The deformation parts are made
+        mass-orthonormal (they span the same subspace).
         """
         p = self.parent
         x, w, _ = p.quadrature((p.degree or 0) + 2)
         r = self.hub_radius + x
-        dJ, dc, _ = self._tip_terms()
         c = (w * r) @ p.transverse(x) + dc
         J = self.hub_inertia + float(w @ r**2) + dJ
         n = Kb.shape[0]

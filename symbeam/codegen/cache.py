@@ -116,3 +116,24 @@ def fresh_name(lib: Path) -> Path:
         shutil.copy2(lib, alias)
     atexit.register(alias.unlink, missing_ok=True)
     return alias
+
+
+def load_or_build(lib: Path, build, load, errors: tuple):
+    """``(load(path), path, cached)`` of the cached ``lib``: loaded as it is when it passes its
+    checks (:func:`verified`), else built first (``build()`` writes ``lib``; its digest is then
+    published) with one warning for a damaged file (:func:`rebuilt`); a load failing with one of
+    ``errors`` (another library under the name, with its digest) is rebuilt once and loaded by a
+    name of its own (:func:`fresh_name`). The build's own errors, and a second load's, propagate."""
+    why = verified(lib)
+    for attempt in range(2):
+        if why is not None:
+            rebuilt(lib, why)
+            build()
+            publish(lib)
+        path = fresh_name(lib) if attempt else lib       # the file loaded under lib's name is another
+        try:
+            return load(path), path, why is None
+        except errors as err:
+            if attempt:
+                raise
+            why = f"another library's, or not loadable: {str(err).strip()[-120:]}"

@@ -48,7 +48,7 @@ from pathlib import Path
 
 import casadi as ca
 
-from .cache import cache_dir, fresh_name, publish, rebuilt, verified
+from .cache import cache_dir, load_or_build, verified
 from .compiler import FLAGS, c_name, compile_library, find_compiler
 from ..assembly.dae import SystemDAE, structure
 from ..model.hub_beam import HubBeamModel
@@ -265,12 +265,11 @@ def cached_dae(model: HubBeamModel, drive, sys_dae: SystemDAE, cells: bool,
     key = _key(model, drive, sys_dae, compiler, cells)
     if key in _LOADED:
         return dataclasses.replace(_LOADED[key], codegen_s=0.0, cached=True)
-    lib = (Path(directory) if directory is not None else cache_dir()) / f"symbeam_{key}.so"
+    lib = _library(directory, key)
     if verified(lib) is not None:
         return None
     try:
-        dae, readout = ca.external("dae", str(lib)), ca.external("readout", str(lib))
-        _check_layout(dae, sys_dae)
+        dae, readout = _load(lib, sys_dae)
     except RuntimeError:                      # another model's: compiled_dae rebuilds it, and says so
         return None
     _LOADED[key] = CompiledDAE(dae=dae, readout=readout, library=lib, codegen_s=0.0, cached=True)
@@ -280,7 +279,7 @@ def cached_dae(model: HubBeamModel, drive, sys_dae: SystemDAE, cells: bool,
 def compiled_dae(model: HubBeamModel, drive, sys_dae: SystemDAE, source: SystemDAE | None = None,
                  directory: str | Path | None = None) -> CompiledDAE | None:
     """``sys_dae``, the DAE of ``model`` moved by ``drive``, as compiled C, generated and compiled
-    unless cached.
+    unless cached (:func:`symbeam.codegen.cache.load_or_build`).
 
     ``source``: the DAE the C is generated from, the same equations on ``sys_dae``'s layout
     (:func:`symbeam.assembly.dae.uses_cells` chooses whether they are assembled from cells;
@@ -295,48 +294,50 @@ def compiled_dae(model: HubBeamModel, drive, sys_dae: SystemDAE, source: SystemD
         warnings.warn("symbeam: no C compiler found (set $CC); running on the CasADi virtual machine",
                       RuntimeWarning, stacklevel=2)
         return None
-    start = time.perf_counter()
     source = sys_dae if source is None else source
+    found = cached_dae(model, drive, sys_dae, source.cells, directory)
+    if found is not None:
+        return found
+    start = time.perf_counter()
     key = _key(model, drive, sys_dae, compiler, source.cells)
-    if key in _LOADED:
-        return dataclasses.replace(_LOADED[key], codegen_s=0.0, cached=True)
-    directory = Path(directory) if directory is not None else cache_dir()
-    lib = directory / f"symbeam_{key}.so"
-    why, loaded = verified(lib), lib
-    for attempt in range(2):          # a library that fails its checks or its load is rebuilt once
-        cached = why is None
-        try:
-            if not cached:
-                rebuilt(lib, why)
-                _build(model, drive, source, directory, lib, key, compiler)
-                loaded = fresh_name(lib) if attempt else lib      # the file loaded under lib's name is another
-            dae, readout = ca.external("dae", str(loaded)), ca.external("readout", str(loaded))
-            _check_layout(dae, sys_dae)
-            break
-        except (subprocess.CalledProcessError, OSError) as err:
-            detail = getattr(err, "stderr", "") or str(err)
-            warnings.warn(f"symbeam: compiling the generated C in {directory} failed ({detail.strip()[:300]}); "
-                          "running on the CasADi virtual machine", RuntimeWarning, stacklevel=2)
-            return None
-        except RuntimeError as err:              # CasADi could not load it, or its layout is not this model's
-            why = f"another model's, or not loadable: {str(err).strip()[-120:]}"
-            if attempt == 1:
-                warnings.warn(f"symbeam: the compiled library {lib} cannot be used ({str(err).strip()[-200:]}); "
-                              "running on the CasADi virtual machine", RuntimeWarning, stacklevel=2)
-                return None
+    lib = _library(directory, key)
+    try:
+        (dae, readout), loaded, cached = load_or_build(
+            lib, lambda: _build(model, drive, source, lib.parent, lib, key, compiler),
+            lambda path: _load(path, sys_dae), RuntimeError)
+    except (subprocess.CalledProcessError, OSError) as err:
+        detail = getattr(err, "stderr", "") or str(err)
+        warnings.warn(f"symbeam: compiling the generated C in {lib.parent} failed ({detail.strip()[:300]}); "
+                      "running on the CasADi virtual machine", RuntimeWarning, stacklevel=2)
+        return None
+    except RuntimeError as err:              # CasADi could not load it, or its layout is not this model's
+        warnings.warn(f"symbeam: the compiled library {lib} cannot be used ({str(err).strip()[-200:]}); "
+                      "running on the CasADi virtual machine", RuntimeWarning, stacklevel=2)
+        return None
     result = CompiledDAE(dae=dae, readout=readout, library=loaded,
                          codegen_s=0.0 if cached else time.perf_counter() - start, cached=cached)
     _LOADED[key] = result
     return result
 
 
+def _library(directory: str | Path | None, key: str) -> Path:
+    """Where the library named ``key`` is kept: ``directory``, or the cache."""
+    return (Path(directory) if directory is not None else cache_dir()) / f"symbeam_{key}.so"
+
+
+def _load(lib: Path, sys_dae: SystemDAE) -> tuple:
+    """The library's ``dae`` and ``readout``, loaded; RuntimeError if it cannot be or is another model's."""
+    dae, readout = ca.external("dae", str(lib)), ca.external("readout", str(lib))
+    _check_layout(dae, sys_dae)
+    return dae, readout
+
+
 def _build(model, drive, sys_dae: SystemDAE, directory: Path, lib: Path, key: str, compiler: str) -> None:
-    """Generate and compile ``lib`` (moved into place atomically), then its digest beside it."""
+    """Generate and compile ``lib`` (moved into place atomically; its digest is the caller's)."""
     directory.mkdir(parents=True, exist_ok=True)
     with tempfile.TemporaryDirectory(dir=directory) as tmp:
         sources = write_sources(model, drive, Path(tmp) / f"m{key[:8]}", functions(sys_dae))
         compile_library(sources, lib, compiler)
-    publish(lib)
 
 
 def _check_layout(dae: ca.Function, sys_dae: SystemDAE) -> None:

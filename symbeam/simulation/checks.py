@@ -214,13 +214,14 @@ def spin_limit(beam) -> float:
     return math.sqrt(beam.E / beam.rho) / (beam.hub_radius + beam.length)
 
 
-def validity_notes(model: HubBeamModel, res: SimulationResult) -> list[str]:
-    """Notes on a result far outside the model's range of validity."""
+def validity_notes(model: HubBeamModel, res: SimulationResult, of: str | None = None, where: str = "") -> list[str]:
+    """Notes on a result far outside the model's range of validity; ``of`` names the model in
+    them (default ``the '<coupling>' model``), ``where`` says which run the deflection is of."""
     L, notes = model.beam.length, []
     peak = float(np.max(np.abs(res["tip_uy"]))) if len(res.t) else 0.0
     if model.coupling != "exact" and peak > DEFLECTION_WARN * L:
-        notes.append(f"max |tip u_y| = {peak:.3g} m is {peak / L:.2g} of the beam length: beyond the "
-                     f"small-slope kinematics of the '{model.coupling}' model")
+        notes.append(f"{where}max |tip u_y| = {peak:.3g} m is {peak / L:.2g} of the beam length: beyond the "
+                     f"small-slope kinematics of {of or f'the {model.coupling!r} model'}")
     if model.beam.hub_radius > HUB_RADIUS_WARN * L:
         notes.append(f"hub radius {model.beam.hub_radius:g} m is over {HUB_RADIUS_WARN:g} beam lengths")
     return notes

@@ -28,7 +28,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..codegen.cache import fresh_name, publish, rebuilt, verified
+from ..codegen.cache import load_or_build
 from ..codegen.compiler import OTHER_FLAGS, compile_library
 
 #: The integrator's C source and header.
@@ -71,21 +71,14 @@ def integrator_library(compiler: str, directory: str) -> ctypes.CDLL:
         h.update((SOURCE_DIR / name).read_bytes())
     h.update(f"{compiler}|{OTHER_FLAGS}".encode())
     target = Path(directory) / f"symbeam_radau_{h.hexdigest()[:16]}.so"
-    why = verified(target)           # checked as the model libraries are: a damaged one is rebuilt
-    for attempt in range(2):
-        if why is not None:
-            rebuilt(target, why)
-            target.parent.mkdir(parents=True, exist_ok=True)
-            with tempfile.TemporaryDirectory(dir=target.parent) as tmp:   # objects beside a copy, not the package
-                sources = [Path(shutil.copy(SOURCE_DIR / name, Path(tmp) / name)) for name in SOURCES]
-                compile_library(sources[:1], target, compiler)
-            publish(target)
-        try:                         # the file loaded under target's name is another: load the new one by its own
-            return _declared(ctypes.CDLL(str(fresh_name(target) if attempt else target)))
-        except (OSError, AttributeError) as err:     # another library under the name, with its digest
-            if attempt:
-                raise
-            why = f"not the integrator, or not loadable: {str(err)[-120:]}"
+    def build():                     # objects beside a copy of the sources, not in the package
+        target.parent.mkdir(parents=True, exist_ok=True)
+        with tempfile.TemporaryDirectory(dir=target.parent) as tmp:
+            sources = [Path(shutil.copy(SOURCE_DIR / name, Path(tmp) / name)) for name in SOURCES]
+            compile_library(sources[:1], target, compiler)
+
+    # checked as the model libraries are: a damaged or foreign one is rebuilt
+    return load_or_build(target, build, lambda path: _declared(ctypes.CDLL(str(path))), (OSError, AttributeError))[0]
 
 
 def _declared(lib: ctypes.CDLL) -> ctypes.CDLL:

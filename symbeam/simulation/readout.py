@@ -38,8 +38,7 @@ def accelerations(model, sys_dae, grid, X, Z, P, drive_at) -> np.ndarray:
     """``qdd`` at the output times: the accelerations among the algebraic variables (implicit
     form; ``z`` is ``(a, ...)`` permuted by ``z_order``) or from the right-hand side (explicit),
     after the hub's acceleration of a prescribed drive (row 1 of ``drive_at``)."""
-    n, N = model.n, len(grid)
-    n_a = n - 1 if sys_dae.kind == "prescribed" else n
+    n, N, n_a = model.n, len(grid), sys_dae.n_accelerations
     if sys_dae.n_z:
         a = Z[:, np.argsort(sys_dae.z_order)][:, :n_a] if sys_dae.z_order is not None else Z[:, :n_a]
     else:

@@ -28,7 +28,7 @@ from ...bases import BASES
 from ...model.energies import COUPLINGS, DEFAULT_COUPLING
 from ...errors import Interrupted, bad_value, finite_number
 from ...control.optimize import OBJECTIVES, PROFILES, Collocation, Reduction, RobustParameter, Slew, compare, rigid_inertia
-from ...control.optimize.reduction import EXACT_REDUCED
+from ...control.optimize.reduction import KINEMATICS
 from ...control.optimize.report import BASELINES
 from ...control.optimize.robustness import robust_check
 from ._common import (add_beam_arguments, add_structure_arguments, model_from, output_paths, plot_suffixes,
@@ -69,7 +69,7 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     p.add_argument("--rest-deformation", action="store_true", help=argparse.SUPPRESS)  # the default now
     p.add_argument("--modes", type=int, default=3, help="bending modes of the optimiser's model (default 3)")
     p.add_argument("--axial-modes", type=int, default=0, help="axial modes of the optimiser's model (default 0)")
-    p.add_argument("--kinematics", choices=EXACT_REDUCED + ("auto",), default="auto",
+    p.add_argument("--kinematics", choices=KINEMATICS, default="auto",
                    help="the kinematics of an exact model's reduction: the full or the first-order model of its "
                         "modes, or auto (default): the one whose uncorrected optimum the model itself leaves with "
                         "less vibration")

@@ -7,6 +7,7 @@ import warnings
 import numpy as np
 
 from ...drive import SineTorque
+from ...simulation.checks import validity_notes
 from ...simulation.simulate import simulate
 from .measures import rigid_inertia, sine_tau0
 
@@ -27,8 +28,11 @@ def initial_guess(p, kind: str) -> tuple[np.ndarray, np.ndarray]:
             with warnings.catch_warnings():          # its notes are said below, of the reduction
                 warnings.simplefilter("ignore", RuntimeWarning)
                 res = simulate(model, SineTorque(tau0, p.T_f), t=t, progress=False)
-            for note in res.meta["warnings"]:
-                warnings.warn(f"symbeam: {reduction_note(note, p, model)}", RuntimeWarning, stacklevel=4)
+            # said of the optimiser's reduction, not as if the user had chosen its kinematics
+            reduction = (f"the optimiser's {p.reduction.transverse_modes}-mode reduction ('{model.coupling}' "
+                         f"kinematics; the torque is verified on the '{p.model.coupling}' model)")
+            for note in validity_notes(model, res, of=reduction, where="the sine torque's guess: "):
+                warnings.warn(f"symbeam: {note}", RuntimeWarning, stacklevel=4)
             X = np.hstack([res.q, res.qd]).T
         else:
             X = np.zeros((2 * n, t.size))
@@ -48,15 +52,6 @@ def initial_guess(p, kind: str) -> tuple[np.ndarray, np.ndarray]:
     else:
         u = fn(np.linspace(0, p.T_f, p.intervals + 1))
     return X, u
-
-
-def reduction_note(note: str, p, model) -> str:
-    """A note of a run of the optimiser's reduced model said of the reduction, not as if the
-    user had chosen its kinematics (a note ending in "of the 'first-order' model")."""
-    name = f"the optimiser's {p.reduction.transverse_modes}-mode reduction"
-    return note.replace(f"the '{model.coupling}' model",
-                        f"{name} ('{model.coupling}' kinematics; the torque is verified on the "
-                        f"'{p.model.coupling}' model)").replace("max |tip u_y|", "the sine torque's guess: max |tip u_y|")
 
 
 def state_scales(p, X: np.ndarray) -> np.ndarray:

@@ -17,6 +17,8 @@ from ...model.structure import Structure
 #: The models of the hierarchy an ``exact`` model may be reduced to, the first the default (see
 #: :class:`Reduction`); ``kinematics="auto"`` chooses between them slew by slew.
 EXACT_REDUCED = ("full", "first-order")
+#: What :attr:`Reduction.kinematics` may be.
+KINEMATICS = EXACT_REDUCED + ("auto",)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -67,8 +69,8 @@ class Reduction:
             raise bad_value("axial_modes", self.axial_modes, "an integer >= 0")
         if self.hub not in ("free", "clamped"):
             raise bad_value("hub", self.hub, "'free' or 'clamped'")
-        if self.kinematics not in EXACT_REDUCED + ("auto",):
-            raise bad_value("kinematics", self.kinematics, f"one of {EXACT_REDUCED + ('auto',)}")
+        if self.kinematics not in KINEMATICS:
+            raise bad_value("kinematics", self.kinematics, f"one of {KINEMATICS}")
 
     def apply(self, model: HubBeamModel) -> HubBeamModel:
         """The reduced model of ``model`` (cached per model): each beam's basis reduced to its
