@@ -1,6 +1,6 @@
 """Vibration control of the exact model: the optimised slews of the Wu-Haug beam and of the
 structures users bring (payloads, a tip body, two beams on a free hub) against the sine torque
-and the input shapers, a robust profile against the nominal one, and an LQR slew.
+and the input shapers, robust profiles against the nominal ones, and an LQR slew.
 
 Every row runs ``symbeam optimize`` in a fresh process with the command line's defaults (the
 exact model; the reduction corrected by it) and reads its JSON; the optimisation's wall time is
@@ -11,6 +11,11 @@ figures of the guide's "Vibration control" page (``docs/_static/control_*.png``)
     python benchmarks/control.py                     # both slews on NS-PIM 21 and FEM 10, robust, LQR
     python benchmarks/control.py --cases 4.49 --bases nspim:21 --no-robust --no-lqr
     python benchmarks/control.py --cases "" --structures payload,body --no-robust --no-lqr
+    python benchmarks/control.py --only robust       # the robust table alone, into the committed results
+
+The robust table: both slews on NS-PIM 11 with ``--robust E=0.9:1.1:COUNT`` for each of
+:data:`ROBUST_COUNTS`, the robust and the nominal optimum checked at :data:`ROBUST_POINTS`
+stiffnesses across the range; a run that ends at IPOPT's limit (exit 1) is a row too.
 """
 
 from __future__ import annotations
@@ -51,20 +56,23 @@ tip_mass = 0.2
 tip_inertia = 0.01
 """
 SIZE_FLAG = {"nspim": "--nodes", "fem": "--nodes", "amm": "--nodes"}
+#: Copies of the robust table's slews, and the stiffnesses each robust torque is checked at.
+ROBUST_COUNTS = (3, 5)
+ROBUST_POINTS = 9
 
 
-def optimize(args: list[str], tmp: Path, name: str) -> dict:
+def optimize(args: list[str], tmp: Path, name: str, exits: tuple = (0,)) -> dict:
     """``symbeam optimize ARGS --json ... --plot ...`` in a fresh process: its JSON, with the
-    command's wall time."""
+    command's wall time and exit status (one of ``exits``, else the benchmark stops)."""
     out, png = tmp / f"{name}.json", tmp / f"{name}.png"
     start = time.perf_counter()
     p = subprocess.run([sys.executable, "-m", "symbeam.cli", "optimize", *args, "--json", str(out),
                         "--plot", str(png), "--quiet"], capture_output=True, text=True)
     wall = time.perf_counter() - start
-    if p.returncode != 0:
+    if p.returncode not in exits:
         raise SystemExit(f"symbeam optimize {' '.join(args)} failed ({p.returncode}): {p.stderr.strip()}")
     data = json.loads(out.read_text())
-    data["command_s"], data["stdout"], data["png"] = wall, p.stdout, str(png)
+    data["command_s"], data["stdout"], data["png"], data["exit"] = wall, p.stdout, str(png), p.returncode
     return data
 
 
@@ -79,6 +87,35 @@ def row(case: str, basis: str, size: int, d: dict, structure: str = "bare beam")
             "passes": len(d["passes"]), "ipopt_iterations": d["iterations"], "optimise_s": solve_s,
             "ipopt_s": d["solve_s"], "model_simulations_s": d["simulate_s"], "command_s": d["command_s"],
             "status": d["status"]}
+
+
+def robust_rows(tmp: Path, figure: bool = True) -> list[dict]:
+    """The robust table: each slew of :data:`SLEWS` with each count of :data:`ROBUST_COUNTS`
+    (NS-PIM 11); the residuals of the robust torque at the nominal stiffness and at its worst
+    over the range, beside the nominal optimum's worst and the sine torque's. ``figure``: the
+    slow slew's five copies draw the guide's figure."""
+    rows = []
+    for case, (angle, T, tau) in SLEWS.items():
+        for count in ROBUST_COUNTS:
+            drawn = figure and (case, count) == ("4.49", 5)
+            plot = ["--robust-plot", str(STATIC / "control_robust.png")] if drawn else []
+            d = optimize(["--angle", str(angle), "--time", str(T), "--tau-max", str(tau), "--basis", "nspim",
+                          "--nodes", "11", "--robust", f"E=0.9:1.1:{count}", "--robust-points", str(ROBUST_POINTS),
+                          "--baselines", "sine", *plot], tmp, f"robust_{case}_{count}", exits=(0, 1))
+            rb = d["robust"]
+            rows.append({"slew": f"{angle:g} rad in {T:g} s, {tau:g} N m", "copies": count,
+                         "points": len(rb["factors"]), "nominal_m": d["residual_amplitude"],
+                         "sine_m": d["baselines"]["sine"]["residual_amplitude"], "worst_m": rb["worst"]["robust"],
+                         "nominal_optimum_worst_m": rb["worst"]["nominal"], "ratio": rb["ratio"],
+                         "passes": len(d["passes"]), "ipopt_iterations": d["iterations"], "ipopt_s": d["solve_s"],
+                         "optimise_s": d["build_s"] + d["solve_s"] + d["simulate_s"], "command_s": d["command_s"],
+                         "status": d["status"], "exit": d["exit"]})
+            r = rows[-1]
+            print(f"robust {r['slew']}, {count} copies: nominal {r['nominal_m']:.2e} m (sine {r['sine_m']:.2e}), "
+                  f"worst {r['worst_m']:.2e} m (nominal optimum {r['nominal_optimum_worst_m']:.2e}, ratio "
+                  f"{r['ratio']:.3f}); IPOPT {r['ipopt_s']:.1f} s, command {r['command_s']:.1f} s, exit {r['exit']}",
+                  flush=True)
+    return rows
 
 
 def lqr_row(nodes: int) -> dict:
@@ -111,8 +148,18 @@ def main() -> None:
     ap.add_argument("--no-robust", action="store_true")
     ap.add_argument("--no-lqr", action="store_true")
     ap.add_argument("--out", type=Path, default=HERE / "results_control.json")
+    ap.add_argument("--only", choices=("robust",), default=None,
+                    help="run only this table and replace it in --out (the other results kept)")
     args = ap.parse_args()
     load = os.getloadavg()[0]
+    if args.only == "robust":
+        with tempfile.TemporaryDirectory() as tmp:
+            rows = robust_rows(Path(tmp), figure=False)
+        result = json.loads(args.out.read_text()) if args.out.exists() else {}
+        result["robust"] = {"load_at_start": load, "rows": rows}
+        args.out.write_text(json.dumps(result, indent=1))
+        print(f"wrote {args.out}")
+        return
     rows, robust = [], None
     with tempfile.TemporaryDirectory() as tmp:
         tmp = Path(tmp)
@@ -143,13 +190,7 @@ def main() -> None:
                   f"ZV {show(r['zv_m'])}, ZVD {show(r['zvd_m'])}, EI {show(r['ei_m'])}; optimise {r['optimise_s']:.1f} s "
                   f"({r['passes']} passes), command {r['command_s']:.1f} s", flush=True)
         if not args.no_robust:
-            d = optimize(["--angle", "4.49", "--time", "10", "--tau-max", "10", "--basis", "nspim", "--nodes", "11",
-                          "--robust", "E=0.9:1.1:5", "--baselines", "sine", "--robust-plot",
-                          str(STATIC / "control_robust.png"), "--max-time", "600"], tmp, "robust")
-            robust = dict(d["robust"], command_s=d["command_s"], solve_s=d["build_s"] + d["solve_s"] + d["simulate_s"])
-            print(f"robust E x 0.9..1.1 (5 copies), NS-PIM 11: worst residual robust {robust['worst']['robust']:.3e} m, "
-                  f"nominal {robust['worst']['nominal']:.3e} m, ratio {robust['ratio']:.3f}; "
-                  f"command {robust['command_s']:.1f} s", flush=True)
+            robust = {"load_at_start": os.getloadavg()[0], "rows": robust_rows(tmp)}
     lqr = None if args.no_lqr else lqr_row(21)
     if lqr:
         print(f"LQR slew 4.49 rad, NS-PIM 21: final angle {lqr['final_angle']:.6f} rad, residual {lqr['residual_m']:.3e} m "

@@ -3,6 +3,7 @@
 #     symbeam codegen --basis nspim --nodes 21 --integrator --out generated/nspim21
 # Run with other parameter values (no regeneration): ./spinup 20 omega0=6 E=50e9 (names in nspim21/nspim21.h)
 # `make spinup_float`: the model's functions in float (casadi_real float; the integrator computes in double).
+# Exit status 0 done, 1 the integration failed, 2 bad input (README.md).
 MODEL ?= nspim21
 CC ?= cc
 SOURCES = main.c $(MODEL)/$(MODEL)_dae.c $(MODEL)/$(MODEL)_jac.c $(MODEL)/symbeam_radau.c

@@ -43,6 +43,13 @@ class Beam:
     gravity_angle : float
         Direction of gravity (rad): 0 is ``-Y`` of the inertial frame (the hub angle 0 puts
         the beam along ``+X``, horizontal), turned counter-clockwise by this angle.
+    precone : float
+        ``beta`` (rad): the undeformed axis raised from the plane of rotation towards the hub
+        axis ``+Z`` (a 3-D model only; 0 by default).
+    gravity_z : float
+        The component of gravity along the hub axis ``+Z`` (m/s^2, of either sign; a 3-D model
+        only): gravity is the vector ``(g sin(gravity_angle), -g cos(gravity_angle), gravity_z)``
+        of the inertial frame. A vertical hub axis with the beam sagging is ``gravity_z = -9.81``.
 
     A tip body, damping or gravity of non-zero value adds its terms to the energies of a
     model (:data:`TERMS`; each term's values are then parameters of the derivation, like ``E``).
@@ -72,14 +79,19 @@ class Beam:
     bending_damping: float = 0.0
     gravity: float = 0.0
     gravity_angle: float = 0.0
+    precone: float = 0.0
+    gravity_z: float = 0.0
 
     def __post_init__(self):
         for names, minimum, strict in ((("length", "E", "S", "I", "rho"), 0.0, True),
                                        (("hub_radius", "hub_inertia", "tip_mass", "tip_inertia", "axial_damping",
                                          "bending_damping", "gravity"), 0.0, False),
-                                       (("tip_offset", "gravity_angle"), None, False)):
+                                       (("tip_offset", "gravity_angle", "precone", "gravity_z"), None, False)):
             for name in names:
                 object.__setattr__(self, name, real_number(getattr(self, name), name, minimum, strict))
+        if abs(self.precone) >= math.pi / 2:
+            raise bad_value("precone", self.precone, "an angle in rad with |precone| < pi/2 (the axis raised "
+                            "from the plane of rotation, not past the hub axis)")
         # the derived quantities must be finite too (E I, E S, rho S ((a + L)^3 - a^3) / 3)
         for names, derive in ((("E", "I"), lambda: self.EI), (("E", "S"), lambda: self.ES),
                               (("rho", "S"), lambda: self.mass_per_length),
@@ -118,8 +130,9 @@ class Beam:
     def terms(self) -> frozenset[str]:
         """The terms of :data:`TERMS` whose values are not zero: what a model of this beam has
         besides the bare beam on its hub."""
-        return frozenset(term for term, fields in TERMS.items()
-                         if any(getattr(self, field) != 0 for field in list(fields.values())[:ACTIVE[term]]))
+        own = {term for term, fields in TERMS.items()
+               if any(getattr(self, field) != 0 for field in list(fields.values())[:ACTIVE[term]])}
+        return frozenset(own | ({"gravity"} if self.gravity_z != 0 else set()))
 
     @property
     def omega_ref(self) -> float:
@@ -162,6 +175,9 @@ TERMS = {"tip": {"m_t": "tip_mass", "J_t": "tip_inertia", "d_t": "tip_offset"},
 #: How many of a term's parameters give it an effect when not zero (an offset without a body,
 #: a direction without gravity have none).
 ACTIVE = {"tip": 2, "damping": 2, "gravity": 1}
+#: The parameters a 3-D model adds (:class:`~symbeam.model.structure.ParameterLayout`): each
+#: beam's precone after its ``a``, and gravity's component along the hub axis after ``g_angle``.
+SPATIAL = {"beta": "precone", "g_z": "gravity_z"}
 
 
 @dataclasses.dataclass(frozen=True)
@@ -183,6 +199,8 @@ class BeamSymbols:
     bending_damping: object = 0.0
     gravity: object = 0.0
     gravity_angle: object = 0.0
+    precone: object = 0.0
+    gravity_z: object = 0.0
 
     @classmethod
     def of(cls, length: float, p, **terms) -> "BeamSymbols":
@@ -193,6 +211,21 @@ class BeamSymbols:
     EI = property(lambda self: self.E * self.I)
     ES = property(lambda self: self.E * self.S)
     mass_per_length = property(lambda self: self.rho * self.S)
+
+
+def gravity_fields(gx: float, gy: float, gz: float) -> dict:
+    """The :class:`Beam` fields of the gravity vector ``(gx, gy, gz)`` of the inertial frame (m/s^2,
+    ``Z`` the hub axis): ``gravity`` (its size in the plane of rotation), ``gravity_angle`` and
+    ``gravity_z``.
+
+    >>> gravity_fields(0.0, -9.81, 0.0)                  # the planar default direction, -Y
+    {'gravity': 9.81, 'gravity_angle': 0.0, 'gravity_z': 0.0}
+    >>> gravity_fields(0.0, 0.0, -9.81)["gravity_z"]     # along the hub axis, downwards
+    -9.81
+    """
+    gx, gy, gz = (real_number(v, n) for v, n in zip((gx, gy, gz), ("gx", "gy", "gz")))
+    g = math.hypot(gx, gy)
+    return {"gravity": g, "gravity_angle": math.atan2(gx, -gy) if g > 0 else 0.0, "gravity_z": gz}
 
 
 #: The paper's beams. ``unit``: L = 1 m, EI = 1 N m^2 (S, rho of unit value);

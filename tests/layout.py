@@ -62,15 +62,22 @@ def import_graph(type_checking: bool = False) -> dict[str, set[str]]:
     is an edge to ``P.x`` when that is a module, else to ``P`` (its ``__init__``). The import
     of a module's parent packages that Python performs first is not an edge (every submodule
     would form a cycle with its package's ``__init__`` otherwise); an explicit import of a
-    package, ``from . import name`` included, is. ``type_checking``: the imports under ``if
-    TYPE_CHECKING:`` too.
+    package, ``from . import name`` included, is, and so is a module named (as a string
+    relative to the package) in a module that has a ``__getattr__`` importing on first use.
+    ``type_checking``: the imports under ``if TYPE_CHECKING:`` too.
     """
     modules = package_modules()
     graph: dict[str, set[str]] = {}
     for name, path in modules.items():
         package = name if path.name == "__init__.py" else name.rpartition(".")[0]
         edges = set()
-        for node in module_imports(ast.parse(path.read_text(), str(path)), type_checking):
+        tree = ast.parse(path.read_text(), str(path))
+        if any(isinstance(n, ast.FunctionDef) and n.name == "__getattr__" for n in tree.body):
+            # a module's __getattr__ that imports on first use (PEP 562): the strings naming the
+            # package's modules in it are its imports
+            edges.update(f"{package}.{c.value}" for c in ast.walk(tree) if isinstance(c, ast.Constant)
+                         and isinstance(c.value, str) and f"{package}.{c.value}" in modules)
+        for node in module_imports(tree, type_checking):
             if isinstance(node, ast.Import):
                 targets = [a.name for a in node.names]
             else:

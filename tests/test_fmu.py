@@ -59,3 +59,19 @@ def test_fmu_derivatives_are_the_flat_explicit_form(tmp_path):
     finally:
         fmu.terminate()
         fmu.freeInstance()
+
+
+def test_a_3d_fmu_outputs_the_flapwise_tip_of_the_run(tmp_path):
+    """A 3-D model under gravity along the hub axis, precone as a tunable parameter: the FMU's
+    ``tip_uz`` and ``tip_vz`` over 1.5 s (FMPy's CVODE) are symbeam's run of the same model."""
+    from fmpy import simulate_fmu
+    from symbeam import Beam, simulate
+    beam = Beam.named("wu-haug").replace(gravity_z=-9.81, precone=0.05)
+    model, drive = HubBeamModel.build("nspim", 5, beam, dims=3), SpinUp(4.0, 15.0)
+    path = write_fmu(model, drive, tmp_path / "spatial5")
+    out = simulate_fmu(str(path), stop_time=1.5, output_interval=0.005, output=["tip_uz", "tip_vz"],
+                       relative_tolerance=1e-9)[::50]       # (CVODE's default of 500 steps an output)
+    ref = simulate(model, drive, t_end=1.5, dt=0.005, rtol=1e-9, atol=1e-11, progress=False)
+    uz, vz = ref["tip_uz"][::50], ref["tip_vz"][::50]
+    assert np.allclose(out["tip_uz"], uz, rtol=1e-4, atol=1e-6) and uz[-1] < -0.1
+    assert np.allclose(out["tip_vz"], vz, rtol=1e-3, atol=1e-5)

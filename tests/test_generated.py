@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-import shutil
+import re
 import subprocess
 from pathlib import Path
 
@@ -11,6 +11,8 @@ import pytest
 
 from symbeam import HubBeamModel, SpinUp, cases, simulate
 from symbeam.codegen.generate import find_compiler
+from symbeam.errors import real_number
+from symbeam.limits import MAX_OUTPUT_TIMES
 
 GENERATED = Path(__file__).resolve().parent.parent / "generated"
 MODEL = "nspim21"
@@ -18,19 +20,19 @@ needs_cc = pytest.mark.skipif(find_compiler() is None, reason="no C compiler fou
                                 "program is not built")
 
 
-def build(tmp_path: Path, float_build: bool = False) -> Path:
-    """Compile generated/ as its Makefile does (the model's units, the integrator, main.c),
-    with the system compiler alone (no make needed)."""
-    cc, src = find_compiler(), GENERATED / MODEL
+def build(tmp_path: Path, float_build: bool = False, src: Path = GENERATED / MODEL) -> Path:
+    """Compile generated/ as its Makefile does (the model's units in ``src``, the integrator,
+    main.c), with the system compiler alone (no make needed)."""
+    cc, name = find_compiler(), src.name
     defs = ["-DSYMBEAM_FLOAT", "-Dcasadi_real=float"] if float_build else []
     objs = []
-    for unit, opt in ((f"{MODEL}_dae.c", "-O1"), (f"{MODEL}_jac.c", "-O1"), ("symbeam_radau.c", "-O2")):
+    for unit, opt in ((f"{name}_dae.c", "-O1"), (f"{name}_jac.c", "-O1"), ("symbeam_radau.c", "-O2")):
         obj = tmp_path / unit.replace(".c", ".o")
         flags = defs if unit != "symbeam_radau.c" else defs[:1]
         subprocess.run([cc, opt, *flags, "-c", str(src / unit), "-o", str(obj)], check=True, capture_output=True)
         objs.append(str(obj))
     exe = tmp_path / ("spinup_float" if float_build else "spinup")
-    subprocess.run([cc, "-O2", *defs[:1], f"-I{src}", f'-DMODEL_HEADER="{MODEL}_radau.h"', str(GENERATED / "main.c"),
+    subprocess.run([cc, "-O2", *defs[:1], f"-I{src}", f'-DMODEL_HEADER="{name}_radau.h"', str(GENERATED / "main.c"),
                     *objs, "-lm", "-o", str(exe)], check=True, capture_output=True)
     return exe
 
@@ -72,12 +74,67 @@ def test_the_program_follows_the_library_at_every_printed_time(programs):
     assert np.abs(other[:, 1] - ref["tip_uy"]).max() < 1e-5
 
 
+def refused(exe: Path, *args: str) -> str | None:
+    """The program's one line on stderr if it refuses ``args`` (exit status 2, nothing printed
+    on stdout), None if it runs them (status 0 or 1)."""
+    out = subprocess.run([str(exe), *args], capture_output=True, text=True)
+    if out.returncode != 2:
+        assert out.returncode in (0, 1), (args, out.returncode, out.stderr)
+        return None
+    assert out.stdout == "" and len(out.stderr.strip().splitlines()) == 1, (args, out.stdout[:200], out.stderr)
+    return out.stderr.strip()
+
+
+def python_refuses(name: str, value: float) -> bool:
+    """Whether the library refuses the parameter ``name`` of the program's model at ``value``:
+    its Beam, its drive (``t_shift``, internal to the library, as any physical input)."""
+    case = cases.get("spinup-slow")
+    fields = {"J_h": "hub_inertia", "a": "hub_radius"}
+    try:
+        if name in ("omega0", "ts"):
+            SpinUp(**{**{"omega0": case.drive.omega0, "ts": case.drive.ts}, name: value})
+        elif name == "t_shift":
+            real_number(value, name)
+        else:
+            case.beam.replace(**{fields.get(name, name): value})
+    except ValueError:
+        return True
+    return False
+
+
 @needs_cc
-def test_bad_arguments_exit_2(programs):
+def test_bad_arguments_exit_2_with_one_line_naming_them(programs):
     exe = programs[0]
-    for args in ([], ["x"], ["1", "nonsense=3"], ["1", "E"], ["1", "rtol=-1"]):
-        out = subprocess.run([str(exe), *args], capture_output=True, text=True)
-        assert out.returncode == 2 and out.stderr.strip(), args
+    assert "exit status" in refused(exe) and "usage" in refused(exe)
+    for t_end in ("x", "0", "-1", "inf", "nan", "1e9", f"{MAX_OUTPUT_TIMES * 0.1 * 1.001:g}", "1s"):
+        line = refused(exe, t_end)
+        assert line and f"T_END={t_end} is not allowed" in line and str(MAX_OUTPUT_TIMES) in line, t_end
+    assert "output steps" in refused(exe, "1e9")            # and the largest T_END passes to the next argument:
+    assert "unknown parameter" in refused(exe, f"{MAX_OUTPUT_TIMES * 0.1:g}", "nonsense=1")
+    for arg in ("E", "=3", "E=", "E=3x", "E==3"):
+        assert f"bad argument '{arg}'" in refused(exe, "1", arg), arg
+    line = refused(exe, "1", "nonsense=3")
+    assert "unknown parameter 'nonsense'" in line and all(nm in line for nm in ("rtol", "atol", "E", "omega0", "t_shift"))
+    for arg in ("rtol=-1", "rtol=0", "rtol=0.1", "rtol=nan", "atol=0", "atol=1e-17", "atol=1", "atol=inf"):
+        assert f"{arg} is not allowed" in refused(exe, "1", arg), arg
+    assert refused(exe, "0.1", "rtol=1e-2", "atol=1e-2") is None
+
+
+@needs_cc
+def test_every_parameter_is_refused_as_the_library_refuses_it(programs):
+    """Each of p[] at the edges of what the library allows (its sign, zero, below 1e-30, past
+    1e30, inf, nan): refused with its name, its value and the range exactly when Beam or the drive
+    refuses it; otherwise the program goes on to the next argument (an unknown name, refused)."""
+    exe = programs[0]
+    header = (GENERATED / MODEL / f"{MODEL}.h").read_text()
+    names = re.search(r"SYMBEAM_P_NAMES \{(.*)\}", header).group(1).replace('"', "").split(", ")
+    assert "E" in names and "omega0" in names
+    for name in names:
+        for text in ("-1", "0", "1e-31", "1e-30", "2", "1e30", "1e31", "-1e31", "inf", "-inf", "nan"):
+            line = refused(exe, "0.1", f"{name}={text}", "nonsense=1")
+            assert ("unknown parameter 'nonsense'" not in line) == python_refuses(name, float(text)), (name, text, line)
+            if "unknown parameter" not in line:
+                assert f"{name}={text} is not allowed" in line and "1e+30" in line, line
 
 
 @needs_cc
@@ -99,3 +156,20 @@ def test_the_programs_integrator_is_the_librarys():
     from symbeam.simulation.radau import SOURCE_DIR, SOURCES
     for name in SOURCES:
         assert (GENERATED / MODEL / name).read_text() == (SOURCE_DIR / name).read_text(), name
+
+
+@needs_cc
+def test_the_program_of_a_3d_model_prints_the_flapwise_tip_of_the_library(tmp_path):
+    """``symbeam codegen --3d --gravity-vector 0,0,-9.81 --integrator``, built with main.c: a
+    fourth column ``tip_uz``, the library's run (from rest, the beam falling under its weight
+    while the hub spins up) to 1e-4 m."""
+    from symbeam.cli import main
+    out = tmp_path / "spatial9"
+    assert main(["codegen", "--3d", "--gravity-vector", "0,0,-9.81", "--nodes", "9", "--integrator",
+                 "--out", str(out)]) == 0
+    rows, _ = run(build(tmp_path, src=out), "2")
+    beam = cases.get("spinup-slow").beam.replace(gravity_z=-9.81)
+    lib = simulate(HubBeamModel.build("nspim", 9, beam, dims=3), SpinUp(4.0, 15.0), t_end=2.0, dt=0.1,
+                   rtol=1e-10, atol=1e-12, progress=False)
+    assert rows.shape == (21, 4) and lib["tip_uz"].min() < -0.5
+    assert np.abs(rows[:, 3] - lib["tip_uz"]).max() < 1e-4 and np.abs(rows[:, 1] - lib["tip_uy"]).max() < 1e-4

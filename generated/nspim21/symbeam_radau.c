@@ -734,6 +734,20 @@ int sb_radau_tip(sb_radau* s, double t, const double* x, const double* z, double
   if (vy) *vy = out[2];
   return SB_OK;
 }
+int sb_radau_output(sb_radau* s, double t, const double* x, const double* z, int k, double* value) {
+  int i;
+  casadi_real out;
+  if (!s || !s->readout.f || k < 2 || k >= s->readout.n_res || !value) return SB_ERR_INPUT;
+  s->ct = (casadi_real)t;
+  for (i = 0; i < s->nx; ++i) s->cx[i] = (casadi_real)x[i];
+  for (i = 0; i < s->nz; ++i) s->cz[i] = (casadi_real)z[i];
+  s->readout.arg[0] = &s->ct; s->readout.arg[1] = s->cx; s->readout.arg[2] = s->cz; s->readout.arg[3] = s->cp;
+  for (i = 0; i < s->readout.n_res; ++i) s->readout.res[i] = 0;
+  s->readout.res[k] = &out;
+  if (s->readout.f(s->readout.arg, s->readout.res, s->readout.iw, s->readout.w, 0)) return SB_ERR_MODEL;
+  *value = out;
+  return SB_OK;
+}
 const sb_stats* sb_radau_stats(const sb_radau* s) { return &s->st; }
 long sb_eval_points(sb_eval_t f, sb_work_t work, long n, int n_in, const casadi_real* const* in, const long* in_step,
                     int n_out, casadi_real* const* out, const long* out_step) {

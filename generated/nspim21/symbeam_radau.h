@@ -114,6 +114,9 @@ double sb_radau_time(const sb_radau* s);          /* the end of the last step */
 /* The tip's motion at (t, x, z) by the model's readout: u_x, u_y (m) and du_y/dt (m/s) in the
  * floating frame (any pointer may be NULL). */
 int sb_radau_tip(sb_radau* s, double t, const double* x, const double* z, double* ux, double* uy, double* vy);
+/* The readout's scalar output k (k >= 2, after q and qd; SYMBEAM_CHANNEL_<NAME> of the model's
+ * _radau.h names them: SYMBEAM_CHANNEL_TIP_UZ of a 3-D model, say) at (t, x, z). */
+int sb_radau_output(sb_radau* s, double t, const double* x, const double* z, int k, double* value);
 /* A generated function f at n points, in one loop: input i of point k at in[i] + k * in_step[i]
  * (in_step[i] = 0: the same for every point; in[i] NULL: zeros), output j at out[j] + k *
  * out_step[j] (NULL: not wanted); outputs are written as the function writes them (its

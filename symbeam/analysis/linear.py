@@ -51,7 +51,8 @@ class LinearSystem:
         The state-space matrices (``B`` and ``D`` have no columns when the hub is prescribed).
     states, inputs, outputs : tuple of str
         Names: ``theta, <coordinates>, dtheta, d<coordinates>`` (free hub), ``tau``; ``theta``,
-        ``omega``, ``tip_uy``, ``root_bending_strain`` (of the first beam, of several).
+        ``omega``, ``tip_uy``, ``root_bending_strain`` (of the first beam, of several; a 3-D model's
+        ``tip_uz`` after them).
     about : str
         The state linearised about, in words.
     x0 : ndarray
@@ -182,6 +183,9 @@ def linearize(model: HubBeamModel, about: str = "rest", *, Omega: float | None =
     strain = strain[keep]
     rows = [tip, strain]
     names = ("tip_uy", "root_bending_strain")
+    if model.dims == 3:                         # and the flapwise tip
+        rows.append(np.array(_tip_row(model, "tip_uz")(q0)).ravel()[keep])
+        names += ("tip_uz",)
     C = np.vstack([np.c_[np.array(r)[None, :], np.zeros((1, m))] for r in rows])
     if hub == "free":
         hub_rows = np.zeros((2, 2 * m))
@@ -218,6 +222,7 @@ def _jacobians(model: HubBeamModel) -> ca.Function:
     return model.cache[key]
 
 
-def _tip_row(model: HubBeamModel) -> ca.Function:
+def _tip_row(model: HubBeamModel, channel: str = "tip_uy") -> ca.Function:
     e = model.energies
-    return ca.Function("tip_row", [e.q], [ca.jacobian(e.tip_uy, e.q)], ["q"], ["d_tip_uy_dq"])
+    tip = e.tip_uy if channel == "tip_uy" else e.tips[0][3]
+    return ca.Function("tip_row", [e.q], [ca.jacobian(tip, e.q)], ["q"], [f"d_{channel}_dq"])

@@ -171,7 +171,7 @@ def _read_only(a: np.ndarray) -> np.ndarray:
     return a
 
 
-def _stiffness(basis: ShapeBasis, EI) -> np.ndarray:
+def checked_stiffness(basis: ShapeBasis, EI) -> np.ndarray:
     """``basis``'s bending stiffness, refused when it leaves a zero-energy motion."""
     if not isinstance(basis, ShapeBasis):
         raise bad_value("basis", basis, "a ShapeBasis (e.g. make_basis('nspim', 22, 1.0))")
@@ -249,7 +249,7 @@ def solve_static(basis: ShapeBasis, EI: float = 1.0, load: Load | None = None, m
         raise bad_value("model", model, f"one of {STATIC_MODELS}")
     if model == "exact":
         return _solve_exact(basis, EI, load, EA, steps)
-    K = _stiffness(basis, EI)
+    K = checked_stiffness(basis, EI)
     with np.errstate(all="ignore"):            # an overflow is reported below, naming the inputs
         f = load.vector(basis)
         c = scipy.linalg.solve(K, f, assume_a="pos") if np.all(np.isfinite(f)) else np.full(len(f), np.nan)
@@ -274,7 +274,7 @@ def _check_finite(basis: ShapeBasis, EI: float, load: Load, *results) -> None:
 
 def _solve_exact(basis: ShapeBasis, EI, load: Load, EA, steps) -> StaticSolution:
     """Equilibrium of the geometrically exact beam by Newton's method under load steps."""
-    _stiffness(basis, EI)                          # the same checks as the linear solve
+    checked_stiffness(basis, EI)                          # the same checks as the linear solve
     basis = basis.for_coupling("exact")
     EA = 1e6 * EI / basis.length**2 if EA is None else _positive("EA", EA)
     if not (isinstance(steps, (int, np.integer)) and not isinstance(steps, bool) and steps >= 1):
@@ -363,7 +363,7 @@ def natural_frequencies(basis: ShapeBasis, beam: Beam | tuple[float, float] = (1
     count = n if count is None else count
     if not (isinstance(count, (int, np.integer)) and not isinstance(count, bool) and 1 <= count <= n):
         raise bad_value("count", count, f"an integer in [1, {n}] (the basis's free coordinates)")
-    K = _stiffness(basis, EI)
+    K = checked_stiffness(basis, EI)
     M = basis.transverse_mass(_positive("rho S", rhoS))
     w2 = scipy.linalg.eigh(K, M, eigvals_only=True, subset_by_index=[0, count - 1])
     return np.sqrt(w2)

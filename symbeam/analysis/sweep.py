@@ -71,6 +71,8 @@ class ModelSpec:
         Terms of :data:`symbeam.beam.TERMS` the derivation holds whatever the beam's values
         (those its non-zero values need come anyway): a sweep of the tip mass from 0 has
         ``("tip",)``, so that every point shares one derivation.
+    dims : {2, 3}
+        The planar model or the 3-D one (:mod:`symbeam.model.spatial`).
 
     Examples
     --------
@@ -84,8 +86,11 @@ class ModelSpec:
     beam: Beam | str = "wu-haug"
     coupling: str = DEFAULT_COUPLING
     terms: tuple = ()
+    dims: int = 2
 
     def __post_init__(self):
+        if self.dims not in (2, 3) or isinstance(self.dims, bool):
+            raise bad_value("dims", self.dims, "2 (the plane of rotation) or 3 (out of it too)")
         terms = (self.terms,) if isinstance(self.terms, str) else tuple(self.terms)
         if not all(t in TERMS for t in terms):
             raise bad_value("terms", self.terms, f"names from {tuple(TERMS)}")
@@ -119,25 +124,25 @@ class ModelSpec:
     def build(self) -> HubBeamModel:
         """Derive the model (uncached; see :func:`model_for`)."""
         size = np.asarray(self.size) if isinstance(self.size, tuple) else self.size
-        return HubBeamModel.build(self.basis, size, self.beam, self.coupling, terms=self.terms)
+        return HubBeamModel.build(self.basis, size, self.beam, self.coupling, terms=self.terms, dims=self.dims)
 
     def label(self) -> str:
         unit = {"nspim": "nodes", "fem": "elements", "amm": "modes"}.get(self.basis, "")
         size = self.size if isinstance(self.size, int) else f"{len(self.size)} given"
-        return f"{self.basis} {size} {unit}".strip()
+        return f"{self.basis} {size} {unit}".strip() + (", 3-D" if self.dims == 3 else "")
 
 
 @functools.lru_cache(maxsize=32)
-def _derivation(basis: str, size, length: float, coupling: str, terms: tuple = ()) -> HubBeamModel:
+def _derivation(basis: str, size, length: float, coupling: str, terms: tuple = (), dims: int = 2) -> HubBeamModel:
     """One derivation for every beam of this length and these terms (the parameters are symbols)."""
     beam = Beam(length=length, E=1.0, S=1.0, I=1.0, rho=1.0)
-    return ModelSpec(basis, size, beam, coupling, terms).build()
+    return ModelSpec(basis, size, beam, coupling, terms, dims).build()
 
 
 @functools.lru_cache(maxsize=256)
 def _cached_model(spec: ModelSpec) -> HubBeamModel:
     terms = tuple(sorted(set(spec.terms) | spec.beam.terms))
-    return _derivation(spec.basis, spec.size, spec.beam.length, spec.coupling, terms).with_beam(spec.beam)
+    return _derivation(spec.basis, spec.size, spec.beam.length, spec.coupling, terms, spec.dims).with_beam(spec.beam)
 
 
 def model_for(spec: ModelSpec) -> HubBeamModel:

@@ -4,7 +4,8 @@ between the structure's coordinates and the cells'.
 
 The cells of all beams are columns side by side, beam after beam; a beam's local coordinates
 are padded to the widest cell of any beam, so that one cell function serves every beam of one
-basis kind and model.
+basis kind and model. In 3-D a cell's flapwise coordinates are its transverse ones' pattern in
+the beam's ``C`` (a third gather).
 """
 
 from __future__ import annotations
@@ -72,7 +73,7 @@ class CellLayout:
     the kinetic energy, ``la``, ``lb`` in all (the strains may see more), the data stacked
     (``data``: points, weights, functions, foreshortening rules; ``strain_data``), and the
     gathers ``G1``, ``G2`` from ``y = q[1:]`` to the stacked local axial and transverse
-    coordinates."""
+    coordinates (``G3``, in 3-D, to the flapwise ones; ``None`` in the plane)."""
 
     n_cells: int
     runs: tuple
@@ -88,15 +89,30 @@ class CellLayout:
     G2: object
     sc: object
     beams: list
+    G3: object = None
 
     def local(self, G, v, m):
         """``G v`` as a matrix of ``m`` rows, a column a cell."""
         import casadi as ca
         return ca.reshape(ca.mtimes(G, v), m, self.n_cells)
 
+    def fields(self, v) -> list:
+        """``v`` (``q[1:]`` or its rates) on the cells' local coordinates, field by field: axial,
+        transverse and, in 3-D, flapwise."""
+        gathers = [(self.G1, self.la), (self.G2, self.lb)] + ([(self.G3, self.lb)] if self.G3 is not None else [])
+        return [self.local(G, v, m) for G, m in gathers]
 
-def cell_layout(mounts, coupling: str) -> CellLayout:
-    """The :class:`CellLayout` of the beams of ``mounts`` (one basis kind, one ``coupling``)."""
+    def kinetic_parameters(self, beam) -> tuple:
+        """A beam's parameters of the cells' kinetic energy: ``(rho S, a)``, and in 3-D the cosine
+        and sine of its precone."""
+        import casadi as ca
+        cone = (ca.cos(beam.precone), ca.sin(beam.precone)) if self.G3 is not None else ()
+        return (beam.mass_per_length, beam.hub_radius) + cone
+
+
+def cell_layout(mounts, coupling: str, dims: int = 2) -> CellLayout:
+    """The :class:`CellLayout` of the beams of ``mounts`` (one basis kind, one ``coupling``) of a
+    structure in ``dims`` dimensions."""
     with_wc = coupling == "full"
     beams = [BeamCells.of(m.basis, coupling) for m in mounts]
     first = beams[0]
@@ -131,20 +147,23 @@ def cell_layout(mounts, coupling: str) -> CellLayout:
             Ma, Mb = ([m.toarray() for m in ms] for ms in (b.sc.axial, b.sc.transverse))
             strain_data.append([b.sc.data] + [np.stack([local_rows(m, r, c, n) for r, c in zip(b.sc.rows, cs)], 1)
                                               for ms, cs, n in ((Ma, c1, la), (Mb, c2, lb)) for m in ms])
-    # the gathers on y = q[1:]: beam k's axial coordinates after the beams before it, then its transverse
+    # the gathers on y = q[1:]: beam k's axial coordinates after the beams before it, then its
+    # transverse (and, in 3-D, its flapwise)
     offsets, at = [], 0
     for m in mounts:
-        offsets.append((at, at + m.basis.n_axial))
-        at += m.n
+        offsets.append((at, at + m.basis.n_axial, at + m.n))
+        at += m.n + (m.basis.n_transverse if dims == 3 else 0)
     shift = lambda c, o: np.where(c >= 0, c + o, -1)
     cells1 = [shift(c, o[0]) for (c1, _), o in zip(cols, offsets) for c in c1]
     cells2 = [shift(c, o[1]) for (_, c2), o in zip(cols, offsets) for c in c2]
+    cells3 = [shift(c, o[2]) for (_, c2), o in zip(cols, offsets) for c in c2] if dims == 3 else None
     stack = lambda parts: [np.hstack(rows) for rows in zip(*parts)]
     return CellLayout(n_cells=sum(b.n_cells for b in beams), runs=tuple(b.n_cells for b in beams), npc=first.npc,
                       ns=first.ns, ka=ka, kb=kb, la=la, lb=lb, data=stack(data),
                       strain_data=stack(strain_data) if strain_data else [],
                       G1=sparse_dm(gather_matrix(cells1, la, at)), G2=sparse_dm(gather_matrix(cells2, lb, at)),
-                      sc=first.sc, beams=beams)
+                      sc=first.sc, beams=beams,
+                      G3=sparse_dm(gather_matrix(cells3, lb, at)) if cells3 is not None else None)
 
 
 def alike(mounts) -> bool:

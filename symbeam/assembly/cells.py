@@ -1,6 +1,7 @@
 """The equations of one generic cell by AD, for the equations assembled from cells
 (:mod:`symbeam.assembly.compact`): its kinetic energy, with the foreshortening its running integral, and
-the exact model's strains in it (with their damping)."""
+the exact model's strains in it (with their damping); in the plane or, with the flapwise field
+and the precone, in space (:mod:`symbeam.model.spatial`)."""
 
 from __future__ import annotations
 
@@ -8,10 +9,11 @@ import casadi as ca
 import numpy as np
 
 from ..model.attachments import speed2
+from ..model.spatial import to_mount
 
 
 def cell_function(npc: int, ns: int, la: tuple, lb: tuple, with_wc: bool, sc=None, linear=None,
-                  damped: bool = False) -> tuple:
+                  damped: bool = False, dims: int = 2) -> tuple:
     """Lagrange's equations of one generic cell (its kinetic energy ``T_j`` and, with ``sc``
     (:class:`~symbeam.bases.strains.StrainCells`), the exact model's strain energy ``V_j``), by AD.
 
@@ -28,25 +30,42 @@ def cell_function(npc: int, ns: int, la: tuple, lb: tuple, with_wc: bool, sc=Non
     cell's stiffness per unit ``E S`` and ``E I``, returned last (``None`` otherwise). ``damped``
     (exact strains in the cell): the inputs end with ``(E S, E I, d_eps, d_K)``, the damping
     force ``dR_j/d(theta', a', b')`` of the cell's Rayleigh function joins its equations and
-    ``2 R_j``, the power it takes, ends its outputs."""
+    ``2 R_j``, the power it takes, ends its outputs.
+
+    ``dims=3``: the cell's flapwise coordinates ``f`` (on the transverse functions, ``lb`` of
+    them) follow ``b`` in the coordinates, rates and accelerations, and their equations follow
+    ``b``'s; the parameters are ``(rho S, a, cos beta, sin beta)`` (the precone's), the point
+    ``to_mount((x + w1 + wc, w2, w3))`` and ``wc``'s squared slope ``w2'^2 + w3'^2``."""
     S = ca.SX.sym
     (ka, la), (kb, lb) = la, lb           # the kinetic energy sees the first ka, kb local coordinates
     thd, a, b, ad, bd, thdd, add, bdd = (S("thd"), S("a", la), S("b", lb), S("ad", la), S("bd", lb), S("thdd"),
                                          S("add", la), S("bdd", lb))
-    params, x, w, P1, P2 = S("params", 2), S("x", npc), S("w", npc), S("P1", npc * ka), S("P2", npc * kb)
+    spatial = dims == 3
+    params, x, w, P1, P2 = S("params", 4 if spatial else 2), S("x", npc), S("w", npc), S("P1", npc * ka), \
+        S("P2", npc * kb)
     rhoS, hub = params[0], params[1]
     w1 = ca.mtimes(ca.reshape(P1, npc, ka), a[:ka])
     w2 = ca.mtimes(ca.reshape(P2, npc, kb), b[:kb])
     theta = S("theta")
-    Q, Qd, Qdd = ca.vertcat(theta, a, b), ca.vertcat(thd, ad, bd), ca.vertcat(thdd, add, bdd)
-    ins = [thd, a, b, ad, bd, thdd, add, bdd]
-    names = ["thd", "a", "b", "ad", "bd", "thdd", "add", "bdd"]
+    # the fields: axial, lagwise and (in space) flapwise, on the transverse functions
+    fields, rates, accels, fnames = [a, b], [ad, bd], [add, bdd], ["a", "b"]
+    if spatial:
+        f, fd, fdd = S("f", lb), S("fd", lb), S("fdd", lb)
+        fields, rates, accels, fnames = fields + [f], rates + [fd], accels + [fdd], fnames + ["f"]
+    Q, Qd, Qdd = ca.vertcat(theta, *fields), ca.vertcat(thd, *rates), ca.vertcat(thdd, *accels)
+    ins = [thd, *fields, *rates, thdd, *accels]
+    names = ["thd", *fnames, *[n + "d" for n in fnames], "thdd", *[n + "dd" for n in fnames]]
+    n_base = len(ins)
+    bend, bend_d = ca.vertcat(*fields[1:]), ca.vertcat(*rates[1:])       # the transverse fields
     if with_wc:
         cb, cbd, cbdd, sig = S("c"), S("cd"), S("cdd"), S("sigma")
         Sp, Wp, St, Wt = S("Sp", npc * ns * kb), S("Wp", npc * ns), S("St", ns * kb), S("Wt", ns)
-        part = ca.mtimes(ca.reshape(Wp * ca.mtimes(ca.reshape(Sp, npc * ns, kb), b[:kb]) ** 2, ns, npc).T,
-                         ca.DM.ones(ns))
-        inc = ca.dot(Wt, ca.mtimes(ca.reshape(St, ns, kb), b[:kb]) ** 2)
+        if spatial:                      # the squared slope of both transverse fields
+            sq = lambda M: ca.mtimes(M, b[:kb]) ** 2 + ca.mtimes(M, f[:kb]) ** 2
+        else:
+            sq = lambda M: ca.mtimes(M, b[:kb]) ** 2
+        part = ca.mtimes(ca.reshape(Wp * sq(ca.reshape(Sp, npc * ns, kb)), ns, npc).T, ca.DM.ones(ns))
+        inc = ca.dot(Wt, sq(ca.reshape(St, ns, kb)))
         wc = -0.5 * (cb + part)
         Z, Zd = ca.vertcat(Q, cb, Qd, cbd), ca.vertcat(Qd, cbd, Qdd, cbdd)
         ins += [cb, cbd, cbdd, sig]
@@ -55,12 +74,18 @@ def cell_function(npc: int, ns: int, la: tuple, lb: tuple, with_wc: bool, sc=Non
     else:
         wc, Z, Zd = 0, ca.vertcat(Q, Qd), ca.vertcat(Qd, Qdd)
         data, data_names = [x, w, P1, P2], ["x", "w", "P1", "P2"]
-    px, py = hub + x + w1 + wc, w2
-    vel = ca.vertcat(ad, bd, cbd) if with_wc else ca.vertcat(ad, bd)
-    pos = ca.vertcat(a, b, cb) if with_wc else ca.vertcat(a, b)
-    pxd = ca.jtimes(px, pos, vel)
-    pyd = ca.mtimes(ca.reshape(P2, npc, kb), bd[:kb])
-    T = 0.5 * rhoS * ca.dot(w, speed2(thd, px, py, pxd, pyd))
+    vel = ca.vertcat(*rates, cbd) if with_wc else ca.vertcat(*rates)
+    pos = ca.vertcat(*fields, cb) if with_wc else ca.vertcat(*fields)
+    if spatial:                          # the point in the mount's frame (the precone's cos, sin)
+        w3 = ca.mtimes(ca.reshape(P2, npc, kb), f[:kb])
+        p = to_mount((x + w1 + wc, w2, w3), params[2], params[3], hub)
+        pd = [ca.jtimes(e, pos, vel) for e in p]
+        T = 0.5 * rhoS * ca.dot(w, speed2(thd, p[0], p[1], pd[0], pd[1]) + pd[2] ** 2)
+    else:
+        px, py = hub + x + w1 + wc, w2
+        pxd = ca.jtimes(px, pos, vel)
+        pyd = ca.mtimes(ca.reshape(P2, npc, kb), bd[:kb])
+        T = 0.5 * rhoS * ca.dot(w, speed2(thd, px, py, pxd, pyd))
     rq = ca.jtimes(ca.gradient(T, Qd), Z, Zd) - ca.gradient(T, Q)
     outs, out_names = [], ["rq"]
     damped = damped and sc is not None and linear is None
@@ -71,14 +96,15 @@ def cell_function(npc: int, ns: int, la: tuple, lb: tuple, with_wc: bool, sc=Non
         snames = ["sd"] + [f"Ma{k}" for k in range(na)] + [f"Mb{k}" for k in range(len(sc.transverse))]
         sdata = [S("sd", sc.data.shape[0])] + [S(nm, nr * (la if nm[1] == "a" else lb)) for nm in snames[1:]]
         at = lambda M, v: ca.mtimes(ca.reshape(M, nr, v.numel()), v)
-        strains = sc.strains([at(M, a) for M in sdata[1:1 + na]], [at(M, b) for M in sdata[1 + na:]], sdata[0])
+        flap = [[at(M, f) for M in sdata[1 + na:]]] if spatial else []      # on the transverse rows
+        strains = sc.strains([at(M, a) for M in sdata[1:1 + na]], [at(M, b) for M in sdata[1 + na:]], sdata[0], *flap)
         V = strains.energy(stiff[0], stiff[1])
         if damped:                       # Kelvin-Voigt: the rates of the cell's own strains
-            R = strains.dissipation(ca.vertcat(a, b), ca.vertcat(ad, bd), stiff[2], stiff[3])
+            R = strains.dissipation(ca.vertcat(*fields), ca.vertcat(*rates), stiff[2], stiff[3])
             rq = rq + ca.gradient(R, Qd)
             power = [2 * R]
         if linear is not None:           # the linear strains: the quadratic part at zero, its entries
-            ab = ca.vertcat(a, b)        # per unit EA and EI the cells' data (``linear``: their strain data)
+            ab = ca.vertcat(*fields)     # per unit EA and EI the cells' data (``linear``: their strain data)
             H = ca.Function("h", [stiff, *sdata], [ca.vec(ca.substitute(ca.hessian(V, ab)[0], ab, ca.DM.zeros(ab.numel())))])
             split = np.vsplit(linear, np.cumsum([v.numel() for v in sdata])[:-1])
             per_unit = [np.array(H.map(linear.shape[1])(np.tile(e, (linear.shape[1], 1)).T, *split))
@@ -93,8 +119,8 @@ def cell_function(npc: int, ns: int, la: tuple, lb: tuple, with_wc: bool, sc=Non
     if with_wc:
         rq = rq + ca.gradient(sig * inc, Q)
         Ec = ca.jtimes(ca.gradient(T, cbd), Z, Zd) - ca.gradient(T, cb)
-        dinc = ca.jtimes(inc, b, bd)
-        ddinc = ca.jtimes(dinc, ca.vertcat(b, bd), ca.vertcat(bd, bdd))
+        dinc = ca.jtimes(inc, bend, bend_d)
+        ddinc = ca.jtimes(dinc, ca.vertcat(bend, bend_d), ca.vertcat(bend_d, *accels[1:]))
         outs, out_names = [Ec, inc, dinc, ddinc], ["rq", "Ec", "inc", "dinc", "ddinc"]
     ci, d, co = ca.vertcat(*ins, params, stiff), ca.vertcat(*data, *sdata), ca.vertcat(rq, *outs, *power)
     opts = {"never_inline": True}
@@ -102,14 +128,16 @@ def cell_function(npc: int, ns: int, la: tuple, lb: tuple, with_wc: bool, sc=Non
     J = ca.jacobian(co, ci)
     jac = ca.Function("cell_jacobian", [ci, d], [ca.vertcat(*J.nonzeros())], ["ci", "data"], ["nz"])
     # the readout's cell: T_j and its share of the angular momentum, dT_j/dtheta'
-    e_ins = ins[:5] + (ins[8:10] if with_wc else [])
+    n_pos = 1 + 2 * len(fields)          # the hub rate, the coordinates and their rates
+    e_ins = ins[:n_pos] + (ins[n_base:n_base + 2] if with_wc else [])
     energy = [ca.Function("cell_energy", e_ins + [params] + data, [T, ca.gradient(T, thd)],
-                          names[:5] + (names[8:10] if with_wc else []) + ["params"] + data_names, ["T", "H"], opts)]
+                          names[:n_pos] + (names[n_base:n_base + 2] if with_wc else []) + ["params"] + data_names,
+                          ["T", "H"], opts)]
     if with_wc:
-        energy.append(ca.Function("cell_increment", [b, bd, St, Wt], [inc, dinc], ["b", "bd", "St", "Wt"],
-                                  ["inc", "dinc"], opts))
+        energy.append(ca.Function("cell_increment", [*fields[1:], *rates[1:], St, Wt], [inc, dinc],
+                                  [*fnames[1:], *[n + "d" for n in fnames[1:]], "St", "Wt"], ["inc", "dinc"], opts))
     if sc:                              # the strain energy of (E S, E I)
         elastic = S("elastic", 2)
-        energy.append(ca.Function("cell_strain", [a, b, elastic, *sdata], [ca.substitute(V, stiff[:2], elastic)],
-                                  ["a", "b", "stiff", *snames], ["V"], opts))
+        energy.append(ca.Function("cell_strain", [*fields, elastic, *sdata], [ca.substitute(V, stiff[:2], elastic)],
+                                  [*fnames, "stiff", *snames], ["V"], opts))
     return cell, jac, J.sparsity(), energy, stiffness_data

@@ -23,7 +23,8 @@ Several beams of one basis kind and model share the cell function: their cells a
 side by side (:mod:`symbeam.assembly.cell_data`). A tip body, gravity and the damping of the linear
 strains are a few terms of the tip's and the beam's coordinates, added to the assembled
 equations as glue (:mod:`symbeam.model.attachments`); the damping of the exact strains goes in the
-cells, with the strains.
+cells, with the strains. A 3-D structure's cells carry the flapwise coordinates too, and their
+point the precone (:mod:`symbeam.assembly.cells`); its glue is :mod:`symbeam.model.spatial`'s.
 """
 
 from __future__ import annotations
@@ -33,11 +34,11 @@ import dataclasses
 import casadi as ca
 import numpy as np
 
-from ..model import attachments
+from ..model import attachments, spatial
 from ..bases.base import ShapeBasis, sparse_dm
 from .cell_data import CellLayout, cell_layout
 from .cells import cell_function
-from .gathers import gathering, run_shift
+from .gathers import Stages, gathering, run_shift
 
 
 @dataclasses.dataclass(frozen=True)
@@ -69,44 +70,6 @@ class CompactEquations:
     dissipation: ca.Function | None = None
 
 
-class Stages:
-    """Cell evaluations inside scalar expressions: :meth:`apply` stands for one Function mapped
-    over the cells by symbols (its outputs, one column a cell), :meth:`lower` turns the
-    expressions into an ``MX`` Function that evaluates, stage by stage, the stages' inputs
-    (one ``SX`` Function), the map, and finally the outputs (one ``SX`` Function): a few
-    ``MX`` nodes around scalar code without the cells in it."""
-
-    def __init__(self, n_cells: int):
-        self.n_cells, self.calls, self.arguments = n_cells, [], {}
-
-    def add(self, fun: ca.Function, args: list, outs: list) -> list:
-        self.calls.append((fun, args, outs))
-        return outs
-
-    def apply(self, fun: ca.Function, args: list) -> list:
-        k = len(self.calls)
-        outs = [ca.SX.sym(f"{fun.name()}{k}_{i}", fun.size1_out(i), self.n_cells) for i in range(fun.n_out())]
-        return self.add(fun, args, outs)
-
-    def lower(self, name: str, inputs: list, outputs: list, names_in: list, names_out: list) -> ca.Function:
-        insm = [ca.MX.sym(nm, v.sparsity()) for nm, v in zip(names_in, inputs)]
-        known, values = [], []
-        for k, (fun, args, outs) in enumerate(self.calls):
-            if not any(ca.depends_on(ca.vec(o), ca.vec(s)) for o in outputs if o.numel() for s in outs):
-                continue
-            key = (k, len(known))               # one Function a stage's inputs, shared by every lowering
-            if key not in self.arguments:
-                expr = [a for a in args if not isinstance(a, ca.DM)]
-                shared = [a if a.size2() == self.n_cells else ca.repmat(a, 1, self.n_cells) for a in expr]
-                self.arguments[key] = gathering(f"cell_inputs{k}", inputs + known, shared)
-            gathered = self.arguments[key].call(insm + values)
-            it = iter(gathered)
-            vals = fun.map(self.n_cells).call([a if isinstance(a, ca.DM) else next(it) for a in args])
-            known, values = known + outs, values + vals
-        glue = gathering(f"{name}_glue", inputs + known, outputs)
-        return ca.Function(name, insm, glue.call(insm + values), names_in, names_out)
-
-
 #: The couplings whose equations can be assembled from cells (``first-order``'s Taylor
 #: truncation of ``T`` is formed on the whole expression).
 COMPACT_COUPLINGS = ("exact", "full", "zero")
@@ -116,14 +79,14 @@ def compact_equations(structure, layout) -> CompactEquations:
     """The equations of a parametric model of a :class:`~symbeam.model.structure.Structure` (its beams
     of one basis kind and one model of :data:`COMPACT_COUPLINGS`) assembled from cells; their
     last input ``p`` the parameters of ``layout`` (:class:`~symbeam.model.structure.ParameterLayout`)."""
-    coupling = structure.mounts[0].coupling
+    coupling, dims = structure.mounts[0].coupling, structure.dims
     with_wc = coupling == "full"
-    cl = cell_layout(structure.mounts, coupling)
+    cl = cell_layout(structure.mounts, coupling, dims)
     damped = any("damping" in t for t in layout.terms)
     in_cells = damped and coupling == "exact" and cl.sc is not None       # the exact strains' damping
     linear = np.vstack(cl.strain_data) if cl.sc and coupling != "exact" else None
     cell, cell_jac, cell_jac_sp, energy, stiffness_data = cell_function(
-        cl.npc, cl.ns, (cl.ka, cl.la), (cl.kb, cl.lb), with_wc, cl.sc, linear, in_cells)
+        cl.npc, cl.ns, (cl.ka, cl.la), (cl.kb, cl.lb), with_wc, cl.sc, linear, in_cells, dims)
     strain_data = stiffness_data if stiffness_data is not None else cl.strain_data
     G1, G2, la, lb, N, n = cl.G1, cl.G2, cl.la, cl.lb, cl.n_cells, structure.n
 
@@ -131,11 +94,9 @@ def compact_equations(structure, layout) -> CompactEquations:
     q, qd, qdd, u = X.sym("q", n), X.sym("qd", n), X.sym("qdd", n), X.sym("u", 1)
     P = X.sym("p", len(layout.names))
     beams = layout.symbols(structure, P)
-    local = cl.local
-    ins = [qd[0], local(G1, q[1:], la), local(G2, q[1:], lb), local(G1, qd[1:], la), local(G2, qd[1:], lb),
-           qdd[0], local(G1, qdd[1:], la), local(G2, qdd[1:], lb)]
+    ins = [qd[0], *cl.fields(q[1:]), *cl.fields(qd[1:]), qdd[0], *cl.fields(qdd[1:])]
     per_cell = lambda f: ca.horzcat(*[ca.repmat(ca.vertcat(*f(b)), 1, r) for b, r in zip(beams, cl.runs)])
-    params = per_cell(lambda b: (b.mass_per_length, b.hub_radius))
+    params = per_cell(cl.kinetic_parameters)
     args = [q, qd, qdd]
     c = cd = cdd = None
     if with_wc:
@@ -151,8 +112,12 @@ def compact_equations(structure, layout) -> CompactEquations:
     CI = ca.vertcat(*[v if v.size2() == N else ca.repmat(v, 1, N) for v in ins + [params] + stiffness])
     DATA = ca.DM(np.vstack(cl.data + strain_data))
     CO = X.sym("co", cell.nnz_out(0), N)
-    rq = CO[:1 + la + lb, :]
-    res = ca.vertcat(ca.sum2(rq[0, :]), ca.mtimes(G1.T, ca.vec(rq[1:1 + la, :])) + ca.mtimes(G2.T, ca.vec(rq[1 + la:, :])))
+    k = 1 + la + lb * (dims - 1)              # the cell's equations of its coordinates, then E_c, ...
+    rq = CO[:k, :]
+    res = ca.vertcat(ca.sum2(rq[0, :]), ca.mtimes(G1.T, ca.vec(rq[1:1 + la, :]))
+                     + ca.mtimes(G2.T, ca.vec(rq[1 + la:1 + la + lb, :])))
+    if dims == 3:                              # the flapwise equations, through their own gather
+        res = res + ca.vertcat(0, ca.mtimes(cl.G3.T, ca.vec(rq[1 + la + lb:, :])))
     res[0] += beams[0].hub_inertia * qdd[0]
     terms = _terms(structure, layout, cl, q, qd, beams, c, cd)
     Z = ca.vertcat(q, qd, *([c, cd] if with_wc else []))
@@ -164,7 +129,6 @@ def compact_equations(structure, layout) -> CompactEquations:
     res = res - ca.vertcat(u, X(n - 1, 1))
     outs, out_names = [res], ["res"]
     if with_wc:
-        k = 1 + la + lb
         starts = np.cumsum((0,) + cl.runs)     # cell j's E_c is c_{j-1}'s; a beam's last c is its tip's
         Ec = ca.vertcat(*[ca.vertcat(CO[k, a + 1:b].T, 0) for a, b in zip(starts[:-1], starts[1:])])
         Ec = Ec + ca.jtimes(ca.gradient(T_tip, cd), Z, Zd) - ca.gradient(T_tip, c)
@@ -209,7 +173,7 @@ class GivenCells:
 
 def closed_dae(dae: dict, ce, CO, CI, read: list, qqp, scaling, spent: list, names_out: tuple):
     """The DAE, its Jacobian and its readout with the cells evaluated by one mapped Function
-    (:class:`symbeam.assembly.compact.Stages`). The Jacobian is assembled as a finite-element code
+    (:class:`symbeam.assembly.gathers.Stages`). The Jacobian is assembled as a finite-element code
     assembles a stiffness matrix, ``dF/dy = dF/dy|_co + dF/dco blockdiag(d co_j/d ci_j) dci/dy``
     (``y = (t, x, z, p)``; the glue's derivatives by AD on its scalar expressions, the cells'
     from one mapped Function). ``read``: ``q``, ``qd`` and the hub torque; ``qqp = (q, qd, p)``
@@ -269,6 +233,9 @@ def _terms(structure, layout, cl: CellLayout, q, qd, beams, c=None, cd=None) -> 
         A, B, Ad, Bd = q[first:first + nA], q[first + nA:first + m.n], qd[first:first + nA], qd[first + nA:first + m.n]
         wc = -0.5 * c[end[k]] if c is not None else 0
         X, Xd = (ca.vertcat(q, c), ca.vertcat(qd, cd)) if c is not None else (q, qd)
+        if structure.dims == 3:
+            out.append(_spatial_terms(m, beam, terms, layout.gravity, cl.sc is None, q, qd, first, wc, X, Xd))
+            continue
         T = V = R = 0.0
         if "tip" in terms:
             P, t = attachments.tip_centre(beam, basis, coupling, A, B, wc)
@@ -297,6 +264,36 @@ def _terms(structure, layout, cl: CellLayout, q, qd, beams, c=None, cd=None) -> 
     return out
 
 
+def _spatial_terms(m, beam, terms, gravity: bool, outside: bool, q, qd, first: int, wc, X, Xd) -> dict:
+    """:func:`_terms` of a beam in 3-D (:mod:`symbeam.model.spatial`'s tip body, gravity and tip
+    motion); ``outside``: its strains are not in the cells."""
+    basis, coupling = m.basis, m.coupling
+    nA, nB = basis.n_axial, basis.n_transverse
+    A, B, C, Ad, Bd, Cd = (v[first + s:first + s + k] for v in (q, qd) for s, k in ((0, nA), (nA, nB), (nA + nB, nB)))
+    T = V = R = 0.0
+    if "tip" in terms:
+        P, t = spatial.tip_centre(beam, basis, coupling, A, B, C, wc)
+        T = spatial.tip_kinetic(beam, qd[0], P, t, X, Xd)
+    if gravity:
+        angle = q[0] + m.angle - beam.gravity_angle
+        V = spatial.beam_gravity(beam, basis, m.with_wc, A, B, C, angle)
+        if "tip" in terms:
+            P, _ = spatial.tip_centre(beam, basis, coupling, A, B, C, spatial.wc_at_end(basis, B, C) if m.with_wc else 0)
+            V = V + spatial.potential(beam.tip_mass, beam, P, angle)
+    strains = exact_strains(basis, 3)(A, B, C, Ad, Bd, Cd, beam.ES, beam.EI, beam.axial_damping,
+                                      beam.bending_damping) if coupling == "exact" and outside else None
+    K1, K2 = (sparse_dm(K(1.0)) for K in (basis.axial_stiffness, basis.bending_stiffness))
+    quadratic = lambda k1, k2, a, b, c: 0.5 * k1 * ca.dot(a, ca.mtimes(K1, a)) \
+        + 0.5 * k2 * (ca.dot(b, ca.mtimes(K2, b)) + ca.dot(c, ca.mtimes(K2, c)))
+    if "damping" in terms and (coupling != "exact" or outside):
+        R = strains[1] if strains is not None else quadratic(beam.axial_damping, beam.bending_damping, Ad, Bd, Cd)
+    strain = None if not outside else strains[0] if strains is not None else quadratic(beam.ES, beam.EI, A, B, C)
+    (d1, d2, d3), _ = spatial.end_frame(basis, "zero", A, B, C)      # the end's displacement, any model
+    ux, uy, uz = spatial.to_mount((d1 + wc, d2, d3), ca.cos(beam.precone), ca.sin(beam.precone))
+    tip = (ux, uy, ca.jtimes(uy, X, Xd), uz, ca.jtimes(uz, X, Xd))
+    return {"T": T, "V": V, "R": R, "strain": strain, "tip": tip}
+
+
 def _outputs(parts, q, qd, P, stages=None):
     """The readout channels from cells: ``T`` and the angular momentum summed over the cells
     (the running integrals from the cells' increments, beam by beam) and the tip bodies, ``V``,
@@ -304,15 +301,14 @@ def _outputs(parts, q, qd, P, stages=None):
     ``stages`` the expressions with the cells staged."""
     structure, layout, cl, energy, strain_data = parts
     beams = layout.symbols(structure, P)
-    G1, G2, la, lb, N = cl.G1, cl.G2, cl.la, cl.lb, cl.n_cells
+    N, nf = cl.n_cells, structure.dims          # the cells, the fields
     each = (lambda f, args, n: stages.apply(f, args)) if stages is not None else _each
-    local = cl.local
-    ins = [qd[0], local(G1, q[1:], la), local(G2, q[1:], lb), local(G1, qd[1:], la), local(G2, qd[1:], lb)]
-    params = ca.horzcat(*[ca.repmat(ca.vertcat(b.mass_per_length, b.hub_radius), 1, r) for b, r in zip(beams, cl.runs)])
+    ins = [qd[0], *cl.fields(q[1:]), *cl.fields(qd[1:])]
+    params = ca.horzcat(*[ca.repmat(ca.vertcat(*cl.kinetic_parameters(b)), 1, r) for b, r in zip(beams, cl.runs)])
     dm = [ca.DM(d) for d in cl.data]
     c = cd = None
     if structure.mounts[0].coupling == "full":
-        inc, dinc = each(energy[1], [ins[2], ins[4], *dm[-2:]], N)
+        inc, dinc = each(energy[1], [*ins[2:1 + nf], *ins[2 + nf:1 + 2 * nf], *dm[-2:]], N)
         starts = np.cumsum((0,) + cl.runs)
         sums = lambda v: ca.vertcat(*[ca.cumsum(v.T[a:b]) for a, b in zip(starts[:-1], starts[1:])])
         c, cd = sums(inc), sums(dinc)
@@ -329,18 +325,21 @@ def _outputs(parts, q, qd, P, stages=None):
     glue = [T_tip, ca.gradient(T_tip, qds)[0], sum(t["V"] for t in terms),
             sum(t["strain"] for t in terms) if not strain_data else 0, *[v for t in terms for v in t["tip"]]]
     glue = ca.substitute(glue, [qs, qds] + ([cs, cds] if wc else []), [q, qd] + ([c, cd] if wc else []))
-    tips = [tuple(glue[4 + 3 * k:7 + 3 * k]) for k in range(len(terms))]
+    width = len(terms[0]["tip"])               # tip_ux, tip_uy, tip_vy (and tip_uz, tip_vz in 3-D)
+    tips = [tuple(glue[4 + width * k:4 + width * (k + 1)]) for k in range(len(terms))]
     kinetic = 0.5 * beams[0].hub_inertia * qd[0] ** 2 + ca.sum2(T) + glue[0]
     momentum = beams[0].hub_inertia * qd[0] + ca.sum2(H) + glue[1]
     if not strain_data:
         strain = glue[3]
     else:                                # the strains in the cells (the last cell function)
         stiff = ca.horzcat(*[ca.repmat(ca.vertcat(b.ES, b.EI), 1, r) for b, r in zip(beams, cl.runs)])
-        strain = ca.sum2(each(energy[-1], [ins[1], ins[2], stiff] + [ca.DM(d) for d in strain_data], N)[0])
-    outs = [*tips[0], kinetic, strain, momentum]
+        strain = ca.sum2(each(energy[-1], [*ins[1:1 + nf], stiff] + [ca.DM(d) for d in strain_data], N)[0])
+    outs = [*tips[0][:3], kinetic, strain, momentum]
     names = ["tip_ux", "tip_uy", "tip_vy", "kinetic", "strain", "angular_momentum"]
     if layout.gravity:
         outs, names = outs + [glue[2]], names + ["potential"]
+    if nf == 3:
+        outs, names = outs + list(tips[0][3:]), names + ["tip_uz", "tip_vz"]
     if len(terms) > 1:
         outs, names = outs + [ca.vertcat(*[v for tip in tips for v in tip])], names + ["beams"]
     if stages is not None:
@@ -348,15 +347,18 @@ def _outputs(parts, q, qd, P, stages=None):
     return ca.Function("outputs", [q, qd, P], outs, ["q", "qd", "p"], names)
 
 
-def exact_strains(basis: ShapeBasis) -> ca.Function:
+def exact_strains(basis: ShapeBasis, dims: int = 2) -> ca.Function:
     """``(A, B, A', B', E S, E I, d_eps, d_K) -> (V, R)``: the exact model's strain energy and
     Rayleigh's function of its strains' damping, one ``SX`` Function (a basis of global
-    functions, whose strains are not in cells)."""
+    functions, whose strains are not in cells); ``dims=3``: ``(A, B, C, A', B', C', ...)``."""
     S = ca.SX.sym
     a, b, ad, bd, k = S("A", basis.n_axial), S("B", basis.n_transverse), S("Ad", basis.n_axial), \
         S("Bd", basis.n_transverse), S("k", 4)
-    strains = basis.centreline_strains(a, b)
-    ab, abd = ca.vertcat(a, b), ca.vertcat(ad, bd)
-    return ca.Function("exact_strains", [a, b, ad, bd, k[0], k[1], k[2], k[3]],
+    pos, vel, names = [a, b], [ad, bd], ["A", "B"]
+    if dims == 3:
+        pos, vel, names = pos + [S("C", basis.n_transverse)], vel + [S("Cd", basis.n_transverse)], names + ["C"]
+    strains = basis.centreline_strains(*pos)
+    ab, abd = ca.vertcat(*pos), ca.vertcat(*vel)
+    return ca.Function("exact_strains", [*pos, *vel, k[0], k[1], k[2], k[3]],
                        [strains.energy(k[0], k[1]), strains.dissipation(ab, abd, k[2], k[3])],
-                       ["A", "B", "Ad", "Bd", "ES", "EI", "d_eps", "d_K"], ["V", "R"])
+                       [*names, *[n + "d" for n in names], "ES", "EI", "d_eps", "d_K"], ["V", "R"])

@@ -1,5 +1,6 @@
-"""Gathers and scatters between a model's coordinates and its cells' local ones, and Functions
-whose copied and constant entries come by one gather (:mod:`symbeam.assembly.compact`)."""
+"""Gathers and scatters between a model's coordinates and its cells' local ones, Functions
+whose copied and constant entries come by one gather, and the cells' evaluations staged between
+such Functions (:class:`Stages`; :mod:`symbeam.assembly.compact`)."""
 
 from __future__ import annotations
 
@@ -37,6 +38,44 @@ def gathering(name: str, inputs: list, outputs: list) -> ca.Function:
     start = {"in": 0, "rest": len(where), "const": len(where) + len(computed)}
     return ca.Function(name, insm, [ca.MX(out.sparsity(), _picked(src, [start[k] + i for k, i in perm]))
                                     for out, perm in zip(outputs, perms)])
+
+
+class Stages:
+    """Cell evaluations inside scalar expressions: :meth:`apply` stands for one Function mapped
+    over the cells by symbols (its outputs, one column a cell), :meth:`lower` turns the
+    expressions into an ``MX`` Function that evaluates, stage by stage, the stages' inputs
+    (one ``SX`` Function), the map, and finally the outputs (one ``SX`` Function): a few
+    ``MX`` nodes around scalar code without the cells in it."""
+
+    def __init__(self, n_cells: int):
+        self.n_cells, self.calls, self.arguments = n_cells, [], {}
+
+    def add(self, fun: ca.Function, args: list, outs: list) -> list:
+        self.calls.append((fun, args, outs))
+        return outs
+
+    def apply(self, fun: ca.Function, args: list) -> list:
+        k = len(self.calls)
+        outs = [ca.SX.sym(f"{fun.name()}{k}_{i}", fun.size1_out(i), self.n_cells) for i in range(fun.n_out())]
+        return self.add(fun, args, outs)
+
+    def lower(self, name: str, inputs: list, outputs: list, names_in: list, names_out: list) -> ca.Function:
+        insm = [ca.MX.sym(nm, v.sparsity()) for nm, v in zip(names_in, inputs)]
+        known, values = [], []
+        for k, (fun, args, outs) in enumerate(self.calls):
+            if not any(ca.depends_on(ca.vec(o), ca.vec(s)) for o in outputs if o.numel() for s in outs):
+                continue
+            key = (k, len(known))               # one Function a stage's inputs, shared by every lowering
+            if key not in self.arguments:
+                expr = [a for a in args if not isinstance(a, ca.DM)]
+                shared = [a if a.size2() == self.n_cells else ca.repmat(a, 1, self.n_cells) for a in expr]
+                self.arguments[key] = gathering(f"cell_inputs{k}", inputs + known, shared)
+            gathered = self.arguments[key].call(insm + values)
+            it = iter(gathered)
+            vals = fun.map(self.n_cells).call([a if isinstance(a, ca.DM) else next(it) for a in args])
+            known, values = known + outs, values + vals
+        glue = gathering(f"{name}_glue", inputs + known, outputs)
+        return ca.Function(name, insm, glue.call(insm + values), names_in, names_out)
 
 
 def _picked(src: ca.MX, index: list[int], run: int = 8) -> ca.MX:

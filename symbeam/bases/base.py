@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import abc
-import dataclasses
 from typing import ClassVar
 
 import casadi as ca
@@ -12,7 +11,7 @@ import scipy.sparse as sp
 
 from ..bc import End, parse_bc
 from ..errors import bad_value, real_number
-from .strains import point_strains
+from .strains import CentrelineStrains, point_strains
 
 
 class ShapeBasis(abc.ABC):
@@ -114,8 +113,10 @@ class ShapeBasis(abc.ABC):
         cubics under ``"exact"``, whose curvature needs a C1 centre line)."""
         return self
 
-    def centreline_strains(self, A, B) -> "CentrelineStrains":
-        """Exact axial strain and curvature of the centre line ``p(x) = (x + u1, u2)``.
+    def centreline_strains(self, A, B, C=None) -> "CentrelineStrains":
+        """Exact axial strain and curvature of the centre line ``p(x) = (x + u1, u2)``
+        (``(x + u1, u2, u3)`` with the flapwise coordinates ``C``, ``u3 = Phi2 C``: the curvature is
+        then the vector ``p' x p'' / |p'|^2``).
 
         With ``u1 = Phi1 A``, ``u2 = Phi2 B`` and ``p' = (1 + u1', u2')``:
 
@@ -131,6 +132,8 @@ class ShapeBasis(abc.ABC):
         ----------
         A, B : casadi.SX
             Axial and transverse coordinates (column vectors).
+        C : casadi.SX, optional
+            Flapwise coordinates (3-D), discretised by the transverse functions.
 
         Returns
         -------
@@ -141,7 +144,8 @@ class ShapeBasis(abc.ABC):
         x, w, _ = self.strain_quadrature()
         u1p, u1pp = (ca.mtimes(sparse_dm(self.axial_sparse(x, d)), A) for d in (1, 2))
         u2p, u2pp = (ca.mtimes(sparse_dm(self.transverse_sparse(x, d)), B) for d in (1, 2))
-        return CentrelineStrains.at_points(u1p, u1pp, u2p, u2pp, w)
+        flap = [ca.mtimes(sparse_dm(self.transverse_sparse(x, d)), C) for d in (1, 2)] if C is not None else []
+        return CentrelineStrains.at_points(u1p, u1pp, u2p, u2pp, w, *flap)
 
     def strain_cells(self):
         """The exact strain energy as a sum over the cells
@@ -276,40 +280,6 @@ class ShapeBasis(abc.ABC):
 
     def __repr__(self) -> str:
         return f"<{type(self).__name__} {self.describe()}>"
-
-
-@dataclasses.dataclass(frozen=True)
-class CentrelineStrains:
-    """Axial strains ``eps`` and curvatures ``kappa`` (CasADi column vectors) with the
-    weights (lengths, m) of the points or domains they stand for:
-    ``V = 1/2 EA sum(eps_weights eps^2) + 1/2 EI sum(kappa_weights kappa^2)``."""
-
-    eps: ca.SX
-    eps_weights: np.ndarray
-    kappa: ca.SX
-    kappa_weights: np.ndarray
-
-    @classmethod
-    def at_points(cls, u1p, u1pp, u2p, u2pp, w) -> "CentrelineStrains":
-        """The exact strains from the first and second derivatives of both fields at points of
-        weights ``w`` (:meth:`ShapeBasis.centreline_strains`)."""
-        px, py = 1 + u1p, u2p
-        stretch2 = px**2 + py**2
-        return cls(eps=ca.sqrt(stretch2) - 1, eps_weights=w, kappa=(px * u2pp - py * u1pp) / stretch2, kappa_weights=w)
-
-    def energy(self, EA: float, EI: float) -> ca.SX:
-        return self._weighted(self.eps, self.kappa, EA, EI)
-
-    def dissipation(self, x, xd, d_eps, d_K) -> ca.SX:
-        """Rayleigh's dissipation function of Kelvin-Voigt damping of these strains,
-        ``1/2 d_eps sum(w_eps eps'^2) + 1/2 d_K sum(w_kappa kappa'^2)``, the rates along
-        ``x' = xd`` (``x`` the symbols the strains are expressions of): the ANCF cable's
-        damping, whose virtual work is ``int (d_eps eps' d eps + d_K kappa' d kappa) dx``."""
-        return self._weighted(ca.jtimes(self.eps, x, xd), ca.jtimes(self.kappa, x, xd), d_eps, d_K)
-
-    def _weighted(self, eps, kappa, a, b):
-        w_eps, w_kappa = (w if isinstance(w, ca.SX) else ca.DM(w) for w in (self.eps_weights, self.kappa_weights))
-        return 0.5 * a * ca.dot(w_eps, eps**2) + 0.5 * b * ca.dot(w_kappa, kappa**2)
 
 
 def sparse_dm(a) -> ca.DM:

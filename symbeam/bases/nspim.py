@@ -10,7 +10,7 @@ from ..errors import bad_value
 import casadi as ca
 
 from .base import CentrelineStrains, ShapeBasis, check_nodes, free_columns, linear_hats_sparse, sparse_dm
-from .strains import StrainCells
+from .strains import StrainCells, tiled
 
 
 class NSPIM(ShapeBasis):
@@ -95,7 +95,7 @@ class NSPIM(ShapeBasis):
     def axial_sparse(self, x, d: int = 0):
         return linear_hats_sparse(self.nodes, self._check_x(x), d)[:, self._free_axial]
 
-    def centreline_strains(self, A, B) -> CentrelineStrains:
+    def centreline_strains(self, A, B, C=None) -> CentrelineStrains:
         """The exact model's strains on NS-PIM's linear pieces, curvature smoothed node by node.
 
         Each cell ``c`` is a straight piece of the centre line with the tangent
@@ -116,22 +116,28 @@ class NSPIM(ShapeBasis):
         :meth:`curvature_operator`: the fixed direction ``(1, 0)`` of a clamped or sliding end
         (zero slope), the adjacent cell's at a free or simply supported end (zero moment). At
         small deformation ``theta ~ v'`` and this is the linear NS-PIM curvature ``B_n``.
+
+        With the flapwise coordinates ``C`` the pieces are straight in space and the turn is the
+        vector of :func:`turning_vector`: the angle between the tangents along their normal
+        (in the plane, the signed angle above).
         """
         x = self.nodes
         n, h = len(x), np.diff(x)
         # nodal differences of each cell
         D = scipy.sparse.diags([-np.ones(n - 1), np.ones(n - 1)], [0, 1], shape=(n - 1, n), format="csc")
-        du, dv = (ca.mtimes(sparse_dm(D[:, free]), c) for free, c in ((self._free_axial, A), (self._free, B)))
-        tx, ty = 1 + du / h, dv / h
-        eps = ca.sqrt(tx**2 + ty**2) - 1
+        fields = ((self._free_axial, A), (self._free, B)) + (((self._free, C),) if C is not None else ())
+        du, *dv = (ca.mtimes(sparse_dm(D[:, free]), c) for free, c in fields)
+        t = [1 + du / h] + [d / h for d in dv]
+        eps = ca.sqrt(sum(c**2 for c in t)) - 1
         fixed = lambda end: self.bc[end].fixes_slope
-        lx = ca.vertcat(1 if fixed(0) else tx[0], tx)
-        ly = ca.vertcat(0 if fixed(0) else ty[0], ty)
-        rx = ca.vertcat(tx, 1 if fixed(1) else tx[-1])
-        ry = ca.vertcat(ty, 0 if fixed(1) else ty[-1])
+        left = [ca.vertcat((1 if i == 0 else 0) if fixed(0) else c[0], c) for i, c in enumerate(t)]
+        right = [ca.vertcat(c, (1 if i == 0 else 0) if fixed(1) else c[-1]) for i, c in enumerate(t)]
         ls = self.smoothing_lengths()
-        turn = _turning_angle(lx, ly, rx, ry)
-        return CentrelineStrains(eps=eps, eps_weights=h, kappa=turn / ls, kappa_weights=ls)
+        if C is None:
+            turn = _turning_angle(left[0], left[1], right[0], right[1])
+            return CentrelineStrains(eps=eps, eps_weights=h, kappa=turn / ls, kappa_weights=ls)
+        turn = turning_vector(left, right)
+        return CentrelineStrains(eps=eps, eps_weights=h, kappa=turn / ca.DM(np.tile(ls, 3)), kappa_weights=np.tile(ls, 3))
 
     def strain_cells(self) -> StrainCells:
         """:meth:`centreline_strains` cell by cell: cell ``c`` holds its bar strain and the
@@ -180,16 +186,47 @@ class NSPIM(ShapeBasis):
         return EI * B.T @ (ls[:, None] * B)
 
 
-def _cell_strains(ua, ub, d) -> CentrelineStrains:
-    """A cell's share of :meth:`NSPIM.centreline_strains`: ``ua``, ``ub`` the slopes of the left
-    neighbour, the cell and the right neighbour; ``d = (h, 1/l_s left, 1/l_s right or 0)``. Its
-    bar strain (weight ``h``) and the turning angles at its left and right nodes (weights
-    ``1/l_s``: ``l_s kappa^2 = turn^2 / l_s``, and so for their rates)."""
+def _cell_strains(ua, ub, d, uc=None) -> CentrelineStrains:
+    """A cell's share of :meth:`NSPIM.centreline_strains`: ``ua``, ``ub`` (and ``uc``, the
+    flapwise field's, in 3-D) the slopes of the left neighbour, the cell and the right
+    neighbour; ``d = (h, 1/l_s left, 1/l_s right or 0)``. Its bar strain (weight ``h``) and the
+    turning angles at its left and right nodes (weights ``1/l_s``: ``l_s kappa^2 = turn^2 /
+    l_s``, and so for their rates); in 3-D the turning vectors (:func:`turning_vector`), the
+    components of each node's with its weight."""
     tx, ty = 1 + ua[0], ub[0]
-    turn = lambda i, k: _turning_angle(tx[i], ty[i], tx[k], ty[k])
-    eps = ca.sqrt(tx[1] ** 2 + ty[1] ** 2) - 1
+    if uc is None:
+        turn = lambda i, k: _turning_angle(tx[i], ty[i], tx[k], ty[k])
+        eps = ca.sqrt(tx[1] ** 2 + ty[1] ** 2) - 1
+        return CentrelineStrains(eps=eps, eps_weights=d[0], kappa=ca.vertcat(turn(0, 1), turn(1, 2)),
+                                 kappa_weights=d[1:3])
+    t = (tx, ty, uc[0])
+    eps = ca.sqrt(tx[1] ** 2 + ty[1] ** 2 + t[2][1] ** 2) - 1
+    turn = lambda i, k: turning_vector([c[i] for c in t], [c[k] for c in t])
     return CentrelineStrains(eps=eps, eps_weights=d[0], kappa=ca.vertcat(turn(0, 1), turn(1, 2)),
-                             kappa_weights=d[1:3])
+                             kappa_weights=ca.vertcat(tiled(d[1], 3), tiled(d[2], 3)))
+
+
+def turning_vector(l, r):
+    """The turn from tangent ``l`` to tangent ``r`` in space, as a vector along their normal.
+
+    ``l`` and ``r`` are lists of their three components. The turn is ``phi n``, ``n`` the unit
+    normal ``l x r / |l x r|`` and ``phi`` the angle ``atan2(|l x r|, l.r)``; its components ``z,
+    x, y`` are stacked. In the plane (``l_z = r_z = 0``) its ``z`` component is the signed angle of
+    :func:`_turning_angle` and the others vanish.
+
+    ``phi / |l x r|`` is an even function of ``|l x r|``, smooth where the tangents are parallel;
+    it is taken from its series there (``|l x r| < 10^-3 l.r``: the series to ``z^6`` is exact in
+    double precision), so that the derivatives of any order stay finite for a straight beam.
+    """
+    (lx, ly, lz), (rx, ry, rz) = l, r
+    cross = (lx * ry - ly * rx, ly * rz - lz * ry, lz * rx - lx * rz)
+    dot = lx * rx + ly * ry + lz * rz
+    c2 = sum(c**2 for c in cross)
+    z2 = c2 / dot**2
+    series = (1 - z2 / 3 + z2**2 / 5 - z2**3 / 7) / dot
+    s = ca.sqrt(ca.fmax(c2, 1e-300))
+    factor = ca.if_else(c2 < 1e-6 * dot**2, series, ca.atan2(s, dot) / s)
+    return ca.vertcat(*[c * factor for c in cross])
 
 
 def _turning_angle(lx, ly, rx, ry):

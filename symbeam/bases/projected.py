@@ -243,9 +243,11 @@ class ProjectedBasis(ShapeBasis):
     def axial_stiffness(self, ES: float = 1.0) -> np.ndarray:
         return self.U.T @ self.parent.axial_stiffness(ES) @ self.U
 
-    def centreline_strains(self, A, B) -> CentrelineStrains:
-        """The parent's exact strains at the parent coordinates ``U A``, ``V B``."""
-        return self.parent.centreline_strains(ca.mtimes(ca.DM(self.U), A), ca.mtimes(ca.DM(self.V), B))
+    def centreline_strains(self, A, B, C=None) -> CentrelineStrains:
+        """The parent's exact strains at the parent coordinates ``U A``, ``V B`` (and ``V C``)."""
+        V = ca.DM(self.V)
+        return self.parent.centreline_strains(ca.mtimes(ca.DM(self.U), A), ca.mtimes(V, B),
+                                              None if C is None else ca.mtimes(V, C))
 
     def for_coupling(self, coupling: str) -> "ProjectedBasis":
         parent = self.parent.for_coupling(coupling)

@@ -19,12 +19,61 @@ import scipy.sparse as sp
 
 
 @dataclasses.dataclass(frozen=True)
+class CentrelineStrains:
+    """Axial strains ``eps`` and curvatures ``kappa`` (CasADi column vectors) with the
+    weights (lengths, m) of the points or domains they stand for:
+    ``V = 1/2 EA sum(eps_weights eps^2) + 1/2 EI sum(kappa_weights kappa^2)``."""
+
+    eps: ca.SX
+    eps_weights: np.ndarray
+    kappa: ca.SX
+    kappa_weights: np.ndarray
+
+    @classmethod
+    def at_points(cls, u1p, u1pp, u2p, u2pp, w, u3p=None, u3pp=None) -> "CentrelineStrains":
+        """The exact strains from the first and second derivatives of both fields (of the three,
+        with the flapwise ``u3``) at points of weights ``w`` (:meth:`ShapeBasis.centreline_strains`).
+        In space the curvature is a vector: its components (``z``, then ``x`` and ``y``) are
+        stacked in ``kappa``, each with the points' weights, so that ``kappa^2`` sums to ``|kappa|^2``."""
+        px, py = 1 + u1p, u2p
+        if u3p is None:
+            stretch2 = px**2 + py**2
+            return cls(eps=ca.sqrt(stretch2) - 1, eps_weights=w, kappa=(px * u2pp - py * u1pp) / stretch2,
+                       kappa_weights=w)
+        pz = u3p
+        stretch2 = px**2 + py**2 + pz**2
+        kappa = ca.vertcat(px * u2pp - py * u1pp, py * u3pp - pz * u2pp, pz * u1pp - px * u3pp) / ca.repmat(stretch2, 3, 1)
+        return cls(eps=ca.sqrt(stretch2) - 1, eps_weights=w, kappa=kappa, kappa_weights=tiled(w, 3))
+
+    def energy(self, EA: float, EI: float) -> ca.SX:
+        return self._weighted(self.eps, self.kappa, EA, EI)
+
+    def dissipation(self, x, xd, d_eps, d_K) -> ca.SX:
+        """Rayleigh's dissipation function of Kelvin-Voigt damping of these strains,
+        ``1/2 d_eps sum(w_eps eps'^2) + 1/2 d_K sum(w_kappa kappa'^2)``, the rates along
+        ``x' = xd`` (``x`` the symbols the strains are expressions of): the ANCF cable's
+        damping, whose virtual work is ``int (d_eps eps' d eps + d_K kappa' d kappa) dx``."""
+        return self._weighted(ca.jtimes(self.eps, x, xd), ca.jtimes(self.kappa, x, xd), d_eps, d_K)
+
+    def _weighted(self, eps, kappa, a, b):
+        w_eps, w_kappa = (w if isinstance(w, ca.SX) else ca.DM(w) for w in (self.eps_weights, self.kappa_weights))
+        return 0.5 * a * ca.dot(w_eps, eps**2) + 0.5 * b * ca.dot(w_kappa, kappa**2)
+
+
+def tiled(w, n: int):
+    """The weights ``w`` repeated ``n`` times, one after the other (numbers, or a cell's symbols)."""
+    return ca.repmat(w, n, 1) if isinstance(w, ca.SX) else np.tile(w, n)
+
+
+@dataclasses.dataclass(frozen=True)
 class StrainCells:
     """``V = sum_j strains(ua_j, ub_j, data_j).energy(EA, EI)``.
 
     ``ua_j[k] = axial[k][rows[j]] @ A`` and ``ub_j[k] = transverse[k][rows[j]] @ B`` (CasADi
     column vectors, as many rows a cell in every cell), ``data_j = data[:, j]``; ``strains``
-    returns the cell's :class:`~symbeam.bases.base.CentrelineStrains`."""
+    returns the cell's :class:`~symbeam.bases.strains.CentrelineStrains`. Out of the plane its
+    fourth argument ``uc_j[k] = transverse[k][rows[j]] @ C``, the flapwise field's (the same
+    rows of the transverse matrices): ``strains(ua_j, ub_j, data_j, uc_j)``."""
 
     axial: list[sp.csr_matrix]
     transverse: list[sp.csr_matrix]
@@ -36,22 +85,22 @@ class StrainCells:
     def n_rows(self) -> int:
         return len(self.rows[0])
 
-    def energy(self, ua, ub, data, EA, EI):
-        """The strain energy of one cell."""
-        return self.strains(ua, ub, data).energy(EA, EI)
+    def energy(self, ua, ub, data, EA, EI, uc=None):
+        """The strain energy of one cell (``uc`` the flapwise field's, in 3-D)."""
+        return self.strains(ua, ub, data, *([uc] if uc is not None else [])).energy(EA, EI)
 
 
 def point_strains(basis, xs: np.ndarray, ws: np.ndarray, at_points) -> StrainCells:
     """The exact strains at points ``xs`` (weights ``ws``), listed cell by cell, from the first
-    and second derivatives of both fields there (``at_points``:
-    :meth:`CentrelineStrains.at_points <symbeam.bases.base.CentrelineStrains.at_points>`)."""
+    and second derivatives of the fields there (``at_points``:
+    :meth:`CentrelineStrains.at_points <symbeam.bases.strains.CentrelineStrains.at_points>`)."""
     n_cells = len(basis.breakpoints) - 1
     k = len(xs) // n_cells
     rows = [np.arange(j * k, (j + 1) * k) for j in range(n_cells)]
     return StrainCells(axial=[basis.axial_sparse(xs, d) for d in (1, 2)],
                        transverse=[basis.transverse_sparse(xs, d) for d in (1, 2)], rows=rows,
                        data=np.stack([ws[r] for r in rows], 1),
-                       strains=lambda ua, ub, w: at_points(ua[0], ua[1], ub[0], ub[1], w))
+                       strains=lambda ua, ub, w, uc=(): at_points(ua[0], ua[1], ub[0], ub[1], w, *uc))
 
 
 def quadratic_stiffness(cells: StrainCells) -> list[sp.csr_matrix]:

@@ -2,7 +2,8 @@
 
 Every failure ends in one line on stderr, ``symbeam COMMAND: ...`` (what failed, where, what to
 try), and an exit status: 0 done, 1 the computation failed, 2 bad input, 130 interrupted
-(Ctrl-C). ``--debug`` adds the traceback. A reader that closes standard output early
+(Ctrl-C, also while the package loads, before any command: ``import symbeam.cli`` loads no
+numerical library). ``--debug`` adds the traceback. A reader that closes standard output early
 (``symbeam spinup ... | head``) ends the printing, not the run: its files are still written.
 """
 
@@ -14,8 +15,6 @@ import os
 import sys
 import traceback
 import warnings
-
-from ..errors import SymbeamError, watch_interrupts
 
 #: Subcommands, each a module of symbeam.cli.commands with ``add_parser(subparsers)``
 #: (which sets ``func`` to the function that runs it).
@@ -46,6 +45,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 def failure(err: BaseException) -> tuple[int, str]:
     """Exit status and one-line message of an error ended in a command."""
+    from ..errors import SymbeamError
     if isinstance(err, KeyboardInterrupt):
         where = getattr(err, "where", "")
         return INTERRUPTED, f"interrupted{' at ' + where if where else ''} (Ctrl-C)"
@@ -100,13 +100,23 @@ def main(argv: list[str] | None = None) -> int:
     out = sys.stdout if isinstance(sys.stdout, _Stdout) else _Stdout(sys.stdout)
     previous, sys.stdout = sys.stdout, out
     try:
-        return _main(argv)
+        status = _main(argv)
+    except KeyboardInterrupt:           # before a command ran (its own interrupts end in _main)
+        print("symbeam: interrupted (Ctrl-C) while starting; nothing was computed", file=sys.stderr)
+        status = INTERRUPTED
     finally:
         out.flush()
         sys.stdout = previous
+    if status == INTERRUPTED:
+        # CPython marks a KeyboardInterrupt that left an exec of a string (a dataclass or a named
+        # tuple being made while a module loads) as unhandled, and then ends the process by SIGINT
+        # whatever its exit status; the next exec of a string clears the mark
+        exec("")
+    return status
 
 
 def _main(argv: list[str] | None) -> int:
+    from ..errors import watch_interrupts
     parser = build_parser()
     args = parser.parse_args(argv)
     if not getattr(args, "func", None):
@@ -129,5 +139,7 @@ def _main(argv: list[str] | None) -> int:
             message += f" (partial results written to {', '.join(written)})"
         elif status in (FAILED, INTERRUPTED) and getattr(err, "partial", None) is not None:
             message += " (no output file was asked for)"
+        elif status == INTERRUPTED:
+            message += "; nothing was written"
         print(f"symbeam {args.command}: {' '.join(message.split())}", file=sys.stderr)
         return status

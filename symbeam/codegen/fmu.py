@@ -2,7 +2,7 @@
 
 The states ``x`` (named as :attr:`SystemDAE.x_names <symbeam.assembly.dae.SystemDAE.x_names>` has
 them, from rest), the parameters ``p`` (tunable, their defaults the model's and the drive's
-values) and the outputs ``tip_ux``, ``tip_uy``, ``tip_vy``; the derivatives are the explicit
+values) and the outputs ``tip_ux``, ``tip_uy``, ``tip_vy`` (3-D: and ``tip_uz``, ``tip_vz``); the derivatives are the explicit
 form's ``F(t, x, p)`` (:mod:`symbeam.assembly.explicit`, the mass-matrix solve inside), written as C by
 CasADi with its FMI wrapper, compiled with the system compiler and zipped into ``<name>.fmu``.
 An importer integrates it with its own solver (FMI model exchange): it should be stable on the
@@ -60,7 +60,7 @@ def write_fmu(model, drive, out: str | Path) -> Path:
     ode = gen.dae(t, x, ca.MX(0, 1), p, ca.MX(0, 1))[0]
     for i, xi in enumerate(xs):
         d.eq(d.der(xi), ode[i])
-    tip = dict(zip(["tip_ux", "tip_uy", "tip_vy"], gen.helpers[2](t, x, p)))
+    tip = dict(zip(gen.helpers[2].name_out(), gen.helpers[2](t, x, p)))
     for nm, expr in tip.items():
         d.eq(d.add(nm, "output", "continuous", {}), expr)
     out.mkdir(parents=True, exist_ok=True)

@@ -52,7 +52,7 @@ def speed2(thd, px, py, pxd, pyd):
 
 
 @functools.lru_cache(maxsize=64)
-def _end_rows(basis: ShapeBasis) -> tuple:
+def end_rows(basis: ShapeBasis) -> tuple:
     end = np.array([basis.length])
     return tuple(sparse_dm(f(end, d)) for f in (basis.axial_sparse, basis.transverse_sparse) for d in (0, 1))
 
@@ -74,7 +74,7 @@ def slope_moments(basis: ShapeBasis) -> tuple[ca.DM, ca.DM, ca.DM, ca.DM]:
 def end_frame(basis: ShapeBasis, coupling: str, A, B, wc_end=0):
     """The end ``p(L)`` without ``(a + L, 0)`` and the tangent ``t_L`` of the model (table of
     the module notes); ``wc_end`` the foreshortening at ``L`` of a ``wc`` model."""
-    u1, s1, u2, s2 = (ca.mtimes(m, v) for m, v in zip(_end_rows(basis), (A, A, B, B)))
+    u1, s1, u2, s2 = (ca.mtimes(m, v) for m, v in zip(end_rows(basis), (A, A, B, B)))
     if coupling == "exact":
         norm = ca.sqrt((1 + s1) ** 2 + s2**2)
         return (u1, u2), ((1 + s1) / norm, s2 / norm)
@@ -122,7 +122,7 @@ def wc_at_end(basis, B):
 
 def dissipation(beam, basis, coupling, Ad, Bd, strains=None, X=None, Xd=None):
     """Rayleigh's ``R``: of the exact strains (``strains``, a
-    :class:`~symbeam.bases.base.CentrelineStrains`, their rates along ``X' = Xd``), or of the
+    :class:`~symbeam.bases.strains.CentrelineStrains`, their rates along ``X' = Xd``), or of the
     linear ones, ``1/2 d_eps A'^T K_1 A' + 1/2 d_K B'^T K_2 B'`` with the basis's unit
     stiffness matrices (NS-PIM's smoothed curvature)."""
     if coupling == "exact":

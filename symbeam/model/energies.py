@@ -1,4 +1,5 @@
-"""Symbolic kinematics and energies of the planar hub-beam system (the guide's 'The model' page).
+"""Symbolic kinematics and energies of the planar hub-beam system (the guide's 'The model' page;
+a 3-D structure's beams are :mod:`symbeam.model.spatial`'s, their energies added here alike).
 
 The beam point at material coordinate ``x`` sits, in the floating frame, at
 ``p = (a + x + w1 + wc, w2)`` with ``w1 = Phi1 A``, ``w2 = Phi2 B`` and the
@@ -40,90 +41,17 @@ import dataclasses
 
 import casadi as ca
 import numpy as np
-import scipy.sparse as sp
 
-from . import attachments
+from . import attachments, spatial
 from ..bases.base import ShapeBasis, sparse_dm
 from ..beam import Beam
 from ..errors import bad_value
+from .integrals import Foreshortening, Quadrature, cumulative_sum, quadrature, truncate
 from .lagrange import Cumulative
 from .structure import COUPLINGS, DEFAULT_COUPLING, PAPER_COUPLING, ParameterLayout, Structure
 
 __all__ = ["COUPLINGS", "DEFAULT_COUPLING", "PAPER_COUPLING", "Quadrature", "Foreshortening", "quadrature",
            "cumulative_sum", "HubBeamEnergies", "hub_beam_energies", "structure_energies"]
-
-
-@dataclasses.dataclass(frozen=True)
-class Quadrature:
-    """Points, weights and what a basis's functions are at them."""
-
-    x: np.ndarray
-    w: np.ndarray
-    cell: np.ndarray
-    foreshortening: "Foreshortening"
-
-
-@dataclasses.dataclass(frozen=True)
-class Foreshortening:
-    """Exact ``int_0^x (w2')^2`` at the quadrature points, as a cumulative sum over cells.
-
-    ``I(x_k) = sum_{c < cell(k)} total_c + partial_k``; both are Gauss rules on the squared
-    slope ``s = Phi2' B``, sampled at ``x_sub``. The work grows linearly with the cells.
-    """
-
-    slope: ca.DM        # Phi2'(x_sub)
-    total: ca.DM        # (n_cells x n_sub): weights of whole-cell integrals
-    partial: ca.DM      # (n_points x n_sub): weights from the cell's start to each point
-    cell: np.ndarray
-
-    def increments(self, B) -> ca.SX:
-        """``int (w2')^2`` over each cell: the increments of the cumulative integral."""
-        return ca.mtimes(self.total, ca.mtimes(self.slope, B) ** 2)
-
-    def at_points(self, B, c) -> ca.SX:
-        """``int_0^x (w2')^2`` at every point from ``c``, the integral up to each cell's end."""
-        before = ca.vertcat(0, c)
-        s2 = ca.mtimes(self.slope, B) ** 2
-        return ca.vertcat(*[before[k] for k in self.cell]) + ca.mtimes(self.partial, s2)
-
-
-def cumulative_sum(v: ca.SX) -> ca.SX:
-    """Running sums ``v_0, v_0 + v_1, ...`` (linear work, no dense matrix)."""
-    cum = [v[0]]
-    for k in range(1, v.numel()):
-        cum.append(cum[-1] + v[k])
-    return ca.vertcat(*cum)
-
-
-def _gauss(a: np.ndarray, b: np.ndarray, n: int) -> tuple[np.ndarray, np.ndarray]:
-    g, gw = np.polynomial.legendre.leggauss(n)
-    return (0.5 * (a + b)[:, None] + 0.5 * (b - a)[:, None] * g), 0.5 * (b - a)[:, None] * gw
-
-
-def quadrature(basis: ShapeBasis, with_wc: bool = True) -> Quadrature:
-    """Gauss rules exact for the kinetic energy of a polynomial basis of degree p.
-
-    The richest integrand is ``wc^2`` of degree ``4p - 2`` (``2p`` without ``wc``); ``wc``
-    needs ``(w2')^2`` of degree ``2p - 2`` integrated from each cell's start.
-    """
-    p = basis.degree
-    degree = max(4 * p - 2 if with_wc else 0, 2 * p, 2) if p is not None else 0
-    x, w, cell = basis.quadrature(degree)
-    edges = basis.breakpoints
-    n_sub = basis.points_per_cell(max(2 * p - 2, 0) if p is not None else 0)
-    xs_tot, ws_tot = _gauss(edges[:-1], edges[1:], n_sub)
-    xs_part, ws_part = _gauss(edges[cell], x, n_sub)
-    n_cells, n_pts = len(edges) - 1, len(x)
-    rows_tot = np.repeat(np.arange(n_cells), n_sub)
-    total = sp.csc_matrix((ws_tot.ravel(), (rows_tot, np.arange(rows_tot.size))),
-                          shape=(n_cells, n_cells * n_sub + n_pts * n_sub))
-    partial = sp.csc_matrix((ws_part.ravel(), (np.repeat(np.arange(n_pts), n_sub),
-                                               n_cells * n_sub + np.arange(n_pts * n_sub))),
-                            shape=(n_pts, n_cells * n_sub + n_pts * n_sub))
-    x_sub = np.concatenate([xs_tot.ravel(), np.clip(xs_part.ravel(), 0.0, basis.length)])
-    fs = Foreshortening(slope=sparse_dm(basis.transverse_sparse(x_sub, 1)), total=ca.DM(total),
-                        partial=ca.DM(partial), cell=cell)
-    return Quadrature(x=x, w=w, cell=cell, foreshortening=fs)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -206,7 +134,8 @@ def structure_energies(structure: Structure, parametric: bool = False, terms=())
     tau = ca.SX.sym("tau")
     p = ca.SX.sym("p", len(layout.names)) if parametric else ca.SX(0, 1)
     beams = layout.symbols(structure, p) if parametric else structure.beams
-    parts = [_beam_part(k, beams[k], m, q, qd, structure.first_index(k), layout.terms[k], layout.gravity)
+    part = spatial.beam_part if structure.dims == 3 else _beam_part
+    parts = [part(k, beams[k], m, q, qd, structure.first_index(k), layout.terms[k], layout.gravity)
              for k, m in enumerate(structure.mounts)]
     hub = 0.5 * beams[0].hub_inertia * qd[0] ** 2
     T = hub + sum(part["T"] for part in parts)
@@ -226,7 +155,7 @@ def structure_energies(structure: Structure, parametric: bool = False, terms=())
                                 segments=tuple(pt["cumulative"].c.numel() for pt in chained))
     several = len(parts) > 1
     labels = ("theta",) + tuple(f"{label}@{k + 1}" if several else label for k, m in enumerate(structure.mounts)
-                                for label in list(m.basis.axial_labels) + list(m.basis.transverse_labels))
+                                for label in field_labels(m.basis, structure.dims))
     tips = tuple(part["tip"] for part in parts)
     V = strain + potential if layout.gravity else strain
     first = structure.mounts[0].basis
@@ -234,6 +163,13 @@ def structure_energies(structure: Structure, parametric: bool = False, terms=())
                            tip_vy=tips[0][2], labels=labels, n_axial=first.n_axial, n_transverse=first.n_transverse,
                            cumulative=cumulative, p=p, strain=strain, potential=potential, R=R, tips=tips,
                            layout=layout)
+
+
+def field_labels(basis: ShapeBasis, dims: int = 2) -> list[str]:
+    """The labels of a beam's coordinates: the basis's axial and transverse ones and, in 3-D, the
+    flapwise ones (``w[1]`` for a transverse ``v[1]``, else ``flap`` before the label)."""
+    flap = [("w" + s[1:] if s.startswith("v") else "flap " + s) for s in basis.transverse_labels] if dims == 3 else []
+    return list(basis.axial_labels) + list(basis.transverse_labels) + flap
 
 
 def _beam_part(k: int, beam, mount, q, qd, first: int, terms: frozenset, gravity: bool) -> dict:
@@ -291,21 +227,6 @@ def _beam_part(k: int, beam, mount, q, qd, first: int, terms: frozenset, gravity
         T, tip_ux = ca.substitute([T_aux, tip_ux], [aux], [value])
         cumulative = Cumulative(c=c, cd=cd, T=T_aux, increments=increments)
     if coupling == "first-order":
-        T, cumulative = _truncate(T, q, qd, range(first, first + nA + nB), order=2), None
+        T, cumulative = truncate(T, q, qd, range(first, first + nA + nB), order=2), None
     return {"T": T, "strain": strain, "gravity": potential, "R": R, "tip": (tip_ux, w2_tip, vy_tip),
             "cumulative": cumulative}
-
-
-def _truncate(T, q, qd, deformation, order: int):
-    """Taylor polynomial of ``T`` to ``order`` in the ``deformation`` coordinates and their rates."""
-    eps = ca.SX.sym("eps")
-    scale = ca.SX.ones(q.numel())
-    for i in deformation:
-        scale[i] = eps
-    Te = ca.substitute(T, ca.vertcat(q, qd), ca.vertcat(scale * q, scale * qd))
-    terms, d, fact = [], Te, 1.0
-    for k in range(order + 1):
-        terms.append(ca.substitute(d, eps, 0) / fact)
-        d = ca.jacobian(d, eps)
-        fact *= k + 1
-    return sum(terms[1:], terms[0])

@@ -51,6 +51,10 @@ class HubBeamModel:
     terms : sequence of str
         Terms to include whatever their values (``"tip"``, ``"damping"``, ``"gravity"``): a
         model for a sweep that starts from zero.
+    dims : {2, 3}
+        ``2``: the planar model; ``3``: the beam bends out of the plane of rotation as well
+        (:mod:`symbeam.model.spatial`; coordinates ``q = (theta, A, B, C)``, ``C`` flapwise), with
+        the beam's ``precone`` and gravity's ``gravity_z``.
 
     Attributes
     ----------
@@ -75,8 +79,8 @@ class HubBeamModel:
     """
 
     def __init__(self, beam: Beam, basis: ShapeBasis, coupling: str = DEFAULT_COUPLING, parametric: bool = True,
-                 terms=()):
-        self._derive(Structure.single(beam, basis, coupling), parametric, terms)
+                 terms=(), dims: int = 2):
+        self._derive(Structure.single(beam, basis, coupling, dims), parametric, terms)
 
     @classmethod
     def of(cls, structure: Structure, parametric: bool = True, terms=()) -> "HubBeamModel":
@@ -133,8 +137,10 @@ class HubBeamModel:
 
     def coordinate_scales(self) -> np.ndarray:
         """Metres of displacement a unit of each coordinate gives (1 for the hub angle; each
-        beam's :meth:`~symbeam.bases.ShapeBasis.coordinate_scales`)."""
-        return np.concatenate([[1.0]] + [m.basis.coordinate_scales() for m in self.structure.mounts])
+        beam's :meth:`~symbeam.bases.ShapeBasis.coordinate_scales`, its transverse ones again for
+        its flapwise coordinates in 3-D)."""
+        flap = lambda b: b.coordinate_scales()[b.n_axial:] if self.dims == 3 else []   # as the transverse ones
+        return np.concatenate([[1.0]] + [np.r_[m.basis.coordinate_scales(), flap(m.basis)] for m in self.structure.mounts])
 
     @property
     def field_blocks(self) -> tuple[tuple[np.ndarray, np.ndarray], ...]:
@@ -159,15 +165,31 @@ class HubBeamModel:
     @property
     def channels(self) -> tuple[str, ...]:
         """The outputs of :attr:`output_function` after the six of every model: ``potential``
-        (gravity's) with gravity, ``beams`` (each beam's ``tip_ux, tip_uy, tip_vy``) for several."""
-        return (("potential",) if self.layout.gravity else ()) + (("beams",) if len(self.structure.mounts) > 1 else ())
+        (gravity's) with gravity, ``tip_uz, tip_vz`` in 3-D, ``beams`` (each beam's ``tip_ux, tip_uy,
+        tip_vy``, and ``tip_uz, tip_vz`` in 3-D) for several."""
+        return ((("potential",) if self.layout.gravity else ()) + (("tip_uz", "tip_vz") if self.dims == 3 else ())
+                + (("beams",) if len(self.structure.mounts) > 1 else ()))
+
+    @property
+    def dims(self) -> int:
+        """``2``: the planar model; ``3``: out of the plane too (:mod:`symbeam.model.spatial`)."""
+        return self.structure.dims
+
+    @property
+    def flap_coordinates(self) -> np.ndarray:
+        """Indices in ``q`` of every beam's flapwise coordinates (none for a planar model)."""
+        if self.dims != 3:
+            return np.zeros(0, dtype=int)
+        s = self.structure
+        return np.concatenate([s.first_index(k) + m.n + np.arange(m.basis.n_transverse) for k, m in enumerate(s.mounts)])
 
     def structure_key(self) -> tuple:
         """What the derivation depends on, picklable (a compiled library's name): each beam's
         length (its whole :class:`~symbeam.beam.Beam` if the numbers are baked in), basis,
         model and mount angle, and the parameters' names (the terms)."""
-        return (tuple((m.beam.length if self.parametric else m.beam, m.basis, m.coupling, m.angle)
-                      for m in self.structure.mounts), self.layout.names, self.layout.terms, self.layout.gravity)
+        key = (tuple((m.beam.length if self.parametric else m.beam, m.basis, m.coupling, m.angle)
+                     for m in self.structure.mounts), self.layout.names, self.layout.terms, self.layout.gravity)
+        return key + ((3,) if self.dims == 3 else ())
 
     @property
     def parameter_names(self) -> tuple[str, ...]:
@@ -212,7 +234,8 @@ class HubBeamModel:
             raise bad_value("beam", beam, "this model's beam (its numbers are baked in: build it with parametric=True)")
         if len(structure.mounts) != len(self.structure.mounts) or any(
                 (a.basis is not b.basis and a.basis.describe() != b.basis.describe()) or a.coupling != b.coupling
-                or a.angle != b.angle for a, b in zip(structure.mounts, self.structure.mounts)):
+                or a.angle != b.angle for a, b in zip(structure.mounts, self.structure.mounts)) \
+                or structure.dims != self.structure.dims:
             raise bad_value("structure", structure.describe(), "this model's beams, bases, models and mount angles")
         for a, b in zip(structure.beams, self.structure.beams):
             if abs(a.length - b.length) > 1e-12 * b.length:
@@ -254,10 +277,10 @@ class HubBeamModel:
 
     @classmethod
     def build(cls, basis: str, size, beam: Beam | str = "wu-haug", coupling: str = DEFAULT_COUPLING,
-              parametric: bool = True, terms=()) -> "HubBeamModel":
+              parametric: bool = True, terms=(), dims: int = 2) -> "HubBeamModel":
         """Model of a named basis on a clamped-free beam: ``HubBeamModel.build("nspim", 21)``."""
         beam = Beam.named(beam) if isinstance(beam, str) else beam
-        return cls(beam, model_basis(basis, size, beam.length, "cantilever"), coupling, parametric, terms)
+        return cls(beam, model_basis(basis, size, beam.length, "cantilever"), coupling, parametric, terms, dims)
 
     @property
     def n(self) -> int:
@@ -279,8 +302,9 @@ class HubBeamModel:
         if len(self.structure.mounts) > 1:
             return (f"hub with {len(self.structure.mounts)} beams, {self.dofs} DOFs\n{self.structure.describe()}\n"
                     f"p = ({names})")
-        return (f"hub-beam model, coupling {self.coupling}, {self.basis.describe()}\n"
-                f"q = (theta, A[{self.symbolic.n_axial}], B[{self.symbolic.n_transverse}]): "
+        flap = f", C[{self.symbolic.n_transverse}]" if self.dims == 3 else ""
+        return (f"hub-beam model{', 3-D' if self.dims == 3 else ''}, coupling {self.coupling}, {self.basis.describe()}\n"
+                f"q = (theta, A[{self.symbolic.n_axial}], B[{self.symbolic.n_transverse}]{flap}): "
                 + ", ".join(self.equations.labels) + f"\np = ({names})")
 
     def __repr__(self) -> str:
@@ -294,6 +318,8 @@ def _outputs(e, p: list) -> ca.Function:
     extra, names = [], []
     if e.layout.gravity:
         extra, names = extra + [e.potential], names + ["potential"]
+    if len(e.tips[0]) > 3:                      # 3-D: the flapwise displacement and its rate
+        extra, names = extra + list(e.tips[0][3:]), names + ["tip_uz", "tip_vz"]
     if len(e.tips) > 1:
         extra, names = extra + [ca.vertcat(*[v for tip in e.tips for v in tip])], names + ["beams"]
     return ca.Function("outputs", [e.q, e.qd, *p], [e.tip_ux, e.tip_uy, e.tip_vy, e.T, e.strain, momentum, *extra],

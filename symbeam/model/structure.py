@@ -30,7 +30,7 @@ import numpy as np
 
 from ..bases import ShapeBasis
 from ..bc import End
-from ..beam import PARAMETERS, TERMS, Beam, BeamSymbols
+from ..beam import PARAMETERS, SPATIAL, TERMS, Beam, BeamSymbols
 from ..errors import bad_value
 
 COUPLINGS = ("exact", "full", "first-order", "zero")
@@ -41,7 +41,9 @@ PAPER_COUPLING = "first-order"
 #: The terms of :data:`~symbeam.beam.TERMS` each beam has for itself; gravity is the hub's.
 BEAM_TERMS = ("tip", "damping")
 #: The fields of a beam that are the hub's in a structure (one hub, one gravity).
-HUB_FIELDS = ("hub_inertia", "gravity", "gravity_angle")
+HUB_FIELDS = ("hub_inertia", "gravity", "gravity_angle", "gravity_z")
+#: The models of space: ``2`` the plane of rotation, ``3`` out of it too (a flapwise field).
+DIMS = (2, 3)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -110,11 +112,16 @@ class Structure:
     ----------
     mounts : sequence of Mount
         The beams, in order; their coordinates follow the hub angle in this order,
-        ``q = (theta, A_1, B_1, A_2, B_2, ...)``.
-    hub_inertia, gravity, gravity_angle : float, optional
-        The hub's ``J_h`` (kg m^2) and the gravity ``g`` (m/s^2) and its direction (rad, see
-        :class:`~symbeam.beam.Beam`); by default the first beam's. They are written into every
-        mount's beam, so that each beam reads as the structure's.
+        ``q = (theta, A_1, B_1, A_2, B_2, ...)`` (3-D: ``(theta, A_1, B_1, C_1, ...)``, ``C`` the
+        flapwise coordinates).
+    hub_inertia, gravity, gravity_angle, gravity_z : float, optional
+        The hub's ``J_h`` (kg m^2) and the gravity ``g`` (m/s^2), its direction (rad) and its
+        component along the hub axis (m/s^2, 3-D; see :class:`~symbeam.beam.Beam`); by default
+        the first beam's. They are written into every mount's beam, so that each beam reads as
+        the structure's.
+    dims : {2, 3}
+        ``2``: the planar model (the beams bend in the plane of rotation only); ``3``: they
+        bend out of it as well (:mod:`symbeam.model.spatial`), each with its own precone.
 
     Examples
     --------
@@ -135,11 +142,15 @@ class Structure:
     hub_inertia: float | None = None
     gravity: float | None = None
     gravity_angle: float | None = None
+    gravity_z: float | None = None
+    dims: int = 2
 
     def __post_init__(self):
         mounts = tuple(self.mounts) if isinstance(self.mounts, (list, tuple)) else None
         if not mounts or not all(isinstance(m, Mount) for m in mounts):
             raise bad_value("mounts", self.mounts, "a non-empty sequence of symbeam.model.structure.Mount")
+        if self.dims not in DIMS or isinstance(self.dims, bool):
+            raise bad_value("dims", self.dims, "2 (the plane of rotation) or 3 (out of it too)")
         first = mounts[0].beam
         hub = {f: getattr(first, f) if getattr(self, f) is None else getattr(self, f) for f in HUB_FIELDS}
         mounts = tuple(dataclasses.replace(m, beam=m.beam.replace(**hub)) if any(
@@ -147,11 +158,28 @@ class Structure:
         object.__setattr__(self, "mounts", mounts)
         for field, value in hub.items():
             object.__setattr__(self, field, float(getattr(mounts[0].beam, field)))
+        if self.dims == 2:
+            for k, m in enumerate(mounts):
+                for field, what in (("precone", "a precone"), ("gravity_z", "gravity along the hub axis")):
+                    if getattr(m.beam, field) != 0:
+                        name = f"beam[{k}].{field}" if len(mounts) > 1 else field
+                        raise bad_value(name, getattr(m.beam, field), f"0 in a planar model: {what} needs the "
+                                        "3-D model (dims=3)")
 
     @classmethod
-    def single(cls, beam: Beam, basis: ShapeBasis, coupling: str = DEFAULT_COUPLING) -> "Structure":
+    def single(cls, beam: Beam, basis: ShapeBasis, coupling: str = DEFAULT_COUPLING, dims: int = 2) -> "Structure":
         """One beam at the mount angle 0: the hub-beam system of :class:`~symbeam.model.hub_beam.HubBeamModel`."""
-        return cls((Mount(beam, basis, coupling),))
+        return cls((Mount(beam, basis, coupling),), dims=dims)
+
+    @property
+    def fields(self) -> int:
+        """Displacement fields a beam has: axial and lagwise (2), and flapwise (3)."""
+        return self.dims
+
+    def mount_size(self, k: int) -> int:
+        """Beam ``k``'s coordinates: axial and transverse, and flapwise in 3-D."""
+        m = self.mounts[k]
+        return m.n + (m.basis.n_transverse if self.dims == 3 else 0)
 
     @property
     def beams(self) -> tuple[Beam, ...]:
@@ -159,7 +187,7 @@ class Structure:
 
     def first_index(self, k: int) -> int:
         """Where beam ``k``'s coordinates start in ``q`` (after the hub angle and the beams before)."""
-        return 1 + sum(m.n for m in self.mounts[:k])
+        return 1 + sum(self.mount_size(j) for j in range(k))
 
     @property
     def n(self) -> int:
@@ -183,13 +211,16 @@ class Structure:
             if abs(b.length - m.beam.length) > 1e-12 * m.beam.length:
                 raise bad_value(f"beam[{k}].length" if len(beams) > 1 else "beam.length", b.length, f"{m.beam.length} (the length is structural: "
                                 "another length needs another model)")
-        return Structure(tuple(dataclasses.replace(m, beam=b) for m, b in zip(self.mounts, beams)))
+        return Structure(tuple(dataclasses.replace(m, beam=b) for m, b in zip(self.mounts, beams)), dims=self.dims)
 
     def describe(self) -> str:
         lines = [f"hub: J_h = {self.hub_inertia:g} kg m^2" + (f", gravity {self.gravity:g} m/s^2 at "
-                                                               f"{self.gravity_angle:g} rad" if self.gravity else "")]
+                                                               f"{self.gravity_angle:g} rad" if self.gravity else "")
+                 + (f", gravity along the hub axis {self.gravity_z:g} m/s^2" if self.gravity_z else "")
+                 + (", 3-D" if self.dims == 3 else "")]
         for k, m in enumerate(self.mounts):
-            lines.append(f"beam {k + 1} at {m.angle:g} rad, radius {m.beam.hub_radius:g} m: {m.coupling}, "
+            cone = f", precone {m.beam.precone:g} rad" if m.beam.precone else ""
+            lines.append(f"beam {k + 1} at {m.angle:g} rad, radius {m.beam.hub_radius:g} m{cone}: {m.coupling}, "
                          f"{m.basis.describe()}")
         return "\n".join(lines)
 
@@ -206,10 +237,11 @@ def _checked_terms(terms) -> tuple[str, ...]:
 class ParameterLayout:
     """The parameters ``p`` of a structure's derivation: names, and the field each one reads.
 
-    One beam: ``E, rho, S, I, J_h, a`` (:data:`symbeam.beam.PARAMETERS`), then its terms' (tip
-    ``m_t, J_t, d_t``; damping ``d_eps, d_K``), then gravity's ``g, g_angle``
-    (:data:`symbeam.beam.TERMS`). Several beams: the same, the beams' names numbered
-    from 1 (``E[1], ..., E[2], ...``); the hub's ``J_h`` in the first beam's place only.
+    One beam: ``E, rho, S, I, J_h, a`` (:data:`symbeam.beam.PARAMETERS`; 3-D: and the precone
+    ``beta``), then its terms' (tip ``m_t, J_t, d_t``; damping ``d_eps, d_K``), then gravity's
+    ``g, g_angle`` (3-D: and ``g_z``; :data:`symbeam.beam.TERMS`, :data:`symbeam.beam.SPATIAL`).
+    Several beams: the same, the beams' names numbered from 1 (``E[1], ..., E[2], ...``); the
+    hub's ``J_h`` in the first beam's place only.
     """
 
     names: tuple[str, ...]
@@ -225,13 +257,15 @@ class ParameterLayout:
         names, fields = [], []
         for k, terms in enumerate(own):
             entries = [(n, f) for n, f in PARAMETERS.items() if k == 0 or f != "hub_inertia"]
+            entries += [("beta", SPATIAL["beta"])] if structure.dims == 3 else []
             entries += [e for t in BEAM_TERMS if t in terms for e in TERMS[t].items()]
             for name, field in entries:
                 names.append(f"{name}[{k + 1}]" if several and field not in HUB_FIELDS else name)
                 fields.append((k, field))
         if gravity:
-            names += list(TERMS["gravity"])
-            fields += [(0, f) for f in TERMS["gravity"].values()]
+            entries = list(TERMS["gravity"].items()) + ([("g_z", SPATIAL["g_z"])] if structure.dims == 3 else [])
+            names += [n for n, _ in entries]
+            fields += [(0, f) for _, f in entries]
         return cls(tuple(names), tuple(fields), own, gravity)
 
     def values(self, structure: Structure) -> np.ndarray:
@@ -248,6 +282,8 @@ class ParameterLayout:
             base = [at[(k, f)] if f != "hub_inertia" else hub["hub_inertia"] for f in PARAMETERS.values()]
             extra = {f: at[(k, f)] for t in BEAM_TERMS if t in self.terms[k] for f in TERMS[t].values()}
             extra.update({f: v for f, v in hub.items() if f != "hub_inertia"})
+            if (k, SPATIAL["beta"]) in at:
+                extra["precone"] = at[(k, SPATIAL["beta"])]
             out.append(BeamSymbols.of(m.beam.length, base, **extra))
         return out
 

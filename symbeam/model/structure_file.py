@@ -2,11 +2,14 @@
 
 The schema, every key checked (an unknown or wrong key is named in the error)::
 
+    dims = 3               # optional: 3 for the 3-D model (else the command line's, 2 without --3d)
+    gravity = [0, 0, -9.81]  # optional, 3-D: gravity's vector in the inertial frame (Z the hub axis)
     [hub]
     inertia = 5.0          # J_h, kg m^2 (prescribed drives ignore it)
     gravity = 9.81         # optional, m/s^2 (else the command line's --gravity), and gravity_angle (rad)
     [[beam]]               # one table per beam, in order
     angle = 0.0            # mount angle alpha_k, rad
+    precone = 0.05         # optional, 3-D: the axis raised from the plane of rotation, rad
     radius = 0.5           # hub radius a_k at the root, m
     length = 10.0          # and rho, S, I, E as for --length --rho --S --I --E
     basis = "fem"          # optional, else the command line's --basis and size
@@ -30,7 +33,7 @@ except ModuleNotFoundError:            # pragma: no cover - Python 3.10
     import tomli as tomllib
 
 from ..bases import BASES, model_basis
-from ..beam import Beam
+from ..beam import Beam, gravity_fields
 from ..errors import MAGNITUDE, bad_value
 from ..limits import check_memory, model_bytes
 from .structure import COUPLINGS, Mount, Structure
@@ -40,15 +43,15 @@ HUB_KEYS = {"inertia": "hub_inertia", "gravity": "gravity", "gravity_angle": "gr
 #: The keys of a ``[[beam]]`` that are numbers: key -> Beam field (``angle`` is the mount's).
 BEAM_NUMBERS = {"radius": "hub_radius", "length": "length", "rho": "rho", "S": "S", "I": "I", "E": "E",
                 "tip_mass": "tip_mass", "tip_inertia": "tip_inertia", "tip_offset": "tip_offset",
-                "axial_damping": "axial_damping", "bending_damping": "bending_damping"}
+                "axial_damping": "axial_damping", "bending_damping": "bending_damping", "precone": "precone"}
 #: The size key of each basis.
 SIZE_KEYS = {"nspim": "nodes", "fem": "elements", "amm": "modes"}
 BEAM_KEYS = ("angle", *BEAM_NUMBERS, "basis", "model", *SIZE_KEYS.values())
 
 
-def read_structure(path, beam: Beam, basis: str, size: int, coupling: str) -> Structure:
+def read_structure(path, beam: Beam, basis: str, size: int, coupling: str, dims: int = 2) -> Structure:
     """The :class:`~symbeam.model.structure.Structure` of the TOML file ``path``; ``beam``, ``basis``,
-    ``size`` and ``coupling`` are what a beam's table does not say (the command line's).
+    ``size``, ``coupling`` and ``dims`` are what the file does not say (the command line's).
 
     Raises
     ------
@@ -66,8 +69,22 @@ def read_structure(path, beam: Beam, basis: str, size: int, coupling: str) -> St
     except tomllib.TOMLDecodeError as err:
         raise bad_value("--structure", str(path), f"a TOML file ({err})") from None
     for key in data:
-        if key not in ("hub", "beam"):
-            raise bad_value(f"{path.name}: table", key, "[hub] or [[beam]]")
+        if key not in ("hub", "beam", "dims", "gravity"):
+            raise bad_value(f"{path.name}: table", key, "[hub] or [[beam]] (or the keys dims, gravity)")
+    own = data.get("dims", dims)
+    if own not in (2, 3) or isinstance(own, bool):
+        raise bad_value(f"{path.name}: dims", own, "2 (the plane of rotation) or 3 (out of it too)")
+    if dims == 3 and own == 2:
+        raise bad_value(f"{path.name}: dims", own, "3, or no dims, with --3d (the command line asks for the 3-D model)")
+    vector = {}
+    if "gravity" in data:
+        g = data["gravity"]
+        if not isinstance(g, list) or len(g) != 3:
+            raise bad_value(f"{path.name}: gravity", g, "a list of three numbers [gx, gy, gz], m/s^2")
+        vector = gravity_fields(*(_number(f"{path.name}: gravity[{i}]", v) for i, v in enumerate(g)))
+        if vector["gravity_z"] != 0 and own == 2:
+            raise bad_value(f"{path.name}: gravity", g, "gz = 0 in a planar model (gravity along the hub axis "
+                            "needs dims = 3 or --3d)")
     hub = data.get("hub", {})
     if not isinstance(hub, dict):
         raise bad_value(f"{path.name}: hub", hub, "a table [hub]")
@@ -76,13 +93,20 @@ def read_structure(path, beam: Beam, basis: str, size: int, coupling: str) -> St
         if key not in HUB_KEYS:
             raise bad_value(f"{path.name}: [hub] key", key, f"one of {list(HUB_KEYS)}")
         fields[HUB_KEYS[key]] = _number(f"{path.name}: [hub] {key}", value, minimum=None if key == "gravity_angle" else 0.0)
+    if vector and {"gravity", "gravity_angle"} & set(hub):
+        raise bad_value(f"{path.name}: gravity", data["gravity"], "either the vector or [hub] gravity and gravity_angle")
+    fields.update(vector)
     beams = data.get("beam")
     if not isinstance(beams, list) or not beams or not all(isinstance(b, dict) for b in beams):
         raise bad_value(f"{path.name}: beam", beams if beams is not None else "none",
                         "one table [[beam]] a beam, at least one")
     mounts = [_mount(f"{path.name}: [[beam]] {k + 1}", table, beam, basis, size, coupling)
               for k, table in enumerate(beams)]
-    return Structure(tuple(mounts), **fields)
+    for k, (m, table) in enumerate(zip(mounts, beams)):
+        if m.beam.precone and own == 2:
+            raise bad_value(f"{path.name}: [[beam]] {k + 1} precone", table["precone"], "0 in a planar model (a "
+                            "precone needs dims = 3 or --3d)")
+    return Structure(tuple(mounts), **fields, dims=own)
 
 
 def _number(where: str, value, minimum: float | None = None) -> float:

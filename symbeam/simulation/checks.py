@@ -218,10 +218,13 @@ def validity_notes(model: HubBeamModel, res: SimulationResult, of: str | None = 
     """Notes on a result far outside the model's range of validity; ``of`` names the model in
     them (default ``the '<coupling>' model``), ``where`` says which run the deflection is of."""
     L, notes = model.beam.length, []
-    peak = float(np.max(np.abs(res["tip_uy"]))) if len(res.t) else 0.0
-    if model.coupling != "exact" and peak > DEFLECTION_WARN * L:
-        notes.append(f"{where}max |tip u_y| = {peak:.3g} m is {peak / L:.2g} of the beam length: beyond the "
-                     f"small-slope kinematics of {of or f'the {model.coupling!r} model'}")
+    for channel in ("tip_uy", "tip_uz"):          # in the plane, and out of it (3-D)
+        if channel not in res.channels:
+            continue
+        peak = float(np.max(np.abs(res[channel]))) if len(res.t) else 0.0
+        if model.coupling != "exact" and peak > DEFLECTION_WARN * L:
+            notes.append(f"{where}max |tip u_{channel[-1]}| = {peak:.3g} m is {peak / L:.2g} of the beam length: beyond "
+                         f"the small-slope kinematics of {of or f'the {model.coupling!r} model'}")
     if model.beam.hub_radius > HUB_RADIUS_WARN * L:
         notes.append(f"hub radius {model.beam.hub_radius:g} m is over {HUB_RADIUS_WARN:g} beam lengths")
     return notes

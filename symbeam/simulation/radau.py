@@ -305,12 +305,14 @@ def _work(X: list, work_in_state: bool) -> list:
     return [x[-1] for x in X] if work_in_state else [0.0] * len(X)
 
 
-def write_integrator(out: str | Path, rtol: float, atol: np.ndarray) -> list[Path]:
+def write_integrator(out: str | Path, rtol: float, atol: np.ndarray, channels: tuple[str, ...] = ()) -> list[Path]:
     """Copy the integrator's source and header into ``out`` (the folder of a model's sources,
     :func:`symbeam.codegen.generate.write_sources` of the implicit form) and write ``<name>_radau.h``:
     the model's header, the integrator's, ``SYMBEAM_MODEL`` (the ``sb_model`` of the generated
     functions) and the library's default tolerances, ``SYMBEAM_RTOL`` and ``SYMBEAM_ATOL`` (one a
-    state and algebraic variable, :func:`symbeam.simulation.tolerances.absolute_tolerances`). Returns the paths."""
+    state and algebraic variable, :func:`symbeam.simulation.tolerances.absolute_tolerances`) and, for each
+    scalar channel of the readout (``channels``: its outputs after ``q`` and ``qd``), ``SYMBEAM_CHANNEL_<NAME>``,
+    its output's index for ``sb_radau_output``. Returns the paths."""
     out = Path(out)
     name = out.name.replace("-", "_")
     paths = [Path(shutil.copy(SOURCE_DIR / f, out / f)) for f in SOURCES]
@@ -325,5 +327,7 @@ def write_integrator(out: str | Path, rtol: float, atol: np.ndarray) -> list[Pat
         "SYMBEAM_NX, SYMBEAM_NZ, SYMBEAM_NP}\n"
         "/* The library's default tolerances: rtol, and atol (1e-8 m of beam displacement) for each of the\n"
         " * SYMBEAM_NX states and SYMBEAM_NZ algebraic variables (simulate's absolute_tolerances). */\n"
-        f"#define SYMBEAM_RTOL {rtol:.17g}\n#define SYMBEAM_ATOL {{{values}}}\n#endif\n")
+        f"#define SYMBEAM_RTOL {rtol:.17g}\n#define SYMBEAM_ATOL {{{values}}}\n"
+        + "".join(f"#define SYMBEAM_CHANNEL_{c.upper()} {k + 2}\n" for k, c in enumerate(channels) if c != "beams")
+        + "#endif\n")
     return paths + [header]

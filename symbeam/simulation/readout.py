@@ -23,15 +23,17 @@ def collect(model, sys_dae, readout, grid, X, Z, W, solver, rtol, atol, P, drive
     beams = named.pop("beams", None)            # several beams: each one's tip, in its own frame
     named = {k: v.ravel() for k, v in named.items()}
     named = {"theta": q[:, 0], "omega": qd[:, 0], "torque": named.pop("torque"), **named,
-             "work": np.asarray(W, dtype=float), **beam_channels(beams)}
+             "work": np.asarray(W, dtype=float), **beam_channels(beams, model.dims == 3)}
     meta = {"basis": model.basis.name, "dofs": model.dofs, "raw_dofs": model.basis.raw_dofs,
             "coupling": model.coupling, "solver": solver, "rtol": rtol, "atol": atol,
             "derive_s": model.derive_s, "labels": list(model.equations.labels)}   # (eom would derive again)
+    if model.dims == 3:
+        meta["dims"] = 3
     if beams is not None:
-        meta["mounts"] = [{"basis": m.basis.name, "dofs": m.n, "coupling": m.coupling, "angle": m.angle}
-                          for m in model.structure.mounts]
+        meta["mounts"] = [{"basis": m.basis.name, "dofs": model.structure.mount_size(k), "coupling": m.coupling,
+                           "angle": m.angle} for k, m in enumerate(model.structure.mounts)]
     qdd = accelerations(model, sys_dae, grid, X, Z, P, drive_at)
-    return SimulationResult(t=grid, q=q, qd=qd, qdd=qdd, channels=named, meta=meta)
+    return SimulationResult(t=grid, q=q, qd=qd, qdd=qdd, channels=named, meta=meta, structure=model.structure)
 
 
 def accelerations(model, sys_dae, grid, X, Z, P, drive_at) -> np.ndarray:

@@ -18,15 +18,21 @@ OPTIONAL_CHANNELS = ("potential", "dissipated")
 #: Each beam's channels in a result of several beams, named ``tip_ux[k]`` with ``k`` its
 #: number from 1 (in its own frame; ``tip_rate`` is its ``d u_y / dt``).
 BEAM_CHANNELS = ("tip_ux", "tip_uy", "tip_rate")
+#: A 3-D result's beams have the flapwise displacement and its rate as well.
+SPATIAL_BEAM_CHANNELS = BEAM_CHANNELS + ("tip_uz", "tip_vz")
+#: The flapwise channels of a 3-D result (m, m/s: ``u_z`` at the tip and its rate).
+SPATIAL_CHANNELS = ("tip_uz", "tip_vz")
 
 
-def beam_channels(beams: np.ndarray | None) -> dict:
-    """The channels :data:`BEAM_CHANNELS` of every beam from the readout's ``beams`` (one row a
-    time, ``tip_ux, tip_uy, tip_vy`` of each beam in turn); none for ``None``."""
+def beam_channels(beams: np.ndarray | None, spatial: bool = False) -> dict:
+    """The channels :data:`BEAM_CHANNELS` (3-D: :data:`SPATIAL_BEAM_CHANNELS`) of every beam from
+    the readout's ``beams`` (one row a time, ``tip_ux, tip_uy, tip_vy`` (, ``tip_uz, tip_vz``) of
+    each beam in turn); none for ``None``."""
     if beams is None:
         return {}
-    return {f"{name}[{k + 1}]": np.asarray(beams[:, 3 * k + i]) for k in range(beams.shape[1] // 3)
-            for i, name in enumerate(BEAM_CHANNELS)}
+    names = SPATIAL_BEAM_CHANNELS if spatial else BEAM_CHANNELS
+    return {f"{name}[{k + 1}]": np.asarray(beams[:, len(names) * k + i]) for k in range(beams.shape[1] // len(names))
+            for i, name in enumerate(names)}
 
 
 @dataclasses.dataclass(frozen=True)
@@ -71,6 +77,9 @@ class SimulationResult:
     channels: dict
     meta: dict
     qdd: np.ndarray | None = None
+    #: the run's :class:`~symbeam.model.structure.Structure` (what :meth:`animate` draws); ``None``
+    #: for a result loaded from a file
+    structure: object = dataclasses.field(default=None, compare=False, repr=False)
 
     def __getitem__(self, name: str) -> np.ndarray:
         if name == "t":
@@ -97,9 +106,12 @@ class SimulationResult:
         """Each beam's :data:`BEAM_CHANNELS` (``tip_ux``, ``tip_uy``, ``tip_rate``), in order
         (one beam: its ``tip_ux``, ``tip_uy``, ``tip_vy``)."""
         n = sum(1 for k in self.channels if k.startswith("tip_ux["))
+        spatial = "tip_uz" in self.channels
         if n == 0:
-            return [{"tip_ux": self["tip_ux"], "tip_uy": self["tip_uy"], "tip_rate": self["tip_vy"]}]
-        return [{name: self[f"{name}[{k + 1}]"] for name in BEAM_CHANNELS} for k in range(n)]
+            flap = {k: self[k] for k in SPATIAL_CHANNELS} if spatial else {}
+            return [{"tip_ux": self["tip_ux"], "tip_uy": self["tip_uy"], "tip_rate": self["tip_vy"], **flap}]
+        names = SPATIAL_BEAM_CHANNELS if spatial else BEAM_CHANNELS
+        return [{name: self[f"{name}[{k + 1}]"] for name in names} for k in range(n)]
 
     def to_dict(self) -> dict:
         """The JSON layout of the CLI (``t``, ``tip_ux``, ..., ``energy``, ``beams``, ``basis``,
@@ -108,6 +120,7 @@ class SimulationResult:
         energy = {"kinetic": c["kinetic"], "strain": c["strain"], "work": c["work"]}
         energy.update({k: c[k] for k in OPTIONAL_CHANNELS if k in c})
         out = {"t": self.t.tolist(), "tip_ux": c["tip_ux"], "tip_uy": c["tip_uy"], "tip_vy": c["tip_vy"],
+               **{k: c[k] for k in SPATIAL_CHANNELS if k in c},
                "theta": c["theta"], "omega": c["omega"], "torque": c["torque"], "energy": energy,
                "beams": [{k: np.asarray(v).tolist() for k, v in b.items()} for b in self.beams]}
         out.update({k: v for k, v in self.meta.items()})
@@ -167,16 +180,24 @@ class SimulationResult:
                    meta=json.loads(str(data["meta"])))
 
     def plot_tip(self, path=None, ax=None, label: str | None = None):
-        """Tip response (``u_x``, ``u_y``, ``du_y/dt`` and hub angle) on four panels; saved if ``path``."""
-        from .plotting import tip_figure
+        """Tip response (``u_x``, ``u_y``, ``du_y/dt`` and hub angle) on four panels (3-D: and ``u_z``
+        beside ``u_y``); saved if ``path``."""
+        from .plotting import PANELS, tip_figure
+        panels = PANELS[:2] + ("tip_uz",) + PANELS[2:] if "tip_uz" in self.channels else PANELS
         title = None if self.status == "complete" else f"{self.status}: {self.meta.get('error', '')}"[:120]
         label = label or self.meta.get("label", self.meta.get("basis", ""))
         beams = self.beams
         if len(beams) == 1:
-            return tip_figure([self], [label], path, title=title)
+            return tip_figure([self], [label], path, panels, title=title)
         mounts = self.meta.get("mounts") or [{}] * len(beams)
         labels = [f"beam {k + 1}" + (f" ({m['basis']} {m['coupling']})" if m else "") for k, m in enumerate(mounts)]
-        return tip_figure([_BeamView(self, b) for b in beams], labels, path, title=title)
+        return tip_figure([_BeamView(self, b) for b in beams], labels, path, panels, title=title)
+
+    def animate(self, path, structure=None, fps: int = 20, frames: int = 200):
+        """An animation of the moving structure (GIF or MP4; 3-D for a 3-D model): see
+        :func:`symbeam.simulation.animation.animate`."""
+        from .animation import animate
+        return animate(self, path, structure, fps, frames)
 
     def __repr__(self) -> str:
         return (f"<SimulationResult {self.meta.get('basis')} {len(self.t)} points "
@@ -188,7 +209,8 @@ class _BeamView:
 
     def __init__(self, res: SimulationResult, channels: dict):
         self.t, self.window, self.res = res.t, res.window, res
-        self.own = {"tip_ux": channels["tip_ux"], "tip_uy": channels["tip_uy"], "tip_vy": channels["tip_rate"]}
+        self.own = {"tip_ux": channels["tip_ux"], "tip_uy": channels["tip_uy"], "tip_vy": channels["tip_rate"],
+                    **{k: channels[k] for k in SPATIAL_CHANNELS if k in channels}}
 
     def __getitem__(self, name: str) -> np.ndarray:
         return self.own[name] if name in self.own else self.res[name]

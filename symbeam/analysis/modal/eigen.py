@@ -146,6 +146,12 @@ class ModalAnalysis:
     mounts, blocks : tuple
         The beams (:class:`~symbeam.model.structure.Mount`) and their axial and transverse coordinates
         in ``y`` (:attr:`HubBeamModel.field_blocks <symbeam.model.hub_beam.HubBeamModel.field_blocks>`).
+    flap_share : ndarray or None
+        A 3-D model's: the share of each mode's kinetic energy in the flapwise field (then
+        ``bending_share`` holds both transverse fields, and :attr:`kinds` names the families
+        ``"flap"``, ``"lag"`` and ``"axial"``); ``None`` for a planar model.
+    flap_blocks : tuple
+        A 3-D model's flapwise coordinates of each beam in ``y``.
     """
 
     linearisation: Linearisation
@@ -158,6 +164,8 @@ class ModalAnalysis:
     gyroscopic: bool
     mounts: tuple = ()
     blocks: tuple = ()
+    flap_share: np.ndarray | None = None
+    flap_blocks: tuple = ()
 
     # ---- spin and units ---------------------------------------------------------------
     @property
@@ -204,13 +212,33 @@ class ModalAnalysis:
     # ---- classification -----------------------------------------------------------------
     @property
     def kinds(self) -> tuple[str, ...]:
-        return tuple("bending" if s >= BENDING_SHARE else "axial" for s in self.bending_share)
+        """Each mode's family: ``"bending"`` or ``"axial"`` (planar); ``"flap"``, ``"lag"`` or
+        ``"axial"`` (3-D: the field that holds the most of its kinetic energy, the transverse
+        ones together against the axial one first)."""
+        if self.flap_share is None:
+            return tuple("bending" if s >= BENDING_SHARE else "axial" for s in self.bending_share)
+        return tuple("axial" if s < BENDING_SHARE else "flap" if 2 * f >= s else "lag"
+                     for s, f in zip(self.bending_share, self.flap_share))
+
+    @property
+    def family_names(self) -> tuple[str, ...]:
+        """The kinds :meth:`indices` takes: ``bending`` (3-D: ``flap`` and ``lag`` together),
+        ``axial``, ``all`` and, in 3-D, ``flap`` and ``lag``."""
+        return ("bending", "axial", "all") + (("flap", "lag") if self.flap_share is not None else ())
 
     def indices(self, kind: str = "bending") -> np.ndarray:
         """Mode numbers (indices into :attr:`omega`) of one kind, ascending in frequency."""
-        if kind not in ("bending", "axial", "all"):
-            raise bad_value("kind", kind, "'bending', 'axial' or 'all'")
-        return np.array([i for i, k in enumerate(self.kinds) if kind in ("all", k)], dtype=int)
+        if kind not in self.family_names:
+            raise bad_value("kind", kind, " or ".join(repr(k) for k in self.family_names))
+        match = lambda k: kind in ("all", k) or (kind == "bending" and k in ("flap", "lag"))
+        return np.array([i for i, k in enumerate(self.kinds) if match(k)], dtype=int)
+
+    def families(self, count: int | None = None) -> dict:
+        """A 3-D model's ``omega_bar`` of each family, ascending (the first ``count`` of each, or all)."""
+        if self.flap_share is None:
+            raise bad_value("families", "of a planar model", "a 3-D model's (dims=3); a planar one has "
+                            "frequencies(kind='bending') and frequencies(kind='axial')")
+        return {k: self.omega_bar[self.indices(k)[:count]] for k in ("flap", "lag", "axial")}
 
     def frequencies(self, count: int | None = None, kind: str = "bending", dimensionless: bool = True) -> np.ndarray:
         """The first ``count`` frequencies of ``kind`` (``omega_bar``, or rad/s)."""
@@ -226,7 +254,7 @@ class ModalAnalysis:
     # ---- shapes ---------------------------------------------------------------------------
     def shape(self, mode: int, x, kind: str = "bending", beam: int = 0) -> tuple[np.ndarray, np.ndarray]:
         """``(w1(x), w2(x))`` of the ``mode``-th (0-based) mode of ``kind``, complex, on the beam
-        of index ``beam`` (0: the first).
+        of index ``beam`` (0: the first); a 3-D model's ``(w1, w2, w3)``.
 
         Bending modes are real up to the small axial part that the gyroscopic coupling puts
         in quadrature (imaginary); ``w2`` of bending mode 0 is 1 at the tip (of the beam that
@@ -238,7 +266,8 @@ class ModalAnalysis:
             raise bad_value("beam", beam, f"an index in [0, {len(self.blocks) - 1}]")
         ia, ib = self.blocks[beam]
         basis, phi = self.mounts[beam].basis, self.vectors[:, i]
-        return basis.axial(x) @ phi[ia], basis.transverse(x) @ phi[ib]
+        flap = (basis.transverse(x) @ phi[self.flap_blocks[beam]],) if self.flap_blocks else ()
+        return (basis.axial(x) @ phi[ia], basis.transverse(x) @ phi[ib]) + flap
 
     def initial_state(self, mode: int, amplitude: float, kind: str = "bending") -> tuple[np.ndarray, np.ndarray]:
         """``(q0, qd0)`` of the model: the steady state plus ``amplitude * Re(phi e^{i omega t})`` at ``t = 0``.
@@ -299,31 +328,57 @@ def modal_analysis(model: HubBeamModel, Omega: float | None = None, *, gamma: fl
         raise bad_value("linearisation", f"at Omega={lin.Omega}", f"a linearisation at Omega={W}")
     damped = np.abs(lin.D).max(initial=0.0) > 1e-12 * max(np.abs(lin.G).max(initial=0.0), 1e-300) \
         and getattr(model, "damped", False)
-    with blas_threads(len(lin.M)):
-        if damped:                     # complex eigenvalues: the state-space form (the damping is kept)
-            omega, growth, phi = _general_eig(lin.M, lin.G if gyroscopic else lin.D, lin.K)
-        elif gyroscopic:
-            omega, growth, phi = _gyroscopic_eig(lin.M, lin.G, lin.K)
-        else:
-            omega, growth, phi = _symmetric_eig(lin.M, lin.K)
+    def solve(M, G, D, K):
+        with blas_threads(len(M)):
+            if damped:                     # complex eigenvalues: the state-space form (the damping is kept)
+                return _general_eig(M, G if gyroscopic else D, K)
+            return _gyroscopic_eig(M, G, K) if gyroscopic else _symmetric_eig(M, K)
+
+    blocks, mounts, s = model.field_blocks, model.structure.mounts, model.structure
+    flap_blocks = tuple(s.first_index(k) - 1 + m.n + np.arange(m.basis.n_transverse)
+                        for k, m in enumerate(mounts)) if model.dims == 3 else ()
+    parts = _decoupled(lin, np.concatenate(flap_blocks)) if flap_blocks else [np.arange(len(lin.M))]
+    omega, growth, phi = np.zeros(0), np.zeros(0), np.zeros((len(lin.M), 0), dtype=complex)
+    for idx in parts:                  # the flapwise block alone where nothing couples it
+        sub = np.ix_(idx, idx)
+        w, g, v = solve(lin.M[sub], lin.G[sub], lin.D[sub], lin.K[sub])
+        full = np.zeros((len(lin.M), v.shape[1]), dtype=complex)
+        full[idx] = v
+        omega, growth, phi = np.r_[omega, w], np.r_[growth, g], np.hstack([phi, full])
     order = np.lexsort((growth, omega))
     omega, growth, phi = omega[order], growth[order], phi[:, order]
-    blocks, mounts = model.field_blocks, model.structure.mounts
     ax, tr = (np.concatenate([b[f] for b in blocks]) for f in (0, 1))
     energy = lambda idx: np.real(np.einsum("ij,ik,kj->j", phi[idx].conj(), lin.M[np.ix_(idx, idx)], phi[idx]))
     eA, eB = energy(ax), energy(tr)
-    share = eB / np.where(eA + eB > 0, eA + eB, 1.0)
-    phi = _normalise(mounts, blocks, phi, share)
+    eF = energy(np.concatenate(flap_blocks)) if flap_blocks else 0.0 * eB
+    total = np.where(eA + eB + eF > 0, eA + eB + eF, 1.0)
+    share = (eB + eF) / total
+    phi = _normalise(mounts, blocks, phi, share, flap_blocks)
     return ModalAnalysis(linearisation=lin, beam=model.beam, basis=model.basis, omega=omega, growth=growth,
-                         vectors=phi, bending_share=share, gyroscopic=bool(gyroscopic), mounts=mounts, blocks=blocks)
+                         vectors=phi, bending_share=share, gyroscopic=bool(gyroscopic), mounts=mounts, blocks=blocks,
+                         flap_share=eF / total if flap_blocks else None, flap_blocks=flap_blocks)
 
 
-def _normalise(mounts, blocks, phi: np.ndarray, share: np.ndarray) -> np.ndarray:
-    """Each mode divided by its larger field's value where that is largest on any beam."""
+def _decoupled(lin: Linearisation, flap: np.ndarray) -> list[np.ndarray]:
+    """The coordinates in two blocks, the flapwise and the rest, where no matrix couples them
+    (an isotropic beam without precone or gravity along the hub axis: ``u3 -> -u3`` is a
+    symmetry), else in one. Solved apart, the families cannot mix where their frequencies meet
+    (at rest a lag and a flap mode of equal frequency would come out in any combination)."""
+    rest = np.setdiff1d(np.arange(len(lin.M)), flap)
+    coupling = max(np.abs(A[np.ix_(flap, rest)]).max(initial=0.0) / max(np.abs(A).max(), 1e-300)
+                   for A in (lin.M, lin.G, lin.K))
+    return [rest, flap] if coupling < 1e-13 else [np.arange(len(lin.M))]
+
+
+def _normalise(mounts, blocks, phi: np.ndarray, share: np.ndarray, flap_blocks=()) -> np.ndarray:
+    """Each mode divided by its larger field's value where that is largest on any beam (the
+    transverse fields: lag and flap together)."""
     fields = []
-    for m, (ia, ib) in zip(mounts, blocks):
+    for k, (m, (ia, ib)) in enumerate(zip(mounts, blocks)):
         x = np.linspace(0.0, m.basis.length, 401)
-        fields.append((m.basis.axial(x) @ phi[ia], m.basis.transverse(x) @ phi[ib]))
+        transverse = [m.basis.transverse(x) @ phi[ib]] + ([m.basis.transverse(x) @ phi[flap_blocks[k]]]
+                                                           if flap_blocks else [])
+        fields.append((m.basis.axial(x) @ phi[ia], np.vstack(transverse)))
     w1, w2 = (np.vstack([f[k] for f in fields]) for k in (0, 1))
     out = phi.copy()
     for j in range(phi.shape[1]):

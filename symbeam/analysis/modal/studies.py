@@ -28,7 +28,8 @@ def _campbell_point(spec: ModelSpec, gamma: float, modes: int, gyroscopic: bool)
     return {"omega_bar": m.frequencies(modes).tolist(), "dofs": model.dofs, "raw_dofs": model.basis.raw_dofs,
             "first_axial": float(m.omega_bar[axial[0]]) if len(axial) else None,
             "tip_stretch": m.steady.tip_stretch, "stable": m.stable,
-            "damping_ratio": m.damping_ratios(modes).tolist()}
+            "damping_ratio": m.damping_ratios(modes).tolist(),
+            "families": {k: v.tolist() for k, v in m.families(modes).items()} if model.dims == 3 else None}
 
 
 @dataclasses.dataclass(frozen=True)
@@ -62,6 +63,9 @@ class CampbellDiagram:
     sweep: SweepResult
     errors: tuple = ()      # None, or why the point at that gamma has no frequencies (NaN)
     damping_ratio: np.ndarray | None = None
+    #: a 3-D model's: each family's ``omega_bar`` at each gamma, ascending (``"flap"``, ``"lag"``,
+    #: ``"axial"``: lists of up to ``k`` values a gamma)
+    families: dict | None = None
 
     @property
     def damped(self) -> bool:
@@ -96,6 +100,9 @@ class CampbellDiagram:
         if self.damped:
             head[1] += "   " + " ".join(f"{f'zeta {i + 1}':>10}" for i in range(k))
             rows = [r + "   " + " ".join(f"{z:10.3e}" for z in zs) for r, zs in zip(rows, self.damping_ratio)]
+        for family, values in (self.families or {}).items():      # 3-D: each family on its own
+            rows.append(f"# {family} family, omega_bar ascending")
+            rows += [f"{g:7.3f} " + " ".join(f"{w:10.4f}" for w in ws) for g, ws in zip(self.gamma, values)]
         return "\n".join(head + rows)
 
     def to_dict(self) -> dict:
@@ -108,7 +115,8 @@ class CampbellDiagram:
                 "damping_ratio": None if self.damping_ratio is None else self.damping_ratio.tolist(),
                 "sweep": {"executor": self.sweep.executor, "seconds": self.sweep.seconds,
                           "workers": len(self.sweep.workers)},
-                "errors": [None if e is None else str(e) for e in self.errors]}
+                "errors": [None if e is None else str(e) for e in self.errors],
+                **({"families": self.families} if self.families is not None else {})}
 
     def save_json(self, path) -> Path:
         path = Path(path)
@@ -170,7 +178,9 @@ def _diagram(spec, gamma, modes, gyroscopic, res: SweepResult) -> CampbellDiagra
         raw_dofs=some["raw_dofs"], gyroscopic=bool(gyroscopic),
         first_axial=np.array([np.nan if v["first_axial"] is None else v["first_axial"] for v in values]),
         stable=np.array([v["stable"] for v in values]), sweep=res, errors=res.errors,
-        damping_ratio=np.array([v["damping_ratio"] for v in values], dtype=float))
+        damping_ratio=np.array([v["damping_ratio"] for v in values], dtype=float),
+        families={k: [(v.get("families") or {}).get(k, []) for v in values] for k in ("flap", "lag", "axial")}
+        if spec.dims == 3 else None)
 
 
 def _convergence_point(basis: str, size, gamma: float, beam: Beam, coupling: str, modes: int,

@@ -3,17 +3,19 @@
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import os
 import tempfile
 from pathlib import Path
 
 from ...bases import BASES
-from ...beam import NAMED_BEAMS, Beam
+from ...beam import NAMED_BEAMS, Beam, gravity_fields
 from ...analysis.cases import PAPER_SIZES
 from ...model.energies import COUPLINGS, DEFAULT_COUPLING, PAPER_COUPLING
 from ...analysis.equilibrium import static_equilibrium
 from ...errors import Interrupted, SimulationError, bad_value
+from ...limits import MAX_OUTPUT_TIMES, check_memory
 from ...model.hub_beam import HubBeamModel
 from ...simulation.simulate import AUTO, SOLVERS, simulate
 from ...model.structure_file import read_structure
@@ -98,6 +100,55 @@ def keep_partial(err: BaseException, outputs: dict, writers_of) -> None:
     err.written = write_all(outputs, writers_of(partial))
 
 
+def check_output_grid(flag: str, value, span: float, dt: float, columns: int, runs: int, hint: str) -> None:
+    """Refuse ``flag=value`` before any work when ``runs`` simulations over ``span`` s, kept with
+    ``columns`` numbers at each output time (``dt`` apart), would exceed the output times one
+    simulation may have (:data:`~symbeam.limits.MAX_OUTPUT_TIMES`, the rule of ``simulate``'s
+    ``t_end / dt``) or the memory (:func:`~symbeam.limits.check_memory`: twice the results, for
+    the integrator's copy)."""
+    times = span / dt + 1
+    if span / dt > MAX_OUTPUT_TIMES:
+        raise bad_value(flag, value, f"at most {MAX_OUTPUT_TIMES} output times of {dt:g} s in a simulation "
+                                     f"({span:.6g} s asks for {times:.3g}); {hint}")
+    check_memory(flag, value, 2 * 8.0 * runs * times * columns, hint)
+
+
+#: Seconds a Dask scheduler (``--scheduler``) is given to answer before it is called unreachable.
+SCHEDULER_TIMEOUT = 10
+
+
+def executor_from(args: argparse.Namespace):
+    """The executor of ``--scheduler`` (a Dask cluster, connected within :data:`SCHEDULER_TIMEOUT`
+    s) or of ``--workers`` (local processes; 1: this process, no executor), as a context manager
+    that closes it; an unreachable scheduler or a bad count is refused naming the option."""
+    from ...analysis.sweep import process_pool
+    if args.scheduler:
+        if args.workers != 1:
+            raise bad_value("--workers", args.workers, "1 (the default) with --scheduler: the cluster has its workers")
+        try:
+            from distributed import Client
+        except ImportError:
+            raise bad_value("--scheduler", args.scheduler,
+                            "an address used with Dask installed (pip install 'symbeam[distributed]')") from None
+        try:
+            client = Client(args.scheduler, timeout=SCHEDULER_TIMEOUT)
+        except (OSError, TimeoutError, ValueError) as err:
+            raise bad_value("--scheduler", args.scheduler, f"the address of a running Dask scheduler "
+                                                           f"(connecting failed: {err})") from None
+        return _dask_executor(client)
+    if args.workers < 1:
+        raise bad_value("--workers", args.workers, "an integer >= 1")
+    return process_pool(args.workers) if args.workers > 1 else contextlib.nullcontext()
+
+
+@contextlib.contextmanager
+def _dask_executor(client):
+    try:
+        yield client.get_executor()
+    finally:
+        client.close()
+
+
 #: The options of a beam's terms (a tip body, damping, gravity): option -> (Beam field, help).
 TERM_OPTIONS = {"tip_mass": ("tip_mass", "mass m_t of a rigid body at the tip, kg"),
                 "tip_inertia": ("tip_inertia", "its rotary inertia J_t about its centre, kg m^2"),
@@ -130,7 +181,43 @@ def add_beam_arguments(p: argparse.ArgumentParser, default: str | None = "wu-hau
     for option, (_, text) in TERM_OPTIONS.items():
         b.add_argument(f"--{option.replace('_', '-')}", dest=option, type=float, metavar="G" if option == "gravity" else None,
                        help=text)
+    s = p.add_argument_group("out of the plane of rotation")
+    s.add_argument("--3d", dest="spatial", action="store_true",
+                   help="the 3-D model: the beams bend out of the plane of rotation (flapwise) as well")
+    s.add_argument("--precone", type=float, metavar="RAD",
+                   help="the beam's axis raised from the plane of rotation towards the hub axis, rad (needs --3d)")
+    s.add_argument("--gravity-vector", metavar="GX,GY,GZ",
+                   help="gravity as a vector of the inertial frame, m/s^2, Z the hub axis (needs --3d unless GZ = 0; "
+                        "in place of --gravity and --gravity-angle)")
     return b
+
+
+def spatial_fields(args) -> dict:
+    """The beam fields of ``--precone`` and ``--gravity-vector``, checked against ``--3d``."""
+    fields, spatial = {}, getattr(args, "spatial", False)
+    if getattr(args, "precone", None) is not None:
+        if not spatial and args.precone != 0:
+            raise bad_value("--precone", args.precone, "0 without --3d (a precone tilts the beam out of the plane "
+                                                       "of rotation: add --3d)")
+        fields["precone"] = args.precone
+    text = getattr(args, "gravity_vector", None)
+    if text is not None:
+        try:
+            parts = [float(v) for v in text.split(",")]
+        except ValueError:
+            parts = []
+        if len(parts) != 3:
+            raise bad_value("--gravity-vector", text, "three numbers GX,GY,GZ in m/s^2 (e.g. 0,0,-9.81)")
+        if getattr(args, "gravity", None) is not None or getattr(args, "gravity_angle", None) is not None:
+            raise bad_value("--gravity-vector", text, "either --gravity-vector or --gravity and --gravity-angle")
+        try:
+            fields.update(gravity_fields(*parts))
+        except ValueError as err:
+            raise bad_value("--gravity-vector", text, f"three finite numbers of physical size ({err})") from None
+        if fields["gravity_z"] != 0 and not spatial:
+            raise bad_value("--gravity-vector", text, "GZ = 0 without --3d (gravity along the hub axis bends the "
+                                                      "beam out of the plane of rotation: add --3d)")
+    return fields
 
 
 def add_structure_arguments(p: argparse.ArgumentParser) -> None:
@@ -176,6 +263,8 @@ def add_simulation_arguments(p: argparse.ArgumentParser) -> None:
     o.add_argument("--csv", metavar="PATH", help="write the scalar channels as CSV")
     o.add_argument("--npz", metavar="PATH", help="write everything as .npz")
     o.add_argument("--plot", metavar="PNG", help="write the tip-response plot")
+    o.add_argument("--animate", metavar="PATH", help="write an animation of the moving structure (.gif; .mp4 "
+                                                     "where ffmpeg is found): 3-D for --3d, in the plane otherwise")
     o.add_argument("--quiet", action="store_true", help="no progress on stderr")
 
 
@@ -196,6 +285,7 @@ def beam_from(args, base: Beam | None = None) -> Beam:
     options = (("length", "length"), ("rho", "rho"), ("S", "S"), ("I", "I"), ("E", "E"), ("hub_inertia", "jh"),
                ("hub_radius", "hub_radius"), *((field, option) for option, (field, _) in TERM_OPTIONS.items()))
     changes = {field: getattr(args, opt) for field, opt in options if getattr(args, opt, None) is not None}
+    changes.update(spatial_fields(args))
     name = getattr(args, "beam", None)
     beam = Beam.named(name) if name is not None or base is None else base
     return beam.replace(**changes)
@@ -207,15 +297,20 @@ def model_from(args, base: Beam | None = None, size: int | None = None) -> HubBe
     ``--structure FILE.toml`` with them as its defaults."""
     beam = beam_from(args, base)
     size = basis_size(args) if size is None else size
+    dims = 3 if getattr(args, "spatial", False) else 2
     if getattr(args, "structure", None):
-        return HubBeamModel.of(read_structure(args.structure, beam, args.basis, size, args.model))
-    return HubBeamModel.build(args.basis, size, beam, args.model)
+        return HubBeamModel.of(read_structure(args.structure, beam, args.basis, size, args.model, dims))
+    return HubBeamModel.build(args.basis, size, beam, args.model, dims=dims)
 
 
 def run_and_report(args, drive, window: tuple[float, float]) -> int:
     """Derive, simulate, print a summary and write the requested files (the part computed
     when the run fails or is interrupted, marked as partial)."""
-    outputs = output_paths(args, {"json": (), "csv": (), "npz": (), "plot": plot_suffixes})
+    outputs = output_paths(args, {"json": (), "csv": (), "npz": (), "plot": plot_suffixes,
+                                  "animate": (".gif", ".mp4")})
+    if "animate" in outputs:                   # its writer here, before the run
+        from ...simulation.animation import writer_for
+        writer_for(outputs["animate"], "--animate")
     model = model_from(args)
     q0 = None
     if getattr(args, "start", "rest") == "static":
@@ -240,6 +335,8 @@ def run_and_report(args, drive, window: tuple[float, float]) -> int:
             ("final tip u_x (m)", f"{res['tip_ux'][-1]:.6e}"),
             ("final tip u_y (m)", f"{res['tip_uy'][-1]:.6e}"),
             ("max |tip u_y| (m)", f"{abs(res['tip_uy']).max():.6e}")]
+    if "tip_uz" in res.channels:
+        rows += [("final tip u_z (m)", f"{res['tip_uz'][-1]:.6e}"), ("max |tip u_z| (m)", f"{abs(res['tip_uz']).max():.6e}")]
     beams = res.beams
     if len(beams) > 1:                   # each beam's tip, in its own frame
         rows += [(f"beam {k + 1}: final tip u_y / max |u_y| (m)", f"{b['tip_uy'][-1]:.6e} / {abs(b['tip_uy']).max():.6e}")
@@ -255,4 +352,5 @@ def run_and_report(args, drive, window: tuple[float, float]) -> int:
 
 
 def _writers(res) -> dict:
-    return {"json": res.save_json, "csv": res.save_csv, "npz": res.save_npz, "plot": res.plot_tip}
+    return {"json": res.save_json, "csv": res.save_csv, "npz": res.save_npz, "plot": res.plot_tip,
+            "animate": res.animate}

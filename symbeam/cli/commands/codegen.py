@@ -78,7 +78,8 @@ def run(args: argparse.Namespace) -> int:
     gen = functions(system(model, case.drive, args.form, compact=uses_cells(model, args.form, purpose="sources")))
     paths = write_sources(model, case.drive, args.out, gen)
     if args.integrator:
-        paths += write_integrator(args.out, DEFAULT_RTOL, absolute_tolerances(model, gen.sys_dae, DEFAULT_ATOL))
+        paths += write_integrator(args.out, DEFAULT_RTOL, absolute_tolerances(model, gen.sys_dae, DEFAULT_ATOL),
+                                  gen.sys_dae.channels)
     if args.fmu:
         paths.append(write_fmu(model, case.drive, args.out))
     print(f"# {model.describe().splitlines()[0]}; case {case.name}; form {args.form}")

@@ -18,7 +18,6 @@ per gamma], "basis", "size", "dofs" (deformation coordinates, axial + transverse
 from __future__ import annotations
 
 import argparse
-import contextlib
 import math
 
 import numpy as np
@@ -28,8 +27,9 @@ from ...model.energies import COUPLINGS, DEFAULT_COUPLING, PAPER_COUPLING
 from ...errors import Interrupted, SymbeamError, bad_value
 from ...limits import MAX_SWEEP_POINTS
 from ...analysis.modal import campbell
-from ...analysis.sweep import ModelSpec, process_pool
-from ._common import add_beam_arguments, beam_from, keep_partial, output_paths, plot_suffixes, write_all
+from ...analysis.sweep import ModelSpec
+from ._common import (add_beam_arguments, beam_from, executor_from, keep_partial, output_paths, plot_suffixes,
+                      write_all)
 
 #: Default size of each basis and the flag that sets it.
 SIZES = {"nspim": ("nodes", 41), "fem": ("elements", 20), "amm": ("modes_basis", 10)}
@@ -102,7 +102,7 @@ def spec_from(args: argparse.Namespace) -> ModelSpec:
     beam = beam_from(args)
     if args.modes < 1:
         raise bad_value("--modes", args.modes, "an integer >= 1")
-    spec = ModelSpec(args.basis, size, beam, args.coupling)
+    spec = ModelSpec(args.basis, size, beam, args.coupling, dims=3 if args.spatial else 2)
     if args.hub_radius is not None:             # the hub given in metres: no ratio on top
         if args.delta != 0.0:
             raise bad_value("--delta", args.delta, "0 (the default) with --hub-radius, which gives the hub already")
@@ -110,43 +110,15 @@ def spec_from(args: argparse.Namespace) -> ModelSpec:
     return spec.with_delta(args.delta)
 
 
-def _executor(args: argparse.Namespace):
-    if args.scheduler:
-        if args.workers != 1:
-            raise bad_value("--workers", args.workers, "1 (the default) with --scheduler: the cluster has its workers")
-        try:
-            from distributed import Client
-        except ImportError:
-            raise bad_value("--scheduler", args.scheduler,
-                            "an address used with Dask installed (pip install 'symbeam[distributed]')") from None
-        try:
-            client = Client(args.scheduler, timeout=10)
-        except (OSError, TimeoutError) as err:
-            raise bad_value("--scheduler", args.scheduler, f"the address of a running Dask scheduler "
-                                                           f"(connecting failed: {err})") from None
-        return _dask_executor(client)
-    if args.workers < 1:
-        raise bad_value("--workers", args.workers, "an integer >= 1")
-    return process_pool(args.workers) if args.workers > 1 else contextlib.nullcontext()
-
-
-@contextlib.contextmanager
-def _dask_executor(client):
-    try:
-        yield client.get_executor()
-    finally:
-        client.close()
-
-
 def run(args: argparse.Namespace) -> int:
     outputs = output_paths(args, {"json": (), "plot": plot_suffixes})
     spec = spec_from(args)
     gamma = parse_gamma(args.gamma)
-    if spec.beam.gravity and np.any(gamma != 0):
+    if (spec.beam.gravity or spec.beam.gravity_z) and np.any(gamma != 0):
         raise bad_value("--gamma", args.gamma, "0 with --gravity (gravity turns in the hub's frame: a spinning hub has "
                                                "no steady state; at rest the modes are those about the sagged beam)")
     try:
-        with _executor(args) as executor:
+        with executor_from(args) as executor:
             diagram = campbell(spec, gamma, args.modes, gyroscopic=not args.no_gyroscopic, executor=executor)
     except Interrupted as err:
         keep_partial(err, outputs, _writers)

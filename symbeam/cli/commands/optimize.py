@@ -30,9 +30,12 @@ from ...errors import Interrupted, bad_value, finite_number
 from ...control.optimize import OBJECTIVES, PROFILES, Collocation, Reduction, RobustParameter, Slew, compare, rigid_inertia
 from ...control.optimize.reduction import KINEMATICS
 from ...control.optimize.report import BASELINES
-from ...control.optimize.robustness import robust_check
-from ._common import (add_beam_arguments, add_structure_arguments, model_from, output_paths, plot_suffixes,
-                      write_all, write_json)
+from ...control.optimize.robustness import MAX_POINTS, robust_check
+from ._common import (add_beam_arguments, add_structure_arguments, check_output_grid, model_from, output_paths,
+                      plot_suffixes, write_all, write_json)
+
+#: The output step of the verifications (s).
+VERIFY_DT = 0.01
 
 
 def add_parser(subparsers) -> argparse.ArgumentParser:
@@ -82,6 +85,9 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
                         "J_h, a, ...) from LO to HI times its nominal value; repeatable")
     p.add_argument("--robust-measure", choices=("worst", "sum"), default="worst",
                    help="minimise the worst (default) or the summed vibration energy of the copies")
+    p.add_argument("--robust-points", type=int, default=None, metavar="N",
+                   help="check the robust and the nominal torque at N values of each --robust parameter across "
+                        "its range (default 2 COUNT - 1, at least 5: the copies and the midpoints between them)")
     p.add_argument("--min-time", action="store_true",
                    help="find the shortest manoeuvre within --tau-max whose vibration energy at its end is "
                         "at most --max-vibration")
@@ -137,6 +143,8 @@ def run(args: argparse.Namespace) -> int:
         raise bad_value("--shaped-modes", args.shaped_modes, "an integer in 1..20")
     if "robust_plot" in outputs and not args.robust:
         raise bad_value("--robust-plot", str(outputs["robust_plot"]), "only with --robust")
+    if args.robust_points is not None and not (args.robust and 2 <= args.robust_points <= MAX_POINTS):
+        raise bad_value("--robust-points", args.robust_points, f"an integer in 2..{MAX_POINTS}, with --robust")
     if args.time is None and not args.min_time:
         raise bad_value("--time", None, "a manoeuvre time (s); only --min-time may leave it out")
     robust = tuple(RobustParameter.parse(r) for r in args.robust)
@@ -150,6 +158,8 @@ def run(args: argparse.Namespace) -> int:
                              ("--axial-modes", args.axial_modes, model.basis.n_axial)):
         if not args.full_model and count > top:
             raise bad_value(flag, count, f"at most the {top} coordinates of the model's basis ({model.basis.describe()})")
+    check_output_grid("--time", T_f, T_f + args.after, VERIFY_DT, 3 * model.n + 12, 2 + len(names),
+                      "a shorter --time or --after (the torques are verified over T_f + --after)")
     reduction = None if args.full_model else Reduction(args.modes, args.axial_modes, kinematics=args.kinematics)
     problem = Slew(model, args.angle, T_f, profile=args.control, intervals=args.intervals,
                    tau_max=args.tau_max, rate_max=args.rate_max,
@@ -167,12 +177,12 @@ def run(args: argparse.Namespace) -> int:
         nominal = dataclasses.replace(problem, robust=()).solve(**solve) if robust else None
     except KeyboardInterrupt as err:      # the best pass so far; the robust optimum over the nominal's
         raise _keep_partial(err, outputs, solution, "the optimisation")
-    verify = dict(after=args.after, compiled=args.compiled)
+    verify = dict(after=args.after, dt=VERIFY_DT, compiled=args.compiled)
     try:
         report = compare(solution, names=names, shaped_modes=args.shaped_modes, **verify)
-        check = robust_check(problem, {"robust": solution.torque, "nominal": nominal.torque}, **verify) \
-            if robust else None
-    except KeyboardInterrupt as err:      # the verifications interrupted: the optimised torque is kept
+        check = robust_check(problem, {"robust": solution.torque, "nominal": nominal.torque},
+                             points=args.robust_points, **verify) if robust else None
+    except (Exception, KeyboardInterrupt) as err:   # the verifications failed or interrupted: the torque is kept
         raise _keep_partial(err, outputs, solution, "the verifications")
     print(report.summary())
     data = report.to_dict()
@@ -199,18 +209,20 @@ def run(args: argparse.Namespace) -> int:
     return 0
 
 
-def _keep_partial(err: KeyboardInterrupt, outputs: dict, solution, where: str) -> Interrupted:
-    """On Ctrl-C: the optimised torque (``solution``, or the best pass's of an interrupted solve),
-    unverified and marked partial, to --json; returns the :class:`Interrupted` to raise (a bare
-    ``KeyboardInterrupt`` becomes one, stopped in ``where``)."""
-    if not isinstance(err, Interrupted):
+def _keep_partial(err: BaseException, outputs: dict, solution, where: str) -> BaseException:
+    """On Ctrl-C or a failure: the optimised torque (``solution``, or the best pass's of an
+    interrupted solve), unverified and marked partial, to --json; returns the error to raise (a
+    bare ``KeyboardInterrupt`` becomes an :class:`Interrupted` stopped in ``where``)."""
+    interrupted = isinstance(err, KeyboardInterrupt)
+    if interrupted and not isinstance(err, Interrupted):
         err = Interrupted(where)
     if solution is not None:
         err.partial = solution
-    sol = err.partial
+    sol = getattr(err, "partial", None)
     if sol is None or "json" not in outputs:
         return err
-    data = {"status": "interrupted", "partial": True, "error": f"interrupted at {err.where}",
+    data = {"status": "interrupted" if interrupted else "failed", "partial": True,
+            "error": f"interrupted at {err.where}" if interrupted else f"{where} failed: {' '.join(str(err).split())}",
             "T_f": sol.T_f, "control": {"profile": sol.torque.kind, "values": sol.torque.values.tolist(),
                                         "edges": sol.torque.edges.tolist()},
             "passes": sol.stats.get("passes", []), "model_vibration_energy": sol.stats.get("model_vibration_energy")}

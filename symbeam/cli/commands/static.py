@@ -21,6 +21,7 @@ import numpy as np
 
 from ...bases import BASES, make_basis, size_from_dofs
 from ...bc import parse_bc
+from ...errors import bad_value
 from ...analysis.closed_form import circular_arc, elastica, exact_deflection
 from ...analysis.static import LOAD_KINDS, STATIC_MODELS, Load, StaticSolution, solve_static
 from ._common import output_paths, write_json
@@ -53,6 +54,12 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     p.add_argument("--EI", type=float, default=1.0, help="bending stiffness (N m^2)")
     p.add_argument("--length", type=float, default=1.0, help="beam length L (m)")
     p.add_argument("--json", type=Path, metavar="PATH", help="also write x, v, v_exact as JSON")
+    p.add_argument("--3d", dest="spatial", action="store_true",
+                   help="in space: a cantilever under the tip force --force-vector (with --load tip-force); the "
+                        "table and the JSON give w, the flapwise deflection, beside u and v")
+    p.add_argument("--force-vector", metavar="FX,FY,FZ",
+                   help="the tip force in the beam's frame (x along it, y lagwise, z flapwise), N; with --3d "
+                        "(default 0,0,--force)")
     p.set_defaults(func=run)
     return p
 
@@ -81,7 +88,40 @@ def solve(args: argparse.Namespace) -> tuple[StaticSolution, np.ndarray | None, 
     return sol, u, np.sign(args.force) * v
 
 
+def run_3d(args: argparse.Namespace) -> int:
+    """``static --3d``: the cantilever under a tip force in any direction (``solve_static_3d``)."""
+    from ...analysis.spatial_static import solve_static_3d
+    if args.load != "tip-force":
+        raise bad_value("--load", args.load, "tip-force with --3d (the force of --force-vector)")
+    if args.bc != "cantilever":
+        raise bad_value("--bc", args.bc, "cantilever with --3d")
+    outputs = output_paths(args, {"json": ()})
+    force = (0.0, 0.0, args.force)
+    if args.force_vector is not None:
+        try:
+            force = tuple(float(v) for v in args.force_vector.split(","))
+        except ValueError:
+            force = ()
+        if len(force) != 3:
+            raise bad_value("--force-vector", args.force_vector, "three numbers FX,FY,FZ in N (e.g. 0,1,1)")
+    basis = make_basis(args.basis, size_from_dofs(args.basis, args.dofs), args.length, args.bc)
+    sol = solve_static_3d(basis, args.EI, force, model=args.model, EA=args.EA, steps=args.steps)
+    print(f"# {sol.basis.describe()}; tip force ({', '.join(f'{f:g}' for f in sol.force)}) N; model {args.model}")
+    print(f"{'x':>10} {'u':>14} {'v':>14} {'w':>14}")
+    for i, x in enumerate(sol.x):
+        print(f"{x:10.5f} {sol.u[i]:14.6e} {sol.v[i]:14.6e} {sol.w[i]:14.6e}")
+    if outputs:
+        write_json(outputs["json"], {**sol.to_dict(), "basis": args.basis, "dofs": args.dofs, "bc": args.bc,
+                                     "load": args.load}, indent=1)
+        print(f"# wrote {args.json}")
+    return 0
+
+
 def run(args: argparse.Namespace) -> int:
+    if args.spatial:
+        return run_3d(args)
+    if args.force_vector is not None:
+        raise bad_value("--force-vector", args.force_vector, "only with --3d (in the plane: --force)")
     outputs = output_paths(args, {"json": ()})
     sol, u_exact, v_exact = solve(args)
     print(f"# {sol.basis.describe()}; load {args.load}; model {args.model}")

@@ -25,17 +25,19 @@ import numpy as np
 from ...bases import BASES
 from ...beam import NAMED_BEAMS, TERMS, Beam
 from ...model.energies import COUPLINGS, DEFAULT_COUPLING
-from ...errors import MAGNITUDE, bad_value
+from ...errors import MAGNITUDE, Interrupted, bad_value
 from ...limits import MAX_SWEEP_POINTS
-from ...analysis.sweep import ModelSpec, model_for, process_pool, sweep
-from ._common import basis_size, output_paths, plot_suffixes
+from ...analysis.sweep import ModelSpec, model_for, sweep
+from ._common import basis_size, executor_from, output_paths, plot_suffixes
 
 #: The axes of each kind of sweep: command-line option -> (parameter, what it moves).
 AXES = {"spinup": {"omega0": "omega0", "ts": "ts"}, "torque": {"tau0": "tau0", "tt": "tt"}}
 BEAM_AXES = {"E": "E", "rho": "rho", "S": "S", "I": "I", "jh": "hub_inertia", "hub_radius": "hub_radius",
              "tip_mass": "tip_mass", "tip_inertia": "tip_inertia", "tip_offset": "tip_offset",
              "axial_damping": "axial_damping", "bending_damping": "bending_damping", "gravity": "gravity",
-             "gravity_angle": "gravity_angle"}
+             "gravity_angle": "gravity_angle", "precone": "precone", "gravity_z": "gravity_z"}
+#: The axes of the 3-D model only (``--3d``).
+SPATIAL_AXES = ("precone", "gravity_z")
 DEFAULTS = {"spinup": {"omega0": 4.0, "ts": 15.0}, "torque": {"tau0": 10.0, "tt": 10.0}}
 
 
@@ -92,7 +94,7 @@ def point(spec: ModelSpec, kind: str, t_end: float, dt: float, compiled: bool, *
     from ...drive import SineTorque, SpinUp
     from ...simulation.simulate import simulate
     beam = spec.beam.replace(**{BEAM_AXES[k]: v for k, v in params.items() if k in BEAM_AXES})
-    model = model_for(ModelSpec(spec.basis, spec.size, beam, spec.coupling, spec.terms))
+    model = model_for(ModelSpec(spec.basis, spec.size, beam, spec.coupling, spec.terms, spec.dims))
     drive_params = {**DEFAULTS[kind], **{k: v for k, v in params.items() if k in AXES[kind]}}
     drive = SpinUp(**drive_params) if kind == "spinup" else SineTorque(**drive_params)
     res = simulate(model, drive, t_end=t_end, dt=dt, progress=False, compiled=compiled)
@@ -100,7 +102,8 @@ def point(spec: ModelSpec, kind: str, t_end: float, dt: float, compiled: bool, *
     inside = res.window(start, t_end).any()
     return {"peak_tip_uy": float(np.abs(res["tip_uy"]).max()),
             "residual_amplitude": float(res.amplitude("tip_uy", start, t_end)) if inside else None,
-            "final_theta": float(res["theta"][-1]), "compiled": bool(res.meta["compiled"])}
+            "final_theta": float(res["theta"][-1]), "compiled": bool(res.meta["compiled"]),
+            **({"peak_tip_uz": float(np.abs(res["tip_uz"]).max())} if spec.dims == 3 else {})}
 
 
 def add_parser(sub) -> None:
@@ -116,6 +119,8 @@ def add_parser(sub) -> None:
     d.add_argument("--elements", type=int)
     d.add_argument("--modes", type=int)
     d.add_argument("--model", default=DEFAULT_COUPLING, choices=COUPLINGS)
+    d.add_argument("--3d", dest="spatial", action="store_true",
+                   help="the 3-D model (flapwise bending; the axes --precone and --gravity-z need it)")
     d.add_argument("--beam", default="wu-haug", choices=sorted(NAMED_BEAMS))
     d.add_argument("--length", type=float, help="beam length in m (structural: one model)")
     r = p.add_argument_group("run")
@@ -146,10 +151,16 @@ def run(args) -> int:
     check_axes(args.kind, beam, axes, {name: getattr(args, name) for name in axes})
     # the terms an axis moves are in the one derivation of every point (a tip mass from 0 too)
     terms = {t for t, fields in TERMS.items() for name in axes if BEAM_AXES.get(name) in fields.values()}
-    spec = ModelSpec(args.basis, basis_size(args), beam, args.model, tuple(terms))
+    for name in SPATIAL_AXES:
+        if name in axes and not args.spatial and np.any(np.asarray(axes[name]) != 0):
+            raise bad_value(f"--{name.replace('_', '-')}", getattr(args, name), "0 without --3d (it moves the beam out "
+                            "of the plane of rotation: add --3d)")
+    dims = 3 if args.spatial else 2
+    spec = ModelSpec(args.basis, basis_size(args), beam, args.model, tuple(terms), dims)
     path = Path(args.json)
     args.case = {"kind": args.kind, "basis": args.basis, "size": spec.size, "model": args.model, "beam": args.beam,
-                 "length": beam.length, "t_end": args.t_end, "dt": args.dt, "axes": sorted(axes)}
+                 "length": beam.length, "t_end": args.t_end, "dt": args.dt, "axes": sorted(axes),
+                 **({"dims": 3} if dims == 3 else {})}
     rows = _resumed(path, args.case)
     done = {tuple(sorted(r["parameters"].items())) for r in rows if r["status"] == "ok"}
     rows = [r for r in rows if r["status"] == "ok"]
@@ -161,53 +172,54 @@ def run(args) -> int:
           f"({spec.label()}, model {spec.coupling})", file=sys.stderr, flush=True)
     fixed = {"spec": spec, "kind": args.kind, "t_end": args.t_end, "dt": args.dt, "compiled": args.compiled}
     batch = max(1, args.workers) * 2
-    with _executor(args) as ex:
-        for i in range(0, len(todo), batch):
-            res = sweep(point, todo[i:i + batch], fixed=fixed, executor=ex, on_error="keep")
-            for pt, value, run_, err in zip(res.points, res.values, res.runs, res.errors):
-                row = {"parameters": pt, "status": "ok" if err is None else "failed",
-                       "error": None if err is None else f"{type(err).__name__}: {err}",
-                       "seconds": None if run_ is None else run_.seconds, **(value or {})}
-                rows.append(row)
-            _write(path, rows, args)
-            print(f"symbeam sweep: {min(i + batch, len(todo))} / {len(todo)} points", file=sys.stderr, flush=True)
-    _write(path, rows, args)
+    try:
+        with executor_from(args) as ex:
+            for i in range(0, len(todo), batch):
+                try:
+                    res = sweep(point, todo[i:i + batch], fixed=fixed, executor=ex, on_error="keep")
+                except Interrupted as err:           # the batch's finished points are kept
+                    rows += _rows(err.partial, finished=True) if err.partial is not None else []
+                    raise
+                rows += _rows(res)
+                _write(path, rows, args, complete=False)
+                print(f"symbeam sweep: {min(i + batch, len(todo))} / {len(todo)} points", file=sys.stderr, flush=True)
+    except KeyboardInterrupt:                        # every output with the rows finished so far
+        stop = Interrupted(f"{len(rows)} of {len(grid)} points")
+        stop.written = _outputs(path, rows, names, args, complete=False)
+        raise stop from None
     failed = sum(r["status"] != "ok" for r in rows)
+    _outputs(path, rows, names, args, complete=True)
     print(f"wrote {path} ({len(rows)} rows, {failed} failed)")
-    if args.csv:
-        _csv(Path(args.csv), rows, names)
-        print(f"wrote {args.csv}")
-    if args.plot:
-        _plot(Path(args.plot), rows, names)
-        print(f"wrote {args.plot}")
+    for out in (args.csv, args.plot):
+        if out:
+            print(f"wrote {out}")
     return 0
 
 
-class _InProcess:
-    def __enter__(self):
-        return None
-
-    def __exit__(self, *exc):
-        return False
-
-
-def _executor(args):
-    if args.scheduler:
-        from distributed import Client
-        return _DaskExecutor(Client(args.scheduler))
-    return process_pool(args.workers) if args.workers > 1 else _InProcess()
+def _rows(res, finished: bool = False) -> list:
+    """The rows of a :class:`~symbeam.analysis.sweep.SweepResult` (of an interrupted one with
+    ``finished``: its points that ran to their end, ok or failed)."""
+    rows = []
+    for pt, value, run_, err in zip(res.points, res.values, res.runs, res.errors):
+        if finished and isinstance(err, KeyboardInterrupt):
+            continue
+        rows.append({"parameters": pt, "status": "ok" if err is None else "failed",
+                     "error": None if err is None else f"{type(err).__name__}: {err}",
+                     "seconds": None if run_ is None else run_.seconds, **(value or {})})
+    return rows
 
 
-class _DaskExecutor:
-    def __init__(self, client):
-        self.client = client
-
-    def __enter__(self):
-        return self.client.get_executor()
-
-    def __exit__(self, *exc):
-        self.client.close()
-        return False
+def _outputs(path: Path, rows: list, names: list, args, complete: bool) -> list[str]:
+    """Write ``rows`` to --json (marked partial unless ``complete``), --csv and --plot; the paths."""
+    _write(path, rows, args, complete)
+    written = [str(path)]
+    if args.csv:
+        _csv(Path(args.csv), rows, names)
+        written.append(args.csv)
+    if args.plot:
+        _plot(Path(args.plot), rows, names)
+        written.append(args.plot)
+    return written
 
 
 def _resumed(path: Path, case: dict) -> list:
@@ -234,10 +246,11 @@ def _resumed(path: Path, case: dict) -> list:
     return rows
 
 
-def _write(path: Path, rows: list, args) -> None:
+def _write(path: Path, rows: list, args, complete: bool) -> None:
+    """The sweep's JSON, ``"partial": true`` until every point has its row (a resume runs the rest)."""
     tmp = path.with_suffix(path.suffix + ".tmp")
-    tmp.write_text(json.dumps({"kind": args.kind, "basis": args.basis, "model": args.model, "case": args.case,
-                               "rows": rows}, indent=1))
+    data = {"kind": args.kind, "basis": args.basis, "model": args.model, "case": args.case, "rows": rows}
+    tmp.write_text(json.dumps(data if complete else {**data, "partial": True}, indent=1))
     tmp.replace(path)
 
 

@@ -83,10 +83,10 @@ class Reduction:
             mounts = [dataclasses.replace(m, basis=self._basis(model, k), coupling=coupling(m.coupling))
                       for k, m in enumerate(s.mounts)]
             if len(mounts) == 1:
-                cache[self] = HubBeamModel(model.beam, mounts[0].basis, mounts[0].coupling)
+                cache[self] = HubBeamModel(model.beam, mounts[0].basis, mounts[0].coupling, dims=model.dims)
             else:
-                cache[self] = HubBeamModel.of(Structure(tuple(mounts), s.hub_inertia, s.gravity, s.gravity_angle),
-                                              parametric=model.parametric)
+                cache[self] = HubBeamModel.of(Structure(tuple(mounts), s.hub_inertia, s.gravity, s.gravity_angle,
+                                                        s.gravity_z, dims=s.dims), parametric=model.parametric)
         return cache[self]
 
     def _basis(self, model: HubBeamModel, k: int) -> ProjectedBasis:
@@ -109,15 +109,19 @@ class Reduction:
         onto the reduced functions in the inner product of the mass at rest,
         ``P = (int Phi_r^T Phi_r + T_rr)^-1 (int Phi_r^T Phi + T_r)``, ``T`` the tip body's mass
         (:func:`~symbeam.bases.projected.tip_mass`; bending only): the reduced state moves the
-        body as the given one does, not only the beam (of a bare beam, the L2 projection)."""
+        body as the given one does, not only the beam (of a bare beam, the L2 projection). A 3-D
+        model's flapwise field is projected as its transverse one (the same functions)."""
         reduced = self.apply(model)
         P = np.zeros((reduced.n, model.n))
         P[0, 0] = 1.0
-        pairs = zip(model.structure.mounts, reduced.structure.mounts, model.field_blocks, reduced.field_blocks)
+        flap = lambda mdl, k: (mdl.structure.first_index(k) - 1 + mdl.structure.mounts[k].n
+                               + np.arange(mdl.structure.mounts[k].basis.n_transverse),)
+        blocks = lambda mdl: [f + (flap(mdl, k) if mdl.dims == 3 else ()) for k, f in enumerate(mdl.field_blocks)]
+        pairs = zip(model.structure.mounts, reduced.structure.mounts, blocks(model), blocks(reduced))
         for m, r, fields, rfields in pairs:
             full, red = m.basis, r.basis
             x, w, _ = full.quadrature(2 * max(full.degree or 0, red.degree or 0) + 2)
-            for field, cols, rows in zip(("axial", "transverse"), fields, rfields):
+            for field, cols, rows in zip(("axial", "transverse", "transverse"), fields, rfields):
                 phi_r = getattr(red, field)(x)
                 if phi_r.shape[1] == 0:
                     continue

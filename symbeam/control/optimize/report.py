@@ -210,7 +210,7 @@ class SlewReport:
             f"sine {self.baseline_tau0**2 * p.T_f / 2:.4g} N^2 m^2 s",
             f"verification (IDAS, {self.optimised.after:g} s after T_f): final angle optimised "
             f"{self.optimised.final_angle:.6f} rad, sine {self.baseline.final_angle:.6f} rad",
-            f"residual tip u_y amplitude: optimised {self.residual_amplitude:.3e} m, sine "
+            f"residual tip {'u_y, u_z' if p.model.dims == 3 else 'u_y'} amplitude: optimised {self.residual_amplitude:.3e} m, sine "
             f"(tau0 = {self.baseline_tau0:.4g} N m) {self.baseline_residual_amplitude:.3e} m, "
             f"reduction {self.reduction:.0f}x"]
         if (why := self.limits()) is not None:

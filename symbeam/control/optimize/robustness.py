@@ -103,23 +103,29 @@ class RobustCheck:
         return save_figure(fig, path, dpi=120)
 
 
-def check_points(robust) -> tuple[tuple[str, ...], np.ndarray]:
+def check_points(robust, points: int | None = None) -> tuple[tuple[str, ...], np.ndarray]:
     """Parameter points across the ranges of ``robust`` (a tuple of
-    :class:`~symbeam.control.optimize.RobustParameter`): ``2 count - 1`` values of each (its copies and
-    the midpoints between them; at least 5), every combination, thinned to :data:`MAX_POINTS`."""
+    :class:`~symbeam.control.optimize.RobustParameter`): ``points`` values of each, by default
+    ``2 count - 1`` (its copies and the midpoints between them; at least 5), every combination,
+    thinned to :data:`MAX_POINTS`."""
+    if points is not None and not (isinstance(points, int) and not isinstance(points, bool)
+                                   and 2 <= points <= MAX_POINTS):
+        raise bad_value("points", points, f"an integer in 2..{MAX_POINTS} (values of each parameter checked)")
     names = tuple(r.name for r in robust)
-    grids = [np.linspace(r.low, r.high, max(2 * r.count - 1, 5)) for r in robust]
+    grids = [np.linspace(r.low, r.high, points or max(2 * r.count - 1, 5)) for r in robust]
     points = np.array(list(itertools.product(*grids)))
     if len(points) > MAX_POINTS:
         points = points[np.unique(np.linspace(0, len(points) - 1, MAX_POINTS).round().astype(int))]
     return names, points
 
 
-def robust_check(problem, torques: dict, after: float = 10.0, dt: float = 0.01, **kwargs) -> RobustCheck:
+def robust_check(problem, torques: dict, after: float = 10.0, dt: float = 0.01, points: int | None = None,
+                 **kwargs) -> RobustCheck:
     """The residual vibration of each of ``torques`` (label -> :class:`TorqueProfile`) on
     ``problem.model`` (a robust :class:`~symbeam.control.optimize.Slew`) at the points of
-    :func:`check_points`, verified by :func:`~symbeam.control.optimize.verify_torque`."""
-    names, points = check_points(problem.robust)
+    :func:`check_points` (``points`` values of each parameter), verified by
+    :func:`~symbeam.control.optimize.verify_torque`."""
+    names, points = check_points(problem.robust, points)
     model = problem.model
     nominal = dict(zip(model.parameter_names, model.parameter_values))
     residuals = {label: [] for label in torques}

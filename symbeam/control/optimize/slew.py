@@ -57,8 +57,8 @@ class Slew:
     rest_deformation : bool or {"transverse", "all"}
         Also require zero deformation and deformation rates (of the optimiser's model) at
         ``T_f``: the transverse coordinates (``True`` or ``"transverse"``) or all of them
-        (``"all"``, the default). Not with several copies (a robust problem minimises their
-        vibration energies instead) nor with ``objective="time"``.
+        (``"all"``, the default). Of several copies only the nominal one (:meth:`nominal_copy`),
+        the others' vibration energies minimised; not with ``objective="time"``.
     rest_torque : bool
         ``tau(0) = tau(T_f) = 0`` (linear profile only): no torque step at either end, so
         that the beam, at rest at ``T_f``, stays at rest when the torque is removed.
@@ -240,8 +240,8 @@ class Slew:
                 f"{self.intervals} intervals, {bounds}; minimise {what}"
                 + (f" (weight {self.weight:g})" if self.objective == "mixed" else "")
                 + (f" + {self.smoothing:g} x torque rate" if self.smoothing else "")
-                + ("; undeformed at T_f" if self.rest_deformation and not self.robust
-                   and self.objective != "time" else "")
+                + (("; the nominal copy undeformed at T_f" if self.robust else "; undeformed at T_f")
+                   if self.held_coordinates().size else "")
                 + ("; tau(0) = tau(T_f) = 0" if self.rest_torque and self.profile == "linear" else "")
                 + (f"; robust ({self.robust_measure}) over {len(self.copies())} copies: "
                    + ", ".join(f"{r.name} x {r.low:g}..{r.high:g}" for r in self.robust) if self.robust else "")
@@ -280,13 +280,23 @@ class Slew:
                      bounds=bounds, method="highs")
         return float(-lp.fun) * self.tau_max if lp.status == 0 else 0.0
 
-    def held_coordinates(self, copies: int | None = None) -> np.ndarray:
-        """Indices in the optimiser's model's ``q`` of the coordinates held at rest at ``T_f``
-        (with their rates) by :attr:`rest_deformation`: every beam's deformation (``"all"``) or
-        its transverse coordinates; none with several copies of the dynamics (``copies``, by
-        default :meth:`copies`'s count) or ``objective="time"``."""
-        copies = len(self.copies()) if copies is None else copies
-        if not self.rest_deformation or copies > 1 or self.objective == "time":
+    def nominal_copy(self) -> int | None:
+        """The index in :meth:`copies` of the copy at the nominal parameters (``0`` unless
+        robust; ``None`` when no copy is nominal, an even count): the copy that ends at rest
+        (:meth:`held_coordinates`), as the nominal slew does. The other copies' vibration
+        energies are minimised; when the nominal copy is held at rest their hub's angle and rate
+        at ``T_f`` are left free (their rigid rotation is the nominal copy's: the angular
+        momentum ``int tau dt`` and the rigid inertia do not depend on the parameters)."""
+        factors = [np.array(list(combo)) for combo in itertools.product(*(r.factors for r in self.robust))]
+        at = [k for k, f in enumerate(factors) if np.allclose(f, 1.0, rtol=0, atol=1e-12)]
+        return at[0] if at else None
+
+    def held_coordinates(self) -> np.ndarray:
+        """Indices in the optimiser's model's ``q`` of the coordinates the nominal copy
+        (:meth:`nominal_copy`) holds at rest at ``T_f`` (with their rates) by
+        :attr:`rest_deformation`: every beam's deformation (``"all"``) or its transverse
+        coordinates; none with ``objective="time"`` or without a nominal copy."""
+        if not self.rest_deformation or self.nominal_copy() is None or self.objective == "time":
             return np.zeros(0, dtype=int)
         model = self.optimiser_model
         q = np.arange(1, model.n)

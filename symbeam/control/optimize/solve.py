@@ -188,8 +188,9 @@ def choose_kinematics(p, **options) -> tuple:
     vibration energy (J) the model is left with at T_f by that reduction's uncorrected optimum,
     ..., "chosen": kinematics}`` (``{}`` when there was nothing to choose). Each candidate's
     pass 0 is solved and its torque simulated on the (nominal) model; the one that leaves less
-    is corrected; a candidate whose pass 0 stopped at IPOPT's limit only when no other converged,
-    one IPOPT cannot solve not at all."""
+    is corrected (of a robust slew, the nominal slew's pass 0: how well a reduction follows the
+    model needs no copies, which cost as many times more); a candidate whose pass 0 stopped at
+    IPOPT's limit only when no other converged, one IPOPT cannot solve not at all."""
     red = p.reduction
     if red is None or red.kinematics != "auto" or p.corrections == 0 or p.objective == "time" or \
             all(m.coupling != "exact" for m in p.model.structure.mounts):
@@ -200,7 +201,7 @@ def choose_kinematics(p, **options) -> tuple:
         try:
             with warnings.catch_warnings():         # the candidates' guesses: said by the solve that follows
                 warnings.simplefilter("ignore", RuntimeWarning)
-                sol = solve(dataclasses.replace(q, corrections=0), progress=False, **options)
+                sol = solve(dataclasses.replace(q, corrections=0, robust=()), progress=False, **options)
             res = simulate(p.model, sol.torque.drive(), t=np.linspace(0.0, sol.T_f, 101), rtol=CORRECTION_RTOL,
                            atol=CORRECTION_ATOL, progress=False)
         except (SymbeamError, ValueError):

@@ -21,16 +21,23 @@ TIME_REGULARIZATION = 1e-3
 class Transcription:
     """The NLP of a slew (``problem``, a :class:`~symbeam.control.optimize.Slew`) for ``casadi.nlpsol``.
 
-    Variables ``w = (vec(X_1 / x_scale), ..., vec(X_C / x_scale), U, T / T_f, s)``: ``X_c``
-    holds the state ``x = (q, qd)`` of copy ``c`` of the optimiser's model (one copy a parameter
-    set of a robust problem, else one) at the collocation grid's columns; ``U`` the control
-    values; ``T`` the manoeuvre time (fixed to ``T_f`` unless the time is minimised); ``s``
-    the bound on the copies' vibration energies (a worst-case or minimum-time problem; fixed
-    otherwise). Constraints: the collocation equations of every copy, interval by interval
-    (``Xd[:n] = qd`` and ``res(q, qd, Xd[n:], tau) = D`` at every point, ``D`` the corrections of
-    the equations: the NLP's parameters, zero by default), the rate bounds, and the copies'
-    vibration energies below ``s``; the initial and terminal conditions and the torque bounds
-    are bounds on ``w``.
+    Variables ``w = (vec(X_1 / x_scale), ..., vec(X_C / x_scale), U / tau_ref, T / T_f, s)``:
+    ``X_c`` holds the state ``x = (q, qd)`` of copy ``c`` of the optimiser's model (one copy a
+    parameter set of a robust problem, else one) at the collocation grid's columns; ``U`` the
+    control values; ``T`` the manoeuvre time (fixed to ``T_f`` unless the time is minimised);
+    ``s`` the bound on the copies' vibration energies, times ``s_scale`` (a worst-case or
+    minimum-time problem; fixed otherwise). Every variable is of order one, and so is the
+    objective's gradient: with the torque in N m its curvature in the objective (``~h /
+    (tau_ref^2 T_f)``, 2.5e-5 at 40 N m; the bound's weight 1e4 made IPOPT scale the objective
+    by another 1e-2) was below the regularisation IPOPT adds to the Hessian where the dynamics'
+    multipliers make it indefinite (~1e-4), and a robust problem crawled in steps of that
+    regularisation (300 iterations unconverged, 1 rad in 3 s, 3 copies; scaled: 33).
+    Constraints: the collocation equations of every copy, interval by interval (``Xd[:n] = qd``
+    and ``res(q, qd, Xd[n:], tau) = D`` at every point, ``D`` the corrections of the equations:
+    the NLP's parameters, zero by default), the rate bounds, and the copies' vibration energies
+    below ``s``; the initial and terminal conditions (the angle and rest of the nominal copy,
+    :meth:`Slew.nominal_copy <symbeam.control.optimize.Slew.nominal_copy>`) and the torque
+    bounds are bounds on ``w``.
 
     The equations of one interval are one small ``SX`` Function whose Jacobian and Lagrangian
     Hessian are derived once and mapped over the intervals and copies; the NLP's sparse
@@ -54,14 +61,16 @@ class Transcription:
         nv = 1 if p.profile == "constant" else 2
         self.nu = nu = TorqueProfile.n_values(p.profile, N)
         self.t = p.scheme.grid(p.T_f, N)     # times of the columns at T = T_f
+        J = rigid_inertia(model)
+        self.tau_ref = tau_ref = p.tau_max or max(6 * J * abs(p.dtheta) / p.T_f**2, 1e-12)
 
         # --- one collocation interval, in SX: the equations, their Jacobian and Lagrangian Hessian
         generic = _residual(model)
         degree = DEGREES.get(model.coupling) if len(set(m.coupling for m in model.structure.mounts)) == 1 else None
         polys = [polynomial_residual(generic, pk, sx, degree) if degree else None for pk in copies]
         self.polynomial = all(f is not None for f in polys)     # else the residual as derived, shared
-        blocks = ([_interval(p, f, n, copies.shape[1], sx) for f in polys] if self.polynomial
-                  else [_interval(p, generic, n, copies.shape[1], sx)] * C)
+        blocks = ([_interval(p, f, n, copies.shape[1], sx, tau_ref) for f in polys] if self.polynomial
+                  else [_interval(p, generic, n, copies.shape[1], sx, tau_ref)] * C)
         ne = blocks[0][0].size1_out(0)
 
         # --- global variables and the index maps of the intervals
@@ -99,28 +108,29 @@ class Transcription:
             Dm = np.diff(np.eye(nu), axis=0)
             lin = np.zeros((2 * (nu - 1), nw))
             lin[:, iU:iT] = np.vstack([Dm, -Dm])
-            lin[:, iT] = -p.rate_max * p.T_f / N
+            lin[:, iT] = -p.rate_max * p.T_f / N / tau_ref
             rows.append(ca.mtimes(ca.DM(lin), w))
             lbg.append(np.full(2 * (nu - 1), -np.inf))
             ubg.append(np.zeros(2 * (nu - 1)))
 
         # --- objective and the copies' vibration energies, from the last columns, U, T and s
-        J = rigid_inertia(model)
-        tau_ref = p.tau_max or max(6 * J * abs(p.dtheta) / p.T_f**2, 1e-12)
         self.E_ref = max(J * p.dtheta**2 / p.T_f**2, 1e-12)
         xf_h, Us, Ts, ss = ca.SX.sym("xf", 2 * n, C), ca.SX.sym("U", nu), ca.SX.sym("T"), ca.SX.sym("s")
         xf = xf_h * ca.repmat(ca.DM(sx), 1, C)
         vib = vibration_energy(model, parametric=True)
         energies = ca.vertcat(*[vib(xf[:n, k], xf[n:, k], copies[k]) for k in range(C)]) / self.E_ref
         hc = Ts * p.T_f / N
-        effort = effort_integral(p.profile, Us, hc) / (tau_ref**2 * p.T_f)
-        smooth = p.smoothing * ca.sumsqr(ca.diff(Us)) / hc * p.T_f / tau_ref**2 if nu > 1 else 0
+        effort = effort_integral(p.profile, Us, hc) / p.T_f
+        smooth = p.smoothing * ca.sumsqr(ca.diff(Us)) / hc * p.T_f if nu > 1 else 0
         bounded = p.objective == "time" or (C > 1 and p.robust_measure == "worst")
-        shared = ss if bounded else ca.sum1(energies) / C
+        # the bound in the objective's units: its gradient 1, not the weight (IPOPT would scale
+        # the whole objective down by the weight, and the torque's curvature with it)
+        self.s_scale = p.weight if p.objective == "mixed" and p.weight > 0 else 1.0
+        shared = ss / self.s_scale if bounded else ca.sum1(energies) / C
         fo = {"effort": effort + smooth, "vibration": VIBRATION_REGULARIZATION * effort + smooth + shared,
               "mixed": effort + smooth + p.weight * shared,
               "time": Ts + TIME_REGULARIZATION * (effort + smooth)}[p.objective]
-        gt = energies - ss if bounded else ca.SX(0, 1)
+        gt = energies * self.s_scale - ss if bounded else ca.SX(0, 1)
         zt = ca.vertcat(ca.vec(xf_h), Us, Ts, ss)
         lam_t, lam_f = ca.SX.sym("lam_t", gt.numel()), ca.SX.sym("lam_f")
         tins = [xf_h, Us, Ts, ss]
@@ -174,10 +184,12 @@ class Transcription:
     def _bounds(self, p) -> tuple[np.ndarray, np.ndarray]:
         n, nX, sx = self.n, self.nX, self.x_scale
         lbx, ubx = np.full(self.nw, -np.inf), np.full(self.nw, np.inf)
-        held = p.held_coordinates(self.C)       # every beam's deformation, or its transverse coordinates
+        held = p.held_coordinates()       # every beam's deformation, or its transverse coordinates
         for k in range(self.C):
             o, last = k * nX, k * nX + nX - 2 * n
             lbx[o:o + 2 * n] = ubx[o:o + 2 * n] = 0.0                     # at rest, undeformed
+            if held.size and k != p.nominal_copy():     # the nominal copy at rest: the others vibrate
+                continue
             lbx[last] = ubx[last] = p.dtheta / sx[0]
             lbx[last + n] = ubx[last + n] = 0.0
             if held.size:
@@ -185,13 +197,13 @@ class Transcription:
                 lbx[last + n + held] = ubx[last + n + held] = 0.0
         U = slice(self.iU, self.iT)
         if p.tau_max is not None:
-            lbx[U], ubx[U] = -p.tau_max, p.tau_max
+            lbx[U], ubx[U] = -p.tau_max / self.tau_ref, p.tau_max / self.tau_ref
         if p.rest_torque and p.profile == "linear":
             lbx[self.iU] = ubx[self.iU] = lbx[self.iT - 1] = ubx[self.iT - 1] = 0.0
         if p.objective == "time":
             lo, hi = p.time_bounds()
             lbx[self.iT], ubx[self.iT] = lo / p.T_f, hi / p.T_f
-            lbx[self.iS] = ubx[self.iS] = p.vibration_bound() / self.E_ref
+            lbx[self.iS] = ubx[self.iS] = p.vibration_bound() / self.E_ref * self.s_scale
         else:
             lbx[self.iT] = ubx[self.iT] = 1.0
             worst = self.C > 1 and p.robust_measure == "worst"
@@ -201,12 +213,14 @@ class Transcription:
     def solver(self, opts: dict) -> ca.Function:
         return ca.nlpsol("slew", "ipopt", self.nlp, dict(opts, jac_g=self.jac_g, hess_lag=self.hess_lag))
 
-    def pack(self, X: np.ndarray, u: np.ndarray, T: float | None = None, s: float = 0.0) -> np.ndarray:
+    def pack(self, X: np.ndarray, u: np.ndarray, T: float | None = None, s: float | None = None) -> np.ndarray:
         """The variables of states ``X`` (``2n x columns``, the same for every copy), controls
-        ``u``, time ``T`` (default ``T_f``) and bound ``s``."""
+        ``u``, time ``T`` (default ``T_f``) and bound ``s`` (default: the copies' largest
+        vibration energy at these states, so that the bound starts feasible)."""
         x = (X / self.x_scale[:, None]).ravel(order="F")
         T = self.p.T_f if T is None else T
-        w = np.concatenate([np.tile(x, self.C), u, [T / self.p.T_f, s]])
+        w = np.concatenate([np.tile(x, self.C), np.asarray(u) / self.tau_ref, [T / self.p.T_f, 0.0]])
+        w[self.iS] = (float(self.parts(w)[1]) if s is None else s) * self.s_scale
         return np.clip(w, self.lbx, self.ubx)
 
     def unpack(self, w: np.ndarray) -> tuple[list[np.ndarray], np.ndarray, float]:
@@ -214,14 +228,14 @@ class Transcription:
         w = np.asarray(w, dtype=float).ravel()
         X = [w[k * self.nX:(k + 1) * self.nX].reshape(2 * self.n, -1, order="F") * self.x_scale[:, None]
              for k in range(self.C)]
-        return X, w[self.iU:self.iT], float(w[self.iT] * self.p.T_f)
+        return X, w[self.iU:self.iT] * self.tau_ref, float(w[self.iT] * self.p.T_f)
 
 
-def _interval(p, res: ca.Function, n: int, n_p: int, sx: np.ndarray):
+def _interval(p, res: ca.Function, n: int, n_p: int, sx: np.ndarray, tau_ref: float):
     """The equations of one collocation sub-interval as ``SX`` Functions of its columns ``P``, its
-    control values ``v``, its local times ``s``, the corrections ``D``, the parameters ``pm`` and
-    ``tT = T / T_f``: the equations, their Jacobian and the upper triangle of their Lagrangian's
-    Hessian in ``z = (vec(P), v, tT)``."""
+    control values ``v`` (in units of ``tau_ref``), its local times ``s``, the corrections ``D``,
+    the parameters ``pm`` and ``tT = T / T_f``: the equations, their Jacobian and the upper
+    triangle of their Lagrangian's Hessian in ``z = (vec(P), v, tT)``."""
     d = p.scheme.degree
     K = p.intervals * p.scheme.substeps
     _, Cm, E = p.scheme.coefficients()
@@ -234,7 +248,7 @@ def _interval(p, res: ca.Function, n: int, n_p: int, sx: np.ndarray):
     eqs = []
     for j in range(1, d + 1):
         Xd = sum((Cm[r, j] / h) * Pr[:, r] for r in range(d + 1))
-        u = v[0] if nv == 1 else v[0] * (1 - S[j - 1]) + v[1] * S[j - 1]
+        u = tau_ref * (v[0] if nv == 1 else v[0] * (1 - S[j - 1]) + v[1] * S[j - 1])
         eqs += [(Xd[:n] - Pr[n:, j]) / ca.DM(sx[n:]), res(Pr[:n, j], Pr[n:, j], Xd[n:], u, pm) - D[:, j - 1]]
     if nl == d + 2:                         # continuity: the next start is x(1)
         eqs.append(P[:, d + 1] - sum(E[r] * P[:, r] for r in range(d + 1)))

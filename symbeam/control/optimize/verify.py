@@ -46,7 +46,8 @@ class Verification:
 def verify_torque(model: HubBeamModel, drive, T_f: float, after: float = 10.0, dt: float = 0.01,
                   rtol: float = 1e-7, atol: float = 1e-9, label: str = "", compiled: bool = False) -> Verification:
     """Simulate ``drive`` with IDAS on ``[0, T_f + after]`` (step ``dt``, ``T_f`` on the grid)
-    and measure the residual tip vibration after ``T_f``."""
+    and measure the residual tip vibration after ``T_f`` (the largest amplitude of a tip's ``u_y``, of
+    a 3-D model's ``u_z`` too)."""
     finite_number(after, "after")
     finite_number(dt, "dt")
     n1, n2 = max(1, round(T_f / dt)), max(1, round(after / dt))
@@ -58,7 +59,8 @@ def verify_torque(model: HubBeamModel, drive, T_f: float, after: float = 10.0, d
     i_f = n1
     E = float(vibration_energy(model)(res.q[i_f], res.qd[i_f]))
     k = len(model.structure.mounts)
-    tips = [f"tip_uy[{i + 1}]" for i in range(k)] if k > 1 else ["tip_uy"]
+    planes = ("tip_uy", "tip_uz") if model.dims == 3 else ("tip_uy",)     # a 3-D model's flap as well
+    tips = [f"{c}[{i + 1}]" for c in planes for i in range(k)] if k > 1 else list(planes)
     return Verification(label=label, simulation=res, T_f=T_f, after=after,
                         residual_amplitude=max(res.amplitude(c, T_f, T_f + after) for c in tips),
                         final_angle=float(res["theta"][i_f]), final_rate=float(res["omega"][i_f]),

@@ -1,0 +1,92 @@
+"""Robust slews: one torque for copies of the dynamics at several stiffnesses, checked by
+simulating each copy independently (IDAS) under the optimised torque."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from symbeam import HubBeamModel
+from symbeam.cli import main as cli_main
+from symbeam.control.optimize import Collocation, Slew, sine_tau0, verify_torque
+from symbeam.control.optimize.robustness import check_points
+from symbeam.drive import SineTorque
+
+
+@pytest.fixture(scope="module")
+def fast_slew():
+    """1 rad in 3 s within 40 N m on 3 modes of a first-order NS-PIM 4 beam, uncorrected: the
+    optimiser's model is the model the copies are simulated on here."""
+    model = HubBeamModel.build("nspim", 4, coupling="first-order")
+    return (Slew(model, 1.0, 3.0).control("linear", 50, tau_max=40.0).reduce(3, 0, corrections=0)
+            .method(Collocation(4, 2)))
+
+
+def _energies(slew, drive, factors):
+    """The vibration energy (J) at T_f of the optimiser's model at ``E x factors`` under
+    ``drive``, each simulated by IDAS."""
+    reduced = slew.optimiser_model
+    out = []
+    for f in factors:
+        at_E = HubBeamModel(reduced.beam.replace(E=f * reduced.beam.E), reduced.basis, reduced.coupling)
+        out.append(verify_torque(at_E, drive, slew.T_f, after=0.1, rtol=1e-10, atol=1e-12).vibration_energy)
+    return np.array(out)
+
+
+def test_a_robust_slew_converges_rests_at_nominal_and_bounds_every_copy(fast_slew):
+    """Three copies (E x 0.9, 1, 1.1): IPOPT converges within 100 iterations (with the torque
+    in N m, or the energies' bound in their own units, it did not in 300); the nominal copy ends at rest as the
+    nominal optimum does (1e-8 of the sine torque's energy or less); the largest of the
+    simulated copies' energies is the bound the optimiser reports, and below a thousandth of
+    the nominal optimum's at those stiffnesses."""
+    robust = fast_slew.make_robust("E=0.9:1.1:3")
+    sol = robust.solve(max_iter=100)
+    assert sol.stats["success"], sol.stats["status"]
+    nominal = fast_slew.solve()
+    factors = (0.9, 1.0, 1.1)
+    e_robust = _energies(robust, sol.torque.drive(), factors)
+    e_nominal = _energies(robust, nominal.torque.drive(), factors)
+    e_sine = _energies(robust, SineTorque(sine_tau0(fast_slew.model, 1.0, 3.0), 3.0), (1.0,))[0]
+    assert e_robust[1] < 1e-8 * e_sine
+    assert e_robust.max() == pytest.approx(sol.stats["vibration_energy"], rel=2e-2)
+    assert e_robust.max() < 1e-3 * e_nominal[[0, 2]].max()
+    assert robust.nominal_copy() == 1
+
+
+def test_without_a_nominal_copy_every_copy_ends_at_the_angle():
+    """An even count has no copy at the nominal stiffness: every copy's hub then ends at the
+    angle at rest (no deformation held), as before; with a nominal copy only it does."""
+    model = HubBeamModel.build("nspim", 3, coupling="first-order")
+    slew = Slew(model, 0.5, 4.0).control("linear", 20, tau_max=10.0).reduce(2, 0, corrections=0)
+    assert slew.make_robust("E=0.9:1.1:2").nominal_copy() is None
+    assert slew.make_robust("E=0.9:1.1:2").held_coordinates().size == 0
+    assert slew.make_robust("E=0.9:1.1:3").held_coordinates().size == slew.held_coordinates().size > 0
+
+
+def test_the_robust_check_takes_the_points_asked_for(tmp_path, capsys):
+    """``points`` values across each range (9 between three copies: the midpoints and the
+    quarters); a bad count is refused naming the option, its value and what is allowed."""
+    robust = Slew(HubBeamModel.build("nspim", 3), 1.0, 3.0).make_robust("E=0.9:1.1:3").robust
+    assert check_points(robust)[1].ravel() == pytest.approx([0.9, 0.95, 1.0, 1.05, 1.1])
+    assert check_points(robust, 9)[1].ravel() == pytest.approx(np.linspace(0.9, 1.1, 9))
+    with pytest.raises(ValueError, match="points=1 is not allowed: an integer in 2..25"):
+        check_points(robust, 1)
+    args = ["optimize", "--angle", "1", "--time", "3", "--nodes", "3", "--robust-points", "9"]
+    assert cli_main(args) == 2
+    assert "--robust-points=9 is not allowed: an integer in 2..25, with --robust" in capsys.readouterr().err
+
+
+def test_an_unconverged_robust_slew_is_said_in_one_line_and_written_partial(tmp_path, capsys):
+    """A robust solve stopped by its wall-time limit: exit 1, one stderr line that says the
+    torque is IPOPT's last iterate, and a JSON marked partial with the robust check in it."""
+    out = tmp_path / "robust.json"
+    assert cli_main(["optimize", "--angle", "1", "--time", "3", "--tau-max", "40", "--nodes", "3", "--modes", "2",
+                     "--robust", "E=0.9:1.1:3", "--max-time", "0.001", "--after", "1", "--quiet",
+                     "--baselines", "none", "--json", str(out)]) == 1
+    err = [ln for ln in capsys.readouterr().err.strip().splitlines() if ": warning: " not in ln]
+    assert len(err) == 1 and "IPOPT stopped at Maximum_WallTime_Exceeded" in err[0] and "last iterate" in err[0]
+    data = json.loads(out.read_text())
+    assert data["partial"] is True and data["status"] == "Maximum_WallTime_Exceeded"
+    assert data["robust"]["copies"] == 3 and len(data["robust"]["factors"]) == 5
