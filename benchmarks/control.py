@@ -109,11 +109,12 @@ def robust_rows(tmp: Path, figure: bool = True) -> list[dict]:
                          "nominal_optimum_worst_m": rb["worst"]["nominal"], "ratio": rb["ratio"],
                          "passes": len(d["passes"]), "ipopt_iterations": d["iterations"], "ipopt_s": d["solve_s"],
                          "optimise_s": d["build_s"] + d["solve_s"] + d["simulate_s"], "command_s": d["command_s"],
-                         "status": d["status"], "exit": d["exit"]})
+                         "added": rb.get("added", []), "status": d["status"], "exit": d["exit"]})
             r = rows[-1]
             print(f"robust {r['slew']}, {count} copies: nominal {r['nominal_m']:.2e} m (sine {r['sine_m']:.2e}), "
                   f"worst {r['worst_m']:.2e} m (nominal optimum {r['nominal_optimum_worst_m']:.2e}, ratio "
-                  f"{r['ratio']:.3f}); IPOPT {r['ipopt_s']:.1f} s, command {r['command_s']:.1f} s, exit {r['exit']}",
+                  f"{r['ratio']:.3f}, added {r['added']}); "
+                  f"IPOPT {r['ipopt_s']:.1f} s, command {r['command_s']:.1f} s, exit {r['exit']}",
                   flush=True)
     return rows
 

@@ -11,7 +11,7 @@ import pytest
 from symbeam import HubBeamModel
 from symbeam.cli import main as cli_main
 from symbeam.control.optimize import Collocation, Slew, sine_tau0, verify_torque
-from symbeam.control.optimize.robustness import check_points
+from symbeam.control.optimize.robustness import EXCHANGE_FACTOR, RobustParameter, check_points
 from symbeam.drive import SineTorque
 
 
@@ -41,7 +41,7 @@ def test_a_robust_slew_converges_rests_at_nominal_and_bounds_every_copy(fast_sle
     nominal optimum does (1e-8 of the sine torque's energy or less); the largest of the
     simulated copies' energies is the bound the optimiser reports, and below a thousandth of
     the nominal optimum's at those stiffnesses."""
-    robust = fast_slew.make_robust("E=0.9:1.1:3")
+    robust = fast_slew.make_robust("E=0.9:1.1:3", exchange=False)      # the three copies alone
     sol = robust.solve(max_iter=100)
     assert sol.stats["success"], sol.stats["status"]
     nominal = fast_slew.solve()
@@ -90,3 +90,61 @@ def test_an_unconverged_robust_slew_is_said_in_one_line_and_written_partial(tmp_
     data = json.loads(out.read_text())
     assert data["partial"] is True and data["status"] == "Maximum_WallTime_Exceeded"
     assert data["robust"]["copies"] == 3 and len(data["robust"]["factors"]) == 5
+
+
+@pytest.fixture(scope="module")
+def slow_slew():
+    """4.49 rad in 10 s within 10 N m, the first-order NS-PIM 4 beam of :func:`fast_slew`: three
+    copies leave hundreds of times more between them than at them."""
+    model = HubBeamModel.build("nspim", 4, coupling="first-order")
+    return (Slew(model, 4.49, 10.0).control("linear", 30, tau_max=10.0).reduce(3, 0, corrections=0)
+            .method(Collocation(4, 2)))
+
+
+def _model_energies(slew, torque, factors):
+    """The vibration energy (J) at T_f of ``slew.model`` at ``E x factors`` under ``torque``, each by verify_torque."""
+    model = slew.model
+    return np.array([verify_torque(model.with_parameters({"E": f * model.beam.E}), torque.drive(), torque.T_f,
+                                   after=0.1).vibration_energy for f in factors])
+
+
+def test_the_exchange_adds_the_check_points_the_copies_do_not_bound(slow_slew):
+    """The torque of three copies leaves the model more than EXCHANGE_FACTOR times the copies'
+    largest energy at E x 0.95 and 1.05 (independent simulations): the exchange adds both, the
+    worst first, and solves again; the final torque leaves every point of a finer grid (9
+    values) within that factor of its copies' largest."""
+    three = slow_slew.make_robust("E=0.9:1.1:3", exchange=False).solve()
+    sol = slow_slew.make_robust("E=0.9:1.1:3").solve()
+    first, last = sol.stats["exchange"]["rounds"][0], sol.stats["exchange"]["rounds"][-1]
+    e = _model_energies(slow_slew, three.torque, np.linspace(0.9, 1.1, 5))
+    at_copies, between = e[[0, 2, 4]], e[[1, 3]]
+    assert between.min() > EXCHANGE_FACTOR * at_copies.max()
+    assert first["energy"] == pytest.approx(between, rel=2e-2)
+    worst = (0.95, 1.05)[int(np.argmax(between))]
+    assert np.ravel(first["added"]) == pytest.approx([worst, 2.0 - worst])      # the worst first
+    assert sol.problem.robust[0].factors == pytest.approx([0.9, 0.95, 1.0, 1.05, 1.1])
+    assert last["added"] == [] and "no check point" in sol.stats["exchange"]["stopped"]
+    e = _model_energies(slow_slew, sol.torque, np.linspace(0.9, 1.1, 9))
+    assert e.max() <= EXCHANGE_FACTOR * e[::2].max()
+
+
+def test_no_copy_is_added_where_the_copies_bound_the_range(slow_slew):
+    """Five copies of the slow slew bound the energies between them within EXCHANGE_FACTOR
+    (independent simulations): one round, nothing added."""
+    sol = slow_slew.make_robust("E=0.9:1.1:5").solve()
+    e = _model_energies(slow_slew, sol.torque, np.linspace(0.9, 1.1, 9))
+    assert e[1::2].max() <= EXCHANGE_FACTOR * e[::2].max()
+    assert sol.stats["exchange"]["added"] == [] and len(sol.stats["exchange"]["rounds"]) == 1
+    assert sol.problem.robust == slow_slew.make_robust("E=0.9:1.1:5").robust
+
+
+def test_bad_exchange_options_are_refused(capsys):
+    """An added factor outside the range, an exchange switch that is not a bool, and the CLI's
+    switch without --robust: each refused naming the argument, its value and what is allowed."""
+    with pytest.raises(ValueError, match=r"added=\(1.2,\) is not allowed: a tuple of factors \(float\) in 0.9..1.1"):
+        RobustParameter("E", 0.9, 1.1, 3, added=(1.2,))
+    slew = Slew(HubBeamModel.build("nspim", 3), 1.0, 3.0)
+    with pytest.raises(ValueError, match="robust_exchange='yes' is not allowed: True or False"):
+        slew.make_robust("E=0.9:1.1:3", exchange="yes")
+    assert cli_main(["optimize", "--angle", "1", "--time", "3", "--nodes", "3", "--no-robust-exchange"]) == 2
+    assert "--robust-exchange=False is not allowed: only with --robust" in capsys.readouterr().err

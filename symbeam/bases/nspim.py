@@ -214,18 +214,16 @@ def turning_vector(l, r):
     x, y`` are stacked. In the plane (``l_z = r_z = 0``) its ``z`` component is the signed angle of
     :func:`_turning_angle` and the others vanish.
 
-    ``phi / |l x r|`` is an even function of ``|l x r|``, smooth where the tangents are parallel;
-    it is taken from its series there (``|l x r| < 10^-3 l.r``: the series to ``z^6`` is exact in
-    double precision), so that the derivatives of any order stay finite for a straight beam.
+    ``phi / |l x r|`` is an even function of ``|l x r|``, smooth where the tangents are parallel
+    (``1 / l.r`` there); ``|l x r|`` is kept from 0 by ``1e-300`` inside its root, so that the value
+    and every derivative the equations take are finite for a straight beam (there the gradient of
+    ``|l x r|^2`` vanishes, and with it what the floor changes).
     """
     (lx, ly, lz), (rx, ry, rz) = l, r
     cross = (lx * ry - ly * rx, ly * rz - lz * ry, lz * rx - lx * rz)
     dot = lx * rx + ly * ry + lz * rz
-    c2 = sum(c**2 for c in cross)
-    z2 = c2 / dot**2
-    series = (1 - z2 / 3 + z2**2 / 5 - z2**3 / 7) / dot
-    s = ca.sqrt(ca.fmax(c2, 1e-300))
-    factor = ca.if_else(c2 < 1e-6 * dot**2, series, ca.atan2(s, dot) / s)
+    s = ca.sqrt(ca.fmax(sum(c**2 for c in cross), 1e-300))
+    factor = ca.atan2(s, dot) / s
     return ca.vertcat(*[c * factor for c in cross])
 
 

@@ -339,8 +339,8 @@ def run_and_report(args, drive, window: tuple[float, float]) -> int:
         rows += [("final tip u_z (m)", f"{res['tip_uz'][-1]:.6e}"), ("max |tip u_z| (m)", f"{abs(res['tip_uz']).max():.6e}")]
     beams = res.beams
     if len(beams) > 1:                   # each beam's tip, in its own frame
-        rows += [(f"beam {k + 1}: final tip u_y / max |u_y| (m)", f"{b['tip_uy'][-1]:.6e} / {abs(b['tip_uy']).max():.6e}")
-                 for k, b in enumerate(beams)]
+        rows += [(f"beam {k + 1}: final tip u_{c} / max |u_{c}| (m)", f"{b[f'tip_u{c}'][-1]:.6e} / "
+                  f"{abs(b[f'tip_u{c}']).max():.6e}") for k, b in enumerate(beams) for c in ("y", "z") if f"tip_u{c}" in b]
     if inside:
         rows.append((f"tip u_y amplitude {t0:g}-{t1:g} s (m)", f"{res.amplitude('tip_uy', t0, t1):.6e}"))
     width = max(len(k) for k, _ in rows)

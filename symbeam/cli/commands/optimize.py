@@ -85,6 +85,10 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
                         "J_h, a, ...) from LO to HI times its nominal value; repeatable")
     p.add_argument("--robust-measure", choices=("worst", "sum"), default="worst",
                    help="minimise the worst (default) or the summed vibration energy of the copies")
+    p.add_argument("--robust-exchange", action=argparse.BooleanOptionalAction, default=True,
+                   help="add copies where the robust torque leaves the model more vibration than at its copies, "
+                        "between them on the check grid of the default --robust-points, and solve again (default; "
+                        "the COUNT copies are the first ones)")
     p.add_argument("--robust-points", type=int, default=None, metavar="N",
                    help="check the robust and the nominal torque at N values of each --robust parameter across "
                         "its range (default 2 COUNT - 1, at least 5: the copies and the midpoints between them)")
@@ -145,6 +149,8 @@ def run(args: argparse.Namespace) -> int:
         raise bad_value("--robust-plot", str(outputs["robust_plot"]), "only with --robust")
     if args.robust_points is not None and not (args.robust and 2 <= args.robust_points <= MAX_POINTS):
         raise bad_value("--robust-points", args.robust_points, f"an integer in 2..{MAX_POINTS}, with --robust")
+    if not args.robust_exchange and not args.robust:
+        raise bad_value("--robust-exchange", False, "only with --robust")
     if args.time is None and not args.min_time:
         raise bad_value("--time", None, "a manoeuvre time (s); only --min-time may leave it out")
     robust = tuple(RobustParameter.parse(r) for r in args.robust)
@@ -168,6 +174,7 @@ def run(args: argparse.Namespace) -> int:
                    rest_torque=not args.free_end, reduction=reduction,
                    scheme=Collocation(args.degree, args.substeps, points=args.points),
                    corrections=args.corrections, robust=robust, robust_measure=args.robust_measure,
+                   robust_exchange=args.robust_exchange,
                    max_vibration=args.max_vibration)
     progress = False if args.quiet else None
     solve = dict(verbose=args.verbose, max_time=args.max_time, accept_unconverged=True, progress=progress)
@@ -188,12 +195,19 @@ def run(args: argparse.Namespace) -> int:
     data = report.to_dict()
     if robust:
         data["robust"] = dict(check.to_dict(), measure=args.robust_measure,
-                              copies=len(problem.copies()), ratio=check.worst("robust") / check.worst("nominal"),
+                              copies=len(problem.copies()), added=solution.stats.get("exchange", {}).get("added", []),
+                              exchange=solution.stats.get("exchange"),
+                              ratio=check.worst("robust") / check.worst("nominal"),
                               nominal_control=nominal.torque.values.tolist())
         print(f"robust: worst residual amplitude over {', '.join(check.names)} in "
               + ", ".join(f"{r.low:g}..{r.high:g}" for r in robust)
               + f" x nominal ({len(check.factors)} points): robust {check.worst('robust'):.3e} m, nominal optimum "
               f"{check.worst('nominal'):.3e} m (ratio {data['robust']['ratio']:.3g})")
+        if "exchange" in solution.stats:
+            ex = solution.stats["exchange"]
+            print(f"robust: {len(problem.copies())} copies, added "
+                  + (", ".join("(" + ", ".join(f"{f:.4g}" for f in x) + ")" for x in ex["added"]) or "none")
+                  + f" ({ex['stopped']})")
     if not solution.stats["success"]:          # IPOPT's last iterate, not an optimum: marked so
         data["partial"] = True
     writers = {"json": lambda path: write_json(path, data), "plot": report.plot,

@@ -1,32 +1,45 @@
 """How well torques tolerate parameters off their nominal values: the parameters a robust slew
-tolerates (:class:`RobustParameter`), and the residual vibration of each torque, verified by IDAS
-at parameter values across the robust problem's ranges (between its copies too)."""
+tolerates (:class:`RobustParameter`), the exchange that adds copies where a robust torque leaves
+more than its copies (:func:`exchange`), and the residual vibration of each torque, verified by
+IDAS at parameter values across the robust problem's ranges (between its copies too)."""
 
 from __future__ import annotations
 
 import dataclasses
 import itertools
+import math
+import time
 
 import numpy as np
 
 from ...errors import bad_value, finite_number
+from ...simulation.simulate import simulate
+from .correction import CORRECTION_ATOL, CORRECTION_RTOL
+from .measures import vibration_energy
 from .verify import verify_torque
 
 #: At most this many parameter points are checked (a grid over several parameters is thinned).
 MAX_POINTS = 25
 #: At most this many copies of the dynamics in a robust problem.
 MAX_COPIES = 27
+#: The exchange adds a check point as a copy when the given model's vibration energy at T_f there
+#: exceeds the copies' largest by more than this factor (ten times their residual amplitude).
+EXCHANGE_FACTOR = 100.0
+#: A solve after an addition, started from the last torque, is corrected at most this many times.
+EXCHANGE_CORRECTIONS = 2
 
 
 @dataclasses.dataclass(frozen=True)
 class RobustParameter:
     """A parameter of the model that the torque must tolerate: ``count`` values from ``low`` to
-    ``high`` times its nominal value (one copy of the dynamics each)."""
+    ``high`` times its nominal value (one copy of the dynamics each), and the factors ``added``
+    between them by :func:`exchange`."""
 
     name: str
     low: float
     high: float
     count: int
+    added: tuple = ()
 
     def __post_init__(self):
         for key in ("low", "high"):
@@ -37,10 +50,13 @@ class RobustParameter:
             raise bad_value("count", self.count, f"an integer in 1..{MAX_COPIES}")
         if self.count > 1 and self.low == self.high:        # copies at one value are one copy
             raise bad_value("high", self.high, f"above low = {self.low} for {self.count} copies (or count = 1)")
+        if not all(isinstance(f, float) and self.low <= f <= self.high for f in self.added):
+            raise bad_value("added", self.added, f"a tuple of factors (float) in {self.low}..{self.high}")
 
     @property
     def factors(self) -> np.ndarray:
-        return np.linspace(self.low, self.high, self.count)
+        """The copies' factors: the ``count`` spread over the range and the ``added``, in order."""
+        return np.union1d(np.linspace(self.low, self.high, self.count), self.added)
 
     @classmethod
     def parse(cls, text: str) -> "RobustParameter":
@@ -135,3 +151,73 @@ def robust_check(problem, torques: dict, after: float = 10.0, dt: float = 0.01, 
             v = verify_torque(other, torque.drive(), torque.T_f, after, dt, label=label, **kwargs)
             residuals[label].append(v.residual_amplitude)
     return RobustCheck(names=names, factors=points, residuals={k: np.array(v) for k, v in residuals.items()})
+
+
+def exchange(problem, run, max_time: float = float("inf"), factor: float = EXCHANGE_FACTOR):
+    """Solve the robust slew ``problem`` as a semi-infinite problem, by exchange: its copies
+    are the first discretisation of the ranges; after each solve (``run(problem, guess)``: the
+    solution of ``problem`` started from the torque ``guess``, None at first) the given model is
+    simulated under the torque at the points of :func:`check_points`, and those whose vibration
+    energy at T_f exceeds the copies' largest by more than ``factor`` become copies (the
+    factors of each parameter added to its ``added``) and it is solved again, started from the
+    last torque and corrected at most :data:`EXCHANGE_CORRECTIONS` times. It stops when no point
+    exceeds, when the copies would be more than :data:`MAX_COPIES`, or after ``max_time`` (s).
+    Returns the last solution, with ``stats["exchange"]``: each round's copies, check points,
+    their energies, the copies' largest (``bound``) and the points added, and what stopped it."""
+    start, rounds = time.perf_counter(), []
+    sol = run(problem, None)
+    solved_s = time.perf_counter() - start
+    while True:
+        points = check_points(problem.robust)[1]
+        copies = np.array(list(itertools.product(*(r.factors for r in problem.robust))))
+        points = points[[not np.isclose(copies, x, rtol=0, atol=1e-9).all(axis=1).any() for x in points]]
+        bound = sol.stats.get("model_vibration_energy")      # the copies' largest, of the corrections
+        if bound is None and len(points):
+            bound = model_energies(problem, sol.torque, copies).max()
+        energy = model_energies(problem, sol.torque, points)
+        order = np.argsort(-energy, kind="stable")           # the worst first
+        new = points[order][energy[order] > factor * bound] if len(points) else points
+        added = _add(problem.robust, new)
+        rounds.append({"copies": len(copies), "points": points.tolist(), "energy": energy.tolist(),
+                       "bound": None if bound is None else float(bound), "added": new.tolist(), "solve_s": solved_s})
+        if not len(new):
+            stopped = f"no check point between the copies leaves more than {factor:g} x their largest energy"
+        elif math.prod(len(r.factors) for r in added) > MAX_COPIES:
+            stopped, rounds[-1]["added"] = f"the copies would be more than {MAX_COPIES}", []
+        elif time.perf_counter() - start > max_time:
+            stopped, rounds[-1]["added"] = f"the wall-time limit ({max_time:g} s)", []
+        else:
+            problem = dataclasses.replace(problem, robust=added,
+                                          corrections=min(problem.corrections, EXCHANGE_CORRECTIONS))
+            began = time.perf_counter()
+            sol = run(problem, sol.torque)
+            solved_s = time.perf_counter() - began
+            continue
+        sol.stats["exchange"] = {"rounds": rounds, "stopped": stopped, "factor": factor,
+                                 "added": [p for r in rounds for p in r["added"]]}
+        return sol
+
+
+def model_energies(problem, torque, factors: np.ndarray) -> np.ndarray:
+    """The vibration energy (J) at T_f of ``problem.model`` with its robust parameters at each
+    row of ``factors`` (factors of the nominal values) under ``torque``, simulated by IDAS as the
+    corrections are."""
+    model, names = problem.model, [r.name for r in problem.robust]
+    nominal = dict(zip(model.parameter_names, model.parameter_values))
+    energy = vibration_energy(model, parametric=True)
+    out = []
+    for point in factors:
+        other = model.with_parameters({n: f * nominal[n] for n, f in zip(names, point)})
+        res = simulate(other, torque.drive(), t=np.linspace(0.0, torque.T_f, 101), rtol=CORRECTION_RTOL,
+                       atol=CORRECTION_ATOL, progress=False)
+        out.append(float(energy(res.q[-1], res.qd[-1], other.parameter_values)))
+    return np.array(out)
+
+
+def _add(robust: tuple, points: np.ndarray) -> tuple:
+    """``robust`` with each parameter's factors of ``points`` that are not its copies' added."""
+    out = []
+    for r, column in zip(robust, np.asarray(points).reshape(-1, len(robust)).T):
+        new = {float(f) for f in column if not np.isclose(r.factors, f, rtol=0, atol=1e-9).any()}
+        out.append(dataclasses.replace(r, added=tuple(sorted({*r.added, *new}))))
+    return tuple(out)

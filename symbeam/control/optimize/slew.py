@@ -16,7 +16,7 @@ from .collocation import Collocation
 from .measures import rigid_inertia
 from .profile import PROFILES, TorqueProfile
 from .reduction import Reduction
-from .robustness import MAX_COPIES, RobustParameter
+from .robustness import MAX_COPIES, RobustParameter, exchange
 from .mintime import minimum_time
 from .solve import GUESSES, InfeasibleSlewError, choose_kinematics, solve
 
@@ -76,6 +76,9 @@ class Slew:
     robust_measure : {"worst", "sum"}
         What a robust problem minimises: the largest of the copies' vibration energies or
         their mean.
+    robust_exchange : bool
+        Solve a robust problem by exchange (:func:`~symbeam.control.optimize.robustness.exchange`):
+        copies added where the torque leaves the given model more than at its copies.
     max_vibration : float or None
         The bound on the vibration energy (J) of ``objective="time"``; default ``1e-6`` times
         ``J dtheta^2 / T_f^2``.
@@ -98,6 +101,7 @@ class Slew:
     corrections: int = 6
     robust: tuple = ()
     robust_measure: str = "worst"
+    robust_exchange: bool = True
     max_vibration: float | None = None
 
     def __post_init__(self):
@@ -132,6 +136,8 @@ class Slew:
             raise bad_value("corrections", self.corrections, "an integer in 0..50")
         if self.robust_measure not in ROBUST_MEASURES:
             raise bad_value("robust_measure", self.robust_measure, f"one of {ROBUST_MEASURES}")
+        if self.robust_exchange not in (False, True):
+            raise bad_value("robust_exchange", self.robust_exchange, "True or False")
         self._check_robust()
 
     def _check_robust(self) -> None:
@@ -148,7 +154,7 @@ class Slew:
                                 "factors of it)")
         if len(set(names)) != len(names):
             raise bad_value("robust", names, "each parameter once")
-        if math.prod(r.count for r in self.robust) > MAX_COPIES:
+        if math.prod(len(r.factors) for r in self.robust) > MAX_COPIES:
             raise bad_value("robust", [f"{r.name}:{r.count}" for r in self.robust],
                             f"at most {MAX_COPIES} copies of the dynamics in all (the product of the counts)")
 
@@ -184,10 +190,10 @@ class Slew:
         return dataclasses.replace(self, reduction=red,
                                    corrections=self.corrections if corrections is None else corrections)
 
-    def make_robust(self, *parameters: RobustParameter | str, measure: str = "worst") -> "Slew":
+    def make_robust(self, *parameters: RobustParameter | str, measure: str = "worst", exchange: bool = True) -> "Slew":
         """One torque for several copies of the dynamics: ``make_robust("E=0.9:1.1:3")``."""
         robust = tuple(RobustParameter.parse(r) if isinstance(r, str) else r for r in parameters)
-        return dataclasses.replace(self, robust=robust, robust_measure=measure)
+        return dataclasses.replace(self, robust=robust, robust_measure=measure, robust_exchange=exchange)
 
     def method(self, scheme: Collocation) -> "Slew":
         return dataclasses.replace(self, scheme=scheme)
@@ -368,8 +374,13 @@ class Slew:
         began = time.perf_counter()
         problem, tried = choose_kinematics(self, **options)
         chosen_s = time.perf_counter() - began
-        run = minimum_time if self.objective == "time" else solve
-        sol = run(problem, progress=progress, **options)
+        if self.objective == "time":
+            sol = minimum_time(problem, progress=progress, **options)
+        elif problem.robust and problem.robust_exchange:     # started from the last round's torque
+            sol = exchange(problem, lambda q, last: solve(q, progress=progress, **dict(options, guess=last or guess)),
+                           max_time=max_time)
+        else:
+            sol = solve(problem, progress=progress, **options)
         if tried:
             sol.stats["kinematics"] = dict(tried, seconds=chosen_s)
         return sol

@@ -66,10 +66,11 @@ def solve(p, guess: str = "sine", verbose: bool = False, ipopt: dict | None = No
 
     Parameters
     ----------
-    guess : {"sine", "rigid"}
+    guess : {"sine", "rigid"} or TorqueProfile
         Initial guess: the flexible response to the paper's sine torque for this slew
-        (simulated with IDAS, clipped to ``tau_max``), or the rigid minimum-effort motion
-        with an undeformed beam. The guess also sets the variables' scales.
+        (simulated with IDAS, clipped to ``tau_max``), the rigid minimum-effort motion
+        with an undeformed beam, or the optimiser's model's response to a torque of the slew's
+        parametrisation. The guess also sets the variables' scales.
     verbose : bool
         Show IPOPT's iterations.
     ipopt : dict, optional
@@ -94,7 +95,7 @@ def solve(p, guess: str = "sine", verbose: bool = False, ipopt: dict | None = No
     """
     start = time.perf_counter()
     try:
-        X0, u0 = initial_guess(p, guess)
+        X0, u0 = _torque_guess(p, guess) if isinstance(guess, TorqueProfile) else initial_guess(p, guess)
     except Interrupted as err:               # in the guess's simulation: nothing optimised yet
         raise Interrupted("the initial guess", partial=None) from err
     guess_s = time.perf_counter() - start
@@ -119,7 +120,8 @@ def solve(p, guess: str = "sine", verbose: bool = False, ipopt: dict | None = No
     w = tr.pack(X0, u0)
     D, warm, passes, best = np.zeros(tr.n_correction), {}, [], None
     step = Steps()
-    stats = {"guess": guess, "guess_s": guess_s, "build_s": build_s, "variables": tr.nw, "constraints": tr.ng,
+    stats = {"guess": guess if isinstance(guess, str) else "a torque",
+             "guess_s": guess_s, "build_s": build_s, "variables": tr.nw, "constraints": tr.ng,
              "copies": tr.C, "solve_s": 0.0, "simulate_s": 0.0, "iterations": 0, "passes": passes}
     try:
         for k in range(p.corrections + 1 if corrector is not None else 1):
@@ -214,6 +216,12 @@ def choose_kinematics(p, **options) -> tuple:
     if best is None:
         return p, {}
     return best[1], dict(tried, chosen=best[0])
+
+
+def _torque_guess(p, torque: TorqueProfile) -> tuple[np.ndarray, np.ndarray]:
+    """The states of the optimiser's model under ``torque`` on the collocation grid, and its values."""
+    res = simulate(p.optimiser_model, torque.drive(), t=p.scheme.grid(p.T_f, p.intervals), progress=False)
+    return np.hstack([res.q, res.qd]).T, torque.values
 
 
 def _ipopt(tr: Transcription, solver, w0, D, warm: dict, where: str):
