@@ -7,6 +7,7 @@ import casadi as ca
 import numpy as np
 import pytest
 
+from test_compact import _compare, _rel
 from symbeam import Beam, HubBeamModel, SineTorque, SpinUp
 from symbeam.assembly.compact import compact_equations
 from symbeam.assembly.dae import compactable, system, uses_cells
@@ -19,11 +20,6 @@ LOADED = Beam.named("wu-haug").replace(tip_mass=2.0, tip_inertia=0.3, tip_offset
                                        bending_damping=5.0, gravity=9.81, gravity_angle=0.3, gravity_z=-4.0,
                                        precone=0.15)
 DRIVES = (SpinUp(4.0, 15.0), SineTorque(10.0, 10.0))
-
-
-def _rel(a, b) -> float:
-    a, b = ca.densify(ca.DM(a)).full(), ca.densify(ca.DM(b)).full()
-    return float(np.abs(a - b).max() / max(np.abs(b).max(), 1e-300)) if b.size else 0.0
 
 
 def _model(basis: str, sizes, coupling: str, dims: int = 3, bc="cantilever") -> HubBeamModel:
@@ -44,18 +40,12 @@ def _states(model, seed: int = 5):
 
 def _compare_equations(model) -> None:
     """The residual (or the equations in running sums), every readout channel and the power the
-    damping takes, at a random state, the cells' against the flat derivation's."""
-    ce, eq = compact_equations(model.structure, model.layout), model.equations
-    rng, p, (q, qd, qdd) = _states(model)
-    if ce.chained is not None:
-        m = eq.chained.size1_in("c")
-        args = (q, qd, qdd, *(rng.normal(0, 0.01, m) for _ in range(4)), 0.3, p)
-        assert max(_rel(a, b) for a, b in zip(ce.chained(*args), eq.chained(*args))) < 1e-13
-    else:
-        assert _rel(ce.residual(q, qd, qdd, 0.3, p), eq.residual(q, qd, qdd, 0.3, p)) < 1e-13
+    damping takes, at a random state, the cells' against the flat derivation's (the planar
+    comparison of tests/test_compact.py, and the channels' names and the dissipation)."""
+    _, p, (q, qd, _) = _states(model)
+    _compare(model, model.coupling, p)
+    ce = compact_equations(model.structure, model.layout)
     assert ce.outputs.name_out() == model.output_function.name_out()
-    for a, b in zip(ce.outputs(q, qd, p), model.output_function(q, qd, p)):
-        assert _rel(a, b) < 1e-13
     assert _rel(ce.dissipation(q, qd, p), model.dissipation_function(q, qd, p)) < 1e-13
 
 

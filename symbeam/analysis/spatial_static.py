@@ -28,7 +28,7 @@ import numpy as np
 from ..bases import ShapeBasis
 from ..bases.base import sparse_dm
 from ..errors import SymbeamError, bad_value, real_number
-from .static import STATIC_MODELS, checked_stiffness
+from .static import STATIC_MODELS, check_steps, checked_stiffness, equilibrium_solver
 
 
 @dataclasses.dataclass(frozen=True)
@@ -83,8 +83,7 @@ def solve_static_3d(basis: ShapeBasis, EI: float = 1.0, force=(0.0, 0.0, 1.0), m
 
 
 def _exact(basis: ShapeBasis, EI: float, EA: float, F, steps: int):
-    if not (isinstance(steps, (int, np.integer)) and not isinstance(steps, bool) and steps >= 1):
-        raise bad_value("steps", steps, "an integer >= 1")
+    check_steps(steps)
     nA, nB = basis.n_axial, basis.n_transverse
     c, lam = ca.SX.sym("c", nA + 2 * nB), ca.SX.sym("lam")
     A, B, C = c[:nA], c[nA:nA + nB], c[nA + nB:]
@@ -94,11 +93,8 @@ def _exact(basis: ShapeBasis, EI: float, EA: float, F, steps: int):
     V = basis.centreline_strains(A, B, C).energy(EA, EI)
     work = sum(f * t for f, t in zip(F, tip))
     grad = ca.gradient(V - lam * work, c)
-    scale = max(abs(f) for f in F) or 1.0
-    solve = ca.rootfinder("equilibrium", "newton", ca.Function("g", [c, lam], [grad]),
-                          {"abstol": max(1e-10 * scale, 1e-14 * (EA + EI / basis.length**2)),
-                           "abstolStep": 1e-12 * basis.length, "max_iter": 50, "error_on_fail": True,
-                           "line_search": False})
+    solve = equilibrium_solver(ca.Function("g", [c, lam], [grad]), max(abs(f) for f in F) or 1.0, EA, EI,
+                               basis.length)
     sol = np.zeros(nA + 2 * nB)
     for k in range(1, steps + 1):
         try:

@@ -272,13 +272,31 @@ def _check_finite(basis: ShapeBasis, EI: float, load: Load, *results) -> None:
                        "overflow double precision; use values of a physical size")
 
 
+def check_steps(steps) -> None:
+    """Refuse load increments that are not an integer >= 1."""
+    if not (isinstance(steps, (int, np.integer)) and not isinstance(steps, bool) and steps >= 1):
+        raise bad_value("steps", steps, "an integer >= 1")
+
+
+def equilibrium_solver(gradient: ca.Function, loads: float, EA, EI, length: float) -> ca.Function:
+    """Newton's method (``casadi.rootfinder``) on ``gradient(c, load factor, ...) = 0``, the exact
+    statics' equilibrium: converged when the residual forces are 1e-10 of the loads' (``loads``,
+    their size; a tolerance of the stiffness alone took the undeformed beam as the solution of a
+    small load), or at their roundoff."""
+    return ca.rootfinder("equilibrium", "newton", gradient,
+                         {"abstol": max(1e-10 * loads, 1e-14 * (EA + EI / length**2)), "abstolStep": 1e-12 * length,
+                          "max_iter": 50, "error_on_fail": True,
+                          # a full Newton step first raises the residual of the stiff axial strain;
+                          # casadi's line search on |F| then stalls the iteration
+                          "line_search": False})
+
+
 def _solve_exact(basis: ShapeBasis, EI, load: Load, EA, steps) -> StaticSolution:
     """Equilibrium of the geometrically exact beam by Newton's method under load steps."""
     checked_stiffness(basis, EI)                          # the same checks as the linear solve
     basis = basis.for_coupling("exact")
     EA = 1e6 * EI / basis.length**2 if EA is None else _positive("EA", EA)
-    if not (isinstance(steps, (int, np.integer)) and not isinstance(steps, bool) and steps >= 1):
-        raise bad_value("steps", steps, "an integer >= 1")
+    check_steps(steps)
     nA, nB = basis.n_axial, basis.n_transverse
     c = ca.SX.sym("c", nA + nB)
     lam, psi = ca.SX.sym("lam"), ca.SX.sym("psi")       # load factor, reference angle of the end
@@ -291,16 +309,8 @@ def _solve_exact(basis: ShapeBasis, EI, load: Load, EA, steps) -> StaticSolution
     V = strains.energy(EA, EI)
     work = ca.dot(ca.DM(f), B) + load.end_moment * theta_end
     grad = ca.gradient(V - lam * work, c)
-    # converged when the residual forces are 1e-10 of the loads' (a tolerance of the stiffness
-    # alone took the undeformed beam as the solution of a small load), or at their roundoff
     loads = np.abs(np.array(ca.Function("f", [c, psi], [ca.gradient(work, c)])(0, 0))).max()
-    solve = ca.rootfinder("equilibrium", "newton", ca.Function("g", [c, ca.vertcat(lam, psi)], [grad]),
-                          {"abstol": max(1e-10 * loads, 1e-14 * (EA + EI / basis.length**2)),
-                           "abstolStep": 1e-12 * basis.length,
-                           "max_iter": 50, "error_on_fail": True,
-                           # a full Newton step first raises the residual of the stiff axial strain;
-                           # casadi's line search on |F| then stalls the iteration
-                           "line_search": False})
+    solve = equilibrium_solver(ca.Function("g", [c, ca.vertcat(lam, psi)], [grad]), loads, EA, EI, basis.length)
     angle = ca.Function("theta_end", [c, psi], [theta_end])
     sol, ref = np.zeros(nA + nB), 0.0
     for k in range(1, steps + 1):

@@ -80,7 +80,7 @@ def cell_function(npc: int, ns: int, la: tuple, lb: tuple, with_wc: bool, sc=Non
         w3 = ca.mtimes(ca.reshape(P2, npc, kb), f[:kb])
         p = to_mount((x + w1 + wc, w2, w3), params[2], params[3], hub)
         pd = [ca.jtimes(e, pos, vel) for e in p]
-        T = 0.5 * rhoS * ca.dot(w, speed2(thd, p[0], p[1], pd[0], pd[1]) + pd[2] ** 2)
+        T = 0.5 * rhoS * ca.dot(w, speed2(thd, p[0], p[1], *pd))
     else:
         px, py = hub + x + w1 + wc, w2
         pxd = ca.jtimes(px, pos, vel)

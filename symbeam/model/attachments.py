@@ -45,10 +45,12 @@ import scipy.sparse as sp
 from ..bases.base import ShapeBasis, sparse_dm
 
 
-def speed2(thd, px, py, pxd, pyd):
+def speed2(thd, px, py, pxd, pyd, pzd=None):
     """``|r'|^2`` of the point ``r = Rot(psi) p`` with ``psi' = thd``:
-    ``thd^2 |p|^2 + 2 thd (p_x p_y' - p_y p_x') + |p'|^2``."""
-    return thd**2 * (px**2 + py**2) + 2 * thd * (px * pyd - py * pxd) + pxd**2 + pyd**2
+    ``thd^2 |p|^2 + 2 thd (p_x p_y' - p_y p_x') + |p'|^2`` (``p`` in the plane of rotation, or
+    with the rate ``pzd`` along the axis, ``+ p_z'^2``: the turn about the axis moves no ``p_z``)."""
+    planar = thd**2 * (px**2 + py**2) + 2 * thd * (px * pyd - py * pxd) + pxd**2 + pyd**2
+    return planar if pzd is None else planar + pzd**2
 
 
 @functools.lru_cache(maxsize=64)

@@ -176,12 +176,17 @@ class HubBeamModel:
         return self.structure.dims
 
     @property
+    def flap_blocks(self) -> tuple[np.ndarray, ...]:
+        """Each beam's flapwise coordinates, as indices into the deformation coordinates ``y = q[1:]``
+        (as :attr:`field_blocks`; none for a planar model)."""
+        s = self.structure
+        return tuple(s.first_index(k) - 1 + m.n + np.arange(m.basis.n_transverse)
+                     for k, m in enumerate(s.mounts)) if self.dims == 3 else ()
+
+    @property
     def flap_coordinates(self) -> np.ndarray:
         """Indices in ``q`` of every beam's flapwise coordinates (none for a planar model)."""
-        if self.dims != 3:
-            return np.zeros(0, dtype=int)
-        s = self.structure
-        return np.concatenate([s.first_index(k) + m.n + np.arange(m.basis.n_transverse) for k, m in enumerate(s.mounts)])
+        return 1 + np.concatenate(self.flap_blocks) if self.flap_blocks else np.zeros(0, dtype=int)
 
     def structure_key(self) -> tuple:
         """What the derivation depends on, picklable (a compiled library's name): each beam's

@@ -85,7 +85,7 @@ def tip_kinetic(beam, thd, P, t, X, Xd):
     t2 = t[0] ** 2 + t[1] ** 2 + t[2] ** 2
     cross = (t[1] * td[2] - t[2] * td[1], t[2] * td[0] - t[0] * td[2], t[0] * td[1] - t[1] * td[0])
     w = [(thd * (float(i == 2) - t[2] * t[i] / t2)) + cross[i] / t2 for i in range(3)]
-    return 0.5 * beam.tip_mass * (speed2(thd, P[0], P[1], Pd[0], Pd[1]) + Pd[2] ** 2) \
+    return 0.5 * beam.tip_mass * speed2(thd, P[0], P[1], *Pd) \
         + 0.5 * beam.tip_inertia * (w[0] ** 2 + w[1] ** 2 + w[2] ** 2)
 
 
@@ -131,7 +131,7 @@ def beam_part(k: int, beam, mount, q, qd, first: int, terms: frozenset, gravity:
     cb, sb = ca.cos(beam.precone), ca.sin(beam.precone)
     p = to_mount((quad.x + ca.mtimes(phi1, A) + wc, ca.mtimes(phi2, B), ca.mtimes(phi2, C)), cb, sb, beam.hub_radius)
     pd = [ca.jtimes(e, X, Xd) for e in p]
-    T_aux = 0.5 * beam.mass_per_length * ca.dot(ca.DM(quad.w), speed2(qd[0], p[0], p[1], pd[0], pd[1]) + pd[2] ** 2)
+    T_aux = 0.5 * beam.mass_per_length * ca.dot(ca.DM(quad.w), speed2(qd[0], p[0], p[1], *pd))
     if "tip" in terms:
         P, t = tip_centre(beam, basis, coupling, A, B, C, -0.5 * c[-1] if with_wc else 0)
         T_aux = T_aux + tip_kinetic(beam, qd[0], P, t, X, Xd)

@@ -334,9 +334,7 @@ def modal_analysis(model: HubBeamModel, Omega: float | None = None, *, gamma: fl
                 return _general_eig(M, G if gyroscopic else D, K)
             return _gyroscopic_eig(M, G, K) if gyroscopic else _symmetric_eig(M, K)
 
-    blocks, mounts, s = model.field_blocks, model.structure.mounts, model.structure
-    flap_blocks = tuple(s.first_index(k) - 1 + m.n + np.arange(m.basis.n_transverse)
-                        for k, m in enumerate(mounts)) if model.dims == 3 else ()
+    blocks, mounts, flap_blocks = model.field_blocks, model.structure.mounts, model.flap_blocks
     parts = _decoupled(lin, np.concatenate(flap_blocks)) if flap_blocks else [np.arange(len(lin.M))]
     omega, growth, phi = np.zeros(0), np.zeros(0), np.zeros((len(lin.M), 0), dtype=complex)
     for idx in parts:                  # the flapwise block alone where nothing couples it

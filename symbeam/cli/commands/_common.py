@@ -192,6 +192,18 @@ def add_beam_arguments(p: argparse.ArgumentParser, default: str | None = "wu-hau
     return b
 
 
+def three_numbers(flag: str, text: str, what: str) -> tuple[float, float, float]:
+    """The comma-separated vector of ``flag``, three numbers; ``what``: their names, unit and an
+    example for the message otherwise (``"GX,GY,GZ in m/s^2 (e.g. 0,0,-9.81)"``)."""
+    try:
+        parts = tuple(float(v) for v in text.split(","))
+    except ValueError:
+        parts = ()
+    if len(parts) != 3:
+        raise bad_value(flag, text, f"three numbers {what}")
+    return parts
+
+
 def spatial_fields(args) -> dict:
     """The beam fields of ``--precone`` and ``--gravity-vector``, checked against ``--3d``."""
     fields, spatial = {}, getattr(args, "spatial", False)
@@ -202,12 +214,7 @@ def spatial_fields(args) -> dict:
         fields["precone"] = args.precone
     text = getattr(args, "gravity_vector", None)
     if text is not None:
-        try:
-            parts = [float(v) for v in text.split(",")]
-        except ValueError:
-            parts = []
-        if len(parts) != 3:
-            raise bad_value("--gravity-vector", text, "three numbers GX,GY,GZ in m/s^2 (e.g. 0,0,-9.81)")
+        parts = three_numbers("--gravity-vector", text, "GX,GY,GZ in m/s^2 (e.g. 0,0,-9.81)")
         if getattr(args, "gravity", None) is not None or getattr(args, "gravity_angle", None) is not None:
             raise bad_value("--gravity-vector", text, "either --gravity-vector or --gravity and --gravity-angle")
         try:

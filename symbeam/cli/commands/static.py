@@ -24,7 +24,7 @@ from ...bc import parse_bc
 from ...errors import bad_value
 from ...analysis.closed_form import circular_arc, elastica, exact_deflection
 from ...analysis.static import LOAD_KINDS, STATIC_MODELS, Load, StaticSolution, solve_static
-from ._common import output_paths, write_json
+from ._common import output_paths, three_numbers, write_json
 
 #: End conditions offered on the command line (those with an exact reference).
 BCS = ("cantilever", "simply-simply", "clamped-simply")
@@ -96,14 +96,8 @@ def run_3d(args: argparse.Namespace) -> int:
     if args.bc != "cantilever":
         raise bad_value("--bc", args.bc, "cantilever with --3d")
     outputs = output_paths(args, {"json": ()})
-    force = (0.0, 0.0, args.force)
-    if args.force_vector is not None:
-        try:
-            force = tuple(float(v) for v in args.force_vector.split(","))
-        except ValueError:
-            force = ()
-        if len(force) != 3:
-            raise bad_value("--force-vector", args.force_vector, "three numbers FX,FY,FZ in N (e.g. 0,1,1)")
+    force = (0.0, 0.0, args.force) if args.force_vector is None else \
+        three_numbers("--force-vector", args.force_vector, "FX,FY,FZ in N (e.g. 0,1,1)")
     basis = make_basis(args.basis, size_from_dofs(args.basis, args.dofs), args.length, args.bc)
     sol = solve_static_3d(basis, args.EI, force, model=args.model, EA=args.EA, steps=args.steps)
     print(f"# {sol.basis.describe()}; tip force ({', '.join(f'{f:g}' for f in sol.force)}) N; model {args.model}")

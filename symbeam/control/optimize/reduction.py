@@ -114,9 +114,7 @@ class Reduction:
         reduced = self.apply(model)
         P = np.zeros((reduced.n, model.n))
         P[0, 0] = 1.0
-        flap = lambda mdl, k: (mdl.structure.first_index(k) - 1 + mdl.structure.mounts[k].n
-                               + np.arange(mdl.structure.mounts[k].basis.n_transverse),)
-        blocks = lambda mdl: [f + (flap(mdl, k) if mdl.dims == 3 else ()) for k, f in enumerate(mdl.field_blocks)]
+        blocks = lambda mdl: [f + ((mdl.flap_blocks[k],) if mdl.dims == 3 else ()) for k, f in enumerate(mdl.field_blocks)]
         pairs = zip(model.structure.mounts, reduced.structure.mounts, blocks(model), blocks(reduced))
         for m, r, fields, rfields in pairs:
             full, red = m.basis, r.basis
