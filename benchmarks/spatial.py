@@ -11,6 +11,11 @@ table goes to ``benchmarks/results_spatial.json``.
 
     python benchmarks/spatial.py                          # NS-PIM 21 and FEM 10, exact model
     python benchmarks/spatial.py --sizes nspim:41 --models exact,first-order --repeats 3
+    python benchmarks/spatial.py --section     # the isotropic 3-D model against the section's frame
+
+``--section`` measures what the twist and the section's frame cost instead: the isotropic 3-D
+model against the same beam with a pitched section of unequal bending stiffnesses and a torsional
+stiffness (:data:`SECTION`), written to ``benchmarks/results_section.json``.
 """
 
 from __future__ import annotations
@@ -32,6 +37,8 @@ from symbeam.assembly.dae import system, uses_cells
 
 HERE = Path(__file__).resolve().parent
 DRIVE = SpinUp(4.0, 15.0)
+#: the section of ``--section``: flapwise 2.7x softer, pitched, with its torsion
+SECTION = dict(I_flap=3e-9, J=1e-8, G=26e9, I_p=5e-9, pitch=0.3)
 
 
 def evaluation_us(fn: ca.Function, args, calls: int, repeats: int) -> float:
@@ -55,8 +62,10 @@ def compiled(fn: ca.Function, folder: Path) -> ca.Function:
     return ca.external(fn.name(), str(lib))
 
 
-def measure(basis: str, size: int, coupling: str, dims: int, calls: int, repeats: int, folder: Path) -> dict:
-    model = HubBeamModel.build(basis, size, Beam.named("wu-haug"), coupling, dims=dims)
+def measure(basis: str, size: int, coupling: str, dims: int, calls: int, repeats: int, folder: Path,
+            section: bool = False) -> dict:
+    beam = Beam.named("wu-haug").replace(**(SECTION if section else {}))
+    model = HubBeamModel.build(basis, size, beam, coupling, dims=dims)
     cells = uses_cells(model, purpose="run")
     sys_dae = system(model, DRIVE)
     run_dae = system(model, DRIVE, compact=cells) if cells else sys_dae
@@ -72,7 +81,7 @@ def measure(basis: str, size: int, coupling: str, dims: int, calls: int, repeats
         first = simulate(model, DRIVE, **kw)
         times = [simulate(model, DRIVE, **kw).meta["simulate_s"] for _ in range(repeats)]
         runs[kind] = (min(times), first)
-    return {"basis": basis, "size": size, "model": coupling, "dims": dims, "dofs": model.dofs,
+    return {"basis": basis, "size": size, "model": coupling, "dims": dims, "section": section, "dofs": model.dofs,
             "derive_s": model.derive_s, "cells_in_c": cells, "vm_eval_us": vm, "c_eval_us": c,
             "vm_run_s": runs["vm"][0], "c_run_s": runs["compiled"][0],
             "codegen_s": runs["compiled"][1].meta.get("codegen_s"),
@@ -85,23 +94,28 @@ def main(argv=None) -> list[dict]:
     p.add_argument("--models", default="exact", help="models of the hierarchy, comma-separated")
     p.add_argument("--calls", type=int, default=2000)
     p.add_argument("--repeats", type=int, default=3)
-    p.add_argument("--json", default=str(HERE / "results_spatial.json"))
+    p.add_argument("--section", action="store_true", help="the isotropic 3-D model against the section's frame")
+    p.add_argument("--json", default=None, help="default benchmarks/results_spatial.json (--section: results_section.json)")
     args = p.parse_args(argv)
+    args.json = args.json or str(HERE / ("results_section.json" if args.section else "results_spatial.json"))
+    pairs = ((3, False), (3, True)) if args.section else ((2, False), (3, False))
     os.environ["SYMBEAM_CACHE"] = tempfile.mkdtemp(prefix="symbeam-bench-")       # an empty cache
     rows = []
     with tempfile.TemporaryDirectory() as tmp:
         for coupling in args.models.split(","):
             for item in args.sizes.split(","):
                 basis, size = item.split(":")
-                pair = [measure(basis, int(size), coupling, d, args.calls, args.repeats, Path(tmp)) for d in (2, 3)]
+                pair = [measure(basis, int(size), coupling, d, args.calls, args.repeats, Path(tmp), sec)
+                        for d, sec in pairs]
                 for key in ("vm_eval_us", "c_eval_us", "vm_run_s", "c_run_s"):
                     pair[1][key + "_ratio"] = pair[1][key] / pair[0][key]
                 rows += pair
-    print(f"# planar (2) against 3-D (3), nothing out of the plane; spin-up 20 s; load {os.getloadavg()[0]:.2f}, "
+    what = "isotropic 3-D against the section's frame" if args.section else "planar (2) against 3-D (3), nothing out of the plane"
+    print(f"# {what}; spin-up 20 s; load {os.getloadavg()[0]:.2f}, "
           f"{platform.processor() or platform.machine()}, {os.cpu_count()} cores")
-    head = ("basis", "size", "model", "dims", "dofs", "derive_s", "cells_in_c", "vm_eval_us", "c_eval_us",
+    head = ("basis", "size", "model", "dims", "section", "dofs", "derive_s", "cells_in_c", "vm_eval_us", "c_eval_us",
             "vm_run_s", "c_run_s", "codegen_s")
-    print(" ".join(f"{h:>11}" for h in head) + "   ratios 3-D/planar: eval vm, c; run vm, c")
+    print(" ".join(f"{h:>11}" for h in head) + "   ratios second/first: eval vm, c; run vm, c")
     for r in rows:
         cells = [f"{r[h]:>11.4g}" if isinstance(r[h], float) else f"{str(r[h]):>11}" for h in head]
         ratios = "".join(f" {r[k + '_ratio']:6.2f}" for k in ("vm_eval_us", "c_eval_us", "vm_run_s", "c_run_s")

@@ -5,6 +5,8 @@ from __future__ import annotations
 import dataclasses
 import math
 
+import numpy as np
+
 from .errors import bad_value, real_number
 
 
@@ -50,6 +52,28 @@ class Beam:
         The component of gravity along the hub axis ``+Z`` (m/s^2, of either sign; a 3-D model
         only): gravity is the vector ``(g sin(gravity_angle), -g cos(gravity_angle), gravity_z)``
         of the inertial frame. A vertical hub axis with the beam sagging is ``gravity_z = -9.81``.
+    I_flap : float or None
+        The second moment (m^4) for flapwise bending, about the section's axis ``g2`` (the
+        displacement along ``g3``: out of the plane of rotation at pitch 0); ``None`` (default):
+        ``I``, a section of equal bending stiffnesses. ``I`` is then the lagwise one (about
+        ``g3``, bending in the plane of rotation at pitch 0).
+    J, G : float
+        The torsion constant (m^4) and the shear modulus (Pa): the torsional stiffness ``G J``.
+        A beam with ``J > 0`` or unequal bending stiffnesses has a twist field (a 3-D model with
+        the section's frame, :mod:`symbeam.model.section`); 0 (none) by default.
+    I_p : float or None
+        The polar moment of the section (m^4), its torsional inertia ``rho I_p`` per length;
+        ``None`` (default): ``I + I_flap``, the polar moment about the centroid.
+    pitch : float
+        ``theta_p`` (rad): the root section's principal axes ``g2, g3`` turned about the beam's
+        axis from ``e2, e3`` (positive from ``e2`` towards ``e3``); 0 by default.
+    pretwist : float
+        A linear pretwist (rad/m): the principal axes turn by ``pretwist x`` more at ``x``.
+    tip_polar_inertia, tip_inertia_33, tip_inertia_12, tip_inertia_13, tip_inertia_23 : float
+        With the twist field, the tip body's inertia tensor (kg m^2) in the end section's axes
+        ``d1`` (the tangent), ``d2``, ``d3``: ``J_11 = tip_polar_inertia``, ``J_22 = tip_inertia``,
+        ``J_33 = tip_inertia_33`` (``None``: ``tip_inertia``) and the products ``J_12``, ``J_13``,
+        ``J_23`` (0 by default); positive semi-definite.
 
     A tip body, damping or gravity of non-zero value adds its terms to the energies of a
     model (:data:`TERMS`; each term's values are then parameters of the derivation, like ``E``).
@@ -81,20 +105,39 @@ class Beam:
     gravity_angle: float = 0.0
     precone: float = 0.0
     gravity_z: float = 0.0
+    I_flap: float | None = None
+    J: float = 0.0
+    G: float = 0.0
+    I_p: float | None = None
+    pitch: float = 0.0
+    pretwist: float = 0.0
+    tip_polar_inertia: float = 0.0
+    tip_inertia_33: float | None = None
+    tip_inertia_12: float = 0.0
+    tip_inertia_13: float = 0.0
+    tip_inertia_23: float = 0.0
 
     def __post_init__(self):
         for names, minimum, strict in ((("length", "E", "S", "I", "rho"), 0.0, True),
                                        (("hub_radius", "hub_inertia", "tip_mass", "tip_inertia", "axial_damping",
-                                         "bending_damping", "gravity"), 0.0, False),
-                                       (("tip_offset", "gravity_angle", "precone", "gravity_z"), None, False)):
+                                         "bending_damping", "gravity", "J", "G", "tip_polar_inertia"), 0.0, False),
+                                       (("tip_offset", "gravity_angle", "precone", "gravity_z", "pitch", "pretwist",
+                                         "tip_inertia_12", "tip_inertia_13", "tip_inertia_23"), None, False),
+                                       (("I_flap", "I_p"), 0.0, True), (("tip_inertia_33",), 0.0, False)):
             for name in names:
-                object.__setattr__(self, name, real_number(getattr(self, name), name, minimum, strict))
+                if getattr(self, name) is not None or name not in OPTIONAL:     # None: their defaults
+                    object.__setattr__(self, name, real_number(getattr(self, name), name, minimum, strict))
         if abs(self.precone) >= math.pi / 2:
             raise bad_value("precone", self.precone, "an angle in rad with |precone| < pi/2 (the axis raised "
                             "from the plane of rotation, not past the hub axis)")
+        if min(np.linalg.eigvalsh(self.tip_tensor)) < -1e-12 * max(abs(self.tip_tensor).max(), 1e-300):
+            raise bad_value("tip_polar_inertia, tip_inertia, tip_inertia_33, tip_inertia_12, tip_inertia_13 and "
+                            "tip_inertia_23", self.tip_tensor.tolist(), "a positive semi-definite inertia tensor")
         # the derived quantities must be finite too (E I, E S, rho S ((a + L)^3 - a^3) / 3)
         for names, derive in ((("E", "I"), lambda: self.EI), (("E", "S"), lambda: self.ES),
                               (("rho", "S"), lambda: self.mass_per_length),
+                              (("E", "I_flap"), lambda: self.EI_flap), (("G", "J"), lambda: self.GJ),
+                              (("rho", "I_p"), lambda: self.torsional_inertia),
                               (("rho", "S", "length", "hub_radius"), lambda: self.beam_inertia)):
             try:
                 finite = math.isfinite(derive())
@@ -115,6 +158,45 @@ class Beam:
         """Axial stiffness (N)."""
         return self.E * self.S
 
+    EI_lag = EI
+
+    @property
+    def EI_flap(self) -> float:
+        """Flapwise bending stiffness (N m^2): ``E I_flap`` (``E I`` for an equal one)."""
+        return self.E * self.value("I_flap")
+
+    @property
+    def GJ(self) -> float:
+        """Torsional stiffness (N m^2)."""
+        return self.G * self.J
+
+    @property
+    def torsional_inertia(self) -> float:
+        """``rho I_p`` (kg m): the section's rotary inertia about the beam's axis per length."""
+        return self.rho * self.value("I_p")
+
+    @property
+    def sectioned(self) -> bool:
+        """Whether the beam needs the section's frame: a torsional stiffness or unequal bending
+        stiffnesses (a twist field, :mod:`symbeam.model.section`)."""
+        return self.J > 0 or self.value("I_flap") != self.I
+
+    @property
+    def tip_tensor(self) -> np.ndarray:
+        """The tip body's inertia tensor in the end section's axes (kg m^2; with the twist field)."""
+        j12, j13, j23 = self.tip_inertia_12, self.tip_inertia_13, self.tip_inertia_23
+        return np.array([[self.tip_polar_inertia, j12, j13], [j12, self.tip_inertia, j23],
+                         [j13, j23, self.value("tip_inertia_33")]])
+
+    def value(self, field: str) -> float:
+        """A field's value, the defaults of ``I_flap`` (``I``), ``I_p`` (``I + I_flap``) and
+        ``tip_inertia_33`` (``tip_inertia``) resolved."""
+        v = getattr(self, field)
+        if v is None:
+            return {"I_flap": lambda: self.I, "I_p": lambda: self.I + self.value("I_flap"),
+                    "tip_inertia_33": lambda: self.tip_inertia}[field]()
+        return v
+
     @property
     def mass_per_length(self) -> float:
         """``rho S`` (kg/m)."""
@@ -132,7 +214,8 @@ class Beam:
         besides the bare beam on its hub."""
         own = {term for term, fields in TERMS.items()
                if any(getattr(self, field) != 0 for field in list(fields.values())[:ACTIVE[term]])}
-        return frozenset(own | ({"gravity"} if self.gravity_z != 0 else set()))
+        tensor = any(getattr(self, f) not in (0, None) for f in TIP_TENSOR.values())
+        return frozenset(own | ({"gravity"} if self.gravity_z != 0 else set()) | ({"tip"} if tensor else set()))
 
     @property
     def omega_ref(self) -> float:
@@ -141,7 +224,7 @@ class Beam:
 
     def parameter_values(self) -> tuple[float, ...]:
         """The values of :data:`PARAMETERS`, in that order."""
-        return tuple(float(getattr(self, field)) for field in PARAMETERS.values())
+        return tuple(float(self.value(field)) for field in PARAMETERS.values())
 
     def term_values(self, term: str) -> tuple[float, ...]:
         """The values of the parameters of one of :data:`TERMS`, in their order."""
@@ -178,6 +261,14 @@ ACTIVE = {"tip": 2, "damping": 2, "gravity": 1}
 #: The parameters a 3-D model adds (:class:`~symbeam.model.structure.ParameterLayout`): each
 #: beam's precone after its ``a``, and gravity's component along the hub axis after ``g_angle``.
 SPATIAL = {"beta": "precone", "g_z": "gravity_z"}
+#: The parameters of a beam with the section's frame (:attr:`Beam.sectioned`), after its ``beta``:
+#: the flapwise second moment, the torsional stiffness and inertia, the pitch and the pretwist.
+SECTION = {"I_flap": "I_flap", "G": "G", "J": "J", "I_p": "I_p", "theta_p": "pitch", "k_p": "pretwist"}
+#: A tip body's inertia with the section's frame beside its ``J_t`` (``J_22``): the tensor's other entries.
+TIP_TENSOR = {"J_t1": "tip_polar_inertia", "J_t33": "tip_inertia_33", "J_t12": "tip_inertia_12",
+              "J_t13": "tip_inertia_13", "J_t23": "tip_inertia_23"}
+#: The fields whose ``None`` stands for a default of other fields (:meth:`Beam.value`).
+OPTIONAL = ("I_flap", "I_p", "tip_inertia_33")
 
 
 @dataclasses.dataclass(frozen=True)
@@ -201,6 +292,17 @@ class BeamSymbols:
     gravity_angle: object = 0.0
     precone: object = 0.0
     gravity_z: object = 0.0
+    I_flap: object = None
+    G: object = 0.0
+    J: object = 0.0
+    I_p: object = None
+    pitch: object = 0.0
+    pretwist: object = 0.0
+    tip_polar_inertia: object = 0.0
+    tip_inertia_33: object = None
+    tip_inertia_12: object = 0.0
+    tip_inertia_13: object = 0.0
+    tip_inertia_23: object = 0.0
 
     @classmethod
     def of(cls, length: float, p, **terms) -> "BeamSymbols":
@@ -209,8 +311,20 @@ class BeamSymbols:
         return cls(length, *(p[i] for i in range(len(PARAMETERS))), **terms)
 
     EI = property(lambda self: self.E * self.I)
+    EI_lag = EI
     ES = property(lambda self: self.E * self.S)
     mass_per_length = property(lambda self: self.rho * self.S)
+    EI_flap = property(lambda self: self.E * (self.I if self.I_flap is None else self.I_flap))
+    GJ = property(lambda self: self.G * self.J)
+    torsional_inertia = property(lambda self: self.rho * (self.I_p if self.I_p is not None else
+                                                          self.I + (self.I if self.I_flap is None else self.I_flap)))
+
+    @property
+    def tip_tensor(self) -> list:
+        """The tip body's inertia tensor in the end section's axes, as nested lists of the symbols."""
+        j33 = self.tip_inertia if self.tip_inertia_33 is None else self.tip_inertia_33
+        j12, j13, j23 = self.tip_inertia_12, self.tip_inertia_13, self.tip_inertia_23
+        return [[self.tip_polar_inertia, j12, j13], [j12, self.tip_inertia, j23], [j13, j23, j33]]
 
 
 def gravity_fields(gx: float, gy: float, gz: float) -> dict:

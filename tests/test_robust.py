@@ -3,6 +3,7 @@ simulating each copy independently (IDAS) under the optimised torque."""
 
 from __future__ import annotations
 
+import dataclasses
 import json
 
 import numpy as np
@@ -10,8 +11,11 @@ import pytest
 
 from symbeam import HubBeamModel
 from symbeam.cli import main as cli_main
-from symbeam.control.optimize import Collocation, Slew, sine_tau0, verify_torque
-from symbeam.control.optimize.robustness import EXCHANGE_FACTOR, RobustParameter, check_points
+from symbeam.control.optimize import Collocation, Slew, TorqueProfile, sine_tau0, verify_torque
+from symbeam.control.optimize import robustness
+from symbeam.control.optimize.robustness import EXCHANGE_FACTOR, RobustParameter, check_points, robust_check
+from symbeam.control.optimize.solve import solve
+from symbeam.control.optimize.verify import residual_after
 from symbeam.drive import SineTorque
 
 
@@ -76,6 +80,77 @@ def test_the_robust_check_takes_the_points_asked_for(tmp_path, capsys):
     args = ["optimize", "--angle", "1", "--time", "3", "--nodes", "3", "--robust-points", "9"]
     assert cli_main(args) == 2
     assert "--robust-points=9 is not allowed: an integer in 2..25, with --robust" in capsys.readouterr().err
+
+
+def test_the_robust_check_takes_the_verification_at_the_nominal_point(fast_slew, monkeypatch):
+    """A verification of the torque on the model itself is taken for the nominal point (one
+    simulation fewer); the other points are simulated, and every residual is what the check
+    simulating all of them finds."""
+    robust = fast_slew.make_robust("E=0.9:1.1:3")
+    torque = TorqueProfile("linear", 3.0, 20.0 * np.sin(2 * np.pi * np.linspace(0.0, 1.0, 51)))
+    calls = []
+    monkeypatch.setattr(robustness, "verify_torque", lambda *a, **k: calls.append(a[0]) or verify_torque(*a, **k))
+    alone = robust_check(robust, {"sine": torque}, after=0.5)
+    assert len(calls) == 5
+    v = verify_torque(fast_slew.model, torque.drive(), 3.0, after=0.5)
+    calls.clear()
+    reused = robust_check(robust, {"sine": torque}, after=0.5, verified={"sine": v})
+    assert len(calls) == 4 and reused.residuals["sine"][2] == v.residual_amplitude
+    assert reused.residuals["sine"] == pytest.approx(alone.residuals["sine"], rel=1e-6)
+
+
+def test_the_robust_check_simulates_after_t_f_where_the_slew_was_simulated(fast_slew, monkeypatch):
+    """Where a simulation of the torque to T_f at a check point is kept (the corrections', here
+    made at E x 0.9), the check simulates only the vibration after T_f, from its end: the
+    residual the whole verification finds, to 1e-4."""
+    from symbeam.control.optimize.correction import respond, response_times
+    robust = fast_slew.make_robust("E=0.9:1.1:3")
+    torque = TorqueProfile("linear", 3.0, 15.0 * np.sin(2 * np.pi * np.linspace(0.0, 1.0, 51)))
+    whole = robust_check(robust, {"sine": torque}, after=0.5)
+    model = fast_slew.model
+    respond(model.with_parameters({"E": 0.9 * model.beam.E}), torque, response_times(robust, 3.0))
+    calls = []
+    monkeypatch.setattr(robustness, "residual_after", lambda *a, **k: calls.append(a[0]) or residual_after(*a, **k))
+    after = robust_check(robust, {"sine": torque}, after=0.5)
+    assert len(calls) == 1 and calls[0].beam.E == pytest.approx(0.9 * model.beam.E)
+    assert after.residuals["sine"] == pytest.approx(whole.residuals["sine"], rel=1e-4)
+
+
+def test_a_response_is_simulated_once_for_the_copies_that_share_it(monkeypatch):
+    """The corrections' simulation of a torque is kept with the model: asked again for the same
+    parameters (by a copy of the model with them), torque and times, it is the same result, not
+    simulated again; other parameters or another torque are simulated."""
+    from symbeam import simulate
+    from symbeam.control.optimize import correction
+    model = HubBeamModel.build("nspim", 3, coupling="first-order")
+    torque = TorqueProfile("linear", 1.0, np.sin(np.linspace(0.0, np.pi, 11)))
+    t = np.linspace(0.0, 1.0, 11)
+    runs = []
+    monkeypatch.setattr(correction, "simulate", lambda *a, **k: runs.append(a[0]) or simulate(*a, **k))
+    first = correction.respond(model, torque, t)
+    assert correction.respond(model.with_parameters({"E": model.beam.E}), torque, t) is first and len(runs) == 1
+    other = correction.respond(model.with_parameters({"E": 1.1 * model.beam.E}), torque, t)
+    again = correction.respond(model, TorqueProfile("linear", 1.0, 2 * torque.values), t)
+    assert len(runs) == 3 and other is not first and again is not first
+    assert other.q[-1] != pytest.approx(first.q[-1], rel=1e-6) and again.q[-1, 0] != pytest.approx(first.q[-1, 0])
+
+
+def test_a_solve_started_corrected_from_a_corrected_optimum_takes_one_pass():
+    """A corrected optimum solved again from its torque with ``corrected=True`` (as the exchange
+    solves after an addition): its one pass, corrected along the model's response to that
+    torque, leaves no more in the reduced coordinates than the best of the optimum's passes;
+    started from the torque uncorrected, pass 0 is the reduction's own optimum again, thousands
+    of times more."""
+    model = HubBeamModel.build("nspim", 5)
+    p = (Slew(model, 1.0, 3.0).control("linear", 30, tau_max=40.0)
+         .reduce(3, 0, corrections=3, kinematics="first-order").method(Collocation(4, 2)))
+    sol = solve(p)
+    best = min(r["modal_vibration_energy"] for r in sol.stats["passes"])
+    once = dataclasses.replace(p, corrections=1)
+    again, plain = solve(once, guess=sol.torque, corrected=True), solve(once, guess=sol.torque)
+    assert len(again.stats["passes"]) == 1 and len(plain.stats["passes"]) == 2
+    assert again.stats["passes"][0]["modal_vibration_energy"] <= best
+    assert plain.stats["passes"][0]["modal_vibration_energy"] > 1e3 * best
 
 
 def test_an_unconverged_robust_slew_is_said_in_one_line_and_written_partial(tmp_path, capsys):

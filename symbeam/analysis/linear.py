@@ -52,7 +52,7 @@ class LinearSystem:
     states, inputs, outputs : tuple of str
         Names: ``theta, <coordinates>, dtheta, d<coordinates>`` (free hub), ``tau``; ``theta``,
         ``omega``, ``tip_uy``, ``root_bending_strain`` (of the first beam, of several; a 3-D model's
-        ``tip_uz`` after them).
+        ``tip_uz`` after them, and ``tip_phi`` with the section's frame).
     about : str
         The state linearised about, in words.
     x0 : ndarray
@@ -183,9 +183,9 @@ def linearize(model: HubBeamModel, about: str = "rest", *, Omega: float | None =
     strain = strain[keep]
     rows = [tip, strain]
     names = ("tip_uy", "root_bending_strain")
-    if model.dims == 3:                         # and the flapwise tip
-        rows.append(np.array(_tip_row(model, "tip_uz")(q0)).ravel()[keep])
-        names += ("tip_uz",)
+    for channel in (("tip_uz",) if model.dims == 3 else ()) + (("tip_phi",) if model.sectioned else ()):
+        rows.append(np.array(_tip_row(model, channel)(q0)).ravel()[keep])     # the flapwise tip, its twist
+        names += (channel,)
     C = np.vstack([np.c_[np.array(r)[None, :], np.zeros((1, m))] for r in rows])
     if hub == "free":
         hub_rows = np.zeros((2, 2 * m))
@@ -224,5 +224,5 @@ def _jacobians(model: HubBeamModel) -> ca.Function:
 
 def _tip_row(model: HubBeamModel, channel: str = "tip_uy") -> ca.Function:
     e = model.energies
-    tip = e.tip_uy if channel == "tip_uy" else e.tips[0][3]
+    tip = e.tip_uy if channel == "tip_uy" else e.tips[0][{"tip_uz": 3, "tip_phi": 5}[channel]]
     return ca.Function("tip_row", [e.q], [ca.jacobian(tip, e.q)], ["q"], [f"d_{channel}_dq"])

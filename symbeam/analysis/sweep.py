@@ -133,16 +133,19 @@ class ModelSpec:
 
 
 @functools.lru_cache(maxsize=32)
-def _derivation(basis: str, size, length: float, coupling: str, terms: tuple = (), dims: int = 2) -> HubBeamModel:
-    """One derivation for every beam of this length and these terms (the parameters are symbols)."""
-    beam = Beam(length=length, E=1.0, S=1.0, I=1.0, rho=1.0)
+def _derivation(basis: str, size, length: float, coupling: str, terms: tuple = (), dims: int = 2,
+                sectioned: bool = False) -> HubBeamModel:
+    """One derivation for every beam of this length and these terms, with the section's frame or
+    without (the parameters are symbols)."""
+    beam = Beam(length=length, E=1.0, S=1.0, I=1.0, rho=1.0, **({"J": 1.0, "G": 1.0} if sectioned else {}))
     return ModelSpec(basis, size, beam, coupling, terms, dims).build()
 
 
 @functools.lru_cache(maxsize=256)
 def _cached_model(spec: ModelSpec) -> HubBeamModel:
     terms = tuple(sorted(set(spec.terms) | spec.beam.terms))
-    return _derivation(spec.basis, spec.size, spec.beam.length, spec.coupling, terms, spec.dims).with_beam(spec.beam)
+    return _derivation(spec.basis, spec.size, spec.beam.length, spec.coupling, terms, spec.dims,
+                       spec.beam.sectioned).with_beam(spec.beam)
 
 
 def model_for(spec: ModelSpec) -> HubBeamModel:

@@ -24,7 +24,9 @@ side by side (:mod:`symbeam.assembly.cell_data`). A tip body, gravity and the da
 strains are a few terms of the tip's and the beam's coordinates, added to the assembled
 equations as glue (:mod:`symbeam.model.attachments`); the damping of the exact strains goes in the
 cells, with the strains. A 3-D structure's cells carry the flapwise coordinates too, and their
-point the precone (:mod:`symbeam.assembly.cells`); its glue is :mod:`symbeam.model.spatial`'s.
+point the precone (:mod:`symbeam.assembly.cells`); its glue is :mod:`symbeam.model.spatial`'s. With
+the section's frame (exact model) they carry the twist as well, its kinetic energy and the section's
+strains (:mod:`symbeam.assembly.section_cells`); the tip body's spin and the tip's twist are glue.
 """
 
 from __future__ import annotations
@@ -34,7 +36,7 @@ import dataclasses
 import casadi as ca
 import numpy as np
 
-from ..model import attachments, spatial
+from ..model import attachments, section, spatial
 from ..bases.base import ShapeBasis, sparse_dm
 from .cell_data import CellLayout, cell_layout
 from .cells import cell_function
@@ -81,12 +83,13 @@ def compact_equations(structure, layout) -> CompactEquations:
     last input ``p`` the parameters of ``layout`` (:class:`~symbeam.model.structure.ParameterLayout`)."""
     coupling, dims = structure.mounts[0].coupling, structure.dims
     with_wc = coupling == "full"
-    cl = cell_layout(structure.mounts, coupling, dims)
+    cl = cell_layout(structure.mounts, coupling, dims, structure.sectioned)
     damped = any("damping" in t for t in layout.terms)
     in_cells = damped and coupling == "exact" and cl.sc is not None       # the exact strains' damping
     linear = np.vstack(cl.strain_data) if cl.sc and coupling != "exact" else None
     cell, cell_jac, cell_jac_sp, energy, stiffness_data = cell_function(
-        cl.npc, cl.ns, (cl.ka, cl.la), (cl.kb, cl.lb), with_wc, cl.sc, linear, in_cells, dims)
+        cl.npc, cl.ns, (cl.ka, cl.la), (cl.kb, cl.lb), with_wc, cl.sc, linear, in_cells, dims,
+        (cl.kt, cl.lt) if structure.sectioned else None)
     strain_data = stiffness_data if stiffness_data is not None else cl.strain_data
     G1, G2, la, lb, N, n = cl.G1, cl.G2, cl.la, cl.lb, cl.n_cells, structure.n
 
@@ -107,17 +110,19 @@ def compact_equations(structure, layout) -> CompactEquations:
         args += [c, cd, cdd, sigma]
     args += [u, P]
     names = ["q", "qd", "qdd"] + (["c", "cd", "cdd", "sigma"] if with_wc else []) + ["u", "p"]
-    stiffness = [per_cell(lambda b: (b.ES, b.EI) + ((b.axial_damping, b.bending_damping) if in_cells else ()))] \
+    stiffness = [per_cell(lambda b: cl.stiffness(b) + ((b.axial_damping, b.bending_damping) if in_cells else ()))] \
         if cl.sc else []
     CI = ca.vertcat(*[v if v.size2() == N else ca.repmat(v, 1, N) for v in ins + [params] + stiffness])
     DATA = ca.DM(np.vstack(cl.data + strain_data))
     CO = X.sym("co", cell.nnz_out(0), N)
-    k = 1 + la + lb * (dims - 1)              # the cell's equations of its coordinates, then E_c, ...
+    k = 1 + la + lb * (dims - 1) + cl.lt      # the cell's equations of its coordinates, then E_c, ...
     rq = CO[:k, :]
     res = ca.vertcat(ca.sum2(rq[0, :]), ca.mtimes(G1.T, ca.vec(rq[1:1 + la, :]))
                      + ca.mtimes(G2.T, ca.vec(rq[1 + la:1 + la + lb, :])))
     if dims == 3:                              # the flapwise equations, through their own gather
-        res = res + ca.vertcat(0, ca.mtimes(cl.G3.T, ca.vec(rq[1 + la + lb:, :])))
+        res = res + ca.vertcat(0, ca.mtimes(cl.G3.T, ca.vec(rq[1 + la + lb:1 + la + 2 * lb, :])))
+    if structure.sectioned:                    # the twist's
+        res = res + ca.vertcat(0, ca.mtimes(cl.G4.T, ca.vec(rq[1 + la + 2 * lb:, :])))
     res[0] += beams[0].hub_inertia * qdd[0]
     terms = _terms(structure, layout, cl, q, qd, beams, c, cd)
     Z = ca.vertcat(q, qd, *([c, cd] if with_wc else []))
@@ -190,7 +195,7 @@ def closed_dae(dae: dict, ce, CO, CI, read: list, qqp, scaling, spent: list, nam
     closed = stages.lower("dae_cells", ins, [dae["ode"], raw], names, ["ode", "alg"])
     channels = ce.staged_outputs(*qqp, stages)
     readout = stages.lower("readout", ins, read + channels + spent, names, ["q", "qd", *names_out])
-    y, ci = ca.vertcat(*ins), ca.vec(CI)
+    ci = ca.vec(CI)
     F = [dae["ode"], raw]
     glue = gathering("glue_jacobians", ins + [CO], [ca.jacobian(f, v) for f in F for v in ins]
                      + [ca.jacobian(f, CO) for f in F] + [ca.jacobian(ci, v) for v in ins])
@@ -229,12 +234,13 @@ def _terms(structure, layout, cl: CellLayout, q, qd, beams, c=None, cd=None) -> 
     out, end = [], np.cumsum(cl.runs) - 1
     for k, (m, beam) in enumerate(zip(structure.mounts, beams)):
         basis, coupling, terms = m.basis, m.coupling, layout.terms[k]
-        first, nA, nB = structure.first_index(k), basis.n_axial, basis.n_transverse
+        first, nA = structure.first_index(k), basis.n_axial
         A, B, Ad, Bd = q[first:first + nA], q[first + nA:first + m.n], qd[first:first + nA], qd[first + nA:first + m.n]
         wc = -0.5 * c[end[k]] if c is not None else 0
         X, Xd = (ca.vertcat(q, c), ca.vertcat(qd, cd)) if c is not None else (q, qd)
         if structure.dims == 3:
-            out.append(_spatial_terms(m, beam, terms, layout.gravity, cl.sc is None, q, qd, first, wc, X, Xd))
+            out.append(_spatial_terms(m, beam, terms, layout.gravity, cl.sc is None, q, qd, first, wc, X, Xd,
+                                      structure.sectioned))
             continue
         T = V = R = 0.0
         if "tip" in terms:
@@ -264,24 +270,35 @@ def _terms(structure, layout, cl: CellLayout, q, qd, beams, c=None, cd=None) -> 
     return out
 
 
-def _spatial_terms(m, beam, terms, gravity: bool, outside: bool, q, qd, first: int, wc, X, Xd) -> dict:
+def _spatial_terms(m, beam, terms, gravity: bool, outside: bool, q, qd, first: int, wc, X, Xd,
+                   sectioned: bool = False) -> dict:
     """:func:`_terms` of a beam in 3-D (:mod:`symbeam.model.spatial`'s tip body, gravity and tip
-    motion); ``outside``: its strains are not in the cells."""
+    motion; with the section's frame, ``sectioned``, the tip body's spin about the end tangent and the
+    tip's twist, :mod:`symbeam.model.section`); ``outside``: its strains are not in the cells."""
     basis, coupling = m.basis, m.coupling
-    nA, nB = basis.n_axial, basis.n_transverse
-    A, B, C, Ad, Bd, Cd = (v[first + s:first + s + k] for v in (q, qd) for s, k in ((0, nA), (nA, nB), (nA + nB, nB)))
+    nA, nB, nT = basis.n_axial, basis.n_transverse, basis.n_twist if sectioned else 0
+    A, B, C, Phi, Ad, Bd, Cd, Phid = (v[first + s:first + s + k] for v in (q, qd)
+                                      for s, k in ((0, nA), (nA, nB), (nA + nB, nB), (nA + 2 * nB, nT)))
     T = V = R = 0.0
     if "tip" in terms:
         P, t = spatial.tip_centre(beam, basis, coupling, A, B, C, wc)
         T = spatial.tip_kinetic(beam, qd[0], P, t, X, Xd)
+        if sectioned:                  # the body's turn with the end section
+            T = T + section.tip_kinetic(beam, basis, False, (A, B, C, Phi), (Ad, Bd, Cd, Phid), qd[0], X, Xd)
     if gravity:
         angle = q[0] + m.angle - beam.gravity_angle
         V = spatial.beam_gravity(beam, basis, m.with_wc, A, B, C, angle)
         if "tip" in terms:
             P, _ = spatial.tip_centre(beam, basis, coupling, A, B, C, spatial.wc_at_end(basis, B, C) if m.with_wc else 0)
             V = V + spatial.potential(beam.tip_mass, beam, P, angle)
-    strains = exact_strains(basis, 3)(A, B, C, Ad, Bd, Cd, beam.ES, beam.EI, beam.axial_damping,
-                                      beam.bending_damping) if coupling == "exact" and outside else None
+    strains = None
+    if coupling == "exact" and outside and sectioned:
+        frame = section.exact_strains(beam, basis, A, B, C, Phi)
+        strains = (frame.energy(beam.ES, beam.GJ, beam.EI_flap, beam.EI_lag),
+                   frame.dissipation(q, qd, beam.axial_damping, beam.bending_damping) if "damping" in terms else 0)
+    elif coupling == "exact" and outside:
+        strains = exact_strains(basis, 3)(A, B, C, Ad, Bd, Cd, beam.ES, beam.EI, beam.axial_damping,
+                                          beam.bending_damping)
     K1, K2 = (sparse_dm(K(1.0)) for K in (basis.axial_stiffness, basis.bending_stiffness))
     quadratic = lambda k1, k2, a, b, c: 0.5 * k1 * ca.dot(a, ca.mtimes(K1, a)) \
         + 0.5 * k2 * (ca.dot(b, ca.mtimes(K2, b)) + ca.dot(c, ca.mtimes(K2, c)))
@@ -290,7 +307,8 @@ def _spatial_terms(m, beam, terms, gravity: bool, outside: bool, q, qd, first: i
     strain = None if not outside else strains[0] if strains is not None else quadratic(beam.ES, beam.EI, A, B, C)
     (d1, d2, d3), _ = spatial.end_frame(basis, "zero", A, B, C)      # the end's displacement, any model
     ux, uy, uz = spatial.to_mount((d1 + wc, d2, d3), ca.cos(beam.precone), ca.sin(beam.precone))
-    tip = (ux, uy, ca.jtimes(uy, X, Xd), uz, ca.jtimes(uz, X, Xd))
+    tip = (ux, uy, ca.jtimes(uy, X, Xd), uz, ca.jtimes(uz, X, Xd)) + (section.tip_twist(basis, Phi, Phid)
+                                                                       if sectioned else ())
     return {"T": T, "V": V, "R": R, "strain": strain, "tip": tip}
 
 
@@ -301,7 +319,7 @@ def _outputs(parts, q, qd, P, stages=None):
     ``stages`` the expressions with the cells staged."""
     structure, layout, cl, energy, strain_data = parts
     beams = layout.symbols(structure, P)
-    N, nf = cl.n_cells, structure.dims          # the cells, the fields
+    N, nf = cl.n_cells, structure.fields        # the cells, the fields
     each = (lambda f, args, n: stages.apply(f, args)) if stages is not None else _each
     ins = [qd[0], *cl.fields(q[1:]), *cl.fields(qd[1:])]
     params = ca.horzcat(*[ca.repmat(ca.vertcat(*cl.kinetic_parameters(b)), 1, r) for b, r in zip(beams, cl.runs)])
@@ -325,21 +343,23 @@ def _outputs(parts, q, qd, P, stages=None):
     glue = [T_tip, ca.gradient(T_tip, qds)[0], sum(t["V"] for t in terms),
             sum(t["strain"] for t in terms) if not strain_data else 0, *[v for t in terms for v in t["tip"]]]
     glue = ca.substitute(glue, [qs, qds] + ([cs, cds] if wc else []), [q, qd] + ([c, cd] if wc else []))
-    width = len(terms[0]["tip"])               # tip_ux, tip_uy, tip_vy (and tip_uz, tip_vz in 3-D)
+    width = len(terms[0]["tip"])               # tip_ux, tip_uy, tip_vy (and tip_uz, tip_vz in 3-D, ...)
     tips = [tuple(glue[4 + width * k:4 + width * (k + 1)]) for k in range(len(terms))]
     kinetic = 0.5 * beams[0].hub_inertia * qd[0] ** 2 + ca.sum2(T) + glue[0]
     momentum = beams[0].hub_inertia * qd[0] + ca.sum2(H) + glue[1]
     if not strain_data:
         strain = glue[3]
     else:                                # the strains in the cells (the last cell function)
-        stiff = ca.horzcat(*[ca.repmat(ca.vertcat(b.ES, b.EI), 1, r) for b, r in zip(beams, cl.runs)])
+        stiff = ca.horzcat(*[ca.repmat(ca.vertcat(*cl.stiffness(b)), 1, r) for b, r in zip(beams, cl.runs)])
         strain = ca.sum2(each(energy[-1], [*ins[1:1 + nf], stiff] + [ca.DM(d) for d in strain_data], N)[0])
     outs = [*tips[0][:3], kinetic, strain, momentum]
     names = ["tip_ux", "tip_uy", "tip_vy", "kinetic", "strain", "angular_momentum"]
     if layout.gravity:
         outs, names = outs + [glue[2]], names + ["potential"]
-    if nf == 3:
-        outs, names = outs + list(tips[0][3:]), names + ["tip_uz", "tip_vz"]
+    if structure.dims == 3:
+        outs, names = outs + list(tips[0][3:5]), names + ["tip_uz", "tip_vz"]
+    if structure.sectioned:
+        outs, names = outs + list(tips[0][5:]), names + ["tip_phi", "tip_phi_rate"]
     if len(terms) > 1:
         outs, names = outs + [ca.vertcat(*[v for tip in tips for v in tip])], names + ["beams"]
     if stages is not None:

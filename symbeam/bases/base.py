@@ -11,7 +11,7 @@ import scipy.sparse as sp
 
 from ..bc import End, parse_bc
 from ..errors import bad_value, real_number
-from .strains import CentrelineStrains, point_strains
+from .strains import CentrelineStrains, SectionStrains, point_strains
 
 
 class ShapeBasis(abc.ABC):
@@ -147,6 +147,35 @@ class ShapeBasis(abc.ABC):
         flap = [ca.mtimes(sparse_dm(self.transverse_sparse(x, d)), C) for d in (1, 2)] if C is not None else []
         return CentrelineStrains.at_points(u1p, u1pp, u2p, u2pp, w, *flap)
 
+    # --- the twist field of a beam with the section's frame ------------------------------
+    def twist_sparse(self, x, d: int = 0) -> sp.csr_matrix:
+        """The twist's functions ``phi = Phi_t Phi`` (``C0``, ``phi(0) = 0`` at a clamped root):
+        by default the axial ones, which have the same end conditions (and, for assumed modes,
+        are the clamped-free shaft's torsional modes). A basis with its own overrides this,
+        :attr:`twist_labels` and, if they are not the axial ones, :meth:`gram`'s ``"twist"``."""
+        return self.axial_sparse(x, d)
+
+    @property
+    def twist_labels(self) -> list[str]:
+        return [("phi" + s[1:] if s.startswith("u") else "twist " + s) for s in self.axial_labels]
+
+    @property
+    def n_twist(self) -> int:
+        return len(self.twist_labels)
+
+    def section_strains(self, A, B, C, Phi, pitch=0.0, pretwist=0.0) -> SectionStrains:
+        """The exact strains of a beam with the section's frame (:class:`~symbeam.bases.strains.SectionStrains`)
+        at the Gauss points of :meth:`centreline_strains`: its stretch and curvature vector, the
+        latter's components on the section's axes turned by ``psi = pitch + pretwist x + phi``
+        about the tangent, and the twist ``kappa1 = phi' - e1.(t x t') / (1 + e1.t)`` (``pitch``,
+        ``pretwist`` numbers or symbols). A basis without second derivatives (NS-PIM) overrides it."""
+        x, w, _ = self.strain_quadrature()
+        at = lambda f, c, d: ca.mtimes(sparse_dm(f(x, d)), c)
+        fields = [at(f, c, d) for f, c in ((self.axial_sparse, A), (self.transverse_sparse, B),
+                                            (self.transverse_sparse, C)) for d in (1, 2)]
+        psi = pitch + pretwist * ca.DM(x) + at(self.twist_sparse, Phi, 0)
+        return SectionStrains.at_points(*fields, psi, at(self.twist_sparse, Phi, 1), w)
+
     def strain_cells(self):
         """The exact strain energy as a sum over the cells
         (:class:`~symbeam.bases.strains.StrainCells`), for the equations assembled from cells;
@@ -230,8 +259,8 @@ class ShapeBasis(abc.ABC):
         return np.where(scales > 0, scales, 1.0)
 
     def gram(self, field: str, d: int = 0) -> np.ndarray:
-        """``int Phi^(d)T Phi^(d) dx`` for ``field`` ``"transverse"`` or ``"axial"``."""
-        fun = {"transverse": self.transverse_sparse, "axial": self.axial_sparse}[field]
+        """``int Phi^(d)T Phi^(d) dx`` for ``field`` ``"transverse"``, ``"axial"`` or ``"twist"``."""
+        fun = {"transverse": self.transverse_sparse, "axial": self.axial_sparse, "twist": self.twist_sparse}[field]
         p = self.degree if self.degree is not None else 0
         x, w, _ = self.quadrature(2 * p)
         phi = fun(x, d)

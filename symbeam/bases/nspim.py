@@ -10,7 +10,7 @@ from ..errors import bad_value
 import casadi as ca
 
 from .base import CentrelineStrains, ShapeBasis, check_nodes, free_columns, linear_hats_sparse, sparse_dm
-from .strains import StrainCells, tiled
+from .strains import SectionStrains, StrainCells, dot, reference_twist, section_axes, tiled
 
 
 class NSPIM(ShapeBasis):
@@ -138,6 +138,41 @@ class NSPIM(ShapeBasis):
             return CentrelineStrains(eps=eps, eps_weights=h, kappa=turn / ls, kappa_weights=ls)
         turn = turning_vector(left, right)
         return CentrelineStrains(eps=eps, eps_weights=h, kappa=turn / ca.DM(np.tile(ls, 3)), kappa_weights=np.tile(ls, 3))
+
+    def section_strains(self, A, B, C, Phi, pitch=0.0, pretwist=0.0) -> SectionStrains:
+        """The exact strains with the section's frame on NS-PIM's straight pieces.
+
+        Each node ``n`` carries the section's axes (:func:`~symbeam.bases.strains.section_axes`)
+        on the tangent ``b_n`` halfway between its edge tangents (those of
+        :meth:`centreline_strains`) turned by ``psi_n = pitch + pretwist x_n + phi_n``; its
+        curvatures are the components of its turning vector on them over ``l_s,n``. Each cell's
+        twist is ``(phi_{n+1} - phi_n + r(b_n, t_c) + r(t_c, b_{n+1})) / h_c``, ``r`` the
+        :func:`~symbeam.bases.strains.reference_twist` of the axes carried from one tangent to the
+        next (weight ``h_c``), so that a straight beam's twist is ``phi'`` and a beam bent in one
+        plane has none."""
+        x = self.nodes
+        n, h = len(x), np.diff(x)
+        D = scipy.sparse.diags([-np.ones(n - 1), np.ones(n - 1)], [0, 1], shape=(n - 1, n), format="csc")
+        du, dv, dw = (ca.mtimes(sparse_dm(D[:, free]), c) for free, c in
+                      ((self._free_axial, A), (self._free, B), (self._free, C)))
+        t = [1 + du / h, dv / h, dw / h]
+        norm = ca.sqrt(sum(c**2 for c in t))
+        unit = [c / norm for c in t]
+        fixed = lambda end: self.bc[end].fixes_slope
+        left = [ca.vertcat((1 if i == 0 else 0) if fixed(0) else c[0], c) for i, c in enumerate(unit)]
+        right = [ca.vertcat(c, (1 if i == 0 else 0) if fixed(1) else c[-1]) for i, c in enumerate(unit)]
+        mid = [a + b for a, b in zip(left, right)]
+        size = ca.sqrt(sum(c**2 for c in mid))
+        mid = [c / size for c in mid]
+        z, xx, y = ca.vertsplit(turning_vector(left, right), n)
+        ls = self.smoothing_lengths()
+        phi = ca.mtimes(sparse_dm(self.twist_sparse(x)), Phi)
+        d2, d3 = section_axes(mid, pitch + pretwist * ca.DM(x) + phi)
+        turn = [xx, y, z]
+        twist = (ca.mtimes(sparse_dm(D), phi) + reference_twist([c[:-1] for c in mid], unit)
+                 + reference_twist(unit, [c[1:] for c in mid])) / h
+        return SectionStrains(eps=norm - 1, eps_weights=h, twist=twist, twist_weights=h,
+                              flap=dot(turn, d2) / ca.DM(ls), lag=dot(turn, d3) / ca.DM(ls), bending_weights=ls)
 
     def strain_cells(self) -> StrainCells:
         """:meth:`centreline_strains` cell by cell: cell ``c`` holds its bar strain and the

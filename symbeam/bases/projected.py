@@ -234,7 +234,7 @@ class ProjectedBasis(ShapeBasis):
         return self.parent.curvature(x) @ self.V
 
     def gram(self, field: str, d: int = 0) -> np.ndarray:
-        P = {"transverse": self.V, "axial": self.U}[field]
+        P = {"transverse": self.V, "axial": self.U, "twist": self.U}[field]
         return P.T @ self.parent.gram(field, d) @ P
 
     def bending_stiffness(self, EI: float = 1.0) -> np.ndarray:
@@ -248,6 +248,12 @@ class ProjectedBasis(ShapeBasis):
         V = ca.DM(self.V)
         return self.parent.centreline_strains(ca.mtimes(ca.DM(self.U), A), ca.mtimes(V, B),
                                               None if C is None else ca.mtimes(V, C))
+
+    def section_strains(self, A, B, C, Phi, pitch=0.0, pretwist=0.0):
+        """The parent's strains with the section's frame at ``U A``, ``V B``, ``V C``, ``U Phi``."""
+        U, V = ca.DM(self.U), ca.DM(self.V)
+        return self.parent.section_strains(ca.mtimes(U, A), ca.mtimes(V, B), ca.mtimes(V, C), ca.mtimes(U, Phi),
+                                           pitch, pretwist)
 
     def for_coupling(self, coupling: str) -> "ProjectedBasis":
         parent = self.parent.for_coupling(coupling)

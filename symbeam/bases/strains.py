@@ -119,3 +119,90 @@ def quadratic_stiffness(cells: StrainCells) -> list[sp.csr_matrix]:
         Hs = np.array(H.map(n_cells)(np.zeros((n_u, n_cells)), cells.data, np.tile(e, (n_cells, 1)).T))
         out.append(sum(m.T @ sp.csr_matrix(Hs[:, j * n_u:(j + 1) * n_u]) @ m for j, m in enumerate(M)))
     return out
+
+
+@dataclasses.dataclass(frozen=True)
+class SectionStrains:
+    """The strains of a beam with the section's frame (CasADi column vectors, each with the
+    weights of its points or domains): the axial strain ``eps``, the twist ``kappa1`` and the
+    curvatures ``kappa2`` (flapwise: its energy takes ``E I_flap``) and ``kappa3`` (lagwise,
+    ``E I``):
+    ``V = 1/2 sum(w_eps (EA eps^2)) + 1/2 sum(w_t GJ kappa1^2) + 1/2 sum(w_b (EI_flap kappa2^2 + EI_lag kappa3^2))``."""
+
+    eps: ca.SX
+    eps_weights: np.ndarray
+    twist: ca.SX
+    twist_weights: np.ndarray
+    flap: ca.SX
+    lag: ca.SX
+    bending_weights: np.ndarray
+
+    @classmethod
+    def at_points(cls, u1p, u1pp, u2p, u2pp, u3p, u3pp, phi, phip, w) -> "SectionStrains":
+        """The exact strains from the derivatives of the three fields and the section's angle
+        ``phi`` (the twist with the pitch and pretwist) and its derivative at points of weights ``w``:
+        the tangent ``t = p'/|p'|``, the curvature vector ``t x t' = p' x p'' / |p'|^2``, its
+        components on the section's axes (:func:`section_axes`) and the twist ``phi' +
+        reference_twist``."""
+        pp = (1 + u1p, u2p, u3p)
+        ppp = (u1pp, u2pp, u3pp)
+        stretch2 = pp[0] ** 2 + pp[1] ** 2 + pp[2] ** 2
+        norm = ca.sqrt(stretch2)
+        t = [c / norm for c in pp]
+        kb = [c / stretch2 for c in cross(pp, ppp)]
+        d2, d3 = section_axes(t, phi)
+        return cls(eps=norm - 1, eps_weights=w, twist=phip + reference_twist_rate(t, kb), twist_weights=w,
+                   flap=dot(kb, d2), lag=dot(kb, d3), bending_weights=w)
+
+    def energy(self, EA, GJ, EI_flap, EI_lag) -> ca.SX:
+        return self._weighted(self.eps, self.twist, self.flap, self.lag, EA, GJ, EI_flap, EI_lag)
+
+    def dissipation(self, x, xd, d_eps, d_K) -> ca.SX:
+        """Kelvin-Voigt damping of these strains: ``d_eps`` of the axial strain's rate, ``d_K`` of
+        the twist's and both curvatures' (as :meth:`CentrelineStrains.dissipation`)."""
+        rates = [ca.jtimes(e, x, xd) for e in (self.eps, self.twist, self.flap, self.lag)]
+        return self._weighted(*rates, d_eps, d_K, d_K, d_K)
+
+    def _weighted(self, eps, twist, flap, lag, a, g, f, l):
+        w = [v if isinstance(v, ca.SX) else ca.DM(v) for v in (self.eps_weights, self.twist_weights,
+                                                                self.bending_weights)]
+        return 0.5 * (a * ca.dot(w[0], eps**2) + g * ca.dot(w[1], twist**2)
+                      + f * ca.dot(w[2], flap**2) + l * ca.dot(w[2], lag**2))
+
+
+def cross(a, b) -> list:
+    """``a x b`` of two lists of three components."""
+    return [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
+
+
+def dot(a, b):
+    return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+
+
+def smallest_rotation(t) -> tuple[list, list]:
+    """``R e2`` and ``R e3`` of the smallest rotation ``R = I + [k]x + [k]x^2 / (1 + e1.t)``,
+    ``k = e1 x t``, that takes the beam's axis ``e1`` to the unit tangent ``t`` (a list of three
+    components in the beam's frame ``e1, e2, e3``)."""
+    c = 1 + t[0]
+    return ([-t[1], 1 - t[1] ** 2 / c, -t[1] * t[2] / c], [-t[2], -t[1] * t[2] / c, 1 - t[2] ** 2 / c])
+
+
+def section_axes(t, psi) -> tuple[list, list]:
+    """The section's axes ``d2 = cos(psi) R e2 + sin(psi) R e3``, ``d3 = -sin(psi) R e2 + cos(psi) R e3``
+    (:func:`smallest_rotation`), ``psi`` the pitch, the pretwist and the twist at the point."""
+    r2, r3 = smallest_rotation(t)
+    c, s = ca.cos(psi), ca.sin(psi)
+    return [c * a + s * b for a, b in zip(r2, r3)], [-s * a + c * b for a, b in zip(r2, r3)]
+
+
+def reference_twist_rate(t, w):
+    """The turn of the axes :func:`smallest_rotation` carries about the tangent ``t`` per unit of
+    ``w = t x t_dot`` (``t_dot`` along the beam or in time): ``(R e2)_dot.(R e3) = -w_1 / (1 + t_1)``."""
+    return -w[0] / (1 + t[0])
+
+
+def reference_twist(a, b):
+    """The turn of the axes :func:`smallest_rotation` carries about the tangent while it turns
+    along the great circle from the unit tangent ``a`` to ``b`` (the integral of
+    :func:`reference_twist_rate` there): ``-2 atan2(e1.(a x b), 1 + a_1 + b_1 + a.b)``."""
+    return -2 * ca.atan2(a[1] * b[2] - a[2] * b[1], 1 + a[0] + b[0] + dot(a, b))

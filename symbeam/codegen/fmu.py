@@ -2,7 +2,8 @@
 
 The states ``x`` (named as :attr:`SystemDAE.x_names <symbeam.assembly.dae.SystemDAE.x_names>` has
 them, from rest), the parameters ``p`` (tunable, their defaults the model's and the drive's
-values) and the outputs ``tip_ux``, ``tip_uy``, ``tip_vy`` (3-D: and ``tip_uz``, ``tip_vz``); the derivatives are the explicit
+values) and the outputs ``tip_ux``, ``tip_uy``, ``tip_vy`` (3-D: and ``tip_uz``, ``tip_vz``; with the section's frame
+``tip_phi``, ``tip_phi_rate``); the derivatives are the explicit
 form's ``F(t, x, p)`` (:mod:`symbeam.assembly.explicit`, the mass-matrix solve inside), written as C by
 CasADi with its FMI wrapper, compiled with the system compiler and zipped into ``<name>.fmu``.
 An importer integrates it with its own solver (FMI model exchange): it should be stable on the

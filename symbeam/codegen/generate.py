@@ -19,7 +19,8 @@ C by CasADi's ``CodeGenerator`` (no CasADi runtime is needed to compile or call 
 
 In running sums (the implicit form's default) the Jacobian is sparse and banded, so its code
 grows linearly with the DOFs. The explicit library also exports ``rhs(t, x, p) -> xdot``,
-``rhs_jac(t, x, p) -> J`` (dense) and ``tip(t, x, p) -> (tip_ux, tip_uy, tip_vy)`` (3-D: and ``tip_uz, tip_vz``) for use
+``rhs_jac(t, x, p) -> J`` (dense) and ``tip(t, x, p) -> (tip_ux, tip_uy, tip_vy)`` (3-D: and ``tip_uz, tip_vz``; with the
+section's frame ``tip_phi, tip_phi_rate``) for use
 from plain C (see ``generated/``).
 
 They go into two translation units, compiled side by side (:mod:`symbeam.codegen.compiler`):
@@ -147,8 +148,8 @@ def _plain_c_helpers(dae: ca.Function, jac: ca.Function, sys_dae: SystemDAE) -> 
     rhs_jac = ca.Function("rhs_jac", [tm, xm, pm], [ca.densify(jx)], ["t", "x", "p"], ["J"])
     work_rate = ca.Function("work_rate", [tm, xm, pm], [quad], ["t", "x", "p"], ["work_rate"])
     outs = sys_dae.readout.call([tm, xm, none, pm])
-    named = sys_dae.readout.name_out()           # a 3-D model's tip has its flapwise channels too
-    tips = [n for n in ("tip_ux", "tip_uy", "tip_vy", "tip_uz", "tip_vz") if n in named]
+    named = sys_dae.readout.name_out()           # a 3-D model's tip has its flapwise channels too (and twist)
+    tips = [n for n in ("tip_ux", "tip_uy", "tip_vy", "tip_uz", "tip_vz", "tip_phi", "tip_phi_rate") if n in named]
     tip = ca.Function("tip", [tm, xm, pm], [outs[named.index(n)] for n in tips], ["t", "x", "p"], tips)
     return rhs, rhs_jac, tip, work_rate, sys_dae.readout
 

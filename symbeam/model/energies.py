@@ -38,6 +38,7 @@ Kelvin-Voigt damping (Rayleigh's dissipation function ``R``, the generalised for
 from __future__ import annotations
 
 import dataclasses
+import functools
 
 import casadi as ca
 import numpy as np
@@ -134,7 +135,7 @@ def structure_energies(structure: Structure, parametric: bool = False, terms=())
     tau = ca.SX.sym("tau")
     p = ca.SX.sym("p", len(layout.names)) if parametric else ca.SX(0, 1)
     beams = layout.symbols(structure, p) if parametric else structure.beams
-    part = spatial.beam_part if structure.dims == 3 else _beam_part
+    part = functools.partial(spatial.beam_part, sectioned=structure.sectioned) if structure.dims == 3 else _beam_part
     parts = [part(k, beams[k], m, q, qd, structure.first_index(k), layout.terms[k], layout.gravity)
              for k, m in enumerate(structure.mounts)]
     hub = 0.5 * beams[0].hub_inertia * qd[0] ** 2
@@ -155,7 +156,7 @@ def structure_energies(structure: Structure, parametric: bool = False, terms=())
                                 segments=tuple(pt["cumulative"].c.numel() for pt in chained))
     several = len(parts) > 1
     labels = ("theta",) + tuple(f"{label}@{k + 1}" if several else label for k, m in enumerate(structure.mounts)
-                                for label in field_labels(m.basis, structure.dims))
+                                for label in field_labels(m.basis, structure.dims, structure.sectioned))
     tips = tuple(part["tip"] for part in parts)
     V = strain + potential if layout.gravity else strain
     first = structure.mounts[0].basis
@@ -165,11 +166,13 @@ def structure_energies(structure: Structure, parametric: bool = False, terms=())
                            layout=layout)
 
 
-def field_labels(basis: ShapeBasis, dims: int = 2) -> list[str]:
+def field_labels(basis: ShapeBasis, dims: int = 2, sectioned: bool = False) -> list[str]:
     """The labels of a beam's coordinates: the basis's axial and transverse ones and, in 3-D, the
-    flapwise ones (``w[1]`` for a transverse ``v[1]``, else ``flap`` before the label)."""
+    flapwise ones (``w[1]`` for a transverse ``v[1]``, else ``flap`` before the label), then the
+    twist's (:attr:`~symbeam.bases.ShapeBasis.twist_labels`) with the section's frame."""
     flap = [("w" + s[1:] if s.startswith("v") else "flap " + s) for s in basis.transverse_labels] if dims == 3 else []
-    return list(basis.axial_labels) + list(basis.transverse_labels) + flap
+    twist = list(basis.twist_labels) if sectioned else []
+    return list(basis.axial_labels) + list(basis.transverse_labels) + flap + twist
 
 
 def _beam_part(k: int, beam, mount, q, qd, first: int, terms: frozenset, gravity: bool) -> dict:

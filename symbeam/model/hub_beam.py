@@ -124,10 +124,7 @@ class HubBeamModel:
         """:attr:`stiffness_scale` as an expression of the parameter symbols ``pm``."""
         beams = self.layout.symbols(self.structure, pm)
         scales = [stiffness_scale(b, m.basis) for b, m in zip(beams, self.structure.mounts)]
-        out = scales[0]
-        for s in scales[1:]:
-            out = ca.fmax(out, s)
-        return out
+        return functools.reduce(ca.fmax, scales)
 
     @property
     def acceleration_roundoff(self) -> float:
@@ -140,17 +137,17 @@ class HubBeamModel:
         beam's :meth:`~symbeam.bases.ShapeBasis.coordinate_scales`, its transverse ones again for
         its flapwise coordinates in 3-D)."""
         flap = lambda b: b.coordinate_scales()[b.n_axial:] if self.dims == 3 else []   # as the transverse ones
-        return np.concatenate([[1.0]] + [np.r_[m.basis.coordinate_scales(), flap(m.basis)] for m in self.structure.mounts])
+        twist = lambda b: b.coordinate_scales()[:b.n_twist] if self.structure.sectioned else []  # radians, as the axial ones
+        return np.concatenate([[1.0]] + [np.r_[m.basis.coordinate_scales(), flap(m.basis), twist(m.basis)]
+                                         for m in self.structure.mounts])
 
     @property
     def field_blocks(self) -> tuple[tuple[np.ndarray, np.ndarray], ...]:
         """Each beam's axial and transverse coordinates, as indices into the deformation
         coordinates ``y = q[1:]``."""
-        s, out = self.structure, []
-        for k, m in enumerate(s.mounts):
-            first = s.first_index(k) - 1
-            out.append((first + np.arange(m.basis.n_axial), first + m.basis.n_axial + np.arange(m.basis.n_transverse)))
-        return tuple(out)
+        s = self.structure
+        return tuple((s.first_index(k) - 1 + np.arange(m.basis.n_axial), s.first_index(k) - 1 + m.basis.n_axial
+                      + np.arange(m.basis.n_transverse)) for k, m in enumerate(s.mounts))
 
     @property
     def axial_coordinates(self) -> np.ndarray:
@@ -165,9 +162,10 @@ class HubBeamModel:
     @property
     def channels(self) -> tuple[str, ...]:
         """The outputs of :attr:`output_function` after the six of every model: ``potential``
-        (gravity's) with gravity, ``tip_uz, tip_vz`` in 3-D, ``beams`` (each beam's ``tip_ux, tip_uy,
-        tip_vy``, and ``tip_uz, tip_vz`` in 3-D) for several."""
+        (gravity's) with gravity, ``tip_uz, tip_vz`` in 3-D, ``tip_phi, tip_phi_rate`` with the section's
+        frame, ``beams`` (each beam's ``tip_ux, tip_uy, tip_vy`` and those of space) for several."""
         return ((("potential",) if self.layout.gravity else ()) + (("tip_uz", "tip_vz") if self.dims == 3 else ())
+                + (("tip_phi", "tip_phi_rate") if self.structure.sectioned else ())
                 + (("beams",) if len(self.structure.mounts) > 1 else ()))
 
     @property
@@ -175,13 +173,23 @@ class HubBeamModel:
         """``2``: the planar model; ``3``: out of the plane too (:mod:`symbeam.model.spatial`)."""
         return self.structure.dims
 
+    #: whether its beams carry the section's frame and a twist field (:mod:`symbeam.model.section`)
+    sectioned = property(lambda self: self.structure.sectioned)
+
+    def _after(self, offset, size) -> tuple[np.ndarray, ...]:
+        s = self.structure
+        return tuple(s.first_index(k) - 1 + m.n + offset(m.basis) + np.arange(size(m.basis)) for k, m in enumerate(s.mounts))
+
     @property
     def flap_blocks(self) -> tuple[np.ndarray, ...]:
         """Each beam's flapwise coordinates, as indices into the deformation coordinates ``y = q[1:]``
         (as :attr:`field_blocks`; none for a planar model)."""
-        s = self.structure
-        return tuple(s.first_index(k) - 1 + m.n + np.arange(m.basis.n_transverse)
-                     for k, m in enumerate(s.mounts)) if self.dims == 3 else ()
+        return self._after(lambda b: 0, lambda b: b.n_transverse) if self.dims == 3 else ()
+
+    @property
+    def twist_blocks(self) -> tuple[np.ndarray, ...]:
+        """Each beam's twist coordinates in ``y`` (none without the section's frame, :mod:`symbeam.model.section`)."""
+        return self._after(lambda b: b.n_transverse, lambda b: b.n_twist) if self.structure.sectioned else ()
 
     @property
     def flap_coordinates(self) -> np.ndarray:
@@ -240,7 +248,7 @@ class HubBeamModel:
         if len(structure.mounts) != len(self.structure.mounts) or any(
                 (a.basis is not b.basis and a.basis.describe() != b.basis.describe()) or a.coupling != b.coupling
                 or a.angle != b.angle for a, b in zip(structure.mounts, self.structure.mounts)) \
-                or structure.dims != self.structure.dims:
+                or structure.dims != self.structure.dims or structure.sectioned != self.structure.sectioned:
             raise bad_value("structure", structure.describe(), "this model's beams, bases, models and mount angles")
         for a, b in zip(structure.beams, self.structure.beams):
             if abs(a.length - b.length) > 1e-12 * b.length:
@@ -292,10 +300,7 @@ class HubBeamModel:
         """Number of coordinates including the hub angle."""
         return self.equations.n
 
-    @property
-    def flexible(self) -> slice:
-        """Index range of the deformation coordinates in ``q``."""
-        return slice(1, self.n)
+    flexible = property(lambda self: slice(1, self.n), doc="Index range of the deformation coordinates in ``q``.")
 
     @property
     def dofs(self) -> int:
@@ -307,7 +312,8 @@ class HubBeamModel:
         if len(self.structure.mounts) > 1:
             return (f"hub with {len(self.structure.mounts)} beams, {self.dofs} DOFs\n{self.structure.describe()}\n"
                     f"p = ({names})")
-        flap = f", C[{self.symbolic.n_transverse}]" if self.dims == 3 else ""
+        flap = (f", C[{self.symbolic.n_transverse}]" if self.dims == 3 else "") + (
+            f", Phi[{self.basis.n_twist}]" if self.structure.sectioned else "")
         return (f"hub-beam model{', 3-D' if self.dims == 3 else ''}, coupling {self.coupling}, {self.basis.describe()}\n"
                 f"q = (theta, A[{self.symbolic.n_axial}], B[{self.symbolic.n_transverse}]{flap}): "
                 + ", ".join(self.equations.labels) + f"\np = ({names})")
@@ -324,7 +330,9 @@ def _outputs(e, p: list) -> ca.Function:
     if e.layout.gravity:
         extra, names = extra + [e.potential], names + ["potential"]
     if len(e.tips[0]) > 3:                      # 3-D: the flapwise displacement and its rate
-        extra, names = extra + list(e.tips[0][3:]), names + ["tip_uz", "tip_vz"]
+        extra, names = extra + list(e.tips[0][3:5]), names + ["tip_uz", "tip_vz"]
+    if len(e.tips[0]) > 5:                      # the section's frame: the tip's twist and its rate
+        extra, names = extra + list(e.tips[0][5:]), names + ["tip_phi", "tip_phi_rate"]
     if len(e.tips) > 1:
         extra, names = extra + [ca.vertcat(*[v for tip in e.tips for v in tip])], names + ["beams"]
     return ca.Function("outputs", [e.q, e.qd, *p], [e.tip_ux, e.tip_uy, e.tip_vy, e.T, e.strain, momentum, *extra],
@@ -343,9 +351,7 @@ def _check_size(basis: ShapeBasis) -> None:
 
 def rigid_state(model: HubBeamModel, theta: float = 0.0, omega: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
     """``(q, qd)`` of the undeformed beam at hub angle ``theta`` and rate ``omega``."""
-    q, qd = np.zeros(model.n), np.zeros(model.n)
-    q[0], qd[0] = theta, omega
-    return q, qd
+    return np.r_[theta, np.zeros(model.n - 1)], np.r_[omega, np.zeros(model.n - 1)]
 
 
 def stiffness_scale(beam: Beam | BeamSymbols, basis: ShapeBasis):

@@ -45,6 +45,7 @@ from ..bases.base import sparse_dm
 from .attachments import end_rows, gravity_potential, slope_moments, speed2
 from .integrals import cumulative_sum, quadrature, truncate
 from .lagrange import Cumulative
+from . import section
 
 
 def to_mount(v, cb, sb, a=0.0) -> list:
@@ -113,15 +114,18 @@ def wc_at_end(basis, B, C):
     return -0.5 * (ca.dot(B, ca.mtimes(H, B)) + ca.dot(C, ca.mtimes(H, C)))
 
 
-def beam_part(k: int, beam, mount, q, qd, first: int, terms: frozenset, gravity: bool) -> dict:
+def beam_part(k: int, beam, mount, q, qd, first: int, terms: frozenset, gravity: bool, sectioned: bool = False) -> dict:
     """One beam's energies in 3-D, as :func:`symbeam.model.energies` has them for a planar beam:
     ``T`` (with ``wc``, ``cumulative`` in its running integrals too), ``strain``, ``gravity``,
-    ``R`` and ``tip = (tip_ux, tip_uy, tip_vy, tip_uz, tip_vz)``."""
+    ``R`` and ``tip = (tip_ux, tip_uy, tip_vy, tip_uz, tip_vz)`` (and ``tip_phi``, ``tip_phi_rate``
+    with the section's frame, ``sectioned``: :mod:`symbeam.model.section`, its twist coordinates
+    after ``C``)."""
     basis, coupling, with_wc = mount.basis, mount.coupling, mount.with_wc
     quad = quadrature(basis, with_wc)
-    nA, nB = basis.n_axial, basis.n_transverse
-    A, B, C = (q[first + s:first + s + n] for s, n in ((0, nA), (nA, nB), (nA + nB, nB)))
-    Ad, Bd, Cd = (qd[first + s:first + s + n] for s, n in ((0, nA), (nA, nB), (nA + nB, nB)))
+    nA, nB, nT = basis.n_axial, basis.n_transverse, basis.n_twist if sectioned else 0
+    blocks = ((0, nA), (nA, nB), (nA + nB, nB), (nA + 2 * nB, nT))
+    A, B, C, Phi = (q[first + s:first + s + n] for s, n in blocks)
+    Ad, Bd, Cd, Phid = (qd[first + s:first + s + n] for s, n in blocks)
     phi1, phi2 = sparse_dm(basis.axial_sparse(quad.x)), sparse_dm(basis.transverse_sparse(quad.x))
     fs = quad.foreshortening
     n_cells = fs.total.size1()
@@ -135,8 +139,17 @@ def beam_part(k: int, beam, mount, q, qd, first: int, terms: frozenset, gravity:
     if "tip" in terms:
         P, t = tip_centre(beam, basis, coupling, A, B, C, -0.5 * c[-1] if with_wc else 0)
         T_aux = T_aux + tip_kinetic(beam, qd[0], P, t, X, Xd)
-    strains = basis.centreline_strains(A, B, C) if coupling == "exact" else None
-    if strains is not None:
+    if sectioned:
+        T_aux = T_aux + section.kinetic(beam, basis, quad, with_wc, (A, B, C, Phi), (Ad, Bd, Cd, Phid), qd[0], X, Xd,
+                                        terms)
+        strains = section.exact_strains(beam, basis, A, B, C, Phi) if coupling == "exact" else None
+    else:
+        strains = basis.centreline_strains(A, B, C) if coupling == "exact" else None
+    if sectioned and strains is not None:
+        strain = strains.energy(beam.ES, beam.GJ, beam.EI_flap, beam.EI_lag)
+    elif sectioned:
+        strain = section.first_order_strain(beam, basis, A, B, C, Phi)
+    elif strains is not None:
         strain = strains.energy(beam.ES, beam.EI)
     else:
         K1, K2 = (sparse_dm(K(1.0)) for K in (basis.axial_stiffness, basis.bending_stiffness))
@@ -145,6 +158,8 @@ def beam_part(k: int, beam, mount, q, qd, first: int, terms: frozenset, gravity:
     R = 0.0
     if "damping" in terms and strains is not None:
         R = strains.dissipation(q, qd, beam.axial_damping, beam.bending_damping)
+    elif "damping" in terms and sectioned:
+        R = section.first_order_dissipation(beam, basis, Ad, Bd, Cd, Phid)
     elif "damping" in terms:
         R = 0.5 * beam.axial_damping * ca.dot(Ad, ca.mtimes(K1, Ad)) \
             + 0.5 * beam.bending_damping * (ca.dot(Bd, ca.mtimes(K2, Bd)) + ca.dot(Cd, ca.mtimes(K2, Cd)))
@@ -157,7 +172,8 @@ def beam_part(k: int, beam, mount, q, qd, first: int, terms: frozenset, gravity:
             V_g = V_g + potential(beam.tip_mass, beam, tip_centre(beam, basis, coupling, A, B, C, wc_end)[0], angle)
     (d1, d2, d3), _ = end_frame(basis, "zero", A, B, C)      # the end's displacement, any model
     ux, uy, uz = to_mount((d1 + wc_end, d2, d3), cb, sb)
-    tip = (ux, uy, ca.jtimes(uy, q, qd), uz, ca.jtimes(uz, q, qd))
+    tip = (ux, uy, ca.jtimes(uy, q, qd), uz, ca.jtimes(uz, q, qd)) + (section.tip_twist(basis, Phi, Phid)
+                                                                       if sectioned else ())
     cumulative, T = None, T_aux
     if with_wc:
         increments = fs.increments(B, C)
@@ -165,5 +181,5 @@ def beam_part(k: int, beam, mount, q, qd, first: int, terms: frozenset, gravity:
         T = ca.substitute(T_aux, ca.vertcat(c, cd), ca.vertcat(run, ca.jtimes(run, q, qd)))
         cumulative = Cumulative(c=c, cd=cd, T=T_aux, increments=increments)
     if coupling == "first-order":
-        T, cumulative = truncate(T, q, qd, range(first, first + nA + 2 * nB), order=2), None
+        T, cumulative = truncate(T, q, qd, range(first, first + nA + 2 * nB + nT), order=2), None
     return {"T": T, "strain": strain, "gravity": V_g, "R": R, "tip": tip, "cumulative": cumulative}

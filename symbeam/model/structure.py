@@ -30,7 +30,7 @@ import numpy as np
 
 from ..bases import ShapeBasis
 from ..bc import End
-from ..beam import PARAMETERS, SPATIAL, TERMS, Beam, BeamSymbols
+from ..beam import PARAMETERS, SECTION, SPATIAL, TERMS, TIP_TENSOR, Beam, BeamSymbols
 from ..errors import bad_value
 
 COUPLINGS = ("exact", "full", "first-order", "zero")
@@ -42,6 +42,8 @@ PAPER_COUPLING = "first-order"
 BEAM_TERMS = ("tip", "damping")
 #: The fields of a beam that are the hub's in a structure (one hub, one gravity).
 HUB_FIELDS = ("hub_inertia", "gravity", "gravity_angle", "gravity_z")
+#: The models that carry the section's frame (torsion, unequal bending stiffnesses).
+SECTION_COUPLINGS = ("exact", "first-order")
 #: The models of space: ``2`` the plane of rotation, ``3`` out of it too (a flapwise field).
 DIMS = (2, 3)
 
@@ -165,6 +167,16 @@ class Structure:
                         name = f"beam[{k}].{field}" if len(mounts) > 1 else field
                         raise bad_value(name, getattr(m.beam, field), f"0 in a planar model: {what} needs the "
                                         "3-D model (dims=3)")
+        if self.sectioned:
+            _check_sections(mounts, self.dims)
+        else:
+            for k, m in enumerate(mounts):
+                for field in ("pitch", "pretwist") + tuple(TIP_TENSOR.values()):
+                    if getattr(m.beam, field) not in (0, None):
+                        name = f"beam[{k}].{field}" if len(mounts) > 1 else field
+                        raise bad_value(name, getattr(m.beam, field), "0 for a section of equal bending stiffnesses "
+                                        "without torsion (give the torsion constant J and the shear modulus G, or "
+                                        "unequal I_flap and I, for the section's frame)")
 
     @classmethod
     def single(cls, beam: Beam, basis: ShapeBasis, coupling: str = DEFAULT_COUPLING, dims: int = 2) -> "Structure":
@@ -173,13 +185,19 @@ class Structure:
 
     @property
     def fields(self) -> int:
-        """Displacement fields a beam has: axial and lagwise (2), and flapwise (3)."""
-        return self.dims
+        """Fields a beam has: axial and lagwise (2), flapwise (3), the twist (4)."""
+        return self.dims + self.sectioned
+
+    @property
+    def sectioned(self) -> bool:
+        """Whether the beams carry the section's frame and a twist field (any beam's
+        :attr:`Beam.sectioned <symbeam.beam.Beam.sectioned>`: then every beam's)."""
+        return any(m.beam.sectioned for m in self.mounts)
 
     def mount_size(self, k: int) -> int:
-        """Beam ``k``'s coordinates: axial and transverse, and flapwise in 3-D."""
+        """Beam ``k``'s coordinates: axial and transverse, flapwise in 3-D, twist with the section."""
         m = self.mounts[k]
-        return m.n + (m.basis.n_transverse if self.dims == 3 else 0)
+        return m.n + (m.basis.n_transverse if self.dims == 3 else 0) + (m.basis.n_twist if self.sectioned else 0)
 
     @property
     def beams(self) -> tuple[Beam, ...]:
@@ -225,6 +243,27 @@ class Structure:
         return "\n".join(lines)
 
 
+def _check_sections(mounts, dims: int) -> None:
+    """A structure with the section's frame: 3-D, every beam with a torsional stiffness, a model
+    that carries the frame (``exact``; ``first-order`` at a uniform pitch)."""
+    for k, m in enumerate(mounts):
+        name = (lambda f: f"beam[{k}].{f}") if len(mounts) > 1 else (lambda f: f)
+        if dims != 3:
+            raise bad_value("dims", dims, "3: torsion and unequal bending stiffnesses (the section's frame) need "
+                            f"the 3-D model (beam {k + 1}: J = {m.beam.J:g}, I_flap = {m.beam.value('I_flap'):g}, "
+                            f"I = {m.beam.I:g})")
+        for field in ("J", "G"):
+            if not getattr(m.beam, field) > 0:
+                raise bad_value(name(field), getattr(m.beam, field), "a positive value: a beam with the section's "
+                                "frame (unequal bending stiffnesses or torsion) needs its torsional stiffness G J")
+        if m.coupling not in SECTION_COUPLINGS:
+            raise bad_value("coupling", m.coupling, f"one of {SECTION_COUPLINGS} for torsion or unequal bending "
+                            "stiffnesses (the 'full' and 'zero' models have no section's frame: use 'exact')")
+        if m.coupling == "first-order" and m.beam.pretwist != 0:
+            raise bad_value(name("pretwist"), m.beam.pretwist, "0 in the 'first-order' model (its bending "
+                            "stiffness is turned by a uniform pitch): a pretwist needs 'exact'")
+
+
 def _checked_terms(terms) -> tuple[str, ...]:
     terms = (terms,) if isinstance(terms, str) else tuple(terms)
     for t in terms:
@@ -238,7 +277,9 @@ class ParameterLayout:
     """The parameters ``p`` of a structure's derivation: names, and the field each one reads.
 
     One beam: ``E, rho, S, I, J_h, a`` (:data:`symbeam.beam.PARAMETERS`; 3-D: and the precone
-    ``beta``), then its terms' (tip ``m_t, J_t, d_t``; damping ``d_eps, d_K``), then gravity's
+    ``beta``; with the section's frame: ``I_flap, G, J, I_p, theta_p, k_p``, :data:`symbeam.beam.SECTION`),
+    then its terms' (tip ``m_t, J_t, d_t``, and with the section ``J_t1, J_t33, J_t12, J_t13, J_t23``,
+    :data:`symbeam.beam.TIP_TENSOR`; damping ``d_eps, d_K``), then gravity's
     ``g, g_angle`` (3-D: and ``g_z``; :data:`symbeam.beam.TERMS`, :data:`symbeam.beam.SPATIAL`).
     Several beams: the same, the beams' names numbered from 1 (``E[1], ..., E[2], ...``); the
     hub's ``J_h`` in the first beam's place only.
@@ -258,7 +299,9 @@ class ParameterLayout:
         for k, terms in enumerate(own):
             entries = [(n, f) for n, f in PARAMETERS.items() if k == 0 or f != "hub_inertia"]
             entries += [("beta", SPATIAL["beta"])] if structure.dims == 3 else []
+            entries += list(SECTION.items()) if structure.sectioned else []
             entries += [e for t in BEAM_TERMS if t in terms for e in TERMS[t].items()]
+            entries += list(TIP_TENSOR.items()) if structure.sectioned and "tip" in terms else []
             for name, field in entries:
                 names.append(f"{name}[{k + 1}]" if several and field not in HUB_FIELDS else name)
                 fields.append((k, field))
@@ -270,7 +313,7 @@ class ParameterLayout:
 
     def values(self, structure: Structure) -> np.ndarray:
         """The values of :attr:`names` of ``structure`` (beams of the same terms or fewer)."""
-        return np.array([float(getattr(structure.mounts[k].beam, f)) for k, f in self.fields])
+        return np.array([float(structure.mounts[k].beam.value(f)) for k, f in self.fields])
 
     def symbols(self, structure: Structure, p) -> list[BeamSymbols]:
         """Each mount's parameters as the entries of ``p`` (:class:`~symbeam.beam.BeamSymbols`;
@@ -284,6 +327,7 @@ class ParameterLayout:
             extra.update({f: v for f, v in hub.items() if f != "hub_inertia"})
             if (k, SPATIAL["beta"]) in at:
                 extra["precone"] = at[(k, SPATIAL["beta"])]
+            extra.update({f: at[(k, f)] for f in list(SECTION.values()) + list(TIP_TENSOR.values()) if (k, f) in at})
             out.append(BeamSymbols.of(m.beam.length, base, **extra))
         return out
 

@@ -16,6 +16,9 @@ The schema, every key checked (an unknown or wrong key is named in the error)::
     elements = 16          # or nodes / modes
     model = "exact"        # optional, else the command line's --model
     tip_mass = 2.0         # optional: tip_inertia, tip_offset, axial_damping, bending_damping
+    J = 1e-8               # optional, 3-D: the section's frame, J and G (torsion), I_flap, I_p,
+    G = 26e9               #   pitch (rad), pretwist (rad/m), tip_polar_inertia, tip_inertia_33/_12/_13/_23
+                           #   (as symbeam.Beam's)
 
 A beam's parameters not in its table are those of the command line's beam (``--beam`` and its
 options); its size key must be its basis's (``nodes`` for NS-PIM, ``elements`` for FEM,
@@ -40,10 +43,15 @@ from .structure import COUPLINGS, Mount, Structure
 
 #: The keys of ``[hub]``: key -> Beam field.
 HUB_KEYS = {"inertia": "hub_inertia", "gravity": "gravity", "gravity_angle": "gravity_angle"}
+#: The keys of a ``[[beam]]`` of the section's frame, its Beam fields: of the 3-D model only (a
+#: planar file refuses them, as a precone other than 0).
+SECTION_KEYS = ("I_flap", "J", "G", "I_p", "pitch", "pretwist", "tip_polar_inertia", "tip_inertia_33", "tip_inertia_12",
+                "tip_inertia_13", "tip_inertia_23")
 #: The keys of a ``[[beam]]`` that are numbers: key -> Beam field (``angle`` is the mount's).
 BEAM_NUMBERS = {"radius": "hub_radius", "length": "length", "rho": "rho", "S": "S", "I": "I", "E": "E",
                 "tip_mass": "tip_mass", "tip_inertia": "tip_inertia", "tip_offset": "tip_offset",
-                "axial_damping": "axial_damping", "bending_damping": "bending_damping", "precone": "precone"}
+                "axial_damping": "axial_damping", "bending_damping": "bending_damping", "precone": "precone",
+                **{k: k for k in SECTION_KEYS}}
 #: The size key of each basis.
 SIZE_KEYS = {"nspim": "nodes", "fem": "elements", "amm": "modes"}
 BEAM_KEYS = ("angle", *BEAM_NUMBERS, "basis", "model", *SIZE_KEYS.values())
@@ -106,6 +114,10 @@ def read_structure(path, beam: Beam, basis: str, size: int, coupling: str, dims:
         if m.beam.precone and own == 2:
             raise bad_value(f"{path.name}: [[beam]] {k + 1} precone", table["precone"], "0 in a planar model (a "
                             "precone needs dims = 3 or --3d)")
+        for key in table:
+            if key in SECTION_KEYS and own == 2:
+                raise bad_value(f"{path.name}: [[beam]] {k + 1} {key}", table[key], "left out of a planar model "
+                                "(the section's frame, torsion and unequal bending stiffnesses, needs dims = 3 or --3d)")
     return Structure(tuple(mounts), **fields, dims=own)
 
 

@@ -8,6 +8,7 @@ import matplotlib.pyplot as plt
 
 LABELS = {"tip_ux": "tip $u_x$ (m)", "tip_uy": "tip $u_y$ (m)", "tip_vy": "tip $du_y/dt$ (m/s)",
           "tip_uz": "tip $u_z$ (m)", "tip_vz": "tip $du_z/dt$ (m/s)",
+          "tip_phi": "tip twist (rad)", "tip_phi_rate": "tip twist rate (rad/s)",
           "theta": r"hub angle $\theta$ (rad)", "omega": r"hub rate $\dot\theta$ (rad/s)",
           "torque": r"hub torque $\tau$ (N m)"}
 PANELS = ("tip_ux", "tip_uy", "tip_vy", "theta")

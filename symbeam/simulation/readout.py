@@ -23,7 +23,7 @@ def collect(model, sys_dae, readout, grid, X, Z, W, solver, rtol, atol, P, drive
     beams = named.pop("beams", None)            # several beams: each one's tip, in its own frame
     named = {k: v.ravel() for k, v in named.items()}
     named = {"theta": q[:, 0], "omega": qd[:, 0], "torque": named.pop("torque"), **named,
-             "work": np.asarray(W, dtype=float), **beam_channels(beams, model.dims == 3)}
+             "work": np.asarray(W, dtype=float), **beam_channels(beams, model.dims == 3, model.sectioned)}
     meta = {"basis": model.basis.name, "dofs": model.dofs, "raw_dofs": model.basis.raw_dofs,
             "coupling": model.coupling, "solver": solver, "rtol": rtol, "atol": atol,
             "derive_s": model.derive_s, "labels": list(model.equations.labels)}   # (eom would derive again)

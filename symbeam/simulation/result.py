@@ -18,19 +18,24 @@ OPTIONAL_CHANNELS = ("potential", "dissipated")
 #: Each beam's channels in a result of several beams, named ``tip_ux[k]`` with ``k`` its
 #: number from 1 (in its own frame; ``tip_rate`` is its ``d u_y / dt``).
 BEAM_CHANNELS = ("tip_ux", "tip_uy", "tip_rate")
-#: A 3-D result's beams have the flapwise displacement and its rate as well.
-SPATIAL_BEAM_CHANNELS = BEAM_CHANNELS + ("tip_uz", "tip_vz")
 #: The flapwise channels of a 3-D result (m, m/s: ``u_z`` at the tip and its rate).
 SPATIAL_CHANNELS = ("tip_uz", "tip_vz")
+#: The twist channels of a result with the section's frame (rad, rad/s: the twist at the tip and
+#: its rate).
+SECTION_CHANNELS = ("tip_phi", "tip_phi_rate")
+#: A 3-D result's beams have the flapwise displacement and its rate as well (and the twist with
+#: the section's frame).
+SPATIAL_BEAM_CHANNELS = BEAM_CHANNELS + SPATIAL_CHANNELS
 
 
-def beam_channels(beams: np.ndarray | None, spatial: bool = False) -> dict:
-    """The channels :data:`BEAM_CHANNELS` (3-D: :data:`SPATIAL_BEAM_CHANNELS`) of every beam from
-    the readout's ``beams`` (one row a time, ``tip_ux, tip_uy, tip_vy`` (, ``tip_uz, tip_vz``) of
-    each beam in turn); none for ``None``."""
+def beam_channels(beams: np.ndarray | None, spatial: bool = False, sectioned: bool = False) -> dict:
+    """The channels :data:`BEAM_CHANNELS` (3-D: :data:`SPATIAL_BEAM_CHANNELS`, ``sectioned``: and
+    :data:`SECTION_CHANNELS`) of every beam from the readout's ``beams`` (one row a time, ``tip_ux,
+    tip_uy, tip_vy`` (, ``tip_uz, tip_vz`` (, ``tip_phi, tip_phi_rate``)) of each beam in turn); none
+    for ``None``."""
     if beams is None:
         return {}
-    names = SPATIAL_BEAM_CHANNELS if spatial else BEAM_CHANNELS
+    names = (SPATIAL_BEAM_CHANNELS if spatial else BEAM_CHANNELS) + (SECTION_CHANNELS if sectioned else ())
     return {f"{name}[{k + 1}]": np.asarray(beams[:, len(names) * k + i]) for k in range(beams.shape[1] // len(names))
             for i, name in enumerate(names)}
 
@@ -53,9 +58,11 @@ class SimulationResult:
         ``tip_ux`` (m, longitudinal tip deformation ``w1(L) + wc(L)``), ``tip_uy`` (m),
         ``tip_vy`` (m/s), ``kinetic``, ``strain`` (J), ``work`` (J, work of the hub torque) and
         ``angular_momentum`` (kg m^2/s, about the hub axis); with gravity ``potential`` (J), with
-        damping ``dissipated`` (J); with several beams each one's :data:`BEAM_CHANNELS`
-        (``tip_ux[1]``, ``tip_uy[1]``, ``tip_rate[1]``, ``tip_ux[2]``, ...), the first beam's
-        also the ``tip_*`` channels.
+        damping ``dissipated`` (J); in 3-D :data:`SPATIAL_CHANNELS`, with the section's frame
+        :data:`SECTION_CHANNELS` (``tip_phi``, rad, ``tip_phi_rate``, rad/s); with several beams
+        each one's :data:`BEAM_CHANNELS` (``tip_ux[1]``, ``tip_uy[1]``, ``tip_rate[1]``,
+        ``tip_ux[2]``, ...; and those of 3-D and the section), the first beam's also the ``tip_*``
+        channels.
     meta : dict
         Basis, DOFs, coupling, solver, tolerances and timings (``derive_s``, ``simulate_s``).
 
@@ -103,15 +110,15 @@ class SimulationResult:
 
     @property
     def beams(self) -> list[dict]:
-        """Each beam's :data:`BEAM_CHANNELS` (``tip_ux``, ``tip_uy``, ``tip_rate``), in order
-        (one beam: its ``tip_ux``, ``tip_uy``, ``tip_vy``)."""
+        """Each beam's :data:`BEAM_CHANNELS` (``tip_ux``, ``tip_uy``, ``tip_rate``), and those of
+        :data:`SPATIAL_CHANNELS` and :data:`SECTION_CHANNELS` it has, in order (one beam: its
+        ``tip_ux``, ``tip_uy``, ``tip_vy``, ...)."""
         n = sum(1 for k in self.channels if k.startswith("tip_ux["))
-        spatial = "tip_uz" in self.channels
+        extra = tuple(k for k in SPATIAL_CHANNELS + SECTION_CHANNELS if k in self.channels)
         if n == 0:
-            flap = {k: self[k] for k in SPATIAL_CHANNELS} if spatial else {}
-            return [{"tip_ux": self["tip_ux"], "tip_uy": self["tip_uy"], "tip_rate": self["tip_vy"], **flap}]
-        names = SPATIAL_BEAM_CHANNELS if spatial else BEAM_CHANNELS
-        return [{name: self[f"{name}[{k + 1}]"] for name in names} for k in range(n)]
+            return [{"tip_ux": self["tip_ux"], "tip_uy": self["tip_uy"], "tip_rate": self["tip_vy"],
+                     **{k: self[k] for k in extra}}]
+        return [{name: self[f"{name}[{k + 1}]"] for name in BEAM_CHANNELS + extra} for k in range(n)]
 
     def to_dict(self) -> dict:
         """The JSON layout of the CLI (``t``, ``tip_ux``, ..., ``energy``, ``beams``, ``basis``,
@@ -120,7 +127,7 @@ class SimulationResult:
         energy = {"kinetic": c["kinetic"], "strain": c["strain"], "work": c["work"]}
         energy.update({k: c[k] for k in OPTIONAL_CHANNELS if k in c})
         out = {"t": self.t.tolist(), "tip_ux": c["tip_ux"], "tip_uy": c["tip_uy"], "tip_vy": c["tip_vy"],
-               **{k: c[k] for k in SPATIAL_CHANNELS if k in c},
+               **{k: c[k] for k in SPATIAL_CHANNELS + SECTION_CHANNELS if k in c},
                "theta": c["theta"], "omega": c["omega"], "torque": c["torque"], "energy": energy,
                "beams": [{k: np.asarray(v).tolist() for k, v in b.items()} for b in self.beams]}
         out.update({k: v for k, v in self.meta.items()})
@@ -181,9 +188,9 @@ class SimulationResult:
 
     def plot_tip(self, path=None, ax=None, label: str | None = None):
         """Tip response (``u_x``, ``u_y``, ``du_y/dt`` and hub angle) on four panels (3-D: and ``u_z``
-        beside ``u_y``); saved if ``path``."""
+        beside ``u_y``, and the twist with the section's frame); saved if ``path``."""
         from .plotting import PANELS, tip_figure
-        panels = PANELS[:2] + ("tip_uz",) + PANELS[2:] if "tip_uz" in self.channels else PANELS
+        panels = PANELS[:2] + tuple(k for k in ("tip_uz", "tip_phi") if k in self.channels) + PANELS[2:]
         title = None if self.status == "complete" else f"{self.status}: {self.meta.get('error', '')}"[:120]
         label = label or self.meta.get("label", self.meta.get("basis", ""))
         beams = self.beams
@@ -210,7 +217,7 @@ class _BeamView:
     def __init__(self, res: SimulationResult, channels: dict):
         self.t, self.window, self.res = res.t, res.window, res
         self.own = {"tip_ux": channels["tip_ux"], "tip_uy": channels["tip_uy"], "tip_vy": channels["tip_rate"],
-                    **{k: channels[k] for k in SPATIAL_CHANNELS if k in channels}}
+                    **{k: channels[k] for k in SPATIAL_CHANNELS + SECTION_CHANNELS if k in channels}}
 
     def __getitem__(self, name: str) -> np.ndarray:
         return self.own[name] if name in self.own else self.res[name]

@@ -41,7 +41,8 @@ field holds at least half of it, else ``"axial"``. The Campbell diagram shows th
 11 of the Wu-Haug beam).
 
 The parts, one module each: :mod:`~symbeam.analysis.modal.spin` (the model's equations about steady
-spin as CasADi Functions), :mod:`~symbeam.analysis.modal.steady` (1), :mod:`~symbeam.analysis.modal.eigen` (2, 3),
+spin as CasADi Functions), :mod:`~symbeam.analysis.modal.steady` (1), :mod:`~symbeam.analysis.modal.eigen` (2, 3; the families of
+:mod:`~symbeam.analysis.modal.families`),
 :mod:`~symbeam.analysis.modal.reference` (basis-independent references), :mod:`~symbeam.analysis.modal.studies`
 (Campbell diagram and convergence study as sweeps), :mod:`~symbeam.analysis.modal.plots`. Every public
 name is importable from ``symbeam.analysis.modal``.

@@ -14,10 +14,8 @@ from ...beam import Beam
 from ...errors import bad_value
 from ...model.hub_beam import HubBeamModel
 from .spin import blas_threads, spin_functions, spin_rate
+from .families import BENDING_SHARE, decoupled, normalise
 from .steady import SteadyState, steady_state
-
-#: Share of the kinetic energy in the transverse field above which a mode is "bending".
-BENDING_SHARE = 0.5
 
 
 # --------------------------------------------------------------------------------------
@@ -152,6 +150,10 @@ class ModalAnalysis:
         ``"flap"``, ``"lag"`` and ``"axial"``); ``None`` for a planar model.
     flap_blocks : tuple
         A 3-D model's flapwise coordinates of each beam in ``y``.
+    twist_share, twist_blocks :
+        With the section's frame: the share of each mode's kinetic energy in the twist field and
+        each beam's twist coordinates in ``y``; :attr:`kinds` then names the family holding the
+        most of each mode's kinetic energy, ``"torsion"`` for the twist.
     """
 
     linearisation: Linearisation
@@ -166,6 +168,8 @@ class ModalAnalysis:
     blocks: tuple = ()
     flap_share: np.ndarray | None = None
     flap_blocks: tuple = ()
+    twist_share: np.ndarray | None = None
+    twist_blocks: tuple = ()
 
     # ---- spin and units ---------------------------------------------------------------
     @property
@@ -217,14 +221,19 @@ class ModalAnalysis:
         ones together against the axial one first)."""
         if self.flap_share is None:
             return tuple("bending" if s >= BENDING_SHARE else "axial" for s in self.bending_share)
+        if self.twist_share is not None:
+            shares = np.vstack([1 - self.bending_share - self.twist_share, self.flap_share,
+                                self.bending_share - self.flap_share, self.twist_share])
+            return tuple(("axial", "flap", "lag", "torsion")[k] for k in np.argmax(shares, axis=0))
         return tuple("axial" if s < BENDING_SHARE else "flap" if 2 * f >= s else "lag"
                      for s, f in zip(self.bending_share, self.flap_share))
 
     @property
     def family_names(self) -> tuple[str, ...]:
         """The kinds :meth:`indices` takes: ``bending`` (3-D: ``flap`` and ``lag`` together),
-        ``axial``, ``all`` and, in 3-D, ``flap`` and ``lag``."""
-        return ("bending", "axial", "all") + (("flap", "lag") if self.flap_share is not None else ())
+        ``axial``, ``all`` and, in 3-D, ``flap`` and ``lag`` (and ``torsion`` with the section's frame)."""
+        return ("bending", "axial", "all") + (("flap", "lag") if self.flap_share is not None else ()) \
+            + (("torsion",) if self.twist_share is not None else ())
 
     def indices(self, kind: str = "bending") -> np.ndarray:
         """Mode numbers (indices into :attr:`omega`) of one kind, ascending in frequency."""
@@ -234,11 +243,13 @@ class ModalAnalysis:
         return np.array([i for i, k in enumerate(self.kinds) if match(k)], dtype=int)
 
     def families(self, count: int | None = None) -> dict:
-        """A 3-D model's ``omega_bar`` of each family, ascending (the first ``count`` of each, or all)."""
+        """A 3-D model's ``omega_bar`` of each family, ascending (the first ``count`` of each, or all):
+        ``flap``, ``lag``, ``axial`` (and ``torsion`` with the section's frame)."""
         if self.flap_share is None:
             raise bad_value("families", "of a planar model", "a 3-D model's (dims=3); a planar one has "
                             "frequencies(kind='bending') and frequencies(kind='axial')")
-        return {k: self.omega_bar[self.indices(k)[:count]] for k in ("flap", "lag", "axial")}
+        kinds = ("flap", "lag", "axial") + (("torsion",) if self.twist_share is not None else ())
+        return {k: self.omega_bar[self.indices(k)[:count]] for k in kinds}
 
     def frequencies(self, count: int | None = None, kind: str = "bending", dimensionless: bool = True) -> np.ndarray:
         """The first ``count`` frequencies of ``kind`` (``omega_bar``, or rad/s)."""
@@ -254,7 +265,8 @@ class ModalAnalysis:
     # ---- shapes ---------------------------------------------------------------------------
     def shape(self, mode: int, x, kind: str = "bending", beam: int = 0) -> tuple[np.ndarray, np.ndarray]:
         """``(w1(x), w2(x))`` of the ``mode``-th (0-based) mode of ``kind``, complex, on the beam
-        of index ``beam`` (0: the first); a 3-D model's ``(w1, w2, w3)``.
+        of index ``beam`` (0: the first); a 3-D model's ``(w1, w2, w3)`` (and the twist ``phi``
+        with the section's frame).
 
         Bending modes are real up to the small axial part that the gyroscopic coupling puts
         in quadrature (imaginary); ``w2`` of bending mode 0 is 1 at the tip (of the beam that
@@ -267,7 +279,8 @@ class ModalAnalysis:
         ia, ib = self.blocks[beam]
         basis, phi = self.mounts[beam].basis, self.vectors[:, i]
         flap = (basis.transverse(x) @ phi[self.flap_blocks[beam]],) if self.flap_blocks else ()
-        return (basis.axial(x) @ phi[ia], basis.transverse(x) @ phi[ib]) + flap
+        twist = (basis.twist_sparse(x) @ phi[self.twist_blocks[beam]],) if self.twist_blocks else ()
+        return (basis.axial(x) @ phi[ia], basis.transverse(x) @ phi[ib]) + flap + twist
 
     def initial_state(self, mode: int, amplitude: float, kind: str = "bending") -> tuple[np.ndarray, np.ndarray]:
         """``(q0, qd0)`` of the model: the steady state plus ``amplitude * Re(phi e^{i omega t})`` at ``t = 0``.
@@ -335,7 +348,9 @@ def modal_analysis(model: HubBeamModel, Omega: float | None = None, *, gamma: fl
             return _gyroscopic_eig(M, G, K) if gyroscopic else _symmetric_eig(M, K)
 
     blocks, mounts, flap_blocks = model.field_blocks, model.structure.mounts, model.flap_blocks
-    parts = _decoupled(lin, np.concatenate(flap_blocks)) if flap_blocks else [np.arange(len(lin.M))]
+    twist_blocks = model.twist_blocks
+    parts = decoupled(lin, [np.concatenate(b) for b in (flap_blocks, twist_blocks) if b]) if flap_blocks \
+        else [np.arange(len(lin.M))]
     omega, growth, phi = np.zeros(0), np.zeros(0), np.zeros((len(lin.M), 0), dtype=complex)
     for idx in parts:                  # the flapwise block alone where nothing couples it
         sub = np.ix_(idx, idx)
@@ -349,39 +364,11 @@ def modal_analysis(model: HubBeamModel, Omega: float | None = None, *, gamma: fl
     energy = lambda idx: np.real(np.einsum("ij,ik,kj->j", phi[idx].conj(), lin.M[np.ix_(idx, idx)], phi[idx]))
     eA, eB = energy(ax), energy(tr)
     eF = energy(np.concatenate(flap_blocks)) if flap_blocks else 0.0 * eB
-    total = np.where(eA + eB + eF > 0, eA + eB + eF, 1.0)
+    eT = energy(np.concatenate(twist_blocks)) if twist_blocks else 0.0 * eB
+    total = np.where(eA + eB + eF + eT > 0, eA + eB + eF + eT, 1.0)
     share = (eB + eF) / total
-    phi = _normalise(mounts, blocks, phi, share, flap_blocks)
+    phi = normalise(mounts, blocks, phi, share, flap_blocks, twist_blocks, eT / total)
     return ModalAnalysis(linearisation=lin, beam=model.beam, basis=model.basis, omega=omega, growth=growth,
                          vectors=phi, bending_share=share, gyroscopic=bool(gyroscopic), mounts=mounts, blocks=blocks,
-                         flap_share=eF / total if flap_blocks else None, flap_blocks=flap_blocks)
-
-
-def _decoupled(lin: Linearisation, flap: np.ndarray) -> list[np.ndarray]:
-    """The coordinates in two blocks, the flapwise and the rest, where no matrix couples them
-    (an isotropic beam without precone or gravity along the hub axis: ``u3 -> -u3`` is a
-    symmetry), else in one. Solved apart, the families cannot mix where their frequencies meet
-    (at rest a lag and a flap mode of equal frequency would come out in any combination)."""
-    rest = np.setdiff1d(np.arange(len(lin.M)), flap)
-    coupling = max(np.abs(A[np.ix_(flap, rest)]).max(initial=0.0) / max(np.abs(A).max(), 1e-300)
-                   for A in (lin.M, lin.G, lin.K))
-    return [rest, flap] if coupling < 1e-13 else [np.arange(len(lin.M))]
-
-
-def _normalise(mounts, blocks, phi: np.ndarray, share: np.ndarray, flap_blocks=()) -> np.ndarray:
-    """Each mode divided by its larger field's value where that is largest on any beam (the
-    transverse fields: lag and flap together)."""
-    fields = []
-    for k, (m, (ia, ib)) in enumerate(zip(mounts, blocks)):
-        x = np.linspace(0.0, m.basis.length, 401)
-        transverse = [m.basis.transverse(x) @ phi[ib]] + ([m.basis.transverse(x) @ phi[flap_blocks[k]]]
-                                                           if flap_blocks else [])
-        fields.append((m.basis.axial(x) @ phi[ia], np.vstack(transverse)))
-    w1, w2 = (np.vstack([f[k] for f in fields]) for k in (0, 1))
-    out = phi.copy()
-    for j in range(phi.shape[1]):
-        w = w2[:, j] if share[j] >= BENDING_SHARE else w1[:, j]
-        k = int(np.argmax(np.abs(w)))
-        if abs(w[k]) > 0:
-            out[:, j] = phi[:, j] / w[k]
-    return out
+                         flap_share=eF / total if flap_blocks else None, flap_blocks=flap_blocks,
+                         twist_share=eT / total if twist_blocks else None, twist_blocks=twist_blocks)

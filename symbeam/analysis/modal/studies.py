@@ -179,7 +179,8 @@ def _diagram(spec, gamma, modes, gyroscopic, res: SweepResult) -> CampbellDiagra
         first_axial=np.array([np.nan if v["first_axial"] is None else v["first_axial"] for v in values]),
         stable=np.array([v["stable"] for v in values]), sweep=res, errors=res.errors,
         damping_ratio=np.array([v["damping_ratio"] for v in values], dtype=float),
-        families={k: [(v.get("families") or {}).get(k, []) for v in values] for k in ("flap", "lag", "axial")}
+        families={k: [(v.get("families") or {}).get(k, []) for v in values] for k in ("flap", "lag", "axial", "torsion")
+                  if k != "torsion" or any("torsion" in (v.get("families") or {}) for v in values)}
         if spec.dims == 3 else None)
 
 

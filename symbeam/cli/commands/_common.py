@@ -159,14 +159,32 @@ TERM_OPTIONS = {"tip_mass": ("tip_mass", "mass m_t of a rigid body at the tip, k
                 "gravity": ("gravity", "gravity g in the plane of motion, m/s^2 (along -Y: the hub angle 0 "
                                        "is horizontal)"),
                 "gravity_angle": ("gravity_angle", "direction of gravity, rad counter-clockwise from -Y")}
+#: The options of the section's frame, of the 3-D model only (torsion, unequal bending
+#: stiffnesses: a twist field): option -> (Beam field, help).
+SECTION_OPTIONS = {"I_flap": ("I_flap", "flapwise second moment of area in m^4, about the section's axis g2 (default "
+                                        "--I, which is then the lagwise one)"),
+                   "J": ("J", "torsion constant in m^4 (with --G the torsional stiffness G J: a twist field)"),
+                   "G": ("G", "shear modulus in Pa"),
+                   "Ip": ("I_p", "polar moment of the section in m^4, its torsional inertia rho I_p per length "
+                                 "(default I + I_flap)"),
+                   "pitch": ("pitch", "the root section's principal axes turned about the beam's axis, rad"),
+                   "pretwist": ("pretwist", "a linear pretwist of the principal axes, rad/m (the exact model)"),
+                   "tip_polar_inertia": ("tip_polar_inertia", "the tip body's rotary inertia about the end tangent, "
+                                                              "kg m^2 (J_11 of its tensor in the end section's axes)"),
+                   **{f"tip_inertia_{ij}": (f"tip_inertia_{ij}", f"J_{ij} of the tip body's inertia tensor in the end "
+                                            "section's axes d1, d2, d3, kg m^2" + (" (default --tip-inertia, J_22)"
+                                                                                  if ij == "33" else ""))
+                      for ij in ("33", "12", "13", "23")}}
 
 
 def add_beam_arguments(p: argparse.ArgumentParser, default: str | None = "wu-haug",
                        title: str = "beam (Wu & Haug by default") -> argparse._ArgumentGroup:
     """``--beam NAME`` and ``--length --rho --S --I --E --jh --hub-radius``, each overriding the
-    named beam (``default``; ``None``: the beam of the command's case), and the terms' options
+    named beam (``default``; ``None``: the beam of the command's case), the terms' options
     (:data:`TERM_OPTIONS`: ``--tip-mass --tip-inertia --tip-offset --axial-damping
-    --bending-damping --gravity --gravity-angle``)."""
+    --bending-damping --gravity --gravity-angle``), ``--3d`` with its options and the section's
+    (:data:`SECTION_OPTIONS`: ``--I-flap --J --G --Ip --pitch --pretwist --tip-polar-inertia`` and the tip body's
+    ``--tip-inertia-33 --tip-inertia-12 --tip-inertia-13 --tip-inertia-23``)."""
     b = p.add_argument_group(f"{title}; each option overrides the named beam; --length and the mesh are "
                              "structural, the rest are parameters of one derivation)")
     b.add_argument("--beam", default=default, choices=sorted(NAMED_BEAMS),
@@ -174,7 +192,8 @@ def add_beam_arguments(p: argparse.ArgumentParser, default: str | None = "wu-hau
     b.add_argument("--length", type=float, help="beam length L in m")
     b.add_argument("--rho", type=float, help="density in kg/m^3")
     b.add_argument("--S", type=float, help="cross-section area in m^2")
-    b.add_argument("--I", type=float, help="second moment of area in m^4")
+    b.add_argument("--I", "--I-lag", dest="I", type=float,
+                   help="second moment of area in m^4 (the lagwise one, about the section's axis g3, with --I-flap)")
     b.add_argument("--E", type=float, help="Young's modulus in Pa")
     b.add_argument("--jh", "--hub-inertia", dest="jh", type=float, help="hub inertia J_h in kg m^2")
     b.add_argument("--hub-radius", type=float, help="hub radius a in m")
@@ -189,6 +208,10 @@ def add_beam_arguments(p: argparse.ArgumentParser, default: str | None = "wu-hau
     s.add_argument("--gravity-vector", metavar="GX,GY,GZ",
                    help="gravity as a vector of the inertial frame, m/s^2, Z the hub axis (needs --3d unless GZ = 0; "
                         "in place of --gravity and --gravity-angle)")
+    t = p.add_argument_group("the section's frame (needs --3d; a twist field with --J and --G, models exact and "
+                             "first-order)")
+    for option, (_, text) in SECTION_OPTIONS.items():
+        t.add_argument(f"--{option.replace('_', '-')}", dest=option, type=float, help=text)
     return b
 
 
@@ -205,8 +228,17 @@ def three_numbers(flag: str, text: str, what: str) -> tuple[float, float, float]
 
 
 def spatial_fields(args) -> dict:
-    """The beam fields of ``--precone`` and ``--gravity-vector``, checked against ``--3d``."""
+    """The beam fields of ``--precone``, ``--gravity-vector`` and :data:`SECTION_OPTIONS`, checked
+    against ``--3d``."""
     fields, spatial = {}, getattr(args, "spatial", False)
+    for option, (field, _) in SECTION_OPTIONS.items():
+        value = getattr(args, option, None)
+        if value is None:
+            continue
+        if not spatial:
+            raise bad_value(f"--{option.replace('_', '-')}", value, "only with --3d (torsion and the section's frame "
+                                                                     "are of the 3-D model: add --3d)")
+        fields[field] = value
     if getattr(args, "precone", None) is not None:
         if not spatial and args.precone != 0:
             raise bad_value("--precone", args.precone, "0 without --3d (a precone tilts the beam out of the plane "
@@ -232,7 +264,8 @@ def add_structure_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--structure", metavar="FILE.toml",
                    help="several beams on the hub from a TOML file ([hub] inertia; a [[beam]] table a beam: angle, "
                         "radius, length, rho, S, I, E, basis, nodes/elements/modes, model, tip_mass, tip_inertia, "
-                        "tip_offset, axial_damping, bending_damping); what a table leaves out is the command line's")
+                        "tip_offset, axial_damping, bending_damping; in 3-D precone, I_flap, J, G, I_p, pitch, pretwist, "
+                        "tip_polar_inertia, tip_inertia_33/_12/_13/_23); what a table leaves out is the command line's")
 
 
 def add_discretisation_arguments(p: argparse.ArgumentParser) -> None:
@@ -310,6 +343,10 @@ def model_from(args, base: Beam | None = None, size: int | None = None) -> HubBe
     return HubBeamModel.build(args.basis, size, beam, args.model, dims=dims)
 
 
+#: The channels of the run commands' summary, its final and peak value: name, what, unit.
+SUMMARY = (("tip_uy", "u_y", "m"), ("tip_uz", "u_z", "m"), ("tip_phi", "twist", "rad"))
+
+
 def run_and_report(args, drive, window: tuple[float, float]) -> int:
     """Derive, simulate, print a summary and write the requested files (the part computed
     when the run fails or is interrupted, marked as partial)."""
@@ -339,15 +376,15 @@ def run_and_report(args, drive, window: tuple[float, float]) -> int:
     rows = [("derive time (s)", f"{res.meta['derive_s']:.3f}"),
             ("simulate time (s)", f"{res.meta['simulate_s']:.3f}"),
             ("final hub angle (rad)", f"{res['theta'][-1]:.6f}"),
-            ("final tip u_x (m)", f"{res['tip_ux'][-1]:.6e}"),
-            ("final tip u_y (m)", f"{res['tip_uy'][-1]:.6e}"),
-            ("max |tip u_y| (m)", f"{abs(res['tip_uy']).max():.6e}")]
-    if "tip_uz" in res.channels:
-        rows += [("final tip u_z (m)", f"{res['tip_uz'][-1]:.6e}"), ("max |tip u_z| (m)", f"{abs(res['tip_uz']).max():.6e}")]
+            ("final tip u_x (m)", f"{res['tip_ux'][-1]:.6e}")]
+    shown = [(name, what, unit) for name, what, unit in SUMMARY if name in res.channels]
+    for name, what, unit in shown:
+        rows += [(f"final tip {what} ({unit})", f"{res[name][-1]:.6e}"), (f"max |tip {what}| ({unit})",
+                                                                         f"{abs(res[name]).max():.6e}")]
     beams = res.beams
     if len(beams) > 1:                   # each beam's tip, in its own frame
-        rows += [(f"beam {k + 1}: final tip u_{c} / max |u_{c}| (m)", f"{b[f'tip_u{c}'][-1]:.6e} / "
-                  f"{abs(b[f'tip_u{c}']).max():.6e}") for k, b in enumerate(beams) for c in ("y", "z") if f"tip_u{c}" in b]
+        rows += [(f"beam {k + 1}: final tip {what} / max |{what}| ({unit})", f"{b[name][-1]:.6e} / "
+                  f"{abs(b[name]).max():.6e}") for k, b in enumerate(beams) for name, what, unit in shown]
     if inside:
         rows.append((f"tip u_y amplitude {t0:g}-{t1:g} s (m)", f"{res.amplitude('tip_uy', t0, t1):.6e}"))
     width = max(len(k) for k, _ in rows)

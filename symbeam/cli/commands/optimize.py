@@ -181,14 +181,15 @@ def run(args: argparse.Namespace) -> int:
     solution = None
     try:
         solution = problem.solve(**solve)
-        nominal = dataclasses.replace(problem, robust=()).solve(**solve) if robust else None
+        nominal = (dataclasses.replace(problem, robust=(), reduction=solution.problem.reduction).solve(**solve)
+                   if robust else None)          # the kinematics the robust solve chose on the nominal slew
     except KeyboardInterrupt as err:      # the best pass so far; the robust optimum over the nominal's
         raise _keep_partial(err, outputs, solution, "the optimisation")
     verify = dict(after=args.after, dt=VERIFY_DT, compiled=args.compiled)
     try:
         report = compare(solution, names=names, shaped_modes=args.shaped_modes, **verify)
-        check = robust_check(problem, {"robust": solution.torque, "nominal": nominal.torque},
-                             points=args.robust_points, **verify) if robust else None
+        check = robust_check(problem, {"robust": solution.torque, "nominal": nominal.torque}, points=args.robust_points,
+                             verified={"robust": report.optimised}, **verify) if robust else None
     except (Exception, KeyboardInterrupt) as err:   # the verifications failed or interrupted: the torque is kept
         raise _keep_partial(err, outputs, solution, "the verifications")
     print(report.summary())

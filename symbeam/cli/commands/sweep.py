@@ -13,8 +13,8 @@ the sweep goes on; an existing ``--json`` file is resumed (its ``ok`` points are
 
 from __future__ import annotations
 
-import argparse
 import csv
+import itertools
 import json
 import math
 import sys
@@ -35,9 +35,12 @@ AXES = {"spinup": {"omega0": "omega0", "ts": "ts"}, "torque": {"tau0": "tau0", "
 BEAM_AXES = {"E": "E", "rho": "rho", "S": "S", "I": "I", "jh": "hub_inertia", "hub_radius": "hub_radius",
              "tip_mass": "tip_mass", "tip_inertia": "tip_inertia", "tip_offset": "tip_offset",
              "axial_damping": "axial_damping", "bending_damping": "bending_damping", "gravity": "gravity",
-             "gravity_angle": "gravity_angle", "precone": "precone", "gravity_z": "gravity_z"}
+             "gravity_angle": "gravity_angle", "precone": "precone", "gravity_z": "gravity_z",
+             "I_flap": "I_flap", "J": "J", "G": "G", "Ip": "I_p", "pitch": "pitch", "pretwist": "pretwist"}
+#: The axes of the section's frame (torsion, unequal bending stiffnesses: ``--3d``).
+SECTION_AXES = ("I_flap", "J", "G", "Ip", "pitch", "pretwist")
 #: The axes of the 3-D model only (``--3d``).
-SPATIAL_AXES = ("precone", "gravity_z")
+SPATIAL_AXES = ("precone", "gravity_z") + SECTION_AXES
 DEFAULTS = {"spinup": {"omega0": 4.0, "ts": 15.0}, "torque": {"tau0": 10.0, "tt": 10.0}}
 
 
@@ -89,6 +92,22 @@ def check_axes(kind: str, beam: Beam, axes: dict, texts: dict) -> None:
                         f"at most {MAX_SWEEP_POINTS} points in all (the grid has {count})")
 
 
+def _check_sections(spec: ModelSpec, axes: dict, texts: dict) -> None:
+    """Every combination of the section's axes a structure the model can carry (a torsional
+    stiffness wherever the section needs one, a model with the section's frame): refused before any
+    point runs, naming the options."""
+    from ...bases import model_basis
+    from ...model.structure import Structure
+    basis = model_basis(spec.basis, spec.size, spec.beam.length, "cantilever")
+    for combo in itertools.product(*axes.values()):
+        try:
+            beam = spec.beam.replace(**{BEAM_AXES[n]: v for n, v in zip(axes, combo)})
+            Structure.single(beam, basis, spec.coupling, spec.dims)
+        except ValueError as err:
+            given = " ".join(f"--{n.replace('_', '-')} {texts[n]}" for n in axes)
+            raise bad_value("the section's axes", given, f"values every point's section allows ({err})") from None
+
+
 def point(spec: ModelSpec, kind: str, t_end: float, dt: float, compiled: bool, **params) -> dict:
     """One point: the case's figures (module level: it is sent to the workers)."""
     from ...drive import SineTorque, SpinUp
@@ -103,7 +122,8 @@ def point(spec: ModelSpec, kind: str, t_end: float, dt: float, compiled: bool, *
     return {"peak_tip_uy": float(np.abs(res["tip_uy"]).max()),
             "residual_amplitude": float(res.amplitude("tip_uy", start, t_end)) if inside else None,
             "final_theta": float(res["theta"][-1]), "compiled": bool(res.meta["compiled"]),
-            **({"peak_tip_uz": float(np.abs(res["tip_uz"]).max())} if spec.dims == 3 else {})}
+            **({"peak_tip_uz": float(np.abs(res["tip_uz"]).max())} if spec.dims == 3 else {}),
+            **({"peak_tip_phi": float(np.abs(res["tip_phi"]).max())} if "tip_phi" in res.channels else {})}
 
 
 def add_parser(sub) -> None:
@@ -120,7 +140,8 @@ def add_parser(sub) -> None:
     d.add_argument("--modes", type=int)
     d.add_argument("--model", default=DEFAULT_COUPLING, choices=COUPLINGS)
     d.add_argument("--3d", dest="spatial", action="store_true",
-                   help="the 3-D model (flapwise bending; the axes --precone and --gravity-z need it)")
+                   help="the 3-D model (flapwise bending; the axes --precone, --gravity-z and the section's --I-flap, "
+                        "--J, --G, --Ip, --pitch, --pretwist need it)")
     d.add_argument("--beam", default="wu-haug", choices=sorted(NAMED_BEAMS))
     d.add_argument("--length", type=float, help="beam length in m (structural: one model)")
     r = p.add_argument_group("run")
@@ -153,10 +174,12 @@ def run(args) -> int:
     terms = {t for t, fields in TERMS.items() for name in axes if BEAM_AXES.get(name) in fields.values()}
     for name in SPATIAL_AXES:
         if name in axes and not args.spatial and np.any(np.asarray(axes[name]) != 0):
-            raise bad_value(f"--{name.replace('_', '-')}", getattr(args, name), "0 without --3d (it moves the beam out "
-                            "of the plane of rotation: add --3d)")
+            why = "the section's frame is 3-D" if name in SECTION_AXES else "it moves the beam out of the plane of rotation"
+            raise bad_value(f"--{name.replace('_', '-')}", getattr(args, name), f"0 without --3d ({why}: add --3d)")
     dims = 3 if args.spatial else 2
     spec = ModelSpec(args.basis, basis_size(args), beam, args.model, tuple(terms), dims)
+    _check_sections(spec, {n: v for n, v in axes.items() if n in SECTION_AXES},
+                    {name: getattr(args, name) for name in axes})
     path = Path(args.json)
     args.case = {"kind": args.kind, "basis": args.basis, "size": spec.size, "model": args.model, "beam": args.beam,
                  "length": beam.length, "t_end": args.t_end, "dt": args.dt, "axes": sorted(axes),

@@ -13,8 +13,9 @@ response a solution of the reduced model. The optimiser then solves the reduced 
 ``R_r = D`` at its collocation points: for the torque it was computed from, its trajectory is
 the given model's, projected. Repeated (the corrections of the next pass from the new torque's
 response), the torque converges to one whose response by the given model ends at rest in the
-reduced coordinates; the given model's equations are never collocated, only simulated (IDAS),
-so its size and stiffness do not enter the NLP.
+reduced coordinates; the given model's equations are never collocated, only simulated
+(:func:`respond`: IDAS on the model compiled to C), so its size and stiffness do not enter the
+NLP.
 """
 
 from __future__ import annotations
@@ -23,12 +24,54 @@ import time
 
 import numpy as np
 
+from ...codegen.compiler import find_compiler
+from ...simulation.result import SimulationResult
 from ...simulation.simulate import simulate
 from .measures import vibration_energy
 from .profile import TorqueProfile
 
 #: Tolerances of the given model's simulations that compute the corrections.
 CORRECTION_RTOL, CORRECTION_ATOL = 1e-7, 1e-9
+
+
+#: Responses kept with a model by :func:`respond` (the oldest dropped first), under this key of its cache.
+KEPT_RESPONSES, RESPONSES = 32, "optimiser responses"
+
+
+def respond(model, profile: TorqueProfile, t) -> SimulationResult:
+    """``model``'s response to the torque ``profile`` at the times ``t``, simulated as the
+    corrections are: by IDAS at :data:`CORRECTION_RTOL`, :data:`CORRECTION_ATOL`, on the model
+    compiled to C (its cached library; the virtual machine without a C compiler).
+
+    The response is kept in ``model.cache``, which the model's copies with other parameter
+    values share: asked again for the same parameters, torque and times (the exchange's check
+    points and the last solve's copies, when the solve that adds them starts corrected from that
+    torque), it is not simulated again."""
+    t = np.asarray(t, dtype=float)
+    kept, key = model.cache.setdefault(RESPONSES, {}), _response_key(model, profile, t)
+    if key not in kept:
+        kept[key] = simulate(model, profile.drive(), t=t, solver="idas", rtol=CORRECTION_RTOL, atol=CORRECTION_ATOL,
+                             compiled=find_compiler() is not None, progress=False)
+        while len(kept) > KEPT_RESPONSES:
+            del kept[next(iter(kept))]
+    return kept[key]
+
+
+def kept_response(model, profile: TorqueProfile, t) -> SimulationResult | None:
+    """The response :func:`respond` keeps of ``model`` (or of a copy with its parameters) to
+    ``profile`` at the times ``t``; ``None`` when it has not simulated it."""
+    return model.cache.get(RESPONSES, {}).get(_response_key(model, profile, np.asarray(t, dtype=float)))
+
+
+def _response_key(model, profile: TorqueProfile, t: np.ndarray) -> tuple:
+    return (np.asarray(model.parameter_values, dtype=float).tobytes(), profile.kind, profile.T_f,
+            profile.values.tobytes(), t.tobytes())
+
+
+def response_times(p, T_f: float) -> np.ndarray:
+    """The times the corrections of the slew ``p`` simulate a torque of ``T_f`` at: ``0``, the
+    collocation points and ``T_f``."""
+    return np.unique(np.r_[0.0, p.scheme.point_times(T_f, p.intervals), T_f])
 
 
 class Corrector:
@@ -53,13 +96,12 @@ class Corrector:
         p = self.p
         T = profile.T_f
         points = p.scheme.point_times(T, p.intervals)
-        grid = np.unique(np.r_[0.0, points, T])
+        grid = response_times(p, T)
         at = np.searchsorted(grid, points)
         tau = profile(points)
         D, model_energy, modal_energy = [], [], []
         for model, pm in zip(self.models, self.copies):
-            res = simulate(model, profile.drive(), t=grid, rtol=CORRECTION_RTOL, atol=CORRECTION_ATOL,
-                           progress=False)
+            res = respond(model, profile, grid)
             q, qd, qdd = (np.asarray(v) @ self.P.T for v in (res.q, res.qd, res.qdd))
             R = self.residual.map(len(points))(q[at].T, qd[at].T, qdd[at].T, tau[None, :], pm)
             D.append(np.array(R).ravel(order="F"))

@@ -79,6 +79,11 @@ class Reduction:
         if self not in cache:
             s = model.structure
             exact = EXACT_REDUCED[0] if self.kinematics == "auto" else self.kinematics
+            if s.sectioned and exact == "full":      # no section's frame in 'full': the twist linear
+                if self.kinematics != "auto":
+                    raise bad_value("kinematics", exact, "'first-order' or 'auto' for beams with the section's frame "
+                                    "(torsion or unequal bending stiffnesses: 'full' has no section's frame)")
+                exact = "first-order"
             coupling = lambda c: exact if c == "exact" else c
             mounts = [dataclasses.replace(m, basis=self._basis(model, k), coupling=coupling(m.coupling))
                       for k, m in enumerate(s.mounts)]

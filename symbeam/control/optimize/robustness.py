@@ -13,10 +13,9 @@ import time
 import numpy as np
 
 from ...errors import bad_value, finite_number
-from ...simulation.simulate import simulate
-from .correction import CORRECTION_ATOL, CORRECTION_RTOL
+from .correction import CORRECTION_ATOL, CORRECTION_RTOL, kept_response, respond, response_times
 from .measures import vibration_energy
-from .verify import verify_torque
+from .verify import VERIFY_ATOL, VERIFY_RTOL, residual_after, verify_torque
 
 #: At most this many parameter points are checked (a grid over several parameters is thinned).
 MAX_POINTS = 25
@@ -25,7 +24,8 @@ MAX_COPIES = 27
 #: The exchange adds a check point as a copy when the given model's vibration energy at T_f there
 #: exceeds the copies' largest by more than this factor (ten times their residual amplitude).
 EXCHANGE_FACTOR = 100.0
-#: A solve after an addition, started from the last torque, is corrected at most this many times.
+#: A solve after an addition, started from the last torque, is corrected at most this many times
+#: (the first along the model's response to that torque).
 EXCHANGE_CORRECTIONS = 2
 
 
@@ -136,20 +136,36 @@ def check_points(robust, points: int | None = None) -> tuple[tuple[str, ...], np
 
 
 def robust_check(problem, torques: dict, after: float = 10.0, dt: float = 0.01, points: int | None = None,
-                 **kwargs) -> RobustCheck:
+                 verified: dict | None = None, **kwargs) -> RobustCheck:
     """The residual vibration of each of ``torques`` (label -> :class:`TorqueProfile`) on
     ``problem.model`` (a robust :class:`~symbeam.control.optimize.Slew`) at the points of
     :func:`check_points` (``points`` values of each parameter), verified by
-    :func:`~symbeam.control.optimize.verify_torque`."""
+    :func:`~symbeam.control.optimize.verify_torque`. ``verified``: label ->
+    :class:`~symbeam.control.optimize.Verification` of that torque on ``problem.model`` itself
+    (the same ``after``, ``dt`` and ``kwargs``), taken for the nominal point's. Where the
+    corrections or the exchange simulated a torque to ``T_f`` at a point
+    (:func:`~symbeam.control.optimize.correction.kept_response`, at the verifications'
+    tolerances), only the vibration after ``T_f`` is simulated, from its end
+    (:func:`~symbeam.control.optimize.verify.residual_after`)."""
     names, points = check_points(problem.robust, points)
-    model = problem.model
+    model, verified = problem.model, verified or {}
     nominal = dict(zip(model.parameter_names, model.parameter_values))
+    alike = (kwargs.get("rtol", VERIFY_RTOL), kwargs.get("atol", VERIFY_ATOL)) == (CORRECTION_RTOL, CORRECTION_ATOL)
     residuals = {label: [] for label in torques}
     for point in points:
+        at_nominal = np.allclose(point, 1.0, rtol=0, atol=1e-12)
         other = model.with_parameters({n: f * nominal[n] for n, f in zip(names, point)})
         for label, torque in torques.items():
-            v = verify_torque(other, torque.drive(), torque.T_f, after, dt, label=label, **kwargs)
-            residuals[label].append(v.residual_amplitude)
+            slew = kept_response(other, torque, response_times(problem, torque.T_f)) if alike else None
+            if at_nominal and label in verified:
+                r = verified[label].residual_amplitude
+            elif slew is not None:
+                r = residual_after(other, torque.drive(), slew.q[-1], slew.qd[-1], torque.T_f, after, dt, label=label,
+                                   **kwargs)
+            else:
+                r = verify_torque(other, torque.drive(), torque.T_f, after, dt, label=label,
+                                  **kwargs).residual_amplitude
+            residuals[label].append(r)
     return RobustCheck(names=names, factors=points, residuals={k: np.array(v) for k, v in residuals.items()})
 
 
@@ -160,8 +176,10 @@ def exchange(problem, run, max_time: float = float("inf"), factor: float = EXCHA
     simulated under the torque at the points of :func:`check_points`, and those whose vibration
     energy at T_f exceeds the copies' largest by more than ``factor`` become copies (the
     factors of each parameter added to its ``added``) and it is solved again, started from the
-    last torque and corrected at most :data:`EXCHANGE_CORRECTIONS` times. It stops when no point
-    exceeds, when the copies would be more than :data:`MAX_COPIES`, or after ``max_time`` (s).
+    last torque and corrected at most :data:`EXCHANGE_CORRECTIONS` times (by :meth:`Slew.solve
+    <symbeam.control.optimize.Slew.solve>`'s ``run`` the first time along the model's response to
+    that torque: ``solve(..., corrected=True)``). It stops when no point exceeds, when the
+    copies would be more than :data:`MAX_COPIES`, or after ``max_time`` (s).
     Returns the last solution, with ``stats["exchange"]``: each round's copies, check points,
     their energies, the copies' largest (``bound``) and the points added, and what stopped it."""
     start, rounds = time.perf_counter(), []
@@ -200,16 +218,15 @@ def exchange(problem, run, max_time: float = float("inf"), factor: float = EXCHA
 
 def model_energies(problem, torque, factors: np.ndarray) -> np.ndarray:
     """The vibration energy (J) at T_f of ``problem.model`` with its robust parameters at each
-    row of ``factors`` (factors of the nominal values) under ``torque``, simulated by IDAS as the
-    corrections are."""
+    row of ``factors`` (factors of the nominal values) under ``torque``, simulated as the
+    corrections are (:func:`~symbeam.control.optimize.correction.respond`)."""
     model, names = problem.model, [r.name for r in problem.robust]
     nominal = dict(zip(model.parameter_names, model.parameter_values))
     energy = vibration_energy(model, parametric=True)
     out = []
     for point in factors:
         other = model.with_parameters({n: f * nominal[n] for n, f in zip(names, point)})
-        res = simulate(other, torque.drive(), t=np.linspace(0.0, torque.T_f, 101), rtol=CORRECTION_RTOL,
-                       atol=CORRECTION_ATOL, progress=False)
+        res = respond(other, torque, response_times(problem, torque.T_f))
         out.append(float(energy(res.q[-1], res.qd[-1], other.parameter_values)))
     return np.array(out)
 

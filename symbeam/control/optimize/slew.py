@@ -374,11 +374,12 @@ class Slew:
         began = time.perf_counter()
         problem, tried = choose_kinematics(self, **options)
         chosen_s = time.perf_counter() - began
+        options["started"] = began                # the progress lines count the optimisation's time
         if self.objective == "time":
             sol = minimum_time(problem, progress=progress, **options)
-        elif problem.robust and problem.robust_exchange:     # started from the last round's torque
-            sol = exchange(problem, lambda q, last: solve(q, progress=progress, **dict(options, guess=last or guess)),
-                           max_time=max_time)
+        elif problem.robust and problem.robust_exchange:     # started from the last round's torque, corrected
+            sol = exchange(problem, lambda q, last: solve(q, progress=progress, corrected=last is not None,
+                                                          **dict(options, guess=last or guess)), max_time=max_time)
         else:
             sol = solve(problem, progress=progress, **options)
         if tried:

@@ -1,7 +1,8 @@
 """Solving a slew: IPOPT on the transcription of the optimiser's model, corrected by the model
 the torque is for (:mod:`~symbeam.control.optimize.correction`), pass after pass.
 
-Pass 0 solves the reduced model as it is. Each further pass simulates the given model (every
+Pass 0 solves the reduced model as it is (or, from a torque the model corrected, ``corrected``,
+corrected along the model's response to it). Each further pass simulates the given model (every
 copy of a robust problem) under the last torque, computes the corrections from that response and
 solves again, warm-started, with the corrections of :class:`~symbeam.control.optimize.correction.Steps`
 (accelerated while the passes improve on the best, halved steps from the best when they do
@@ -13,6 +14,7 @@ is the pass whose response by the given model ends with the least of it.
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import math
 import sys
@@ -23,7 +25,7 @@ import numpy as np
 
 from ...errors import Interrupted, SimulationError, SymbeamError, bad_value, option_complaints, raise_if_interrupted, watch_interrupts
 from ...simulation.simulate import simulate
-from .correction import CORRECTION_ATOL, CORRECTION_RTOL, RETRIES, Corrector, Steps
+from .correction import RETRIES, Corrector, Steps, respond, response_times
 from .measures import vibration_energy
 from .guess import initial_guess, state_scales
 from .profile import TorqueProfile
@@ -61,7 +63,8 @@ class OptimizationError(SymbeamError, RuntimeError):
 
 
 def solve(p, guess: str = "sine", verbose: bool = False, ipopt: dict | None = None, max_iter: int = 300,
-          max_time: float = 600.0, accept_unconverged: bool = False, progress: bool | None = None) -> SlewSolution:
+          max_time: float = 600.0, accept_unconverged: bool = False, progress: bool | None = None,
+          corrected: bool = False, started: float | None = None) -> SlewSolution:
     """Transcribe the slew ``p`` (a :class:`~symbeam.control.optimize.Slew`), solve with IPOPT and correct.
 
     Parameters
@@ -82,7 +85,16 @@ def solve(p, guess: str = "sine", verbose: bool = False, ipopt: dict | None = No
         ``stats["status"]`` says so) instead of raising; the verification simulation
         measures what that torque really does.
     progress : bool, optional
-        One line a pass on stderr: ``None`` once the solve has taken 2 s.
+        One line a pass on stderr: ``None`` once the optimisation has taken 2 s.
+    corrected : bool
+        ``guess`` (a TorqueProfile) is a corrected optimum, of this slew or of one with other
+        copies: pass 0 solves the reduction corrected along the model's response to it, the
+        first of the ``corrections`` (the reduction alone otherwise, or when the model cannot
+        follow it).
+    started : float, optional
+        The ``time.perf_counter()`` the optimisation began at (:meth:`Slew.solve
+        <symbeam.control.optimize.Slew.solve>`: before its choice of the kinematics), from which
+        the progress lines count their time; this call's start by default.
 
     Raises
     ------
@@ -118,13 +130,20 @@ def solve(p, guess: str = "sine", verbose: bool = False, ipopt: dict | None = No
         solvers["restart"] = tr.solver(dict(opts, **RESTART))
     build_s = time.perf_counter() - start - guess_s
     w = tr.pack(X0, u0)
-    D, warm, passes, best = np.zeros(tr.n_correction), {}, [], None
+    D, warm, passes, best, k = np.zeros(tr.n_correction), {}, [], None, 0
     step = Steps()
     stats = {"guess": guess if isinstance(guess, str) else "a torque",
              "guess_s": guess_s, "build_s": build_s, "variables": tr.nw, "constraints": tr.ng,
              "copies": tr.C, "solve_s": 0.0, "simulate_s": 0.0, "iterations": 0, "passes": passes}
+    count = p.corrections + 1 if corrector is not None else 1
+    since = start if started is None else started
     try:
-        for k in range(p.corrections + 1 if corrector is not None else 1):
+        if corrected and corrector is not None and isinstance(guess, TorqueProfile):
+            with contextlib.suppress(SimulationError), watch_interrupts():
+                c = corrector(guess)
+                raise_if_interrupted("the corrections of the guess")
+                D, count, stats["simulate_s"] = c["D"], count - 1, c["simulate_s"]
+        for k in range(count):
             if k > 0 and time.perf_counter() - start > max_time:
                 break
             try:
@@ -169,7 +188,7 @@ def solve(p, guess: str = "sine", verbose: bool = False, ipopt: dict | None = No
             last = best[2]["modal_vibration_energy"] if best is not None else math.inf
             if best is None or record["modal_vibration_energy"] < last:
                 best = (w, st, record)
-            _show(progress, start, k, record)      # after best: a Ctrl-C on seeing it keeps this pass
+            _show(progress, since, k, record)      # after best: a Ctrl-C on seeing it keeps this pass
             used, D = D, step(D, c["D"], record["modal_vibration_energy"])
             if D is None:
                 record["stopped"] = ("the corrections settled" if step.settled
@@ -195,8 +214,8 @@ def choose_kinematics(p, **options) -> tuple:
     IPOPT's limit only when no other converged, one IPOPT cannot solve not at all."""
     red = p.reduction
     if red is None or red.kinematics != "auto" or p.corrections == 0 or p.objective == "time" or \
-            all(m.coupling != "exact" for m in p.model.structure.mounts):
-        return p, {}
+            all(m.coupling != "exact" for m in p.model.structure.mounts) or p.model.structure.sectioned:
+        return p, {}                           # (with the section's frame: first-order, the one it has)
     energy, tried, best = vibration_energy(p.model, parametric=True), {}, None
     for kinematics in EXACT_REDUCED:
         q = dataclasses.replace(p, reduction=dataclasses.replace(red, kinematics=kinematics))
@@ -204,8 +223,7 @@ def choose_kinematics(p, **options) -> tuple:
             with warnings.catch_warnings():         # the candidates' guesses: said by the solve that follows
                 warnings.simplefilter("ignore", RuntimeWarning)
                 sol = solve(dataclasses.replace(q, corrections=0, robust=()), progress=False, **options)
-            res = simulate(p.model, sol.torque.drive(), t=np.linspace(0.0, sol.T_f, 101), rtol=CORRECTION_RTOL,
-                           atol=CORRECTION_ATOL, progress=False)
+            res = respond(p.model, sol.torque, response_times(q, sol.T_f))
         except (SymbeamError, ValueError):
             continue
         tried[kinematics] = float(energy(res.q[-1], res.qd[-1], p.model.parameter_values))

@@ -43,8 +43,13 @@ class Verification:
     simulate_s: float
 
 
+#: The verifications' tolerances (``atol`` in metres of beam displacement, see :func:`symbeam.simulate`).
+VERIFY_RTOL, VERIFY_ATOL = 1e-7, 1e-9
+
+
 def verify_torque(model: HubBeamModel, drive, T_f: float, after: float = 10.0, dt: float = 0.01,
-                  rtol: float = 1e-7, atol: float = 1e-9, label: str = "", compiled: bool = False) -> Verification:
+                  rtol: float = VERIFY_RTOL, atol: float = VERIFY_ATOL, label: str = "",
+                  compiled: bool = False) -> Verification:
     """Simulate ``drive`` with IDAS on ``[0, T_f + after]`` (step ``dt``, ``T_f`` on the grid)
     and measure the residual tip vibration after ``T_f`` (the largest amplitude of a tip's ``u_y``, of
     a 3-D model's ``u_z`` too)."""
@@ -58,11 +63,32 @@ def verify_torque(model: HubBeamModel, drive, T_f: float, after: float = 10.0, d
     elapsed = time.perf_counter() - start
     i_f = n1
     E = float(vibration_energy(model)(res.q[i_f], res.qd[i_f]))
+    return Verification(label=label, simulation=res, T_f=T_f, after=after,
+                        residual_amplitude=residual_amplitude(model, res, T_f, after),
+                        final_angle=float(res["theta"][i_f]), final_rate=float(res["omega"][i_f]),
+                        vibration_energy=E, simulate_s=elapsed)
+
+
+def residual_after(model: HubBeamModel, drive, q, qd, T_f: float, after: float = 10.0, dt: float = 0.01,
+                   rtol: float = VERIFY_RTOL, atol: float = VERIFY_ATOL, label: str = "",
+                   compiled: bool = False) -> float:
+    """The residual amplitude :func:`verify_torque` measures, from the state ``q, qd`` the model
+    reaches at ``T_f`` under ``drive`` (by IDAS at the same tolerances: the corrections' response,
+    :func:`~symbeam.control.optimize.correction.respond`): only ``[T_f, T_f + after]`` is simulated,
+    on the same output times."""
+    finite_number(after, "after")
+    finite_number(dt, "dt")
+    grid = T_f + np.linspace(0.0, after, max(1, round(after / dt)) + 1)
+    res = simulate(model, drive, t=grid, solver="idas", rtol=rtol, atol=atol, q0=q, qd0=qd, progress=False,
+                   label=label or None, compiled=compiled)
+    return residual_amplitude(model, res, T_f, after)
+
+
+def residual_amplitude(model: HubBeamModel, res: SimulationResult, T_f: float, after: float) -> float:
+    """The largest amplitude ``(max - min)/2`` of a tip's ``u_y`` (a 3-D model's ``u_z`` too) in
+    ``res`` over ``[T_f, T_f + after]`` (m)."""
     k = len(model.structure.mounts)
     planes = ("tip_uy", "tip_uz") if model.dims == 3 else ("tip_uy",)     # a 3-D model's flap as well
     tips = [f"{c}[{i + 1}]" for c in planes for i in range(k)] if k > 1 else list(planes)
-    return Verification(label=label, simulation=res, T_f=T_f, after=after,
-                        residual_amplitude=max(res.amplitude(c, T_f, T_f + after) for c in tips),
-                        final_angle=float(res["theta"][i_f]), final_rate=float(res["omega"][i_f]),
-                        vibration_energy=E, simulate_s=elapsed)
+    return max(res.amplitude(c, T_f, T_f + after) for c in tips)
 
