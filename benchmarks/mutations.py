@@ -296,6 +296,23 @@ MUTATIONS = [
     ("section: cells' axes without the reference turn", "symbeam/assembly/section_cells.py",
      "e2, e3 = kb[1] - t[1] * r, kb[2] - t[2] * r", "e2, e3 = kb[1], kb[2]"),
 
+    # the optimiser's simulations by Radau (benchmarks/mutations_integrator.json)
+    ("integrator: Radau's tolerance loosened", "symbeam/control/optimize/correction.py",
+     'INTEGRATORS = {True: ("radau", 1e-9, 1e-11)', 'INTEGRATORS = {True: ("radau", 1e-6, 1e-8)'),
+    ("integrator: a pass worse within 5 % never settles", "symbeam/control/optimize/correction.py",
+     "if energy < (1 + SETTLED) * self.best[2]:", "if energy < (1 - SETTLED) * self.best[2]:"),
+    ("integrator: the verification ignores its rtol", "symbeam/control/optimize/verify.py",
+     "return solver, r if rtol is None else rtol, a if atol is None else atol", "return solver, r, a"),
+    ("integrator: the robust check reuses another integrator's response", "symbeam/control/optimize/robustness.py",
+     "== integrator()  # the corrections'?", "!= ()  # the corrections'?"),
+    ("integrator: the summary names IDAS always", "symbeam/control/optimize/report.py",
+     "f\"verification ({self.optimised.simulation.meta['solver']}, ", "f\"verification (IDAS, "),
+    ("integrator: the kinematics chosen by the uncorrected optimum alone", "symbeam/control/optimize/solve.py",
+     'tried[kinematics] = min(tried[kinematics], once.stats.get("model_vibration_energy", math.inf))',
+     "tried[kinematics] = tried[kinematics]"),
+    ("integrator: the torque guess's notes said", "symbeam/control/optimize/solve.py",
+     '        warnings.simplefilter("ignore", RuntimeWarning)\n        res = simulate(p.optimiser_model',
+     '        warnings.simplefilter("default", RuntimeWarning)\n        res = simulate(p.optimiser_model'),
 ]
 
 #: The fast subset (no code generation, no examples of the paper's long runs, no pools).

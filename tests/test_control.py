@@ -352,3 +352,19 @@ def test_ctrl_c_in_the_initial_guess_is_an_interruption_with_nothing_to_keep(tmp
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "interrupted at the initial guess" in err[0], err
     assert not out.exists()
+
+
+def test_the_summary_names_the_integrator_the_verification_ran(tmp_path, capsys):
+    """The verification runs the Radau integrator on the compiled model (the default) and IDAS
+    on the virtual machine (``--no-compiled``); the summary says which, and both find the same
+    residual vibration (to 1e-3 of it: each at its own tolerance)."""
+    import json
+    from symbeam.cli import main as cli
+    found = {}
+    for flag, solver in (("--compiled", "radau"), ("--no-compiled", "idas")):
+        out = tmp_path / f"{solver}.json"
+        assert cli(["optimize", "--angle", "1", "--time", "6", "--nodes", "4", "--intervals", "12", "--baselines",
+                    "sine", "--after", "2", flag, "--json", str(out)]) == 0
+        assert f"verification ({solver}, 2 s after T_f)" in capsys.readouterr().out
+        found[solver] = json.loads(out.read_text())["baseline_residual_amplitude"]
+    assert found["radau"] == pytest.approx(found["idas"], rel=1e-3)

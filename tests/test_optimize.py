@@ -440,10 +440,11 @@ def test_a_payload_slew_leaves_less_vibration_than_the_best_shaper_and_a_hundred
 
 
 def test_the_kinematics_of_an_exact_models_reduction_are_chosen_by_the_model_itself():
-    """Each candidate's uncorrected optimum, simulated here on the exact model (IDAS, its own
-    grid): the energy it leaves is what the choice saw, and the one chosen leaves the least."""
+    """Each candidate's uncorrected optimum and its optimum corrected once along the model's
+    response to it, simulated here on the exact model (IDAS, its own grid, tight): the lesser
+    energy they leave is what the choice saw, and the one chosen leaves the least."""
     from symbeam.control.optimize.reduction import EXACT_REDUCED
-    from symbeam.control.optimize.solve import choose_kinematics
+    from symbeam.control.optimize.solve import choose_kinematics, solve
     from symbeam.control.optimize import vibration_energy
     beam = Beam.named("wu-haug").replace(tip_mass=1.0)
     model = HubBeamModel(beam, NSPIM(7, beam.length))
@@ -451,11 +452,13 @@ def test_the_kinematics_of_an_exact_models_reduction_are_chosen_by_the_model_its
     chosen, tried = choose_kinematics(p)
     assert set(tried) == set(EXACT_REDUCED) | {"chosen"}
     E = vibration_energy(model)
+    left = lambda torque: float(E(*(lambda r: (r.q[-1], r.qd[-1]))(simulate(
+        model, torque.drive(), t=np.linspace(0, 6.0, 601), rtol=1e-10, atol=1e-12, progress=False))))
     for kinematics in EXACT_REDUCED:
         alone = p.reduce(3, 0, corrections=0, kinematics=kinematics).solve()
-        res = simulate(model, alone.torque.drive(), t=np.linspace(0, 6.0, 601), rtol=1e-9, atol=1e-11, progress=False)
-        # (the choice simulates at rtol 1e-7: the energy left, a residual of the slew's, to 0.2 %)
-        assert float(E(res.q[-1], res.qd[-1])) == pytest.approx(tried[kinematics], rel=1e-2)
+        once = solve(p.reduce(3, 0, corrections=1, kinematics=kinematics), guess=alone.torque, corrected=True)
+        # (the choice simulates by Radau at rtol 1e-9: the energy left, a residual of the slew's, to 1 %)
+        assert min(left(alone.torque), left(once.torque)) == pytest.approx(tried[kinematics], rel=1e-2)
     assert tried["chosen"] == min(EXACT_REDUCED, key=tried.get)
     assert chosen.reduction.kinematics == tried["chosen"] and chosen.optimiser_model.coupling == tried["chosen"]
     forced = p.reduce(3, 0, kinematics="first-order")
@@ -467,7 +470,8 @@ def test_the_corrections_steps_accelerate_retry_and_settle():
     """The safeguarded fixed-point iteration of the corrections, on a linear map ``G(D) = A D + b``
     whose plain iteration diverges (an eigenvalue 1.5): it reaches the fixed point ``(I - A)^-1 b``
     (computed here); after passes worse than the best it steps by the secant, then halves the
-    step from the best pass's ``D``; a pass within 5 % of the best ends the passes."""
+    step from the best pass's ``D``; a pass within 5 % of the best, better or worse, ends
+    the passes."""
     from symbeam.control.optimize.correction import RETRIES, SETTLED, Steps
     A, b = np.diag([1.5, 0.3]), np.array([1.0, -2.0])
     fixed = np.linalg.solve(np.eye(2) - A, b)
@@ -495,3 +499,7 @@ def test_the_corrections_steps_accelerate_retry_and_settle():
     settle = Steps()
     settle(D0, np.array([1.0]), 1.0)
     assert settle(D1, np.array([1.1]), 1.0 - 0.5 * SETTLED) is None and settle.settled
+    stall = Steps()                                     # a pass worse than the best, but within 5 %
+    stall(D0, np.array([1.0]), 1.0)
+    assert stall(D1, np.array([1.1]), 1.0 + 0.5 * SETTLED) is None and stall.settled and stall.retries == 0
+    assert stall.best[2] == 1.0                         # the best pass stays the one kept

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import dataclasses
 import json
+import warnings
 
 import numpy as np
 import pytest
@@ -102,16 +103,18 @@ def test_the_robust_check_takes_the_verification_at_the_nominal_point(fast_slew,
 def test_the_robust_check_simulates_after_t_f_where_the_slew_was_simulated(fast_slew, monkeypatch):
     """Where a simulation of the torque to T_f at a check point is kept (the corrections', here
     made at E x 0.9), the check simulates only the vibration after T_f, from its end: the
-    residual the whole verification finds, to 1e-4."""
+    residual the whole verification finds, to 1e-4 (verified compiled: by the corrections'
+    integrator; on the virtual machine, IDAS, the whole is simulated)."""
     from symbeam.control.optimize.correction import respond, response_times
     robust = fast_slew.make_robust("E=0.9:1.1:3")
     torque = TorqueProfile("linear", 3.0, 15.0 * np.sin(2 * np.pi * np.linspace(0.0, 1.0, 51)))
-    whole = robust_check(robust, {"sine": torque}, after=0.5)
+    whole = robust_check(robust, {"sine": torque}, after=0.5, compiled=True)
     model = fast_slew.model
     respond(model.with_parameters({"E": 0.9 * model.beam.E}), torque, response_times(robust, 3.0))
     calls = []
     monkeypatch.setattr(robustness, "residual_after", lambda *a, **k: calls.append(a[0]) or residual_after(*a, **k))
-    after = robust_check(robust, {"sine": torque}, after=0.5)
+    after = robust_check(robust, {"sine": torque}, after=0.5, compiled=True)
+    assert robust_check(robust, {"sine": torque}, after=0.5).residuals["sine"][0] > 0 and len(calls) == 1
     assert len(calls) == 1 and calls[0].beam.E == pytest.approx(0.9 * model.beam.E)
     assert after.residuals["sine"] == pytest.approx(whole.residuals["sine"], rel=1e-4)
 
@@ -140,14 +143,19 @@ def test_a_solve_started_corrected_from_a_corrected_optimum_takes_one_pass():
     solves after an addition): its one pass, corrected along the model's response to that
     torque, leaves no more in the reduced coordinates than the best of the optimum's passes;
     started from the torque uncorrected, pass 0 is the reduction's own optimum again, thousands
-    of times more."""
+    of times more. The torque guess's simulation on the reduction (0.12 L of tip deflection,
+    beyond its first-order kinematics) says nothing that would name 'first-order' as a model
+    the user chose (the exact model's)."""
     model = HubBeamModel.build("nspim", 5)
     p = (Slew(model, 1.0, 3.0).control("linear", 30, tau_max=40.0)
          .reduce(3, 0, corrections=3, kinematics="first-order").method(Collocation(4, 2)))
     sol = solve(p)
     best = min(r["modal_vibration_energy"] for r in sol.stats["passes"])
     once = dataclasses.replace(p, corrections=1)
-    again, plain = solve(once, guess=sol.torque, corrected=True), solve(once, guess=sol.torque)
+    with warnings.catch_warnings(record=True) as said:
+        warnings.simplefilter("always")
+        again, plain = solve(once, guess=sol.torque, corrected=True), solve(once, guess=sol.torque)
+    assert not [w for w in said if "'first-order' model" in str(w.message)], [str(w.message) for w in said]
     assert len(again.stats["passes"]) == 1 and len(plain.stats["passes"]) == 2
     assert again.stats["passes"][0]["modal_vibration_energy"] <= best
     assert plain.stats["passes"][0]["modal_vibration_energy"] > 1e3 * best

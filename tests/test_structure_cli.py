@@ -135,7 +135,8 @@ def test_modes_report_the_damping_ratios(tmp_path, capsys):
 def test_optimize_takes_a_structure_file(tmp_path, capsys):
     """``symbeam optimize --structure FILE.toml`` slews both beams: the JSON says two beams, the
     optimiser's model holds each beam's modes, and the optimised torque's residual vibration
-    (the larger of the two tips') is the verification's, recomputed here from its own run."""
+    (the larger of the two tips') is the verification's, recomputed here from its own run; its
+    tips are an IDAS run's at tight tolerances."""
     path = tmp_path / "two.toml"
     path.write_text(TWO.replace("bending_damping = 5.0", "bending_damping = 0.0").replace("tip_mass = 2.0",
                                                                                             "tip_mass = 0.5"))
@@ -150,10 +151,10 @@ def test_optimize_takes_a_structure_file(tmp_path, capsys):
         for kw, b, n, a in (({"tip_mass": 0.5}, "fem", 3, 0.0), ({}, "nspim", 6, np.pi)))))
     from symbeam.control.optimize import TorqueProfile, verify_torque
     torque = TorqueProfile(d["control"]["profile"], d["T_f"], np.array(d["control"]["values"]))
-    v = verify_torque(model, torque.drive(), d["T_f"], 1.0)
+    v = verify_torque(model, torque.drive(), d["T_f"], 1.0, rtol=1e-12, atol=1e-14)   # IDAS, tight
     np.testing.assert_allclose(d["t"], v.simulation.t)
-    for k in (1, 2):
-        np.testing.assert_allclose(d["beam_tip_uy"][k - 1], v.simulation[f"tip_uy[{k}]"], rtol=1e-6, atol=1e-9)
+    for k in (1, 2):            # the command's Radau at rtol 1e-9: 4e-8 m off Radau at 1e-12
+        np.testing.assert_allclose(d["beam_tip_uy"][k - 1], v.simulation[f"tip_uy[{k}]"], rtol=0, atol=1e-7)
     t, tips = np.array(d["t"]), np.array(d["beam_tip_uy"])
     after = t >= d["T_f"] - 1e-9
     amplitudes = [(tip[after].max() - tip[after].min()) / 2 for tip in tips]

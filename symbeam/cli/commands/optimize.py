@@ -1,4 +1,4 @@
-"""``symbeam optimize``: a rest-to-rest hub slew with an optimised torque, verified by IDAS.
+"""``symbeam optimize``: a rest-to-rest hub slew with an optimised torque, verified by simulation.
 
 Example::
 
@@ -8,8 +8,8 @@ Example::
 The optimiser works on a few free-hub modes of the chosen model (``--modes``, ``--axial-modes``;
 ``--full-model`` for the model itself), corrected by the chosen model's own simulations
 (``--corrections``); the optimised torque and its baselines (the paper's sine torque and the ZV,
-ZVD and EI input-shaped commands for the same slew, ``--baselines``) are all re-simulated with
-IDAS on the chosen (full) model; the residual tip vibration amplitudes are measured over the
+ZVD and EI input-shaped commands for the same slew, ``--baselines``) are all re-simulated
+(Radau IIA on the model compiled to C) on the chosen (full) model; the residual tip vibration amplitudes are measured over the
 ``--after`` seconds that follow the manoeuvre. ``--robust E=0.9:1.1:3`` optimises one torque
 for several stiffnesses (any model parameter) and checks it against the nominal optimum across
 the range; ``--min-time`` finds the shortest slew within the bounds. ``--structure FILE.toml``
@@ -41,10 +41,10 @@ VERIFY_DT = 0.01
 def add_parser(subparsers) -> argparse.ArgumentParser:
     """Register ``optimize`` on the CLI's subparsers."""
     p = subparsers.add_parser(
-        "optimize", help="optimise the hub torque of a rest-to-rest slew (IPOPT), verified by IDAS",
+        "optimize", help="optimise the hub torque of a rest-to-rest slew (IPOPT), verified by simulation",
         description="Rest-to-rest slew of the hub by --angle in --time with the hub torque as the "
                     "control (collocation of a modal reduction corrected by the model's own simulations, "
-                    "IPOPT), re-simulated with IDAS on the full model next to the paper's sine torque and "
+                    "IPOPT), re-simulated on the full model next to the paper's sine torque and "
                     "input-shaped commands for the same slew (Wu & Haug beam, J_h = 1).")
     p.add_argument("--angle", type=float, required=True, help="slew angle dtheta (rad)")
     p.add_argument("--time", type=float, default=None,
@@ -74,8 +74,8 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     p.add_argument("--axial-modes", type=int, default=0, help="axial modes of the optimiser's model (default 0)")
     p.add_argument("--kinematics", choices=KINEMATICS, default="auto",
                    help="the kinematics of an exact model's reduction: the full or the first-order model of its "
-                        "modes, or auto (default): the one whose uncorrected optimum the model itself leaves with "
-                        "less vibration")
+                        "modes, or auto (default): the one whose first two passes (uncorrected, corrected once) "
+                        "leave the model itself with less vibration")
     p.add_argument("--full-model", action="store_true",
                    help="optimise on the full model instead of a modal reduction (slow)")
     p.add_argument("--corrections", type=int, default=6,

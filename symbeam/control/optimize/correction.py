@@ -14,7 +14,7 @@ response a solution of the reduced model. The optimiser then solves the reduced 
 the given model's, projected. Repeated (the corrections of the next pass from the new torque's
 response), the torque converges to one whose response by the given model ends at rest in the
 reduced coordinates; the given model's equations are never collocated, only simulated
-(:func:`respond`: IDAS on the model compiled to C), so its size and stiffness do not enter the
+(:func:`respond`: Radau IIA on the model compiled to C), so its size and stiffness do not enter the
 NLP.
 """
 
@@ -30,18 +30,30 @@ from ...simulation.simulate import simulate
 from .measures import vibration_energy
 from .profile import TorqueProfile
 
-#: Tolerances of the given model's simulations that compute the corrections.
-CORRECTION_RTOL, CORRECTION_ATOL = 1e-7, 1e-9
+#: The integrator of the given model's simulations, the corrections' and the verifications', by
+#: whether the model runs compiled to C (with a C compiler), and its tolerances ``(solver, rtol,
+#: atol)`` (``atol`` in metres of beam displacement, :func:`symbeam.simulate`): Radau IIA in C, or
+#: IDAS (its BDF order capped at 2) on the virtual machine. On the slow slew's 20 s verification
+#: (NS-PIM 11, exact) against Radau at ``rtol = 1e-12``: IDAS at 1e-7 took 107,946 steps, 1.4 s,
+#: its residual amplitude 2.7 % off and ``q`` 3.8e-6 off; Radau at 1e-7 5,957 steps, 0.11 s,
+#: 0.09 % and 1.4e-7; at 1e-9 13,514 steps, 0.21 s, 4e-5 and 9e-9.
+INTEGRATORS = {True: ("radau", 1e-9, 1e-11), False: ("idas", 1e-7, 1e-9)}
 
 
 #: Responses kept with a model by :func:`respond` (the oldest dropped first), under this key of its cache.
 KEPT_RESPONSES, RESPONSES = 32, "optimiser responses"
 
 
+def integrator(compiled: bool = True) -> tuple[str, float, float]:
+    """``(solver, rtol, atol)`` of :data:`INTEGRATORS` for a model run compiled or not (compiled
+    needs a C compiler: without one, IDAS's)."""
+    return INTEGRATORS[bool(compiled) and find_compiler() is not None]
+
+
 def respond(model, profile: TorqueProfile, t) -> SimulationResult:
     """``model``'s response to the torque ``profile`` at the times ``t``, simulated as the
-    corrections are: by IDAS at :data:`CORRECTION_RTOL`, :data:`CORRECTION_ATOL`, on the model
-    compiled to C (its cached library; the virtual machine without a C compiler).
+    corrections are: on the model compiled to C (its cached library) by :func:`integrator`'s
+    solver at its tolerances (IDAS on the virtual machine without a C compiler).
 
     The response is kept in ``model.cache``, which the model's copies with other parameter
     values share: asked again for the same parameters, torque and times (the exchange's check
@@ -50,8 +62,9 @@ def respond(model, profile: TorqueProfile, t) -> SimulationResult:
     t = np.asarray(t, dtype=float)
     kept, key = model.cache.setdefault(RESPONSES, {}), _response_key(model, profile, t)
     if key not in kept:
-        kept[key] = simulate(model, profile.drive(), t=t, solver="idas", rtol=CORRECTION_RTOL, atol=CORRECTION_ATOL,
-                             compiled=find_compiler() is not None, progress=False)
+        solver, rtol, atol = integrator()
+        kept[key] = simulate(model, profile.drive(), t=t, solver=solver, rtol=rtol, atol=atol,
+                             compiled=solver == "radau", progress=False)
         while len(kept) > KEPT_RESPONSES:
             del kept[next(iter(kept))]
     return kept[key]
@@ -126,8 +139,9 @@ class Steps:
       ``D`` from the last few pairs ``(D_j, G_j)``, the linear part of ``G`` taken from them;
     * after a pass worse than the best, first the same step through it (the secant that a
       growing mismatch needs), then half the step from the best pass's ``D``, at most
-      :data:`RETRIES` passes in a row; then the passes end, as they do once a pass improves on
-      the best by less than :data:`SETTLED`.
+      :data:`RETRIES` passes in a row; then the passes end, as they do once a pass differs from
+      the best by less than :data:`SETTLED` of its energy, better or worse (a robust slew's
+      passes after the first stayed within 2 % of the best, four of them, 14 s of its 65).
     """
 
     def __init__(self, depth: int = 3):
@@ -135,12 +149,15 @@ class Steps:
 
     def __call__(self, D: np.ndarray, G: np.ndarray, energy: float) -> np.ndarray | None:
         """The next corrections after a pass with corrections ``D`` gave ``G = G(D)`` and left
-        ``energy``; ``None`` when the passes should end: settled (a pass better than the best by
-        less than :data:`SETTLED`) or :data:`RETRIES` passes in a row worse than the best."""
+        ``energy``; ``None`` when the passes should end: settled (a pass within :data:`SETTLED`
+        of the best's energy, either side) or :data:`RETRIES` passes in a row worse than the best."""
         if self.best is None or energy < self.best[2]:
             self.settled = self.best is not None and energy > (1 - SETTLED) * self.best[2]
             self.best, self.retries = (D, G, energy), 0
             return None if self.settled else self.anderson(D, G)
+        if energy < (1 + SETTLED) * self.best[2]:   # worse, but by less than SETTLED: settled too
+            self.settled = True
+            return None
         self.retries += 1
         if self.retries > RETRIES:
             return None
@@ -153,7 +170,7 @@ class Steps:
 
 #: Passes in a row worse than the best (one secant step, then halved steps) before the passes end.
 RETRIES = 3
-#: A pass better than the best by less than this share of its energy ends the passes: the
+#: A pass that differs from the best by less than this share of its energy ends the passes: the
 #: corrections have settled (their fixed point, or the floor the reduction's modes can see).
 SETTLED = 0.05
 

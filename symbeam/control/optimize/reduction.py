@@ -46,8 +46,10 @@ class Reduction:
     converging (1 kg at the tip of the Wu-Haug beam, 1 rad in 6 s: first-order 3.1e-3 m after
     six passes, full 6.1e-5 m), while on a fast slew of two beams ``full`` softens and its
     corrections diverge (0.5 rad in 4 s: full 1.5e-2 m, first-order 7.0e-4 m). So by default
-    (``"auto"``) each is solved once uncorrected and the one whose torque the exact model
-    ends with less vibration is corrected. A reduced exact model needs
+    (``"auto"``) each is solved uncorrected and corrected once, and the one whose torque of
+    these two passes the exact model ends with less vibration is corrected on (the uncorrected
+    optimum alone chose first-order for two beams on a free hub, whose corrections then never
+    improved on it: 8.0e-4 m against full's 1.2e-6 m). A reduced exact model needs
     axial functions that carry the foreshortening (:class:`~symbeam.bases.projected.ProjectedBasis`
     with ``foreshortening=True``), whose axial stiffness makes the collocation problem stiff
     (2 modes with their 3 foreshortening shapes: IPOPT did not converge in 300 iterations
@@ -57,8 +59,8 @@ class Reduction:
     transverse_modes: int = 3
     axial_modes: int = 0
     hub: str = "free"
-    #: of an exact model: one of :data:`EXACT_REDUCED`, or ``"auto"``, the one whose uncorrected
-    #: optimum the model itself leaves with less vibration (:meth:`Slew.solve
+    #: of an exact model: one of :data:`EXACT_REDUCED`, or ``"auto"``, the one whose first two
+    #: passes' better torque the model itself leaves with less vibration (:meth:`Slew.solve
     #: <symbeam.control.optimize.Slew.solve>` tries each)
     kinematics: str = "auto"
 

@@ -1,4 +1,4 @@
-"""An optimised slew next to its baselines, every one verified by IDAS on the same model: the
+"""An optimised slew next to its baselines, every one verified alike on the same model: the
 paper's sine torque and the ZV, ZVD and EI input-shaped commands for the same slew
 (:mod:`~symbeam.control.optimize.shaping`); the summary, the CLI's JSON and the figure."""
 
@@ -201,14 +201,15 @@ class SlewReport:
             f"{st['solve_s']:.1f} s (build {st['build_s']:.1f} s, guess {st['guess_s']:.1f} s, the model's "
             f"simulations {st['simulate_s']:.1f} s; {st['variables']} variables; optimiser's model: "
             f"{p.optimiser_model.dofs} DOFs, verified on {p.model.dofs} DOFs)"
-            + (lambda k: f"; the reduction's kinematics: {k['chosen']} (the model's vibration energy after each "
-               "uncorrected optimum: " + ", ".join(f"{name} {k[name]:.3g} J" for name in EXACT_REDUCED if name in k)
+            + (lambda k: f"; the reduction's kinematics: {k['chosen']} (the model's vibration energy after the better "
+               "of each one's first two passes: " + ", ".join(f"{name} {k[name]:.3g} J" for name in EXACT_REDUCED if name in k)
                + f"; {k['seconds']:.1f} s)" if k else "")(st.get("kinematics")),
             (f"minimum time: {self.solution.T_f:.6g} s ({len(st['probes'])} times tried; the reduction's own "
              f"estimate {st['estimate_T_f']:.6g} s; vibration bound {st['vibration_bound']:.3g} J)"
              if "probes" in st else f"manoeuvre time {self.solution.T_f:.6g} s") + f"; effort int tau^2 dt: optimised {st['effort']:.4g}, "
             f"sine {self.baseline_tau0**2 * p.T_f / 2:.4g} N^2 m^2 s",
-            f"verification (IDAS, {self.optimised.after:g} s after T_f): final angle optimised "
+            f"verification ({self.optimised.simulation.meta['solver']}, {self.optimised.after:g} s after T_f): "
+            f"final angle optimised "
             f"{self.optimised.final_angle:.6f} rad, sine {self.baseline.final_angle:.6f} rad",
             f"residual tip {'u_y, u_z' if p.model.dims == 3 else 'u_y'} amplitude: optimised {self.residual_amplitude:.3e} m, sine "
             f"(tau0 = {self.baseline_tau0:.4g} N m) {self.baseline_residual_amplitude:.3e} m, "
@@ -254,7 +255,7 @@ class SlewReport:
             ax.axvline(T_f, color="k", lw=0.6, alpha=0.5)
         axes[-1].set_xlabel("t (s)")
         axes[0].set_title(f"rest-to-rest slew {self.solution.problem.dtheta:.4g} rad in {T_f:.4g} s "
-                          f"(IDAS verification)", fontsize=10)
+                          f"({self.optimised.simulation.meta['solver']} verification)", fontsize=10)
         return save_figure(fig, path, dpi=120)
 
 

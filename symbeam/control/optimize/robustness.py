@@ -1,7 +1,7 @@
 """How well torques tolerate parameters off their nominal values: the parameters a robust slew
 tolerates (:class:`RobustParameter`), the exchange that adds copies where a robust torque leaves
-more than its copies (:func:`exchange`), and the residual vibration of each torque, verified by
-IDAS at parameter values across the robust problem's ranges (between its copies too)."""
+more than its copies (:func:`exchange`), and the residual vibration of each torque, verified
+at parameter values across the robust problem's ranges (between its copies too)."""
 
 from __future__ import annotations
 
@@ -13,9 +13,9 @@ import time
 import numpy as np
 
 from ...errors import bad_value, finite_number
-from .correction import CORRECTION_ATOL, CORRECTION_RTOL, kept_response, respond, response_times
+from .correction import integrator, kept_response, respond, response_times
 from .measures import vibration_energy
-from .verify import VERIFY_ATOL, VERIFY_RTOL, residual_after, verify_torque
+from .verify import residual_after, verify_torque
 
 #: At most this many parameter points are checked (a grid over several parameters is thinned).
 MAX_POINTS = 25
@@ -144,13 +144,14 @@ def robust_check(problem, torques: dict, after: float = 10.0, dt: float = 0.01, 
     :class:`~symbeam.control.optimize.Verification` of that torque on ``problem.model`` itself
     (the same ``after``, ``dt`` and ``kwargs``), taken for the nominal point's. Where the
     corrections or the exchange simulated a torque to ``T_f`` at a point
-    (:func:`~symbeam.control.optimize.correction.kept_response`, at the verifications'
-    tolerances), only the vibration after ``T_f`` is simulated, from its end
+    (:func:`~symbeam.control.optimize.correction.kept_response`, by the verifications'
+    integrator at their tolerances), only the vibration after ``T_f`` is simulated, from its end
     (:func:`~symbeam.control.optimize.verify.residual_after`)."""
     names, points = check_points(problem.robust, points)
     model, verified = problem.model, verified or {}
     nominal = dict(zip(model.parameter_names, model.parameter_values))
-    alike = (kwargs.get("rtol", VERIFY_RTOL), kwargs.get("atol", VERIFY_ATOL)) == (CORRECTION_RTOL, CORRECTION_ATOL)
+    solver, rtol, atol = integrator(kwargs.get("compiled", False))       # the verifications' integrator
+    alike = (solver, kwargs.get("rtol") or rtol, kwargs.get("atol") or atol) == integrator()  # the corrections'?
     residuals = {label: [] for label in torques}
     for point in points:
         at_nominal = np.allclose(point, 1.0, rtol=0, atol=1e-12)

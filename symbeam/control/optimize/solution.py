@@ -39,7 +39,7 @@ class SlewSolution:
         return self.torque.T_f
 
     def verify(self, after: float = 10.0, dt: float = 0.01, model=None, **kwargs) -> Verification:
-        """Re-simulate the optimised torque with IDAS on the problem's model (or ``model``, e.g. a
+        """Re-simulate the optimised torque on the problem's model (or ``model``, e.g. a
         copy with other parameters; see :func:`verify_torque`)."""
         return verify_torque(self.problem.model if model is None else model, self.torque.drive(), self.T_f,
                              after, dt, label="optimised", **kwargs)

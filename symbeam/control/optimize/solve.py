@@ -206,39 +206,52 @@ def solve(p, guess: str = "sine", verbose: bool = False, ipopt: dict | None = No
 def choose_kinematics(p, **options) -> tuple:
     """``p`` with the kinematics of its reduction chosen (an exact model's, ``kinematics="auto"``,
     see :class:`~symbeam.control.optimize.Reduction`), and what was tried: ``{kinematics: the
-    vibration energy (J) the model is left with at T_f by that reduction's uncorrected optimum,
-    ..., "chosen": kinematics}`` (``{}`` when there was nothing to choose). Each candidate's
-    pass 0 is solved and its torque simulated on the (nominal) model; the one that leaves less
-    is corrected (of a robust slew, the nominal slew's pass 0: how well a reduction follows the
-    model needs no copies, which cost as many times more); a candidate whose pass 0 stopped at
-    IPOPT's limit only when no other converged, one IPOPT cannot solve not at all."""
+    vibration energy (J) the model is left with at T_f by the better of that reduction's first
+    two passes, ..., "chosen": kinematics}`` (``{}`` when there was nothing to choose). Each
+    candidate's pass 0 is solved, its torque simulated on the (nominal) model and the reduction
+    corrected once along that response (pass 1); the one that leaves less is corrected on (of a
+    robust slew, the nominal slew's passes: how well a reduction follows the model needs no
+    copies, which cost as many times more); a candidate whose pass 0 stopped at IPOPT's limit
+    only when no other converged, one IPOPT cannot solve not at all.
+
+    The uncorrected optimum alone does not tell which corrections converge: on two beams on a
+    free hub (1 rad in 6 s) first-order's left 4.6e-6 J and full's 3.4e-5 J, but full's first
+    correction left 4.4e-8 J (its passes went on to 4.2e-9 J) where first-order's left more than
+    its pass 0, as did every later one (8.0e-4 m of residual vibration against 1.2e-6 m)."""
     red = p.reduction
     if red is None or red.kinematics != "auto" or p.corrections == 0 or p.objective == "time" or \
             all(m.coupling != "exact" for m in p.model.structure.mounts) or p.model.structure.sectioned:
         return p, {}                           # (with the section's frame: first-order, the one it has)
     energy, tried, best = vibration_energy(p.model, parametric=True), {}, None
     for kinematics in EXACT_REDUCED:
-        q = dataclasses.replace(p, reduction=dataclasses.replace(red, kinematics=kinematics))
+        q = dataclasses.replace(p, reduction=dataclasses.replace(red, kinematics=kinematics), robust=())
         try:
             with warnings.catch_warnings():         # the candidates' guesses: said by the solve that follows
                 warnings.simplefilter("ignore", RuntimeWarning)
-                sol = solve(dataclasses.replace(q, corrections=0, robust=()), progress=False, **options)
-            res = respond(p.model, sol.torque, response_times(q, sol.T_f))
+                sol = solve(dataclasses.replace(q, corrections=0), progress=False, **options)
+                res = respond(p.model, sol.torque, response_times(q, sol.T_f))
+                tried[kinematics] = float(energy(res.q[-1], res.qd[-1], p.model.parameter_values))
+                with contextlib.suppress(SymbeamError, ValueError):     # pass 1, corrected along res
+                    once = solve(dataclasses.replace(q, corrections=1), progress=False, **dict(
+                        options, guess=sol.torque, corrected=True))
+                    tried[kinematics] = min(tried[kinematics], once.stats.get("model_vibration_energy", math.inf))
         except (SymbeamError, ValueError):
             continue
-        tried[kinematics] = float(energy(res.q[-1], res.qd[-1], p.model.parameter_values))
         # a converged optimum before an iterate at IPOPT's limit, then the one that leaves less
         rank = (not sol.stats["success"], tried[kinematics])
         if best is None or rank < best[2]:
-            best = (kinematics, q, rank)
+            best = (kinematics, dataclasses.replace(q, robust=p.robust), rank)
     if best is None:
         return p, {}
     return best[1], dict(tried, chosen=best[0])
 
 
 def _torque_guess(p, torque: TorqueProfile) -> tuple[np.ndarray, np.ndarray]:
-    """The states of the optimiser's model under ``torque`` on the collocation grid, and its values."""
-    res = simulate(p.optimiser_model, torque.drive(), t=p.scheme.grid(p.T_f, p.intervals), progress=False)
+    """The states of the optimiser's model under ``torque`` on the collocation grid, and its values
+    (the reduction's notes on its validity unsaid: the torque was verified on the model already)."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)
+        res = simulate(p.optimiser_model, torque.drive(), t=p.scheme.grid(p.T_f, p.intervals), progress=False)
     return np.hstack([res.q, res.qd]).T, torque.values
 
 

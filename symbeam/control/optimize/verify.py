@@ -1,5 +1,5 @@
-"""The verification of a torque on the full model: an independent IDAS simulation on a fine
-grid and the residual vibration after the manoeuvre."""
+"""The verification of a torque on the full model: a simulation on a fine grid (Radau IIA on the
+model compiled to C, IDAS on the virtual machine) and the residual vibration after the manoeuvre."""
 
 from __future__ import annotations
 
@@ -12,12 +12,13 @@ from ...errors import finite_number
 from ...model.hub_beam import HubBeamModel
 from ...simulation.result import SimulationResult
 from ...simulation.simulate import simulate
+from .correction import integrator
 from .measures import vibration_energy
 
 
 @dataclasses.dataclass(frozen=True)
 class Verification:
-    """An independent IDAS simulation of a torque and the residual vibration after ``T_f``.
+    """A simulation of a torque on a fine grid and the residual vibration after ``T_f``.
 
     Attributes
     ----------
@@ -43,23 +44,22 @@ class Verification:
     simulate_s: float
 
 
-#: The verifications' tolerances (``atol`` in metres of beam displacement, see :func:`symbeam.simulate`).
-VERIFY_RTOL, VERIFY_ATOL = 1e-7, 1e-9
-
-
 def verify_torque(model: HubBeamModel, drive, T_f: float, after: float = 10.0, dt: float = 0.01,
-                  rtol: float = VERIFY_RTOL, atol: float = VERIFY_ATOL, label: str = "",
+                  rtol: float | None = None, atol: float | None = None, label: str = "",
                   compiled: bool = False) -> Verification:
-    """Simulate ``drive`` with IDAS on ``[0, T_f + after]`` (step ``dt``, ``T_f`` on the grid)
-    and measure the residual tip vibration after ``T_f`` (the largest amplitude of a tip's ``u_y``, of
-    a 3-D model's ``u_z`` too)."""
+    """Simulate ``drive`` on ``[0, T_f + after]`` (step ``dt``, ``T_f`` on the grid) and measure
+    the residual tip vibration after ``T_f`` (the largest amplitude of a tip's ``u_y``, of a 3-D
+    model's ``u_z`` too). The integrator is the corrections'
+    (:data:`~symbeam.control.optimize.correction.INTEGRATORS`): Radau IIA on the model compiled to
+    C (``compiled``), IDAS on the virtual machine; ``rtol``, ``atol`` default to its tolerances."""
     finite_number(after, "after")
     finite_number(dt, "dt")
     n1, n2 = max(1, round(T_f / dt)), max(1, round(after / dt))
     grid = np.concatenate([np.linspace(0.0, T_f, n1 + 1), T_f + np.linspace(0.0, after, n2 + 1)[1:]])
     start = time.perf_counter()
-    res = simulate(model, drive, t=grid, solver="idas", rtol=rtol, atol=atol, progress=False, label=label or None,
-                   compiled=compiled)
+    solver, rtol, atol = _integrator(compiled, rtol, atol)
+    res = simulate(model, drive, t=grid, solver=solver, rtol=rtol, atol=atol, progress=False,
+                   label=label or None, compiled=compiled)
     elapsed = time.perf_counter() - start
     i_f = n1
     E = float(vibration_energy(model)(res.q[i_f], res.qd[i_f]))
@@ -70,17 +70,18 @@ def verify_torque(model: HubBeamModel, drive, T_f: float, after: float = 10.0, d
 
 
 def residual_after(model: HubBeamModel, drive, q, qd, T_f: float, after: float = 10.0, dt: float = 0.01,
-                   rtol: float = VERIFY_RTOL, atol: float = VERIFY_ATOL, label: str = "",
+                   rtol: float | None = None, atol: float | None = None, label: str = "",
                    compiled: bool = False) -> float:
     """The residual amplitude :func:`verify_torque` measures, from the state ``q, qd`` the model
-    reaches at ``T_f`` under ``drive`` (by IDAS at the same tolerances: the corrections' response,
-    :func:`~symbeam.control.optimize.correction.respond`): only ``[T_f, T_f + after]`` is simulated,
+    reaches at ``T_f`` under ``drive`` (by the same integrator at the same tolerances: the
+    corrections' response, :func:`~symbeam.control.optimize.correction.respond`): only ``[T_f, T_f + after]`` is simulated,
     on the same output times."""
     finite_number(after, "after")
     finite_number(dt, "dt")
     grid = T_f + np.linspace(0.0, after, max(1, round(after / dt)) + 1)
-    res = simulate(model, drive, t=grid, solver="idas", rtol=rtol, atol=atol, q0=q, qd0=qd, progress=False,
-                   label=label or None, compiled=compiled)
+    solver, rtol, atol = _integrator(compiled, rtol, atol)
+    res = simulate(model, drive, t=grid, solver=solver, rtol=rtol, atol=atol, q0=q, qd0=qd,
+                   progress=False, label=label or None, compiled=compiled)
     return residual_amplitude(model, res, T_f, after)
 
 
@@ -92,3 +93,8 @@ def residual_amplitude(model: HubBeamModel, res: SimulationResult, T_f: float, a
     tips = [f"{c}[{i + 1}]" for c in planes for i in range(k)] if k > 1 else list(planes)
     return max(res.amplitude(c, T_f, T_f + after) for c in tips)
 
+
+
+def _integrator(compiled: bool, rtol: float | None, atol: float | None) -> tuple[str, float, float]:
+    solver, r, a = integrator(compiled)
+    return solver, r if rtol is None else rtol, a if atol is None else atol
