@@ -149,12 +149,13 @@ def test_optimize_takes_a_structure_file(tmp_path, capsys):
     model = HubBeamModel.of(Structure(tuple(
         Mount(Beam.named("wu-haug").replace(hub_radius=0.5, hub_inertia=5.0, **kw), make_basis(b, n, 8.0), angle=a)
         for kw, b, n, a in (({"tip_mass": 0.5}, "fem", 3, 0.0), ({}, "nspim", 6, np.pi)))))
-    from symbeam.control.optimize import TorqueProfile, verify_torque
+    from symbeam import simulate
+    from symbeam.control.optimize import TorqueProfile
     torque = TorqueProfile(d["control"]["profile"], d["T_f"], np.array(d["control"]["values"]))
-    v = verify_torque(model, torque.drive(), d["T_f"], 1.0, rtol=1e-12, atol=1e-14)   # IDAS, tight
-    np.testing.assert_allclose(d["t"], v.simulation.t)
+    v = simulate(model, torque.drive(), t=np.array(d["t"]), solver="idas", rtol=1e-12, atol=1e-14, compiled=True,
+                 progress=False)                                      # IDAS, tight, on the JSON's times
     for k in (1, 2):            # the command's Radau at rtol 1e-9: 4e-8 m off Radau at 1e-12
-        np.testing.assert_allclose(d["beam_tip_uy"][k - 1], v.simulation[f"tip_uy[{k}]"], rtol=0, atol=1e-7)
+        np.testing.assert_allclose(d["beam_tip_uy"][k - 1], v[f"tip_uy[{k}]"], rtol=0, atol=1e-7)
     t, tips = np.array(d["t"]), np.array(d["beam_tip_uy"])
     after = t >= d["T_f"] - 1e-9
     amplitudes = [(tip[after].max() - tip[after].min()) / 2 for tip in tips]

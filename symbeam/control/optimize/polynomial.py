@@ -34,11 +34,35 @@ EXACT = 1e-10
 
 
 def polynomial_residual(residual: ca.Function, p_values, scale: np.ndarray, degree: int = DEGREE,
-                        seed: int = 0) -> ca.Function | None:
+                        seed: int = 0, cache: dict | None = None) -> ca.Function | None:
     """``(q, qd, qdd, u, p) -> res`` rebuilt from the Taylor coefficients of ``residual`` at zero
     (the parameters fixed to ``p_values``: the input ``p`` is kept for the caller's layout and
     ignored), or ``None`` when that polynomial is not ``residual`` (a test at random states of
-    the size ``scale`` of ``(q, qd)``, the accelerations and torque of a like size, fails)."""
+    the size ``scale`` of ``(q, qd)``, the accelerations and torque of a like size, fails).
+    ``cache``: a dict of ``residual``'s model that keeps the polynomial of each ``p_values`` and
+    ``degree`` (its expansion is most of a transcription's cost: 4.6 s of 4.9 s on two beams of
+    NS-PIM 7 and FEM 3); the test at this ``scale`` is made each time."""
+    key = (np.asarray(p_values, dtype=float).tobytes(), degree)
+    candidate = cache.get(key) if cache is not None else None
+    if candidate is None:
+        candidate = _expansion(residual, p_values, degree)
+        if cache is not None:
+            cache[key] = candidate
+    n, nu = residual.size1_in("q"), residual.size1_in("u")
+    rng = np.random.default_rng(seed)
+    for _ in range(5):
+        x = rng.uniform(-1, 1, 2 * n) * scale
+        a = rng.uniform(-1, 1, n) * scale[n:] * 10
+        v = rng.uniform(-1, 1, nu) * 10
+        ref = np.array(residual(x[:n], x[n:], a, v, p_values)).ravel()
+        got = np.array(candidate(x[:n], x[n:], a, v, p_values)).ravel()
+        if np.abs(got - ref).max() > EXACT * max(np.abs(ref).max(), 1e-300):
+            return None
+    return candidate
+
+
+def _expansion(residual: ca.Function, p_values, degree: int) -> ca.Function:
+    """The Taylor polynomial of ``residual`` at zero to ``degree``, its parameters ``p_values``."""
     n, nu = residual.size1_in("q"), residual.size1_in("u")
     z = ca.SX.sym("z", 3 * n + nu)
     q, qd, qdd, u = ca.vertsplit(z, [0, n, 2 * n, 3 * n, 3 * n + nu])
@@ -63,18 +87,7 @@ def polynomial_residual(residual: ca.Function, p_values, scale: np.ndarray, degr
             weight = _permutations(index) / math.factorial(order)
             expansion += ca.DM(coeff * weight) * math.prod(z[i] for i in index)
     p = ca.SX.sym("p", residual.size1_in("p"))
-    candidate = ca.Function("residual_polynomial", [q, qd, qdd, u, p], [expansion],
-                            ["q", "qd", "qdd", "u", "p"], ["res"])
-    rng = np.random.default_rng(seed)
-    for _ in range(5):
-        x = rng.uniform(-1, 1, 2 * n) * scale
-        a = rng.uniform(-1, 1, n) * scale[n:] * 10
-        v = rng.uniform(-1, 1, nu) * 10
-        ref = np.array(residual(x[:n], x[n:], a, v, p_values)).ravel()
-        got = np.array(candidate(x[:n], x[n:], a, v, p_values)).ravel()
-        if np.abs(got - ref).max() > EXACT * max(np.abs(ref).max(), 1e-300):
-            return None
-    return candidate
+    return ca.Function("residual_polynomial", [q, qd, qdd, u, p], [expansion], ["q", "qd", "qdd", "u", "p"], ["res"])
 
 
 def _permutations(index: tuple[int, ...]) -> int:
