@@ -34,8 +34,8 @@ the residual of :func:`symbeam.model.lagrange.derive`, rebuilt as the polynomial
 the given model's simulated response to the last torque corrects the reduced equations by the
 force ``D(t)`` they miss along it. :meth:`SlewSolution.verify` re-simulates the torque on the
 given model on a fine grid (Radau IIA in C, IDAS on the virtual machine) and measures the
-residual tip vibration after the manoeuvre; :func:`compare` does the same for the paper's sine torque and the input-shaped
-commands (:mod:`~symbeam.control.optimize.shaping`) for the same slew.
+residual tip vibration after the manoeuvre; :func:`compare` does the same for the paper's sine
+torque and the input-shaped commands (:mod:`~symbeam.control.optimize.shaping`) for the same slew.
 
 The parts, one module each, imports flowing one way: :mod:`~symbeam.control.optimize.profile` (the
 torque), :mod:`~symbeam.control.optimize.collocation` (the scheme), :mod:`~symbeam.control.optimize.reduction`

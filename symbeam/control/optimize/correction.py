@@ -44,10 +44,11 @@ INTEGRATORS = {True: ("radau", 1e-9, 1e-11), False: ("idas", 1e-7, 1e-9)}
 KEPT_RESPONSES, RESPONSES = 32, "optimiser responses"
 
 
-def integrator(compiled: bool = True) -> tuple[str, float, float]:
+def integrator(compiled: bool = True, rtol: float | None = None, atol: float | None = None) -> tuple[str, float, float]:
     """``(solver, rtol, atol)`` of :data:`INTEGRATORS` for a model run compiled or not (compiled
-    needs a C compiler: without one, IDAS's)."""
-    return INTEGRATORS[bool(compiled) and find_compiler() is not None]
+    needs a C compiler: without one, IDAS's), ``rtol`` and ``atol`` given taking the place of its own."""
+    solver, r, a = INTEGRATORS[bool(compiled) and find_compiler() is not None]
+    return solver, r if rtol is None else rtol, a if atol is None else atol
 
 
 def respond(model, profile: TorqueProfile, t) -> SimulationResult:

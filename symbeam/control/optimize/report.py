@@ -201,8 +201,9 @@ class SlewReport:
             f"{st['solve_s']:.1f} s (build {st['build_s']:.1f} s, guess {st['guess_s']:.1f} s, the model's "
             f"simulations {st['simulate_s']:.1f} s; {st['variables']} variables; optimiser's model: "
             f"{p.optimiser_model.dofs} DOFs, verified on {p.model.dofs} DOFs)"
-            + (lambda k: f"; the reduction's kinematics: {k['chosen']} (the model's vibration energy after the better "
-               "of each one's first two passes: " + ", ".join(f"{name} {k[name]:.3g} J" for name in EXACT_REDUCED if name in k)
+            + (lambda k: f"; the reduction's kinematics: {k['chosen']} (the model's vibration energy after the "
+               "better of each one's first two passes: "
+               + ", ".join(f"{name} {k[name]:.3g} J" for name in EXACT_REDUCED if name in k)
                + f"; {k['seconds']:.1f} s)" if k else "")(st.get("kinematics")),
             (f"minimum time: {self.solution.T_f:.6g} s ({len(st['probes'])} times tried; the reduction's own "
              f"estimate {st['estimate_T_f']:.6g} s; vibration bound {st['vibration_bound']:.3g} J)"

@@ -150,8 +150,8 @@ def robust_check(problem, torques: dict, after: float = 10.0, dt: float = 0.01, 
     names, points = check_points(problem.robust, points)
     model, verified = problem.model, verified or {}
     nominal = dict(zip(model.parameter_names, model.parameter_values))
-    solver, rtol, atol = integrator(kwargs.get("compiled", False))       # the verifications' integrator
-    alike = (solver, kwargs.get("rtol") or rtol, kwargs.get("atol") or atol) == integrator()  # the corrections'?
+    # the verifications' integrator and tolerances the corrections'?
+    alike = integrator(kwargs.get("compiled", False), kwargs.get("rtol"), kwargs.get("atol")) == integrator()
     residuals = {label: [] for label in torques}
     for point in points:
         at_nominal = np.allclose(point, 1.0, rtol=0, atol=1e-12)

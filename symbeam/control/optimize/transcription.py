@@ -12,8 +12,8 @@ from .measures import rigid_inertia, vibration_energy
 from .polynomial import DEGREES, polynomial_residual
 from .profile import TorqueProfile, effort_integral
 
-#: The key of the optimiser's model's cache under which its residual polynomials are kept, by its
-#: parameter values (:func:`~symbeam.control.optimize.polynomial.polynomial_residual`).
+#: The key of the optimiser's model's cache under which its residual polynomials are kept, by the
+#: parameter values of each copy (:func:`~symbeam.control.optimize.polynomial.polynomial_residual`).
 POLYNOMIALS = "residual polynomials"
 #: Weight of the effort term that regularises the pure vibration objective.
 VIBRATION_REGULARIZATION = 1e-6
@@ -70,7 +70,7 @@ class Transcription:
         # --- one collocation interval, in SX: the equations, their Jacobian and Lagrangian Hessian
         generic = _residual(model)
         degree = DEGREES.get(model.coupling) if len(set(m.coupling for m in model.structure.mounts)) == 1 else None
-        kept = model.cache.setdefault(POLYNOMIALS, {}).setdefault(np.asarray(model.parameter_values).tobytes(), {})
+        kept = model.cache.setdefault(POLYNOMIALS, {})        # shared by the copies: by their values
         polys = [polynomial_residual(generic, pk, sx, degree, cache=kept) if degree else None for pk in copies]
         self.polynomial = all(f is not None for f in polys)     # else the residual as derived, shared
         blocks = ([_interval(p, f, n, copies.shape[1], sx, tau_ref) for f in polys] if self.polynomial

@@ -57,7 +57,7 @@ def verify_torque(model: HubBeamModel, drive, T_f: float, after: float = 10.0, d
     n1, n2 = max(1, round(T_f / dt)), max(1, round(after / dt))
     grid = np.concatenate([np.linspace(0.0, T_f, n1 + 1), T_f + np.linspace(0.0, after, n2 + 1)[1:]])
     start = time.perf_counter()
-    solver, rtol, atol = _integrator(compiled, rtol, atol)
+    solver, rtol, atol = integrator(compiled, rtol, atol)
     res = simulate(model, drive, t=grid, solver=solver, rtol=rtol, atol=atol, progress=False,
                    label=label or None, compiled=compiled)
     elapsed = time.perf_counter() - start
@@ -74,12 +74,12 @@ def residual_after(model: HubBeamModel, drive, q, qd, T_f: float, after: float =
                    compiled: bool = False) -> float:
     """The residual amplitude :func:`verify_torque` measures, from the state ``q, qd`` the model
     reaches at ``T_f`` under ``drive`` (by the same integrator at the same tolerances: the
-    corrections' response, :func:`~symbeam.control.optimize.correction.respond`): only ``[T_f, T_f + after]`` is simulated,
-    on the same output times."""
+    corrections' response, :func:`~symbeam.control.optimize.correction.respond`): only
+    ``[T_f, T_f + after]`` is simulated, on the same output times."""
     finite_number(after, "after")
     finite_number(dt, "dt")
     grid = T_f + np.linspace(0.0, after, max(1, round(after / dt)) + 1)
-    solver, rtol, atol = _integrator(compiled, rtol, atol)
+    solver, rtol, atol = integrator(compiled, rtol, atol)
     res = simulate(model, drive, t=grid, solver=solver, rtol=rtol, atol=atol, q0=q, qd0=qd,
                    progress=False, label=label or None, compiled=compiled)
     return residual_amplitude(model, res, T_f, after)
@@ -92,9 +92,3 @@ def residual_amplitude(model: HubBeamModel, res: SimulationResult, T_f: float, a
     planes = ("tip_uy", "tip_uz") if model.dims == 3 else ("tip_uy",)     # a 3-D model's flap as well
     tips = [f"{c}[{i + 1}]" for c in planes for i in range(k)] if k > 1 else list(planes)
     return max(res.amplitude(c, T_f, T_f + after) for c in tips)
-
-
-
-def _integrator(compiled: bool, rtol: float | None, atol: float | None) -> tuple[str, float, float]:
-    solver, r, a = integrator(compiled)
-    return solver, r if rtol is None else rtol, a if atol is None else atol
